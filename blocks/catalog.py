@@ -1,0 +1,1 @@
+"""Imports every block module so each registers its type (see ``core.registry``)."""

@@ -1,0 +1,258 @@
+"""The block contract: one definition of a block's equations, used three ways.
+
+A slipsim block is defined once, by two numba-compiled *kernels* that act on flat
+float64 arrays, and is then used
+
+1. as a python-control system (:class:`SlipBlock` is a
+   ``control.NonlinearIOSystem``), so ``interconnect``, ``input_output_response``,
+   ``linearize`` work on it directly;
+2. inside the multi-rate simulator of :mod:`diagrams`, which calls the very same
+   kernels from compiled code at the block's sample time;
+3. in batch (sweeps, identification), again through the same kernels.
+
+Kernel signature (both kernels, no return value, no allocation)::
+
+    output(t, x, u, p, y)   # writes the outputs y[:] from time, state, input, params
+    step(t, x, u, p, out)   # continuous block (dt == 0): out[:] = dx/dt
+                            # discrete block  (dt  > 0): out[:] = x[k+1]
+
+``t`` is a float (s); ``x``, ``u``, ``p``, ``y``/``out`` are 1-D contiguous float64
+arrays. Kernels are module-level ``@njit`` functions (no closures): everything a
+block instance needs (gains, tables, schedules, seeds) lives in its parameter
+vector ``p``. A block whose outputs depend on ``u`` at the same instant declares
+those outputs as *direct feedthrough*; the simulator orders blocks by that graph.
+
+Discrete semantics (as Simulink's fixed-step discrete blocks): at a sample hit
+``t_k`` the simulator evaluates ``y_k = output(t_k, x_k, u_k)`` and then
+``x_{k+1} = step(t_k, x_k, u_k)``; between hits the outputs are held (ZOH).
+
+The registry maps a block *type* name (used in YAML diagrams) to a
+:class:`BlockType` that lists signals with units, parameters with defaults, ranges
+and units, the default rate, and the factory.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import control
+import numpy as np
+
+__all__ = [
+    "Signal",
+    "Param",
+    "BlockType",
+    "Kernel",
+    "SlipBlock",
+    "register",
+    "registry",
+    "resolve_params",
+]
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A named input, output or state with its SI unit."""
+
+    name: str
+    unit: str
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Param:
+    """A block parameter: default, SI unit, meaning and admissible range.
+
+    ``kind`` is ``"float"`` (a finite real number), ``"int"``, ``"bool"`` or
+    ``"table"`` (a list of equal-length rows of reals, e.g. a disturbance
+    schedule; ``columns`` names them). ``low``/``high`` bound floats and ints;
+    ``low_open``/``high_open`` make the bound strict.
+    """
+
+    name: str
+    default: Any
+    unit: str
+    doc: str
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    high_open: bool = False
+    kind: str = "float"
+    columns: tuple[str, ...] = ()
+
+    def range_text(self) -> str:
+        lo = "(" if self.low_open else "["
+        hi = ")" if self.high_open else "]"
+        return f"{lo}{self.low:g}, {self.high:g}{hi}"
+
+    def check(self, value: Any, block_type: str = "") -> Any:
+        """Return ``value`` converted to this parameter's kind, or raise ValueError.
+
+        The message names the block type and the parameter, so a user (or the
+        YAML loader, which adds file and line) knows exactly what to fix.
+        """
+        where = f"{block_type}: parameter '{self.name}'" if block_type else f"parameter '{self.name}'"
+        if self.kind == "bool":
+            if isinstance(value, (bool, np.bool_)):
+                return bool(value)
+            raise ValueError(f"{where} must be true or false, got {value!r}")
+        if self.kind == "table":
+            return self._check_table(value, where)
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ValueError(f"{where} must be a number ({self.unit}), got {value!r}")
+        v = float(value)
+        if not math.isfinite(v):
+            raise ValueError(f"{where} must be finite, got {value!r}")
+        if self.kind == "int":
+            if v != int(v):
+                raise ValueError(f"{where} must be an integer, got {value!r}")
+        bad_low = v < self.low or (self.low_open and v == self.low)
+        bad_high = v > self.high or (self.high_open and v == self.high)
+        if bad_low or bad_high:
+            raise ValueError(
+                f"{where} = {value!r} is outside its range {self.range_text()} {self.unit}".rstrip()
+            )
+        return int(v) if self.kind == "int" else v
+
+    def _check_table(self, value: Any, where: str) -> np.ndarray:
+        if value is None:
+            value = []
+        if not isinstance(value, (list, tuple, np.ndarray)):
+            raise ValueError(f"{where} must be a list of rows {list(self.columns)}, got {value!r}")
+        rows = []
+        for i, row in enumerate(value):
+            if not isinstance(row, (list, tuple, np.ndarray)) or len(row) != len(self.columns):
+                raise ValueError(
+                    f"{where} row {i} must have {len(self.columns)} numbers {list(self.columns)}, got {row!r}"
+                )
+            out = []
+            for c, x in zip(self.columns, row):
+                if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
+                    raise ValueError(f"{where} row {i} column '{c}' must be a number, got {x!r}")
+                if not math.isfinite(float(x)):
+                    raise ValueError(f"{where} row {i} column '{c}' must be finite, got {x!r}")
+                out.append(float(x))
+            rows.append(out)
+        return np.asarray(rows, dtype=float).reshape(len(rows), len(self.columns))
+
+
+@dataclass(frozen=True)
+class BlockType:
+    """What the registry knows of a block type, without building one."""
+
+    name: str
+    factory: Callable[..., "SlipBlock"]
+    summary: str
+    inputs: tuple[Signal, ...]
+    outputs: tuple[Signal, ...]
+    states: tuple[Signal, ...]
+    params: tuple[Param, ...]
+    default_dt: float
+    feedthrough: tuple[str, ...] = ()  # names of outputs with direct feedthrough
+
+    def param(self, name: str) -> Param:
+        for p in self.params:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+
+def resolve_params(block_type: BlockType, given: dict[str, Any]) -> dict[str, Any]:
+    """Defaults overlaid with ``given``, every value checked; unknown names rejected."""
+    known = {p.name: p for p in block_type.params}
+    for k in given:
+        if k not in known:
+            raise ValueError(
+                f"{block_type.name}: unknown parameter '{k}' (known: {', '.join(sorted(known))})"
+            )
+    return {n: p.check(given.get(n, p.default), block_type.name) for n, p in known.items()}
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """The compiled definition of one block instance (see module docstring)."""
+
+    type: str
+    output: Any  # numba dispatcher output(t, x, u, p, y)
+    step: Any  # numba dispatcher step(t, x, u, p, out), or None for a static block
+    p: np.ndarray
+    x0: np.ndarray
+    dt: float
+    feedthrough: tuple[bool, ...]  # one flag per output
+    ninputs: int
+    noutputs: int
+
+
+def _as_vec(a: Any, n: int) -> np.ndarray:
+    v = np.ascontiguousarray(np.asarray(a, dtype=np.float64).reshape(-1))
+    if v.size != n:
+        raise ValueError(f"expected a vector of length {n}, got shape {np.shape(a)}")
+    return v
+
+
+class SlipBlock(control.NonlinearIOSystem):
+    """A python-control system backed by a slipsim :class:`Kernel`.
+
+    Behaves as any ``NonlinearIOSystem`` (named signals, ``dt``); ``kernel`` holds
+    the compiled equations the simulator uses, ``block_type`` the registry name and
+    ``param_values`` the checked user parameters.
+    """
+
+    def __init__(
+        self,
+        kernel: Kernel,
+        *,
+        name: str,
+        inputs: list[str],
+        outputs: list[str],
+        states: list[str],
+        param_values: dict[str, Any],
+    ) -> None:
+        self.kernel = kernel
+        self.block_type = kernel.type
+        self.param_values = dict(param_values)
+        nx, nu, ny = len(states), len(inputs), len(outputs)
+        p = kernel.p
+
+        def outfcn(t, x, u, params=None):
+            y = np.empty(ny)
+            kernel.output(float(t), _as_vec(x, nx), _as_vec(u, nu), p, y)
+            return y
+
+        if nx:
+            def updfcn(t, x, u, params=None):
+                out = np.empty(nx)
+                kernel.step(float(t), _as_vec(x, nx), _as_vec(u, nu), p, out)
+                return out
+        else:
+            updfcn = None
+
+        kw = dict(inputs=list(inputs), outputs=list(outputs), dt=kernel.dt, name=name)
+        if nx:
+            kw["states"] = list(states)
+        super().__init__(updfcn, outfcn, **kw)
+
+    @property
+    def x0(self) -> np.ndarray:
+        """Initial state (copy)."""
+        return self.kernel.x0.copy()
+
+
+_REGISTRY: dict[str, BlockType] = {}
+
+
+def register(block_type: BlockType) -> BlockType:
+    """Add a block type to the registry (called once per block module)."""
+    if block_type.name in _REGISTRY and _REGISTRY[block_type.name] is not block_type:
+        raise ValueError(f"block type '{block_type.name}' registered twice")
+    _REGISTRY[block_type.name] = block_type
+    return block_type
+
+
+def registry() -> dict[str, BlockType]:
+    """Every block type by name (imports the block modules on first use)."""
+    from . import catalog  # noqa: F401  (imports every block module, which register)
+
+    return dict(sorted(_REGISTRY.items()))
