@@ -1,1 +1,25 @@
 """Imports every block module so each registers its type (see ``core.registry``)."""
+
+import importlib
+import importlib.util
+
+# Every module of ``blocks`` that defines block types, in the order of Figure 6's
+# signal flow.
+BLOCK_MODULES = (
+    "lift",
+    "load",
+    "slider",
+    "sensor",
+    "cor_estimator",
+    "observer",
+    "indicator",
+    "pi",
+    "lti",
+    "static",
+    "pivot",
+    "gripper",
+)
+
+for _name in BLOCK_MODULES:
+    if importlib.util.find_spec(f"{__package__}.{_name}") is not None:
+        importlib.import_module(f"{__package__}.{_name}")

@@ -20,7 +20,10 @@ Kernel signature (both kernels, no return value, no allocation)::
 arrays. Kernels are module-level ``@njit`` functions (no closures): everything a
 block instance needs (gains, tables, schedules, seeds) lives in its parameter
 vector ``p``. A block whose outputs depend on ``u`` at the same instant declares
-those outputs as *direct feedthrough*; the simulator orders blocks by that graph.
+those outputs as *direct feedthrough*, per output the indices of the inputs it reads
+at the same instant (an input that only drives the state update, such as a tracking
+input for bumpless transfer, is not listed and so does not close an algebraic loop);
+the simulator orders blocks by that graph.
 
 Discrete semantics (as Simulink's fixed-step discrete blocks): at a sample hit
 ``t_k`` the simulator evaluates ``y_k = output(t_k, x_k, u_k)`` and then
@@ -150,7 +153,7 @@ class BlockType:
     states: tuple[Signal, ...]
     params: tuple[Param, ...]
     default_dt: float
-    feedthrough: tuple[str, ...] = ()  # names of outputs with direct feedthrough
+    feedthrough: tuple[str, ...] = ()  # names of outputs with some direct feedthrough
 
     def param(self, name: str) -> Param:
         for p in self.params:
@@ -180,9 +183,13 @@ class Kernel:
     p: np.ndarray
     x0: np.ndarray
     dt: float
-    feedthrough: tuple[bool, ...]  # one flag per output
+    feedthrough: tuple[tuple[int, ...], ...]  # per output: input indices it reads directly
     ninputs: int
     noutputs: int
+
+    def has_feedthrough(self, output_index: int) -> bool:
+        """True when the output reads some input at the same instant."""
+        return bool(self.feedthrough[output_index])
 
 
 def _as_vec(a: Any, n: int) -> np.ndarray:
