@@ -1,0 +1,186 @@
+"""Boilerplate shared by the block factories: BlockType + parameters -> SlipBlock.
+
+Every block module does the same four things in its factory: check the user's
+parameters against its :class:`~blocks.core.BlockType`, pack them into the flat
+parameter vector ``p`` its kernels read, wrap the kernels in a
+:class:`~blocks.core.Kernel`, and hand that to :class:`~blocks.core.SlipBlock`.
+This module does the first and the last two, so a factory is short::
+
+    from ._build import build_block, check_dt, params
+
+    def my_block(*, name=None, dt=MY_TYPE.default_dt, **given):
+        v = params(MY_TYPE, given)                  # checked, defaults filled in
+        p = [v["k"], v["tau"]]                      # the kernels' parameter vector
+        return build_block(
+            MY_TYPE, name=name, dt=dt, p=p, x0=[v["x_init"]],
+            output=_output, step=_step,
+            feedthrough={"y": ("u",)},              # output name -> input names
+            param_values=v,
+        )
+
+Only code, no block equations, live here (the equations stay in each block's
+kernels).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import numpy as np
+
+from .core import BlockType, Kernel, SlipBlock, resolve_params
+
+__all__ = ["build_block", "check_dt", "params"]
+
+
+def params(block_type: BlockType, given: Mapping[str, Any]) -> dict[str, Any]:
+    """Checked parameter values: the type's defaults overlaid with ``given``.
+
+    Thin alias of :func:`blocks.core.resolve_params`; raises ``ValueError`` naming
+    the block type and the parameter for an unknown name, a wrong kind or a value
+    outside its range.
+    """
+    return resolve_params(block_type, dict(given))
+
+
+def check_dt(dt: Any, block_type: str | BlockType = "") -> float:
+    """Return ``dt`` (s) as a float, or raise ``ValueError`` naming ``dt``.
+
+    ``dt`` must be a finite number >= 0 (0 = continuous block).
+    """
+    tname = block_type.name if isinstance(block_type, BlockType) else str(block_type)
+    where = f"{tname}: parameter 'dt'" if tname else "parameter 'dt'"
+    if isinstance(dt, (bool, np.bool_)) or not isinstance(dt, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{where} must be a number (s), got {dt!r}")
+    v = float(dt)
+    if not math.isfinite(v) or v < 0.0:
+        raise ValueError(f"{where} must be finite and >= 0 (0 = continuous), got {dt!r}")
+    return v
+
+
+def _feedthrough_indices(
+    feedthrough: Mapping[str, Iterable[str | int]] | None,
+    inputs: list[str],
+    outputs: list[str],
+) -> tuple[tuple[int, ...], ...]:
+    feedthrough = dict(feedthrough or {})
+    for out_name in feedthrough:
+        if out_name not in outputs:
+            raise ValueError(f"feedthrough names unknown output '{out_name}' (outputs: {outputs})")
+    result = []
+    for out_name in outputs:
+        idx = []
+        for s in feedthrough.get(out_name, ()):
+            if isinstance(s, str):
+                if s not in inputs:
+                    raise ValueError(f"feedthrough of '{out_name}' names unknown input '{s}' (inputs: {inputs})")
+                idx.append(inputs.index(s))
+            else:
+                i = int(s)
+                if not 0 <= i < len(inputs):
+                    raise ValueError(f"feedthrough of '{out_name}': input index {i} out of range")
+                idx.append(i)
+        result.append(tuple(sorted(set(idx))))
+    return tuple(result)
+
+
+def build_block(
+    block_type: BlockType,
+    *,
+    name: str | None,
+    dt: float,
+    p: Any,
+    x0: Any,
+    output: Any,
+    step: Any,
+    feedthrough: Mapping[str, Iterable[str | int]] | None,
+    param_values: Mapping[str, Any],
+    inputs: list[str] | None = None,
+    outputs: list[str] | None = None,
+    states: list[str] | None = None,
+) -> SlipBlock:
+    """Make a :class:`~blocks.core.SlipBlock` from a block type and its kernels.
+
+    Parameters
+    ----------
+    block_type : BlockType
+        The registered type; its ``inputs``/``outputs``/``states`` give the signal
+        names (in kernel array order) unless overridden below.
+    name : str or None
+        Instance name (python-control system name). ``None`` lets python-control
+        generate a unique one (``sys[k]``).
+    dt : float
+        Sample time (s); 0 = continuous (``step`` returns dx/dt), > 0 = discrete
+        (``step`` returns x[k+1]). Checked by :func:`check_dt`.
+    p : array_like
+        The kernels' flat parameter vector; converted to contiguous float64.
+    x0 : array_like
+        Initial state, length = number of states (empty for a static block).
+    output, step : numba dispatcher
+        Module-level ``@njit`` kernels ``output(t, x, u, p, y)`` and
+        ``step(t, x, u, p, out)`` (``step`` may be ``None`` when there are no
+        states).
+    feedthrough : mapping or None
+        Output name -> input names (or indices) that output reads at the same
+        instant. Outputs not listed have no direct feedthrough. Inputs read only by
+        ``step`` (e.g. a tracking input) must not be listed. Checked against
+        ``block_type.feedthrough`` (the names of outputs with some feedthrough).
+    param_values : mapping
+        The checked user parameters (as returned by :func:`params`), kept on the
+        block as ``param_values``.
+    inputs, outputs, states : list of str, optional
+        Override the signal names of ``block_type`` (e.g. a generic LTI block whose
+        state count depends on its parameters).
+
+    Returns
+    -------
+    SlipBlock
+        ``.kernel`` is the :class:`~blocks.core.Kernel` the simulator runs.
+
+    Raises
+    ------
+    ValueError
+        Bad ``dt``, wrong length of ``x0``, unknown names in ``feedthrough``, or a
+        feedthrough that disagrees with the block type's declaration.
+    """
+    dt = check_dt(dt, block_type)
+    inputs = list(inputs) if inputs is not None else [s.name for s in block_type.inputs]
+    outputs = list(outputs) if outputs is not None else [s.name for s in block_type.outputs]
+    states = list(states) if states is not None else [s.name for s in block_type.states]
+    pv = np.ascontiguousarray(np.asarray(p, dtype=np.float64).reshape(-1))
+    xv = np.ascontiguousarray(np.asarray(x0, dtype=np.float64).reshape(-1))
+    if xv.size != len(states):
+        raise ValueError(
+            f"{block_type.name}: initial state has {xv.size} values for {len(states)} states {states}"
+        )
+    if states and step is None:
+        raise ValueError(f"{block_type.name}: a block with states needs a step kernel")
+    ft = _feedthrough_indices(feedthrough, inputs, outputs)
+    declared = set(block_type.feedthrough)
+    actual = {o for o, f in zip(outputs, ft) if f}
+    if outputs == [s.name for s in block_type.outputs] and declared != actual:
+        raise ValueError(
+            f"{block_type.name}: feedthrough {sorted(actual)} disagrees with the type's "
+            f"declaration {sorted(declared)}"
+        )
+    kernel = Kernel(
+        type=block_type.name,
+        output=output,
+        step=step,
+        p=pv,
+        x0=xv,
+        dt=dt,
+        feedthrough=ft,
+        ninputs=len(inputs),
+        noutputs=len(outputs),
+    )
+    return SlipBlock(
+        kernel,
+        name=name,
+        inputs=inputs,
+        outputs=outputs,
+        states=states,
+        param_values=dict(param_values),
+    )
