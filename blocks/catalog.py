@@ -18,6 +18,7 @@ BLOCK_MODULES = (
     "static",
     "pivot",
     "gripper",
+    "sources",
 )
 
 for _name in BLOCK_MODULES:
