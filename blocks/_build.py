@@ -160,10 +160,12 @@ def build_block(
     ft = _feedthrough_indices(feedthrough, inputs, outputs)
     declared = set(block_type.feedthrough)
     actual = {o for o, f in zip(outputs, ft) if f}
-    if outputs == [s.name for s in block_type.outputs] and declared != actual:
+    # The type declares which outputs *may* read inputs at the same instant; an
+    # instance may read fewer (e.g. an LTI block whose D happens to be zero).
+    if outputs == [s.name for s in block_type.outputs] and not actual <= declared:
         raise ValueError(
-            f"{block_type.name}: feedthrough {sorted(actual)} disagrees with the type's "
-            f"declaration {sorted(declared)}"
+            f"{block_type.name}: outputs {sorted(actual - declared)} have feedthrough "
+            f"but the type declares only {sorted(declared)}"
         )
     kernel = Kernel(
         type=block_type.name,

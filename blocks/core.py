@@ -68,10 +68,11 @@ class Signal:
 class Param:
     """A block parameter: default, SI unit, meaning and admissible range.
 
-    ``kind`` is ``"float"`` (a finite real number), ``"int"``, ``"bool"`` or
+    ``kind`` is ``"float"`` (a finite real number), ``"int"``, ``"bool"``,
     ``"table"`` (a list of equal-length rows of reals, e.g. a disturbance
-    schedule; ``columns`` names them). ``low``/``high`` bound floats and ints;
-    ``low_open``/``high_open`` make the bound strict.
+    schedule; ``columns`` names them) or ``"choice"`` (one of the strings in
+    ``choices``, e.g. a discretisation method). ``low``/``high`` bound floats and
+    ints; ``low_open``/``high_open`` make the bound strict.
     """
 
     name: str
@@ -84,8 +85,11 @@ class Param:
     high_open: bool = False
     kind: str = "float"
     columns: tuple[str, ...] = ()
+    choices: tuple[str, ...] = ()
 
     def range_text(self) -> str:
+        if self.kind == "choice":
+            return "{" + ", ".join(self.choices) + "}"
         lo = "(" if self.low_open else "["
         hi = ")" if self.high_open else "]"
         return f"{lo}{self.low:g}, {self.high:g}{hi}"
@@ -103,6 +107,10 @@ class Param:
             raise ValueError(f"{where} must be true or false, got {value!r}")
         if self.kind == "table":
             return self._check_table(value, where)
+        if self.kind == "choice":
+            if isinstance(value, str) and value in self.choices:
+                return value
+            raise ValueError(f"{where} must be one of {', '.join(self.choices)}, got {value!r}")
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
             raise ValueError(f"{where} must be a number ({self.unit}), got {value!r}")
         v = float(value)
