@@ -126,7 +126,9 @@ def build_block(
         Output name -> input names (or indices) that output reads at the same
         instant. Outputs not listed have no direct feedthrough. Inputs read only by
         ``step`` (e.g. a tracking input) must not be listed. Checked against
-        ``block_type.feedthrough`` (the names of outputs with some feedthrough).
+        ``block_type.feedthrough`` (the names of outputs that *may* have
+        feedthrough): an instance may read fewer inputs than its type declares,
+        never more.
     param_values : mapping
         The checked user parameters (as returned by :func:`params`), kept on the
         block as ``param_values``.
