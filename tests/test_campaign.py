@@ -1,0 +1,113 @@
+"""Campaign CSV format and loader (analysis.campaign): round trip, units, one-line errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis.campaign import Campaign, load_campaign, save_campaign
+
+HEADER = "t [s],manoeuvre,f_n [N],f_t [N],tau [N*m],omega [rad/s]"
+
+
+def _write(tmp_path, text, name="c.csv"):
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+def _good_rows():
+    return ["0.000,0,2.0,0.10,0.001,0.0", "0.002,0,2.0,0.20,0.002,0.5", "0.010,1,3.0,0.30,0.003,0.0",
+            "0.012,1,3.0,0.40,0.004,-0.1"]
+
+
+def test_load_good_file_splits_manoeuvres(tmp_path):
+    p = _write(tmp_path, "# a free comment\n# truth.mu = 0.47\n" + HEADER + "\n" + "\n".join(_good_rows()) + "\n")
+    c = load_campaign(p)
+    assert c.n_samples == 4 and c.n_manoeuvres == 2
+    np.testing.assert_array_equal(c.starts, [0, 2, 4])
+    np.testing.assert_allclose(c.omega, [0.0, 0.5, 0.0, -0.1])
+    assert c.truth() == {"mu": 0.47}
+
+
+def test_columns_any_order_extra_ignored_and_scaled_units(tmp_path):
+    head = "omega [deg/s],extra [V],tau [N*mm],f_t [mN],f_n [N],manoeuvre [-],t [ms]"
+    rows = ["180,9,2.0,100,2.0,0,0", "90,9,4.0,200,2.0,0,2"]
+    c = load_campaign(_write(tmp_path, head + "\n" + "\n".join(rows)))
+    np.testing.assert_allclose(c.omega, [math.pi, math.pi / 2])
+    np.testing.assert_allclose(c.tau, [2e-3, 4e-3])
+    np.testing.assert_allclose(c.f_t, [0.1, 0.2])
+    np.testing.assert_allclose(c.t, [0.0, 0.002])
+
+
+def test_round_trip(tmp_path):
+    rng = np.random.default_rng(1)
+    n = 50
+    starts = np.array([0, 20, 50])
+    man = np.repeat([0, 1], [20, 30])
+    t = np.arange(n) * 0.002
+    c = Campaign(t=t, manoeuvre=man, f_n=rng.uniform(0.5, 5, n), f_t=rng.normal(size=n),
+                 tau=rng.normal(size=n) * 1e-3, omega=rng.normal(size=n), starts=starts,
+                 meta={"seed": 3.0, "truth.gamma": 0.254})
+    p = tmp_path / "rt.csv"
+    save_campaign(c, p, comments=["synthetic"])
+    d = load_campaign(p)
+    np.testing.assert_array_equal(d.starts, starts)
+    np.testing.assert_array_equal(d.manoeuvre, man)
+    for k in ("t", "f_n", "f_t", "tau", "omega"):
+        np.testing.assert_allclose(getattr(d, k), getattr(c, k), rtol=1e-8, atol=1e-9)
+    assert d.meta == {"seed": 3.0, "truth.gamma": 0.254}
+
+
+def test_subset_keeps_manoeuvres():
+    c = Campaign(t=np.arange(6.0), manoeuvre=np.array([0, 0, 1, 1, 1, 2]), f_n=np.ones(6),
+                 f_t=np.arange(6.0), tau=np.zeros(6), omega=np.zeros(6), starts=np.array([0, 2, 5, 6]))
+    s = c.subset([2, 0])
+    np.testing.assert_array_equal(s.f_t, [5.0, 0.0, 1.0])
+    np.testing.assert_array_equal(s.starts, [0, 1, 3])
+    with pytest.raises(ValueError, match="out of range"):
+        c.subset([3])
+
+
+BAD = {
+    "empty": ("", "empty file"),
+    "only comments": ("# nothing here\n\n", "empty file"),
+    "header only": (HEADER + "\n", "no data rows"),
+    "missing column": ("t [s],manoeuvre,f_n [N],f_t [N],tau [N*m]\n0,0,1,0,0\n", "missing column.*omega"),
+    "missing unit": ("t [s],manoeuvre,f_n,f_t [N],tau [N*m],omega [rad/s]\n0,0,1,0,0,0\n", "'f_n' has no unit"),
+    "wrong unit": ("t [s],manoeuvre,f_n [N],f_t [N],tau [kg],omega [rad/s]\n0,0,1,0,0,0\n",
+                   r"'tau' has unit \[kg\], expected \[N\*m\]"),
+    "unit on count": ("t [s],manoeuvre [N],f_n [N],f_t [N],tau [N*m],omega [rad/s]\n0,0,1,0,0,0\n",
+                      "'manoeuvre' is a count"),
+    "duplicate column": ("t [s],t [s],manoeuvre,f_n [N],f_t [N],tau [N*m],omega [rad/s]\n0,0,0,1,0,0,0\n",
+                         "'t' appears twice"),
+    "non numeric": (HEADER + "\n0,0,1,0,0,0\n0.002,0,1,abc,0,0\n", r":3: column 'f_t' is not a number: 'abc'"),
+    "empty cell": (HEADER + "\n0,0,1,,0,0\n", r":2: column 'f_t' is not a number"),
+    "short row": (HEADER + "\n0,0,1,0,0\n", r":2: expected 6 cells, got 5"),
+    "nan": (HEADER + "\n0,0,1,0,0,0\n0.002,0,1,0,nan,0\n", r":3: column 'tau' is not finite"),
+    "inf": (HEADER + "\n0,0,1,0,0,inf\n", r":2: column 'omega' is not finite"),
+    "time backwards": (HEADER + "\n0,0,1,0,0,0\n0.004,0,1,0,0,0\n0.002,0,1,0,0,0\n",
+                       r":4: time is not strictly increasing within manoeuvre 0"),
+    "time repeated": (HEADER + "\n0,0,1,0,0,0\n0,0,1,0,0,0\n", "not strictly increasing"),
+    "non contiguous": (HEADER + "\n0,0,1,0,0,0\n1,1,1,0,0,0\n2,0,1,0,0,0\n", r":4: manoeuvre 0 is not contiguous"),
+    "fractional id": (HEADER + "\n0,0.5,1,0,0,0\n", "must be an integer id"),
+    "negative f_n": (HEADER + "\n0,0,-1,0,0,0\n", "'f_n' must be >= 0"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_files_give_one_line_errors(tmp_path, case):
+    text, pattern = BAD[case]
+    p = _write(tmp_path, text, "bad.csv")
+    with pytest.raises(ValueError, match=pattern) as exc:
+        load_campaign(p)
+    msg = str(exc.value)
+    assert "\n" not in msg
+    assert "bad.csv" in msg
+
+
+def test_time_may_restart_between_manoeuvres(tmp_path):
+    c = load_campaign(_write(tmp_path, HEADER + "\n0,0,1,0,0,0\n0.002,0,1,0,0,0\n0,1,1,0,0,0\n0.002,1,1,0,0,0\n"))
+    assert c.n_manoeuvres == 2
