@@ -1,0 +1,219 @@
+"""Planar slider plant: LuGre-type rotation about the CoR (block type ``slider``).
+
+The grasped object is a planar slider pressed by the soft fingertip (paper §2). Its
+motion is a rotation with velocity ω about the (virtual) centre of rotation at
+``c = c~ ρ(f_n)`` from the contact centre, (1)–(2)::
+
+    ż   = ω − σ0 z |ω| / g(f_n, c)                                  (1)
+    J ω̇ = −σ1(f_n, c) ω − σ0 z − σ_z ż + τ_e                         (2)
+    τ_e = tau_ext − c f_ext                                          (16)
+
+with g of (18) and σ1 of (17) from :mod:`blocks.contact` (``nb_g``, ``nb_sigma1``),
+and ``c~`` the CoR of the load wrench ``(f_ext, tau_ext)`` by (13)–(15)
+(``nb_cor``, saturated at ``c_tilde_max``). ``J`` is the inertia about the CoR
+(default 7.4e-4 kg·m², the I_o of the authors' ROS code; the paper gives none).
+
+Outputs. The friction torque about the CoR is the full LuGre friction
+``y = σ0 z + σ_z ż + σ1 ω`` (DESIGN §4 erratum 4: (19) drops σ_z ż, the plant
+keeps it). The tactile sensor sees the friction wrench that balances the load,
+with the load's sign::
+
+    f_t = f_ext,    tau = tau_ext − (τ_e − y) = tau_ext − J ω̇
+
+so at rest ``(f_t, tau) = (f_ext, tau_ext)`` and always ``tau − c f_t = y`` (16),
+(20): the CoR estimator and observer downstream recover exactly this ``y`` from a
+noiseless sensor. ``theta = ∫ω`` is the object's rotation relative to the finger
+(the load's pendulum input) and ``slip = ∫ω c`` the translational slip of the
+contact centre.
+
+Stiffness. In stick the linearisation is s² + (σ1+σ_z)/J s + σ0/J (fast root
+≈ (σ1+σ_z)/J ≈ 3.2e3 1/s with Table 1 at 5 N); while slipping ż relaxes at
+σ0|ω|/g, which grows as f_n (hence g) falls. The block is meant for an adaptive
+(embedded RK or implicit) integrator; :func:`slider_stiffness` returns the current
+fastest rate so integrators and tests can check their step. |ω| is used
+unregularised: (1) stays Lipschitz (the kink at ω = 0 is in the slope only) and
+the adaptive and implicit integrators we tested handle it without step collapse.
+
+Signals. Inputs ``f_ext`` (N), ``tau_ext`` (N·m), ``f_n`` (N). Outputs ``f_t`` (N),
+``tau`` (N·m), ``omega`` (rad/s), ``z`` (rad), ``c_tilde`` (-), ``y`` (N·m),
+``theta`` (rad), ``slip`` (m). States ``z``, ``omega``, ``theta``, ``slip``.
+Feedthrough: ``f_t``, ``tau``, ``c_tilde``, ``y`` read the inputs; ``omega``,
+``z``, ``theta``, ``slip`` do not.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ._build import build_block, params
+from ._contact_params import CONTACT_PARAMS, contact_pack
+from .contact import PC_SIGMA0, PC_SIGMA_Z, nb_cor, nb_g, nb_radius, nb_sigma1
+from .core import BlockType, Param, Signal, register
+
+__all__ = ["SLIDER", "slider", "slider_stiffness", "slider_terms"]
+
+# p = [J, c_tilde_max, 0, 0] + pack(contact)
+_OFF = 4
+
+
+@njit(cache=True)
+def slider_terms(x, u, p):
+    """Everything the slider's kernels need at (x, u).
+
+    Returns ``(c_tilde, c, g, sigma1, tau_e, zdot, omegadot, y)``: CoR (13)–(15)
+    of the load, its distance c = c~ρ (m), g (18), σ1 (17), τ_e (16), the
+    derivatives (1), (2), and the friction torque about the CoR y (N·m).
+    """
+    f_ext, tau_ext, f_n = u[0], u[1], u[2]
+    J = p[0]
+    pc = p[_OFF:]
+    ct = nb_cor(f_ext, tau_ext, f_n, 0.0, p[1], pc)
+    c = ct * nb_radius(f_n, pc)
+    g = nb_g(f_n, ct, pc)
+    s1 = nb_sigma1(f_n, ct, pc)
+    s0 = pc[PC_SIGMA0]
+    sz = pc[PC_SIGMA_Z]
+    te = tau_ext - c * f_ext
+    z, w = x[0], x[1]
+    zd = w - s0 * z * abs(w) / g
+    y = s0 * z + sz * zd + s1 * w
+    wd = (te - y) / J
+    return ct, c, g, s1, te, zd, wd, y
+
+
+@njit(cache=True)
+def _output(t, x, u, p, out):
+    ct, c, g, s1, te, zd, wd, y = slider_terms(x, u, p)
+    out[0] = u[0]
+    out[1] = u[1] - (te - y)
+    out[2] = x[1]
+    out[3] = x[0]
+    out[4] = ct
+    out[5] = y
+    out[6] = x[2]
+    out[7] = x[3]
+
+
+@njit(cache=True)
+def _deriv(t, x, u, p, out):
+    ct, c, g, s1, te, zd, wd, y = slider_terms(x, u, p)
+    out[0] = zd
+    out[1] = wd
+    out[2] = x[1]
+    out[3] = x[1] * c
+
+
+@njit(cache=True)
+def slider_stiffness(x, u, p):
+    """Fastest local rate (1/s) of the slider's (z, ω) dynamics at (x, u).
+
+    The largest eigenvalue modulus of the Jacobian of (1)–(2) in (z, ω), with
+    a = σ0|ω|/g, b = 1 − σ0 z sign(ω)/g (sign(0) = 0: the stick linearisation)::
+
+        [[−a,                 b             ],
+         [(−σ0 + σ_z a)/J,   −(σ1 + σ_z b)/J]]
+
+    In stick ≈ (σ1 + σ_z)/J; in slip ≈ max(a, σ1/J). An explicit integrator
+    needs ``h · rate`` inside its stability region (RK4: about 2.79).
+    """
+    ct, c, g, s1, te, zd, wd, y = slider_terms(x, u, p)
+    J = p[0]
+    pc = p[_OFF:]
+    s0 = pc[PC_SIGMA0]
+    sz = pc[PC_SIGMA_Z]
+    w = x[1]
+    sgn = 1.0 if w > 0.0 else (-1.0 if w < 0.0 else 0.0)
+    a = s0 * abs(w) / g
+    b = 1.0 - s0 * x[0] * sgn / g
+    a11 = -a
+    a12 = b
+    a21 = (-s0 + sz * a) / J
+    a22 = -(s1 + sz * b) / J
+    tr = a11 + a22
+    det = a11 * a22 - a12 * a21
+    disc = 0.25 * tr * tr - det
+    if disc >= 0.0:
+        r = math.sqrt(disc)
+        return max(abs(0.5 * tr + r), abs(0.5 * tr - r))
+    return math.sqrt(det)  # complex pair: |λ|² = det
+
+
+def slider(*, name=None, dt=None, **given):
+    """Planar slider plant (1)–(2) under the load wrench (block type ``slider``).
+
+    Parameters
+    ----------
+    name : str, optional
+        System name.
+    dt : float, optional
+        Must be 0 (continuous) or None.
+    J : float
+        Inertia about the CoR (kg·m²), > 0; default 7.4e-4 (authors' ROS code I_o).
+    c_tilde_max : float
+        Saturation of |c~| of the load's CoR, > 0; default 1.5 (as the paper's
+        estimator, so plant and estimator describe the same rotation; raise it,
+        e.g. to 100 as in the authors' code, for loads closer to pure translation).
+    z0, omega0 : float
+        Initial bristle deflection (rad) and velocity (rad/s), default 0.
+    object, mu, beta_a, sigma0, sigma_z, delta, gamma, zeta
+        Contact parameters (:mod:`blocks._contact_params`), default Table 1.
+
+    Returns
+    -------
+    SlipBlock
+        Inputs ``f_ext``, ``tau_ext``, ``f_n``; outputs ``f_t``, ``tau``, ``omega``,
+        ``z``, ``c_tilde``, ``y``, ``theta``, ``slip``; states ``z``, ``omega``,
+        ``theta``, ``slip``.
+    """
+    v = params(SLIDER, given)
+    dt = SLIDER.default_dt if dt is None else dt
+    if dt != 0:
+        raise ValueError(f"slider: parameter 'dt' must be 0 (continuous plant), got {dt!r}")
+    pc = contact_pack(v, given)
+    p = np.concatenate([[v["J"], v["c_tilde_max"], 0.0, 0.0], pc])
+    ft = {n: ("f_ext", "tau_ext", "f_n") for n in ("f_t", "tau", "c_tilde", "y")}
+    return build_block(
+        SLIDER, name=name, dt=0.0, p=p, x0=[v["z0"], v["omega0"], 0.0, 0.0],
+        output=_output, step=_deriv, feedthrough=ft, param_values=v,
+    )
+
+
+SLIDER = register(
+    BlockType(
+        name="slider",
+        factory=slider,
+        summary="planar slider plant: LuGre rotation about the CoR, eqs (1)-(2), (16)-(18)",
+        inputs=(
+            Signal("f_ext", "N", "tangential load on the finger (from load.f_ext)"),
+            Signal("tau_ext", "N*m", "load torque about the contact normal (from load.tau_ext)"),
+            Signal("f_n", "N", "grasp (normal) force"),
+        ),
+        outputs=(
+            Signal("f_t", "N", "tangential friction force at the contact (= f_ext)"),
+            Signal("tau", "N*m", "torsional friction moment at the contact, tau - c f_t = y"),
+            Signal("omega", "rad/s", "rotational sliding velocity about the CoR"),
+            Signal("z", "rad", "LuGre bristle deflection"),
+            Signal("c_tilde", "1", "true normalised CoR of the load (13)-(15)"),
+            Signal("y", "N*m", "friction torque about the CoR, sigma0 z + sigma_z zdot + sigma1 omega"),
+            Signal("theta", "rad", "object rotation relative to the finger"),
+            Signal("slip", "m", "translational slip of the contact centre"),
+        ),
+        states=(
+            Signal("z", "rad", "LuGre bristle deflection"),
+            Signal("omega", "rad/s", "rotational sliding velocity about the CoR"),
+            Signal("theta", "rad", "integral of omega"),
+            Signal("slip", "m", "integral of omega c"),
+        ),
+        params=(
+            Param("J", 7.4e-4, "kg*m^2", "inertia about the CoR (authors' ROS code I_o)", low=0.0, low_open=True),
+            Param("c_tilde_max", 1.5, "1", "saturation of |c~| of the load's CoR", low=0.0, low_open=True),
+            Param("z0", 0.0, "rad", "initial bristle deflection"),
+            Param("omega0", 0.0, "rad/s", "initial sliding velocity"),
+        ) + CONTACT_PARAMS,
+        default_dt=0.0,
+        feedthrough=("f_t", "tau", "c_tilde", "y"),
+    )
+)
