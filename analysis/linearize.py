@@ -1,0 +1,691 @@
+"""Linearisation of slipsim diagrams into python-control objects.
+
+Two linear models of the same closed loop, side by side:
+
+(a) **continuous idealisation** (all rates -> infinity): every block in its
+    continuous form (``dt = 0``), Jacobians at the operating point, interconnected
+    as one ``StateSpace`` (``dt = 0``);
+(b) **sampled-data loop**: every discrete block at its own sample time, the
+    continuous blocks (plant, finger) integrated exactly over the base step
+    (ZOH discretisation, exact because every input they receive from a discrete
+    block is held between base steps), the multi-rate schedule resolved *exactly*
+    by lifting: the periodic one-base-step maps ``X+ = P_k X + Q_k w`` of phases
+    ``k = 0..N-1`` are multiplied over the period ``N h`` of the slowest block on
+    the loop (20 ms for the 50 Hz gripper). For a loop opened at an input of the
+    slowest block this lifted model *is* the loop at 50 Hz (no approximation: the
+    fast subsystem driven by a held slow input is ``A^10, sum A^i B``). For an
+    opening at a faster signal the injected signal is held over the slow period
+    (ZOH toward the slowest rate, as Simulink's rate conversion does) and the
+    response sampled at the slow hits. The Simulink-style alternative (every block
+    converted by itself, ``c2d``/``d2d`` with ZOH, to the slowest rate, then
+    interconnected) is available as ``method="d2d"`` for comparison.
+
+Sign convention of a loop opening ``src.out -> dst.in``: the connection is cut, an
+input ``w`` replaces ``dst.in`` and the output ``v`` is ``src.out``; the loop closes
+with ``w = v``. The returned loop transfer is **L = -dv/dw**, i.e. the loop is
+written as negative feedback ``w = -L w`` and the closed loop is stable iff
+``1 + L`` has no unstable zeros (Nyquist around -1): what ``stability_margins`` and
+``disk_margins`` of python-control assume.
+
+Non-smooth points (a stated rule). Jacobians are taken by one-sided finite
+differences of the block kernels (the very equations the simulator runs):
+
+* where the left and right slopes agree the central difference is used;
+* a **kink** (``|.|`` at 0, slopes -1 / +1): in the plant (1), the observer (21)
+  and everywhere except the controller's absolute value of (35), the
+  *regularised* slope is used (``|w| ~ sqrt(w^2 + eps^2)``, slope 0 at stick:
+  pre-sliding is linear). For the ``abs`` block of (35) the caller chooses
+  ``kinks="regularized"`` (slope 0: the ``C_d`` path drops out at a hold),
+  ``"plus"`` (slope +1) or ``"minus"`` (slope -1); :mod:`analysis.loops` reports
+  all three and the worse;
+* a **jump** (``sign(w)`` while sticking, detected because the one-sided
+  difference grows as 1/h when the step shrinks): the signum is held at its
+  sticking value, slope 0.
+
+Every non-smooth point met is recorded in :attr:`LinearBlock.nonsmooth`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+from functools import reduce
+from typing import Any, Iterable, Mapping, Sequence
+
+import control
+import numpy as np
+import scipy.linalg
+
+__all__ = [
+    "LinearBlock",
+    "LinearDiagram",
+    "block_jacobians",
+    "linearize_block",
+    "KINK_BLOCK_TYPES",
+    "KINK_RULES",
+]
+
+#: Block types whose kink at 0 follows the caller's ``kinks`` rule; every other
+#: kink is regularised (slope of |x| at 0 taken as 0).
+KINK_BLOCK_TYPES = ("abs",)
+KINK_RULES = ("regularized", "plus", "minus")
+
+Key = tuple[str, str]  # (block name, signal name)
+
+
+# --------------------------------------------------------------------------- #
+# Jacobians of one block
+# --------------------------------------------------------------------------- #
+def _evaluator(sys: Any):
+    """Return f(t, x, u) -> (next-or-derivative, y) for a slipsim or python-control block."""
+    kernel = getattr(sys, "kernel", None)
+    nx, ny = sys.nstates, sys.noutputs
+    if kernel is not None:
+        p = kernel.p
+
+        def f(t, x, u):
+            y = np.empty(ny)
+            kernel.output(float(t), x, u, p, y)
+            if nx:
+                d = np.empty(nx)
+                kernel.step(float(t), x, u, p, d)
+            else:
+                d = np.empty(0)
+            return d, y
+
+        return f
+
+    def f(t, x, u):  # plain python-control system (used by the tests)
+        y = np.asarray(sys.output(t, x, u), dtype=float).reshape(-1)
+        d = np.asarray(sys.dynamics(t, x, u), dtype=float).reshape(-1) if nx else np.empty(0)
+        return d, y
+
+    return f
+
+
+@dataclass
+class NonSmooth:
+    """A non-smooth point met while differentiating (see module docstring)."""
+
+    block: str
+    row: str  # the state derivative / next state / output differentiated
+    col: str  # the state or input perturbed
+    kind: str  # "kink" or "jump"
+    left: float
+    right: float
+    used: float
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def block_jacobians(
+    sys: Any,
+    x: Sequence[float],
+    u: Sequence[float],
+    t: float = 0.0,
+    *,
+    kink: str = "regularized",
+    rel_step: float = 1e-6,
+    abs_step: float = 1e-9,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[NonSmooth]]:
+    """Jacobians ``A, B, C, D`` of one block at ``(t, x, u)``.
+
+    For a continuous block ``A = d(dx/dt)/dx``; for a discrete block
+    ``A = d(x[k+1])/dx``. Non-smooth points follow the rule of the module
+    docstring: ``kink`` is ``"regularized"`` (mean of the slopes, i.e. 0 for
+    ``|.|`` at 0), ``"plus"`` (right slope) or ``"minus"`` (left slope); a jump
+    contributes slope 0.
+
+    Parameters
+    ----------
+    sys : SlipBlock or control.NonlinearIOSystem
+        The block; a :class:`~blocks.core.SlipBlock` is differentiated through its
+        compiled kernels.
+    x, u : array_like
+        Operating state and input (SI units of the block).
+    t : float
+        Time (s) at which time-dependent blocks are evaluated.
+    kink : str
+        Rule at kinks (see above).
+    rel_step, abs_step : float
+        Finite-difference step ``h = rel_step * |v| + abs_step`` for a variable of
+        value ``v``.
+
+    Returns
+    -------
+    A, B, C, D : ndarray
+    nonsmooth : list of NonSmooth
+    """
+    if kink not in KINK_RULES:
+        raise ValueError(f"kink rule must be one of {KINK_RULES}, got {kink!r}")
+    f = _evaluator(sys)
+    x = np.ascontiguousarray(np.asarray(x, dtype=float).reshape(-1))
+    u = np.ascontiguousarray(np.asarray(u, dtype=float).reshape(-1))
+    nx, nu = x.size, u.size
+    if nx != sys.nstates or nu != sys.ninputs:
+        raise ValueError(
+            f"block '{sys.name}': operating point has {nx} states / {nu} inputs, "
+            f"block has {sys.nstates} / {sys.ninputs}"
+        )
+    d0, y0 = f(t, x, u)
+    f0 = np.concatenate([d0, y0])
+    v0 = np.concatenate([x, u])
+    J = np.zeros((f0.size, v0.size))
+    rows = list(sys.state_labels) + list(sys.output_labels)
+    cols = list(sys.state_labels) + list(sys.input_labels)
+    events: list[NonSmooth] = []
+
+    def ev(v):
+        d, y = f(t, np.ascontiguousarray(v[:nx]), np.ascontiguousarray(v[nx:]))
+        return np.concatenate([d, y])
+
+    for j in range(v0.size):
+        h = rel_step * abs(v0[j]) + abs_step
+        vp, vm = v0.copy(), v0.copy()
+        vp[j] += h
+        vm[j] -= h
+        fp, fm = ev(vp), ev(vm)
+        right = (fp - f0) / h
+        left = (f0 - fm) / h
+        scale = np.maximum(np.abs(right) + np.abs(left), 1.0)
+        tol = 1e-4 * scale
+        col = 0.5 * (right + left)
+        bad = np.nonzero(np.abs(right - left) > tol)[0]
+        if bad.size:
+            # Distinguish a kink (finite slopes) from a jump (slope ~ 1/h).
+            h2 = h * 0.01
+            vp2, vm2 = v0.copy(), v0.copy()
+            vp2[j] += h2
+            vm2[j] -= h2
+            right2 = (ev(vp2) - f0) / h2
+            left2 = (f0 - ev(vm2)) / h2
+            for i in bad:
+                jump = abs(right2[i] - left2[i]) > 10.0 * abs(right[i] - left[i])
+                if jump:
+                    used = 0.0
+                    kind = "jump"
+                else:
+                    kind = "kink"
+                    if kink == "plus":
+                        used = right2[i]
+                    elif kink == "minus":
+                        used = left2[i]
+                    else:
+                        used = 0.5 * (right2[i] + left2[i])
+                col[i] = used
+                events.append(
+                    NonSmooth(sys.name, rows[i], cols[j], kind, float(left2[i]), float(right2[i]), float(used))
+                )
+        J[:, j] = col
+    A = J[:nx, :nx]
+    B = J[:nx, nx:]
+    C = J[nx:, :nx]
+    D = J[nx:, nx:]
+    return A, B, C, D, events
+
+
+# --------------------------------------------------------------------------- #
+# Linear blocks and their interconnection
+# --------------------------------------------------------------------------- #
+@dataclass
+class LinearBlock:
+    """A block linearised at an operating point.
+
+    ``dt = 0``: ``dx/dt = A x + B u``; ``dt > 0``: ``x[k+1] = A x + B u`` at the
+    block's hits (every ``dt`` s); ``y = C x + D u`` always. Deviations from the
+    operating point; ``x0, u0, y0`` are the operating values.
+    """
+
+    name: str
+    type: str
+    dt: float
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    inputs: list[str]
+    outputs: list[str]
+    states: list[str]
+    x0: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    u0: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    y0: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    nonsmooth: list[NonSmooth] = field(default_factory=list)
+
+    @property
+    def nx(self) -> int:
+        return self.A.shape[-1]
+
+    def ss(self) -> control.StateSpace:
+        """This block as a named python-control ``StateSpace``."""
+        kw = dict(inputs=self.inputs, outputs=self.outputs, name=self.name, dt=self.dt)
+        if self.nx:
+            kw["states"] = self.states
+        return control.ss(self.A, self.B, self.C, self.D, **kw)
+
+
+def linearize_block(
+    sys: Any,
+    x: Sequence[float],
+    u: Sequence[float],
+    t: float = 0.0,
+    *,
+    name: str | None = None,
+    kinks: str = "regularized",
+    dt: float | None = None,
+) -> LinearBlock:
+    """:func:`block_jacobians` wrapped as a :class:`LinearBlock` (named signals).
+
+    The kink rule applies only to blocks whose type is in
+    :data:`KINK_BLOCK_TYPES`; every other kink is regularised.
+    """
+    btype = getattr(sys, "block_type", type(sys).__name__)
+    rule = kinks if btype in KINK_BLOCK_TYPES else "regularized"
+    if isinstance(sys, control.StateSpace) and not isinstance(sys, control.NonlinearIOSystem):
+        A, B, C, D, ev = sys.A, sys.B, sys.C, sys.D, []
+        d0, y0 = np.zeros(0), sys.C @ np.asarray(x, float) + sys.D @ np.asarray(u, float)
+    else:
+        A, B, C, D, ev = block_jacobians(sys, x, u, t, kink=rule)
+        _, y0 = _evaluator(sys)(t, np.ascontiguousarray(np.asarray(x, float)), np.ascontiguousarray(np.asarray(u, float)))
+    return LinearBlock(
+        name=name or sys.name,
+        type=btype,
+        dt=float(sys.dt if dt is None else dt),
+        A=np.asarray(A, float),
+        B=np.asarray(B, float),
+        C=np.asarray(C, float),
+        D=np.asarray(D, float),
+        inputs=list(sys.input_labels),
+        outputs=list(sys.output_labels),
+        states=list(sys.state_labels),
+        x0=np.asarray(x, float).copy(),
+        u0=np.asarray(u, float).copy(),
+        y0=np.asarray(y0, float).copy(),
+        nonsmooth=ev,
+    )
+
+
+def _ratio(dt: float, h: float) -> int:
+    n = dt / h
+    r = int(round(n))
+    if r < 1 or abs(n - r) > 1e-6 * max(1.0, n):
+        raise ValueError(f"sample time {dt:g} s is not an integer multiple of the base step {h:g} s")
+    return r
+
+
+def base_step(dts: Iterable[float]) -> float:
+    """Largest common divisor (s) of the positive sample times ``dts``."""
+    fr = [Fraction(d).limit_denominator(10**7) for d in dts if d > 0]
+    if not fr:
+        raise ValueError("no discrete block: a base step needs at least one sample time > 0")
+    num = reduce(math.gcd, [f.numerator for f in fr])
+    den = reduce(lambda a, b: a * b // math.gcd(a, b), [f.denominator for f in fr])
+    return num / den
+
+
+@dataclass
+class _Group:
+    """A block or the continuous aggregate, as one discrete element of the schedule."""
+
+    name: str
+    period: int  # in base steps
+    A: np.ndarray  # (..., nx, nx)
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    inputs: list[Key]
+    outputs: list[Key]
+    states: list[str]
+
+
+
+def _inv(X: np.ndarray) -> np.ndarray:
+    return np.linalg.inv(X)
+
+
+class LinearDiagram:
+    """Linear blocks of a diagram plus its connections; builds loop transfers.
+
+    Parameters
+    ----------
+    blocks : sequence of LinearBlock
+        Every block of the diagram, linearised (continuous ones with ``dt = 0``).
+    connections : sequence of ((src, out), (dst, in))
+        Signal connections by name.
+    op : object, optional
+        The operating point the blocks were linearised at (kept for reports).
+    """
+
+    def __init__(self, blocks: Sequence[LinearBlock], connections: Sequence[tuple[Key, Key]], op: Any = None):
+        self.blocks = {b.name: b for b in blocks}
+        self.connections = [(tuple(s), tuple(d)) for s, d in connections]
+        self.op = op
+        self.driver: dict[Key, Key] = {}
+        for s, d in self.connections:
+            if s[0] not in self.blocks or d[0] not in self.blocks:
+                raise ValueError(f"connection {s} -> {d} names a block not in the diagram")
+            if s[1] not in self.blocks[s[0]].outputs:
+                raise ValueError(f"connection {s[0]}.{s[1]}: block '{s[0]}' has no output '{s[1]}'")
+            if d[1] not in self.blocks[d[0]].inputs:
+                raise ValueError(f"connection -> {d[0]}.{d[1]}: block '{d[0]}' has no input '{d[1]}'")
+            self.driver[d] = s
+
+    # -- helpers --------------------------------------------------------------
+    @property
+    def nonsmooth(self) -> list[NonSmooth]:
+        return [e for b in self.blocks.values() for e in b.nonsmooth]
+
+    def _parse_opening(self, opening: str | tuple[Key, Key]) -> tuple[Key, Key]:
+        """``"src.out -> dst.in"``, ``"dst.in"`` or ``"src.out"`` (if it drives one input)."""
+        if isinstance(opening, tuple):
+            return tuple(opening[0]), tuple(opening[1])
+        text = str(opening).strip()
+        if "->" in text:
+            a, b = (s.strip() for s in text.split("->", 1))
+            src, dst = tuple(a.split(".", 1)), tuple(b.split(".", 1))
+            if self.driver.get(dst) != src:
+                raise ValueError(f"loop opening '{text}': no connection {a} -> {b} in the diagram")
+            return src, dst
+        if "." not in text:
+            raise ValueError(f"loop opening '{text}' must be 'block.signal' or 'src.out -> dst.in'")
+        key = tuple(text.split(".", 1))
+        if key in self.driver:
+            return self.driver[key], key
+        dsts = [d for d, s in self.driver.items() if s == key]
+        if len(dsts) == 1:
+            return key, dsts[0]
+        if not dsts:
+            raise ValueError(f"loop opening '{text}': no such connected signal (give 'src.out -> dst.in')")
+        raise ValueError(
+            f"loop opening '{text}' drives {len(dsts)} inputs "
+            f"({', '.join(a + '.' + b for a, b in dsts)}): name one as 'src.out -> dst.in'"
+        )
+
+    def loop_blocks(self, src: Key, dst: Key) -> list[str]:
+        """Blocks on the loop: reachable from ``dst`` and reaching ``src`` (inclusive)."""
+        fwd: dict[str, set[str]] = {n: set() for n in self.blocks}
+        for s, d in self.connections:
+            if (s, d) == (src, dst):
+                continue
+            fwd[s[0]].add(d[0])
+        def reach(start: str, graph: dict[str, set[str]]) -> set[str]:
+            seen, stack = {start}, [start]
+            while stack:
+                n = stack.pop()
+                for m in graph[n]:
+                    if m not in seen:
+                        seen.add(m)
+                        stack.append(m)
+            return seen
+        bwd: dict[str, set[str]] = {n: set() for n in self.blocks}
+        for a, bs in fwd.items():
+            for b in bs:
+                bwd[b].add(a)
+        on = reach(dst[0], fwd) & reach(src[0], bwd)
+        return [n for n in self.blocks if n in on]
+
+    # -- continuous idealisation ---------------------------------------------
+    def _continuous(self, names: list[str], w_keys: list[Key], v_keys: list[Key], cut: set[Key],
+                    require_continuous: bool = True, override: Mapping[str, LinearBlock] | None = None):
+        """LFT of continuous blocks ``names``: returns A, Bw, Cv, Dv, the list of
+        outputs, and the list of unresolved inputs (driven from outside ``names``)."""
+        blocks = [(override or {}).get(n, self.blocks[n]) for n in names]
+        if require_continuous:
+            for b in blocks:
+                if b.dt != 0 and b.nx:
+                    raise ValueError(f"block '{b.name}' is discrete (dt={b.dt}); use its continuous form")
+        xo, uo, yo = {}, {}, {}
+        nX = nU = nY = 0
+        in_keys: list[Key] = []
+        out_keys: list[Key] = []
+        for b in blocks:
+            xo[b.name] = nX
+            uo[b.name] = nU
+            yo[b.name] = nY
+            nX += b.nx
+            nU += len(b.inputs)
+            nY += len(b.outputs)
+            in_keys += [(b.name, s) for s in b.inputs]
+            out_keys += [(b.name, s) for s in b.outputs]
+        A = np.zeros((nX, nX)); B = np.zeros((nX, nU)); C = np.zeros((nY, nX)); D = np.zeros((nY, nU))
+        for b in blocks:
+            i, j, k = xo[b.name], uo[b.name], yo[b.name]
+            A[i:i + b.nx, i:i + b.nx] = b.A
+            B[i:i + b.nx, j:j + len(b.inputs)] = b.B
+            C[k:k + len(b.outputs), i:i + b.nx] = b.C
+            D[k:k + len(b.outputs), j:j + len(b.inputs)] = b.D
+        yidx = {key: n for n, key in enumerate(out_keys)}
+        M = np.zeros((nU, nY))
+        ext: list[Key] = []
+        for n, key in enumerate(in_keys):
+            s = self.driver.get(key)
+            if key in cut:
+                ext.append(key)
+            elif s is not None and s in yidx:
+                M[n, yidx[s]] = 1.0
+            elif s is not None:
+                ext.append(key)
+        allw = list(w_keys) + [k for k in ext if k not in w_keys]
+        E = np.zeros((nU, len(allw)))
+        for c, key in enumerate(allw):
+            if key in in_keys:
+                E[in_keys.index(key), c] = 1.0
+        K = _inv(np.eye(nY) - D @ M)
+        Acl = A + B @ M @ K @ C
+        Bcl = B @ M @ K @ D @ E + B @ E
+        Ccl = K @ C
+        Dcl = K @ D @ E
+        return Acl, Bcl, Ccl, Dcl, out_keys, allw
+
+    def continuous_loop(self, opening: str | tuple[Key, Key]) -> control.StateSpace:
+        """Loop transfer ``L = -dv/dw`` of the continuous idealisation (``dt = 0``).
+
+        Every block must be continuous (``LinearDiagram`` built from continuous
+        forms, see :func:`analysis.operating_point.linearize_diagram`).
+        """
+        src, dst = self._parse_opening(opening)
+        names = self.loop_blocks(src, dst)
+        A, B, C, D, out_keys, allw = self._continuous(names, [dst], [src], cut={dst})
+        # inputs driven from outside the loop are constant at the operating point
+        r = out_keys.index(src)
+        L = control.ss(A, -B[:, :1], C[r:r + 1], -D[r:r + 1, :1], dt=0,
+                       inputs=["w"], outputs=["v"], name="L")
+        return L
+
+    def continuous_closed_loop_poles(self) -> np.ndarray:
+        """Eigenvalues (1/s) of the whole closed loop, continuous idealisation."""
+        names = list(self.blocks)
+        A, *_ = self._continuous(names, [], [], cut=set())
+        return np.linalg.eigvals(A) if A.size else np.zeros(0)
+
+    # -- sampled data ---------------------------------------------------------
+    def _groups(self, names: list[str], h: float, override: Mapping[str, LinearBlock] | None = None,
+                cut: set[Key] = frozenset()) -> list[_Group]:
+        """Discrete groups at base step ``h``: each discrete block, plus the
+        continuous blocks aggregated and ZOH-discretised over ``h``."""
+        over = dict(override or {})
+        blocks = [over.get(n, self.blocks[n]) for n in names]
+        cont = [b.name for b in blocks if b.dt == 0]
+        groups: list[_Group] = []
+        if cont:
+            A, B, C, D, out_keys, in_keys = self._continuous(cont, [], [], cut=set(cut), override=over)
+            # inputs of the aggregate: its inputs driven by discrete blocks (held)
+            nx = A.shape[0]
+            Phi, Gam = _zoh(A, B, h)
+            groups.append(_Group("<continuous>", 1, Phi, Gam, C, D, list(in_keys), list(out_keys),
+                                 [f"{k}" for k in range(nx)]))
+        for b in blocks:
+            if b.dt == 0:
+                continue
+            groups.append(_Group(b.name, _ratio(b.dt, h), b.A, b.B, b.C, b.D,
+                                 [(b.name, s) for s in b.inputs], [(b.name, s) for s in b.outputs],
+                                 list(b.states)))
+        return groups
+
+    def _phase_maps(self, groups: list[_Group], w_key: Key | None, v_key: Key | None, N: int,
+                    batch: tuple[int, ...] = ()):
+        """Per-phase maps ``X+ = P_k X + Q_k w``, ``v = R_k X + S_k w`` (k = 0..N-1)."""
+        # layout
+        xo, ho, uo, yo = {}, {}, {}, {}
+        nX = nU = nY = 0
+        in_keys: list[Key] = []
+        out_keys: list[Key] = []
+        for g in groups:
+            nx = g.A.shape[-1]
+            xo[g.name] = nX
+            nX += nx
+        for g in groups:
+            if g.period > 1:
+                ho[g.name] = nX
+                nX += len(g.outputs)
+        for g in groups:
+            uo[g.name] = nU; nU += len(g.inputs); in_keys += g.inputs
+            yo[g.name] = nY; nY += len(g.outputs); out_keys += g.outputs
+        yidx = {k: i for i, k in enumerate(out_keys)}
+        M = np.zeros((nU, nY))
+        for n, key in enumerate(in_keys):
+            if key == w_key:
+                continue
+            s = self.driver.get(key)
+            if s is not None and s in yidx:
+                M[n, yidx[s]] = 1.0
+        E = np.zeros((nU, 1))
+        if w_key is not None:
+            if w_key not in in_keys:
+                raise ValueError(f"opening input {w_key} not on the loop")
+            E[in_keys.index(w_key), 0] = 1.0
+        F = np.zeros((1, nY))
+        if v_key is not None:
+            F[0, yidx[v_key]] = 1.0
+        maps = []
+        eyeY = np.eye(nY)
+        for k in range(N):
+            Ab = np.zeros(batch + (nX, nX)); Bb = np.zeros(batch + (nX, nU))
+            Cb = np.zeros(batch + (nY, nX)); Db = np.zeros(batch + (nY, nU)); Hb = np.zeros((nX, nY))
+            for g in groups:
+                nx, nu, ny = g.A.shape[-1], len(g.inputs), len(g.outputs)
+                i, j, r = xo[g.name], uo[g.name], yo[g.name]
+                if k % g.period == 0:
+                    Ab[..., i:i + nx, i:i + nx] = g.A
+                    Bb[..., i:i + nx, j:j + nu] = g.B
+                    Cb[..., r:r + ny, i:i + nx] = g.C
+                    Db[..., r:r + ny, j:j + nu] = g.D
+                    if g.period > 1:
+                        Hb[ho[g.name]:ho[g.name] + ny, r:r + ny] = np.eye(ny)
+                else:
+                    Ab[..., i:i + nx, i:i + nx] = np.eye(nx)
+                    hh = ho[g.name]
+                    Ab[..., hh:hh + ny, hh:hh + ny] = np.eye(ny)
+                    Cb[..., r:r + ny, hh:hh + ny] = np.eye(ny)
+            K = _inv(eyeY - Db @ M)
+            G = Bb @ M + Hb
+            KC = K @ Cb
+            KDE = K @ Db @ E
+            P = Ab + G @ KC
+            Q = G @ KDE + Bb @ E
+            R = F @ KC
+            S = F @ KDE
+            maps.append((P, Q, R, S))
+        return maps, nX
+
+    def _period(self, groups: list[_Group]) -> int:
+        return reduce(lambda a, b: a * b // math.gcd(a, b), [g.period for g in groups], 1)
+
+    def sampled_loop(self, opening: str | tuple[Key, Key], *, h: float | None = None,
+                     method: str = "lifted", override: Mapping[str, LinearBlock] | None = None,
+                     batch: tuple[int, ...] = (), raw: bool = False):
+        """Loop transfer ``L = -dv/dw`` of the sampled-data loop, as a discrete
+        ``StateSpace`` at the period of the slowest block on the loop.
+
+        Parameters
+        ----------
+        opening : str
+            ``"src.out -> dst.in"`` (or ``"dst.in"``).
+        h : float, optional
+            Base step (s); default: largest common divisor of the loop's sample times.
+        method : {"lifted", "d2d"}
+            ``"lifted"``: exact periodic schedule multiplied over the period (see
+            module docstring). ``"d2d"``: each block converted alone to the
+            slowest rate (ZOH), then interconnected (Simulink's rate conversion).
+        override : mapping, optional
+            Blocks replacing those of the diagram (sweeps: new gains).
+        batch : tuple of int
+            Leading batch shape of the override matrices (sweeps).
+        raw : bool
+            Return the matrices ``(A, B, C, D, T)`` (with batch dims) instead of a
+            ``StateSpace``.
+        """
+        src, dst = self._parse_opening(opening)
+        names = self.loop_blocks(src, dst)
+        over = dict(override or {})
+        dts = [over.get(n, self.blocks[n]).dt for n in names]
+        if h is None:
+            h = base_step(dts)
+        if method == "d2d":
+            A, B, C, D, T = self._d2d_loop(names, src, dst, h, over)
+        elif method == "lifted":
+            groups = self._groups(names, h, over, cut={dst})
+            N = self._period(groups)
+            maps, nX = self._phase_maps(groups, dst, src, N, batch)
+            # w held over the period, v sampled at phase 0
+            Phi = np.broadcast_to(np.eye(nX), batch + (nX, nX)).copy()
+            Gam = np.zeros(batch + (nX, 1))
+            for (P, Q, R, S) in maps:
+                Gam = P @ Gam + Q
+                Phi = P @ Phi
+            A, B, C, D, T = Phi, Gam, maps[0][2], maps[0][3], N * h
+        else:
+            raise ValueError(f"method must be 'lifted' or 'd2d', got {method!r}")
+        if raw:
+            return A, -B, C, -D, T
+        return control.ss(A, -B, C, -D, dt=T, inputs=["w"], outputs=["v"], name="L")
+
+    def _d2d_loop(self, names, src, dst, h, over):
+        blocks = [over.get(n, self.blocks[n]) for n in names]
+        T = max([b.dt for b in blocks if b.dt > 0], default=h)
+        cont = [b.name for b in blocks if b.dt == 0]
+        conv = self._groups(cont, T, over, cut={dst}) if cont else []  # aggregate, ZOH at T
+        for b in blocks:
+            if b.dt == 0:
+                continue
+            n = _ratio(T, b.dt)
+            if b.nx:
+                Phi = np.linalg.matrix_power(b.A, n)
+                Gam = sum((np.linalg.matrix_power(b.A, i) @ b.B for i in range(n)), np.zeros_like(b.B))
+            else:
+                Phi, Gam = b.A, b.B
+            conv.append(_Group(b.name, 1, Phi, Gam, b.C, b.D, [(b.name, s) for s in b.inputs],
+                               [(b.name, s) for s in b.outputs], list(b.states)))
+        maps, nX = self._phase_maps(conv, dst, src, 1)
+        P, Q, R, S = maps[0]
+        return P, Q, R, S, T
+
+    def monodromy(self, *, h: float | None = None, override: Mapping[str, LinearBlock] | None = None,
+                  batch: tuple[int, ...] = (), names: list[str] | None = None):
+        """Closed-loop state transition over one period ``(Phi, T)``: the sampled-data
+        loop is stable iff every eigenvalue of ``Phi`` lies inside the unit circle."""
+        over = dict(override or {})
+        names = list(names or self.blocks)
+        dts = [over.get(n, self.blocks[n]).dt for n in names]
+        if h is None:
+            h = base_step(dts)
+        groups = self._groups(names, h, over)
+        N = self._period(groups)
+        maps, nX = self._phase_maps(groups, None, None, N, batch)
+        Phi = np.broadcast_to(np.eye(nX), batch + (nX, nX)).copy()
+        for (P, Q, R, S) in maps:
+            Phi = P @ Phi
+        return Phi, N * h
+
+
+def _zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact ZOH discretisation ``(e^{Ah}, int_0^h e^{As} ds B)``."""
+    n, m = A.shape[0], B.shape[1]
+    if n == 0:
+        return A.copy(), B.copy()
+    Mx = np.zeros((n + m, n + m))
+    Mx[:n, :n] = A * h
+    Mx[:n, n:] = B * h
+    E = scipy.linalg.expm(Mx)
+    return E[:n, :n], E[:n, n:]
