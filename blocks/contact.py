@@ -85,6 +85,7 @@ __all__ = [
     "estimate_cor",
     "quasi_static_grasp_force",
     "slippage_indicator_static",
+    "in_limit_volume",
     "pack",
     "PACK_SIZE",
     "PC_MU",
@@ -108,6 +109,7 @@ __all__ = [
     "nb_sigma1",
     "nb_cor",
     "nb_cor_inside",
+    "nb_in_lv",
     "nb_grasp_force",
 ]
 
@@ -222,7 +224,7 @@ def k_from_zeta(zeta: float) -> float:
     if z <= ZETA_HERTZ:
         return 2.0
     k_hi = 1e12
-    if z >= zeta_from_k(k_hi):
+    if z >= ZETA_UNIFORM or z >= zeta_from_k(k_hi):
         return math.inf
     return math.exp(
         brentq(lambda lk: zeta_from_k(math.exp(lk)) - z, math.log(2.0), math.log(k_hi), xtol=1e-14, rtol=1e-14)
@@ -725,6 +727,31 @@ def _cor_outside(ft_n, tau_n, x_start, xmax, pc):
 
 
 @njit(cache=True)
+def _classify(f_t, tau, f_n, pc):
+    """(|c~| inside, |f~|, |tau~|, inside?) by (11), (12), (14), (15); needs tau != 0."""
+    x = nb_cor_inside(f_t, tau, pc)
+    ft_n = abs(f_t) / nb_ftmax(f_n, pc)
+    tau_n = abs(tau) / nb_taumax(f_n, pc)
+    f, t = nb_ls(x, pc)
+    return x, ft_n, tau_n, ft_n * ft_n + tau_n * tau_n < f * f + t * t
+
+
+@njit(cache=True)
+def nb_in_lv(f_t, tau, f_n, pc):
+    """True when the wrench (f_t, τ) at normal force f_n lies inside the limit volume.
+
+    Criterion (15): f~² + τ~² < f*(c~)² + τ*(c~)² with c~ the virtual CoR of (14)
+    (the LS point that (f~, τ~) reaches when f_n is lowered). The wrench with
+    τ = 0 is inside iff |f_t| < f_tmax; no load is inside.
+    """
+    aft = abs(f_t)
+    if abs(tau) <= EPS_TAU:
+        return aft < nb_ftmax(f_n, pc)
+    _, _, _, inside = _classify(f_t, tau, f_n, pc)
+    return inside
+
+
+@njit(cache=True)
 def nb_cor(f_t, tau, f_n, c_prev, c_tilde_max, pc):
     """Signed normalised (virtual) CoR c~ from the friction wrench, (13)–(15).
 
@@ -762,11 +789,8 @@ def nb_cor(f_t, tau, f_n, c_prev, c_tilde_max, pc):
     sgn = -1.0 if ((f_t >= 0.0) == (tau >= 0.0)) else 1.0
     if atau <= EPS_TAU:
         return sgn * cmax
-    x = nb_cor_inside(f_t, tau, pc)
-    ft_n = aft / nb_ftmax(f_n, pc)
-    tau_n = atau / nb_taumax(f_n, pc)
-    f, t = nb_ls(x, pc)
-    if ft_n * ft_n + tau_n * tau_n >= f * f + t * t:  # outside V_L by (15)
+    x, ft_n, tau_n, inside = _classify(f_t, tau, f_n, pc)
+    if not inside:
         x = _cor_outside(ft_n, tau_n, x, CTILDE_INF, pc)
     if x > cmax:
         x = cmax
@@ -849,6 +873,12 @@ def nb_grasp_force(f_t, tau, s_ref, c_tilde_max, pc):
 def _v_ls(c, pc, f, t):
     for i in range(c.size):
         f[i], t[i] = nb_ls(c[i], pc)
+
+
+@njit(cache=True)
+def _v_in_lv(ft, tau, fn, pc, out):
+    for i in range(ft.size):
+        out[i] = nb_in_lv(ft[i], tau[i], fn[i], pc)
 
 
 @njit(cache=True)
@@ -1093,6 +1123,20 @@ def estimate_cor(f_t: Any, tau: Any, f_n: Any, contact: ContactParams, c_tilde_m
     out = np.empty(ft.size)
     _v_cor(ft, tq, fn, cmax, pc, out)
     return _out(out, shape, len(shape) == 0)
+
+
+def in_limit_volume(f_t: Any, tau: Any, f_n: Any, contact: ContactParams):
+    """True where the wrench (f_t, τ) at normal force f_n is strictly inside the LS (15).
+
+    Parameters as :func:`estimate_cor`. Returns a bool or a bool array.
+    """
+    pc = _pack_cached(_contact(contact))
+    (ft, tq, fn), shape = _broadcast(
+        f_t=_arr("f_t", f_t), tau=_arr("tau", tau), f_n=_arr("f_n", f_n, nonneg=True)
+    )
+    out = np.empty(ft.size, dtype=np.bool_)
+    _v_in_lv(ft, tq, fn, pc, out)
+    return bool(out[0]) if len(shape) == 0 else out.reshape(shape)
 
 
 def slippage_indicator_static(
