@@ -1,2 +1,49 @@
 """YAML closed-loop diagrams of slipsim blocks, their validation and the
-multi-rate simulator. ``diagrams`` uses ``blocks`` and never ``analysis``."""
+multi-rate simulator. ``diagrams`` uses ``blocks`` and never ``analysis``.
+
+Public API
+----------
+load(path_or_text) -> Diagram
+    Read and fully validate a diagram (file path, shipped name such as
+    ``"slip_avoidance"``, or YAML text); errors are :class:`DiagramError`
+    (a ``ValueError``) with one line ``FILE:LINE: field: what is wrong``.
+validate(path) -> Diagram
+    The same checks (for ``slipsim validate``).
+Diagram
+    ``.blocks`` (name -> SlipBlock), ``.connections``, ``.duration``,
+    ``.base_step``, ``.seed``, ``.log``, ``.plots``, ``.source``;
+    ``with_params({"pi.k_p": 2.0})``, ``replace(duration=..., seed=...)``,
+    ``add_block(name, block, connections)``, ``insert(name, block, between=...)``
+    each return a new validated Diagram.
+simulate(diagram, *, duration=None, continuous=False, progress=False) -> Result
+    The compiled multi-rate simulator (:mod:`diagrams.engine`).
+Result
+    ``.t``, ``result["block.signal"]``, ``.signals``, ``.units``, ``.meta``,
+    ``.save(dir)``.
+to_iosys(diagram, *, inputs=(), outputs=None) -> control.InterconnectedSystem
+    The continuous idealisation as a python-control interconnection (``.x0``
+    holds the initial state in the system's state order).
+shipped(name) -> Path
+    Path of a diagram shipped with slipsim.
+"""
+
+from .engine import Result, SimulationError, simulate
+from .iosys import to_iosys
+from .model import BlockSpec, Connection, Diagram, DiagramError, Panel, SolverOptions, list_shipped, load, shipped, validate
+
+__all__ = [
+    "load",
+    "validate",
+    "simulate",
+    "to_iosys",
+    "shipped",
+    "list_shipped",
+    "Diagram",
+    "DiagramError",
+    "Result",
+    "SimulationError",
+    "BlockSpec",
+    "Connection",
+    "Panel",
+    "SolverOptions",
+]

@@ -1,0 +1,218 @@
+# The compiled run loop of the multi-rate simulator (DESIGN §6).
+#
+# This file is not imported as a module. diagrams.engine writes a small module to
+# the slipsim cache directory: a header that imports the block kernels of one
+# diagram's block types and defines the dispatchers ``call_output(fid, ...)`` and
+# ``call_step(fid, ...)`` (if-chains over kernel ids), followed by this text. The
+# header holds only identifiers and numbers that engine.py produces from the
+# kernels' own module and function names, never text from a diagram file. numba
+# caches the compiled result next to the generated file, so a set of block
+# types compiles once, whatever the diagram.
+#
+# Layout: every block b has a row of B (int64):
+#   B[b] = [x_off, nx, u_off, nu, y_off, ny, p_off, np, out_fid, step_fid, ticks]
+# into the flat arrays X (states), U (inputs), Y (outputs), P (parameters).
+# ticks = sample time in base steps (0 = continuous). usrc[i] is the index in Y of
+# the output driving input slot i. ``order`` is the static output order
+# (topological sort of the direct-feedthrough graph).
+
+XO = 0
+NX = 1
+UO = 2
+NU = 3
+YO = 4
+NY = 5
+PO = 6
+NP = 7
+OF = 8
+SF = 9
+TK = 10
+
+
+@njit(cache=True)
+def _gather(b, B, U, Y, usrc):
+    for i in range(B[b, UO], B[b, UO] + B[b, NU]):
+        U[i] = Y[usrc[i]]
+
+
+@njit(cache=True)
+def _call_out(b, t, B, X, U, P, Y):
+    xo = B[b, XO]
+    uo = B[b, UO]
+    yo = B[b, YO]
+    po = B[b, PO]
+    call_output(B[b, OF], t, X[xo:xo + B[b, NX]], U[uo:uo + B[b, NU]], P[po:po + B[b, NP]], Y[yo:yo + B[b, NY]])
+
+
+@njit(cache=True)
+def _call_step(b, t, B, X, U, P, OUT):
+    xo = B[b, XO]
+    uo = B[b, UO]
+    po = B[b, PO]
+    call_step(B[b, SF], t, X[xo:xo + B[b, NX]], U[uo:uo + B[b, NU]], P[po:po + B[b, NP]], OUT[xo:xo + B[b, NX]])
+
+
+@njit(cache=True)
+def outputs(t, k, cont_only, order, B, X, U, P, Y, usrc):
+    """Block outputs in static order: continuous blocks always, discrete at hits."""
+    for j in range(order.size):
+        b = order[j]
+        tk = B[b, TK]
+        if cont_only:
+            if tk != 0:
+                continue
+        elif tk != 0 and k % tk != 0:
+            continue
+        _gather(b, B, U, Y, usrc)
+        _call_out(b, t, B, X, U, P, Y)
+
+
+@njit(cache=True)
+def rhs(t, xc, dxc, cidx, cblocks, order, B, X, U, P, Y, DX, usrc):
+    """dx/dt of the continuous states, discrete outputs held (ZOH)."""
+    for i in range(cidx.size):
+        X[cidx[i]] = xc[i]
+    outputs(t, 0, True, order, B, X, U, P, Y, usrc)
+    for j in range(cblocks.size):
+        b = cblocks[j]
+        _gather(b, B, U, Y, usrc)
+        _call_step(b, t, B, X, U, P, DX)
+    for i in range(cidx.size):
+        dxc[i] = DX[cidx[i]]
+
+
+@njit(cache=True)
+def integrate(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
+              A, bw, bh, c, order_low, rtol, atol, max_sub, K, xs, xn, stats):
+    """Adaptive embedded FSAL Runge-Kutta from t0 to t1 (lands exactly on t1).
+
+    Returns 0, or 3 (step size underflow / non-finite derivative) or 4 (more than
+    max_sub substeps). stats[0] += accepted substeps, stats[1] += rejected,
+    stats[2] += right-hand-side evaluations.
+    """
+    s = bw.size
+    n = xc.size
+    rhs(t0, xc, K[0], cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+    stats[2] += 1
+    tau = t0
+    span = t1 - t0
+    hs = hsug[0]
+    if hs <= 0.0 or hs > span:
+        hs = span
+    hmin = 1e-12 * span
+    expo = 1.0 / (order_low + 1.0)
+    nsub = 0
+    while True:
+        last = False
+        h = hs
+        if tau + h >= t1 - 1e-9 * span:
+            h = t1 - tau
+            last = True
+        for i in range(1, s):
+            for m in range(n):
+                acc = 0.0
+                for j in range(i):
+                    acc += A[i, j] * K[j, m]
+                xs[m] = xc[m] + h * acc
+            rhs(tau + c[i] * h, xs, K[i], cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+        stats[2] += s - 1
+        # FSAL: the last stage's argument is the new state
+        for m in range(n):
+            xn[m] = xs[m]
+        err = 0.0
+        for m in range(n):
+            e = 0.0
+            for i in range(s):
+                e += (bw[i] - bh[i]) * K[i, m]
+            e = abs(h * e)
+            sc = atol + rtol * max(abs(xc[m]), abs(xn[m]))
+            r = e / sc
+            if not (r <= err):  # also catches NaN
+                err = r
+        nsub += 1
+        if err <= 1.0:
+            stats[0] += 1
+            for m in range(n):
+                xc[m] = xn[m]
+            for m in range(n):
+                K[0, m] = K[s - 1, m]
+            if err == 0.0:
+                fac = 5.0
+            else:
+                fac = min(5.0, max(0.2, 0.9 * err ** (-expo)))
+            if last:
+                # keep the suggestion of the unclipped step for the next interval
+                if h >= hs * 0.999:
+                    hsug[0] = hs * fac
+                else:
+                    hsug[0] = hs
+                return 0
+            tau += h
+            hs = h * fac
+        else:
+            stats[1] += 1
+            if err != err or err > 1e300:
+                hs = h * 0.1
+            else:
+                hs = h * max(0.1, 0.9 * err ** (-expo))
+            if hs < hmin:
+                hsug[0] = hs
+                return 3
+        if nsub > max_sub:
+            return 4
+
+
+@njit(cache=True)
+def run_chunk(k0, k1, nsteps, h, order, B, X, XN, U, P, Y, DX, usrc, dblocks, cidx, cblocks,
+              xc, hsug, A, bw, bh, c, order_low, rtol, atol, max_sub, K, xs, xn,
+              log_idx, log_every, LOG, stats, fail):
+    """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs).
+
+    Returns 0 when done, else a failure code with fail = [step, index]:
+    1 non-finite output Y[index], 2 non-finite state X[index], 3 step underflow,
+    4 too many substeps.
+    """
+    for k in range(k0, k1):
+        t = k * h
+        outputs(t, k, False, order, B, X, U, P, Y, usrc)
+        for i in range(Y.size):
+            v = Y[i]
+            if not (v - v == 0.0):
+                fail[0] = k
+                fail[1] = i
+                return 1
+        if k % log_every == 0:
+            row = k // log_every
+            for i in range(log_idx.size):
+                LOG[row, i] = Y[log_idx[i]]
+        if k >= nsteps:
+            continue
+        # discrete state updates at their hits (inputs complete for this instant)
+        for j in range(dblocks.size):
+            b = dblocks[j]
+            tk = B[b, TK]
+            if k % tk != 0:
+                continue
+            _gather(b, B, U, Y, usrc)
+            _call_step(b, t, B, X, U, P, XN)
+            for i in range(B[b, XO], B[b, XO] + B[b, NX]):
+                X[i] = XN[i]
+        # continuous states over [t, t + h], discrete outputs held
+        if cidx.size > 0:
+            for i in range(cidx.size):
+                xc[i] = X[cidx[i]]
+            code = integrate(t, (k + 1) * h, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
+                             A, bw, bh, c, order_low, rtol, atol, max_sub, K, xs, xn, stats)
+            for i in range(cidx.size):
+                X[cidx[i]] = xc[i]
+            if code != 0:
+                fail[0] = k
+                fail[1] = -1
+                return code
+        for i in range(X.size):
+            v = X[i]
+            if not (v - v == 0.0):
+                fail[0] = k
+                fail[1] = i
+                return 2
+    return 0

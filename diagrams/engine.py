@@ -1,0 +1,541 @@
+"""The multi-rate fixed-step simulator (DESIGN §6), compiled with numba.
+
+Semantics (those of a fixed-step multi-rate Simulink model):
+
+* a base step ``h`` (``Diagram.base_step``); every discrete block's dt is an
+  integer multiple ``ticks · h`` and its sample hits are the steps ``k`` with
+  ``k % ticks == 0``;
+* at each major step ``t_k = k h``: block outputs in a static order (topological
+  sort of the direct-feedthrough graph, computed once); continuous blocks always,
+  discrete blocks at their hits, held in between (zero-order hold); then every
+  discrete block at its hit updates its state ``x ← step(t_k, x, u)``; then all
+  continuous states are integrated together as one ODE over ``[t_k, t_k + h]``
+  with the discrete outputs held, by an adaptive embedded Runge-Kutta method
+  (Bogacki-Shampine 3(2) by default, or Dormand-Prince 5(4)) with error control
+  ``atol + rtol |x|`` per component;
+* logged outputs are recorded at ``t_k`` (every ``log_every`` steps) including
+  ``t = duration``;
+* a NaN or Inf in any output or state stops the run: :class:`SimulationError`
+  names the time, block and signal.
+
+The whole loop runs in compiled code. Blocks' kernels are heterogeneous numba
+functions, so for each *set of kernels* a small module is generated in the
+slipsim cache directory (``$SLIPSIM_CACHE_DIR``, else ``$XDG_CACHE_HOME/slipsim``
+or ``~/.cache/slipsim``): it imports the kernels by their module and function
+name and dispatches on an integer kernel id; the loop itself
+(``_loop_template.py``) follows. numba caches the compiled module next to it, so
+each set of block types compiles once per machine, not once per diagram.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import json
+import os
+import re
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .model import Diagram, _order_calls
+
+__all__ = ["simulate", "Result", "SimulationError", "cache_dir", "TABLEAUS"]
+
+
+class SimulationError(RuntimeError):
+    """The run stopped: non-finite value, or the integrator could not proceed.
+
+    ``t`` (s), ``block`` and ``signal`` name where (``signal`` may be a state).
+    Subclass of RuntimeError, not ValueError: the diagram was valid.
+    """
+
+    def __init__(self, message: str, t: float, block: str = "", signal: str = "") -> None:
+        super().__init__(message)
+        self.t, self.block, self.signal = t, block, signal
+
+
+# ---------------------------------------------------------------------------
+# Butcher tableaus of the embedded FSAL methods: (A, b, b_hat, c, lower order)
+# ---------------------------------------------------------------------------
+
+
+def _bs23():
+    A = np.zeros((4, 4))
+    A[1, 0] = 1 / 2
+    A[2, 1] = 3 / 4
+    A[3, :3] = [2 / 9, 1 / 3, 4 / 9]
+    b = np.array([2 / 9, 1 / 3, 4 / 9, 0.0])
+    bh = np.array([7 / 24, 1 / 4, 1 / 3, 1 / 8])
+    c = np.array([0.0, 1 / 2, 3 / 4, 1.0])
+    return A, b, bh, c, 2
+
+
+def _dopri5():
+    A = np.zeros((7, 7))
+    A[1, 0] = 1 / 5
+    A[2, :2] = [3 / 40, 9 / 40]
+    A[3, :3] = [44 / 45, -56 / 15, 32 / 9]
+    A[4, :4] = [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729]
+    A[5, :5] = [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656]
+    A[6, :6] = [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]
+    b = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0])
+    bh = np.array([5179 / 57600, 0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40])
+    c = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1, 1.0])
+    return A, b, bh, c, 4
+
+
+TABLEAUS = {"bs23": _bs23(), "dopri5": _dopri5()}
+
+# ---------------------------------------------------------------------------
+# generated dispatch modules
+# ---------------------------------------------------------------------------
+
+_TEMPLATE = Path(__file__).with_name("_loop_template.py")
+_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
+_MODULES: dict[str, Any] = {}
+
+
+def cache_dir() -> Path:
+    """Directory of the generated dispatch modules and their numba cache."""
+    env = os.environ.get("SLIPSIM_CACHE_DIR")
+    if env:
+        base = Path(env)
+    else:
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        base = (Path(xdg) if xdg else Path.home() / ".cache") / "slipsim"
+    try:
+        base.mkdir(parents=True, exist_ok=True)
+        probe = base / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError:
+        base = Path(tempfile.gettempdir()) / f"slipsim-cache-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
+        base.mkdir(parents=True, exist_ok=True)
+    return base
+
+
+def _kernel_ref(fn: Any) -> tuple[str, str]:
+    """(module, name) of a module-level numba kernel, checked to be importable."""
+    py = getattr(fn, "py_func", None)
+    if py is None:
+        raise TypeError(f"kernel {fn!r} is not a numba dispatcher (@njit)")
+    mod, name = py.__module__, py.__name__
+    if not _IDENT.match(mod) or not _IDENT.match(name) or "." in name:
+        raise TypeError(f"kernel {mod}.{name} has a name that cannot be imported")
+    m = sys.modules.get(mod) or importlib.import_module(mod)
+    if getattr(m, name, None) is not fn:
+        raise TypeError(f"kernel {mod}.{name} is not a module-level function (closures cannot be cached)")
+    return mod, name
+
+
+def _dispatch_source(out_refs: list[tuple[str, str]], step_refs: list[tuple[str, str]]) -> str:
+    lines = [
+        "# Generated by slipsim (diagrams/engine.py); do not edit. Kernel dispatch for one",
+        "# set of block kernels, followed by diagrams/_loop_template.py.",
+        "import numpy as np",
+        "from numba import njit",
+    ]
+    for i, (m, n) in enumerate(out_refs):
+        lines.append(f"from {m} import {n} as _o{i}")
+    for i, (m, n) in enumerate(step_refs):
+        lines.append(f"from {m} import {n} as _s{i}")
+    for kind, refs, pre, last in (("output", out_refs, "_o", "y"), ("step", step_refs, "_s", "out")):
+        lines += ["", "", "@njit(cache=True)", f"def call_{kind}(fid, t, x, u, p, {last}):"]
+        if not refs:
+            lines.append("    pass")
+        for i in range(len(refs)):
+            kw = "if" if i == 0 else "elif"
+            lines.append(f"    {kw} fid == {i}:")
+            lines.append(f"        {pre}{i}(t, x, u, p, {last})")
+    lines += ["", ""]
+    return "\n".join(lines) + _TEMPLATE.read_text()
+
+
+def dispatch_module(out_refs: list[tuple[str, str]], step_refs: list[tuple[str, str]]) -> Any:
+    """The compiled loop for this kernel set (generated and imported once)."""
+    src = _dispatch_source(out_refs, step_refs)
+    key = hashlib.sha1(src.encode()).hexdigest()[:16]
+    if key in _MODULES:
+        return _MODULES[key]
+    d = cache_dir()
+    modname = f"slipsim_loop_{key}"
+    path = d / f"{modname}.py"
+    if not path.exists() or path.read_text() != src:
+        tmp = d / f".{modname}.{os.getpid()}.tmp"
+        tmp.write_text(src)
+        os.replace(tmp, path)  # atomic: concurrent processes see a whole file
+    spec = importlib.util.spec_from_file_location(modname, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[modname] = mod
+    spec.loader.exec_module(mod)  # our generated file: identifiers and numbers only
+    _MODULES[key] = mod
+    return mod
+
+
+# ---------------------------------------------------------------------------
+# the plan: flat arrays the compiled loop runs on
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class Plan:
+    """Everything the compiled loop needs, built once per (diagram, continuous)."""
+
+    names: list[str]
+    blocks: dict
+    B: np.ndarray
+    X0: np.ndarray
+    P: np.ndarray
+    usrc: np.ndarray
+    order: np.ndarray
+    dblocks: np.ndarray
+    cblocks: np.ndarray
+    cidx: np.ndarray
+    ny: int
+    nu: int
+    y_names: list[str]
+    x_names: list[str]
+    y_index: dict[str, int]
+    out_refs: list[tuple[str, str]]
+    step_refs: list[tuple[str, str]]
+
+
+def build_plan(diagram: Diagram, *, continuous: bool = False) -> Plan:
+    """Flatten a diagram into the loop's arrays (``continuous``: every block dt = 0)."""
+    blocks = diagram.build_blocks(continuous=True) if continuous else diagram.blocks
+    names = list(blocks)
+    h = diagram.base_step
+    out_refs: list[tuple[str, str]] = []
+    step_refs: list[tuple[str, str]] = []
+    B = np.zeros((len(names), 11), dtype=np.int64)
+    xo = uo = yo = po = 0
+    X0, P = [], []
+    y_names, x_names = [], []
+    y_index: dict[str, int] = {}
+    for b, n in enumerate(names):
+        k = blocks[n].kernel
+        blk = blocks[n]
+        oref = _kernel_ref(k.output)
+        if oref not in out_refs:
+            out_refs.append(oref)
+        sf = -1
+        if blk.nstates:
+            sref = _kernel_ref(k.step)
+            if sref not in step_refs:
+                step_refs.append(sref)
+            sf = step_refs.index(sref)
+        ticks = 0 if k.dt == 0 else int(round(k.dt / h))
+        B[b] = [xo, blk.nstates, uo, blk.ninputs, yo, blk.noutputs, po, k.p.size, out_refs.index(oref), sf, ticks]
+        for j, s in enumerate(blk.output_labels):
+            y_index[f"{n}.{s}"] = yo + j
+            y_names.append(f"{n}.{s}")
+        x_names += [f"{n}.{s}" for s in blk.state_labels]
+        X0.append(k.x0)
+        P.append(k.p)
+        xo += blk.nstates
+        uo += blk.ninputs
+        yo += blk.noutputs
+        po += k.p.size
+    usrc = np.zeros(uo, dtype=np.int64)
+    for (dst, dsig), c in diagram.drivers.items():
+        b = names.index(dst)
+        usrc[B[b, 2] + blocks[dst].input_labels.index(dsig)] = y_index[f"{c.src}.{c.src_signal}"]
+    if continuous:
+        calls = _order_calls(blocks, diagram.drivers, diagram.source)
+    else:
+        calls = diagram.output_order
+    order = np.array([names.index(n) for n in calls], dtype=np.int64)
+    dblocks = np.array([b for b in range(len(names)) if B[b, 10] > 0 and B[b, 1] > 0], dtype=np.int64)
+    cblocks = np.array([b for b in range(len(names)) if B[b, 10] == 0 and B[b, 1] > 0], dtype=np.int64)
+    cidx = np.array([i for b in cblocks for i in range(B[b, 0], B[b, 0] + B[b, 1])], dtype=np.int64)
+    return Plan(
+        names=names, blocks=blocks, B=B,
+        X0=np.concatenate(X0) if X0 else np.zeros(0), P=np.concatenate(P) if P else np.zeros(0),
+        usrc=usrc, order=order, dblocks=dblocks, cblocks=cblocks, cidx=cidx, ny=yo, nu=uo,
+        y_names=y_names, x_names=x_names, y_index=y_index, out_refs=out_refs, step_refs=step_refs,
+    )
+
+
+# ---------------------------------------------------------------------------
+# results
+# ---------------------------------------------------------------------------
+
+
+class Result:
+    """A simulation's logged signals.
+
+    Attributes
+    ----------
+    t : ndarray
+        Log times (s).
+    signals : dict[str, ndarray]
+        ``"block.signal"`` -> values at ``t``; ``result["block.signal"]`` too.
+    units : dict[str, str]
+        SI unit of each signal (from the registry).
+    meta : dict
+        Diagram text and effective content, resolved parameters, seed, rates,
+        solver, versions of slipsim/numpy/numba/control, timings and integrator
+        statistics.
+    """
+
+    def __init__(self, t: np.ndarray, signals: dict[str, np.ndarray], units: dict[str, str], meta: dict) -> None:
+        self.t = t
+        self.signals = signals
+        self.units = units
+        self.meta = meta
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.signals[name]
+        except KeyError:
+            raise KeyError(f"no logged signal '{name}' (logged: {', '.join(self.signals)})") from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.signals
+
+    def __repr__(self) -> str:
+        return f"<Result {len(self.signals)} signals x {self.t.size} samples, t = 0 .. {self.t[-1]:g} s>"
+
+    def at(self, name: str, t: float) -> float:
+        """The logged value of ``name`` at the last log time <= ``t``."""
+        i = int(np.searchsorted(self.t, t + 1e-12, side="right")) - 1
+        return float(self[name][max(i, 0)])
+
+    def save(self, directory: str | os.PathLike) -> dict[str, Path]:
+        """Write ``signals.csv``, ``signals.npz`` and ``meta.json`` into ``directory``.
+
+        Returns the paths by kind. The CSV has a header row ``t,block.signal,...``
+        (units in ``meta.json``); the NPZ holds ``t`` and one array per signal.
+        """
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        names = list(self.signals)
+        data = np.column_stack([self.t] + [self.signals[n] for n in names])
+        csv = d / "signals.csv"
+        np.savetxt(csv, data, delimiter=",", header=",".join(["t"] + names), comments="", fmt="%.10g")
+        npz = d / "signals.npz"
+        np.savez_compressed(npz, t=self.t, **{n: self.signals[n] for n in names})
+        meta = d / "meta.json"
+        meta.write_text(json.dumps({**self.meta, "units": self.units}, indent=2, default=_json_default))
+        return {"csv": csv, "npz": npz, "meta": meta}
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    return str(o)
+
+
+def versions() -> dict[str, str]:
+    """Versions of slipsim and the libraries that shape its numbers."""
+    import control
+    import numba
+
+    try:
+        from importlib.metadata import version
+
+        slip = version("slipsim")
+    except Exception:  # pragma: no cover - not installed
+        slip = "unknown"
+    return {
+        "slipsim": slip,
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "control": control.__version__,
+    }
+
+
+# ---------------------------------------------------------------------------
+# simulate
+# ---------------------------------------------------------------------------
+
+
+class _Progress:
+    """A one-line progress bar on stderr (only if the run takes a few seconds)."""
+
+    def __init__(self, enabled: bool, total: float) -> None:
+        self.enabled = enabled
+        self.total = total
+        self.t0 = time.perf_counter()
+        self.shown = False
+
+    def update(self, t: float) -> None:
+        if not self.enabled:
+            return
+        el = time.perf_counter() - self.t0
+        if el < 2.0 and not self.shown:
+            return
+        self.shown = True
+        frac = min(1.0, t / self.total) if self.total > 0 else 1.0
+        n = int(30 * frac)
+        eta = el / frac - el if frac > 0 else 0.0
+        sys.stderr.write(f"\r  simulating [{'#' * n}{'.' * (30 - n)}] {t:7.2f}/{self.total:g} s  {el:5.1f} s elapsed, ~{eta:4.1f} s left ")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.shown:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def simulate(
+    diagram: Diagram,
+    *,
+    duration: float | None = None,
+    continuous: bool = False,
+    progress: bool = False,
+) -> Result:
+    """Run a diagram in time.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        A validated diagram (:func:`diagrams.load`).
+    duration : float, optional
+        Simulated time (s); default ``diagram.duration``.
+    continuous : bool
+        Rebuild every block with dt = 0 (the continuous idealisation: discrete
+        controllers become their continuous forms) and integrate the whole loop
+        as one ODE with the same adaptive integrator; outputs still logged at the
+        base step.
+    progress : bool
+        Show a progress bar on stderr when the run lasts more than ~2 s.
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    SimulationError
+        A NaN/Inf appeared (time, block and signal named) or the integrator
+        could not meet its tolerance.
+    """
+    if duration is not None:
+        diagram = diagram.replace(duration=duration)
+    t_build = time.perf_counter()
+    plan = build_plan(diagram, continuous=continuous)
+    mod = dispatch_module(plan.out_refs, plan.step_refs)
+    t_mod = time.perf_counter()
+
+    h = diagram.base_step
+    nsteps = int(round(diagram.duration / h))
+    if abs(nsteps * h - diagram.duration) > 1e-9 * max(1.0, diagram.duration):
+        nsteps = int(np.ceil(diagram.duration / h - 1e-9))
+    log_every = diagram.log_every
+    nlog = nsteps // log_every + 1
+    log_names = list(diagram.log)
+    log_idx = np.array([plan.y_index[n] for n in log_names], dtype=np.int64)
+    LOG = np.zeros((nlog, log_idx.size))
+
+    X = plan.X0.copy()
+    XN = np.zeros_like(X)
+    DX = np.zeros_like(X)
+    U = np.zeros(plan.nu)
+    Y = np.zeros(plan.ny)
+    A, bw, bh, c, order_low = TABLEAUS[diagram.solver.method]
+    nc = plan.cidx.size
+    K = np.zeros((bw.size, nc))
+    xc = np.zeros(nc)
+    xs = np.zeros(nc)
+    xn = np.zeros(nc)
+    hsug = np.array([h])
+    stats = np.zeros(3, dtype=np.int64)
+    fail = np.zeros(2, dtype=np.int64)
+    rtol, atol = diagram.solver.rtol, diagram.solver.atol
+    max_sub = diagram.solver.max_substeps
+
+    bar = _Progress(progress, diagram.duration)
+    chunk = max(1000, (nsteps + 1) // 100)
+    k = 0
+    t_run = time.perf_counter()
+    first_call = None
+    code = 0
+    while k <= nsteps:
+        k1 = min(nsteps + 1, k + chunk)
+        tc = time.perf_counter()
+        code = mod.run_chunk(
+            k, k1, nsteps, h, plan.order, plan.B, X, XN, U, plan.P, Y, DX, plan.usrc,
+            plan.dblocks, plan.cidx, plan.cblocks, xc, hsug, A, bw, bh, c, float(order_low),
+            rtol, atol, max_sub, K, xs, xn, log_idx, log_every, LOG, stats, fail,
+        )
+        if first_call is None:
+            first_call = time.perf_counter() - tc
+        if code != 0:
+            break
+        k = k1
+        bar.update(min(k, nsteps) * h)
+    bar.close()
+    t_end = time.perf_counter()
+    if code != 0:
+        raise _failure(code, fail, plan, h, diagram)
+
+    signals = {n: LOG[:, i] for i, n in enumerate(log_names)}
+    units = {n: diagram.signal_unit(n) for n in log_names}
+    tvec = np.arange(nlog) * (h * log_every)
+    meta = {
+        "source": diagram.source,
+        "diagram_text": diagram.text,
+        "diagram": diagram.to_dict(),
+        "parameters": diagram.resolved_params() if not continuous else {
+            n: {"type": b.block_type, **{k2: _plain(v) for k2, v in b.param_values.items()}, "dt": b.kernel.dt}
+            for n, b in plan.blocks.items()
+        },
+        "seed": diagram.seed,
+        "duration": diagram.duration,
+        "base_step": h,
+        "log_step": h * log_every,
+        "continuous": continuous,
+        "solver": {"method": diagram.solver.method, "rtol": rtol, "atol": atol, "max_substeps": max_sub},
+        "versions": versions(),
+        "timing_s": {
+            "plan_and_import": t_mod - t_build,
+            "first_chunk_including_compile": first_call,
+            "run": t_end - t_run,
+        },
+        "integrator": {"substeps": int(stats[0]), "rejected": int(stats[1]), "rhs_evaluations": int(stats[2])},
+    }
+    return Result(tvec, signals, units, meta)
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    return v
+
+
+def _failure(code: int, fail: np.ndarray, plan: Plan, h: float, diagram: Diagram) -> SimulationError:
+    k, i = int(fail[0]), int(fail[1])
+    t = k * h
+    if code == 1:
+        name = plan.y_names[i]
+        blk, sig = name.split(".", 1)
+        return SimulationError(f"{diagram.source}: t = {t:.6g} s: block '{blk}' output '{sig}' is not finite (NaN or Inf)", t, blk, sig)
+    if code == 2:
+        name = plan.x_names[i]
+        blk, sig = name.split(".", 1)
+        return SimulationError(
+            f"{diagram.source}: t = {t:.6g} s: block '{blk}' state '{sig}' is not finite (NaN or Inf) after the step to {t + h:.6g} s",
+            t, blk, sig,
+        )
+    # integrator trouble: name the continuous state with the largest derivative
+    blk = ""
+    what = "step size underflow (non-finite or extremely stiff derivative)" if code == 3 else (
+        f"more than {diagram.solver.max_substeps} substeps in one base step")
+    return SimulationError(
+        f"{diagram.source}: t = {t:.6g} s: continuous integration failed: {what}; "
+        f"continuous blocks: {', '.join(plan.names[b] for b in plan.cblocks)}",
+        t, blk, "",
+    )

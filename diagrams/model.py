@@ -1,0 +1,1030 @@
+"""Diagram files: reading, full validation, and the :class:`Diagram` object.
+
+A diagram is a YAML file (read with a ``yaml.SafeLoader`` subclass, see
+:mod:`diagrams._yaml`)::
+
+    duration: 25.0            # s, simulated time (required)
+    base_step: 0.001          # s, optional: default gcd of the rates (<= 1 ms with continuous blocks)
+    seed: 1                   # optional, default 0: seeds every block with a 'seed' parameter
+    solver: {rtol: 1.0e-6, atol: 1.0e-9}   # optional: the continuous integrator
+    shared:                   # optional, free-form: a place for YAML anchors
+      contact: &contact {mu: 0.47, delta: 0.0018}
+    blocks:
+      name:                   # an identifier, unique
+        type: slider          # a registry type (``slipsim blocks`` lists them)
+        dt: 0.002             # optional: sample time (s), 0 = continuous; default the type's
+        params: {<<: *contact, J: 7.4e-4}
+    connections:
+      - "src.signal -> dst.signal"
+      - "src.signal -> a.u, b.u"  # fan-out
+    log: [slider.omega, pi]   # optional: block outputs ("block" = all of them); default all
+    log_step: 0.002           # optional: logging period (multiple of base_step)
+    plots:                    # optional: figure panels
+      - {title: Grip force, signals: [gripper.f_n, sum.f_ref]}
+
+Everything is validated before anything runs; each problem raises
+:class:`DiagramError` (a ``ValueError``) whose message is one line
+``FILE:LINE: field: what is wrong``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass, field, replace as dc_replace
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+from blocks.core import BlockType, SlipBlock, registry
+
+from ._yaml import LineDict, LineList, YamlError, parse
+
+__all__ = [
+    "DiagramError",
+    "Diagram",
+    "BlockSpec",
+    "Connection",
+    "Panel",
+    "SolverOptions",
+    "load",
+    "validate",
+    "shipped",
+]
+
+TOP_KEYS = (
+    "description",
+    "duration",
+    "base_step",
+    "seed",
+    "solver",
+    "shared",
+    "blocks",
+    "connections",
+    "log",
+    "log_step",
+    "plots",
+)
+BLOCK_KEYS = ("type", "dt", "params", "description")
+PANEL_KEYS = ("title", "signals", "ylabel")
+SOLVER_KEYS = ("method", "rtol", "atol", "max_substeps")
+SOLVER_METHODS = ("bs23", "dopri5")
+
+# Default base step when the diagram has continuous blocks: the continuous part is
+# integrated adaptively inside it, so it only sets how often outputs are refreshed.
+DEFAULT_CONTINUOUS_STEP = 1e-3
+_TICK = 1e-9  # s: time resolution used to test "multiple of the base step"
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_SIG = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\s*$")
+
+
+class DiagramError(ValueError):
+    """A diagram problem, as one line ``FILE:LINE: field: what is wrong``.
+
+    Attributes ``file``, ``line``, ``field`` and ``problem`` hold the parts.
+    """
+
+    def __init__(self, file: str, line: int | None, fld: str, problem: str) -> None:
+        self.file = file
+        self.line = line
+        self.field = fld
+        self.problem = " ".join(str(problem).split())
+        where = f"{file}:{line}" if line else f"{file}"
+        text = f"{where}: {fld}: {self.problem}" if fld else f"{where}: {self.problem}"
+        super().__init__(text)
+
+
+@dataclass(frozen=True)
+class BlockSpec:
+    """One block as the file gives it: type, the parameters given, dt given."""
+
+    name: str
+    type: str
+    params: Mapping[str, Any]
+    dt: float | None = None  # None: the type's default rate
+    line: int = 0
+    param_lines: Mapping[str, int] = field(default_factory=dict)
+    dt_line: int = 0
+
+
+@dataclass(frozen=True)
+class Connection:
+    """``src.src_signal -> dst.dst_signal`` (an output driving an input)."""
+
+    src: str
+    src_signal: str
+    dst: str
+    dst_signal: str
+    line: int = 0
+
+    def __str__(self) -> str:
+        return f"{self.src}.{self.src_signal} -> {self.dst}.{self.dst_signal}"
+
+
+@dataclass(frozen=True)
+class Panel:
+    """A figure panel: a title and the signals (``block.signal``) it plots."""
+
+    title: str
+    signals: tuple[str, ...]
+    ylabel: str = ""
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """The adaptive embedded Runge-Kutta integrator of the continuous blocks.
+
+    ``method`` ``"bs23"`` (Bogacki-Shampine 3(2), default) or ``"dopri5"``
+    (Dormand-Prince 5(4)); error control per component on
+    ``atol + rtol |x|`` (max norm); at most ``max_substeps`` substeps per base step.
+    """
+
+    method: str = "bs23"
+    rtol: float = 1e-6
+    atol: float = 1e-9
+    max_substeps: int = 100000
+
+
+def shipped(name: str) -> Path:
+    """Path of a diagram shipped with slipsim (``"slip_avoidance"``, ``"pivoting"``...)."""
+    base = Path(__file__).resolve().parent
+    stem = name[:-5] if name.endswith(".yaml") else name
+    for cand in (base / f"{stem}.yaml", base / "paper" / f"{stem}.yaml"):
+        if cand.is_file():
+            return cand
+    raise OSError(f"no shipped diagram named '{name}' (have: {', '.join(sorted(list_shipped()))})")
+
+
+def list_shipped() -> list[str]:
+    """Names of the diagrams shipped in ``diagrams/`` and ``diagrams/paper/``."""
+    base = Path(__file__).resolve().parent
+    names = [p.stem for p in base.glob("*.yaml")] + [f"paper/{p.stem}" for p in (base / "paper").glob("*.yaml")]
+    return sorted(names)
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+
+
+def _ticks(x: float) -> int:
+    return int(round(x / _TICK))
+
+
+class _Ctx:
+    """Where errors point: the file name and a raise helper."""
+
+    def __init__(self, file: str) -> None:
+        self.file = file
+
+    def err(self, line: int | None, fld: str, problem: str) -> DiagramError:
+        return DiagramError(self.file, line, fld, problem)
+
+
+def _number(ctx: _Ctx, value: Any, line: int, fld: str, *, positive=False, nonneg=False, integer=False) -> float:
+    if not _is_number(value):
+        raise ctx.err(line, fld, f"must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ctx.err(line, fld, f"must be finite, got {value!r}")
+    if positive and v <= 0:
+        raise ctx.err(line, fld, f"must be > 0, got {value!r}")
+    if nonneg and v < 0:
+        raise ctx.err(line, fld, f"must be >= 0, got {value!r}")
+    if integer and v != int(v):
+        raise ctx.err(line, fld, f"must be an integer, got {value!r}")
+    return v
+
+
+def _parse_signal(ctx: _Ctx, text: Any, line: int, fld: str) -> tuple[str, str]:
+    if not isinstance(text, str):
+        raise ctx.err(line, fld, f"expected 'block.signal', got {text!r}")
+    m = _SIG.match(text)
+    if not m:
+        raise ctx.err(line, fld, f"expected 'block.signal', got {text!r}")
+    return m.group(1), m.group(2)
+
+
+def parse_connection(ctx: _Ctx, text: Any, line: int, fld: str) -> list[Connection]:
+    """``"a.y -> b.u"`` or ``"a.y -> b.u, c.u"`` into connections."""
+    if not isinstance(text, str) or text.count("->") != 1:
+        raise ctx.err(line, fld, f"expected 'src.signal -> dst.signal', got {text!r}")
+    left, right = text.split("->")
+    src, ssig = _parse_signal(ctx, left, line, fld)
+    dests = [d for d in right.split(",")]
+    out = []
+    for d in dests:
+        dst, dsig = _parse_signal(ctx, d, line, fld)
+        out.append(Connection(src, ssig, dst, dsig, line))
+    return out
+
+
+# ---------------------------------------------------------------------------
+# parsing the raw YAML structure into specs (no registry needed yet)
+# ---------------------------------------------------------------------------
+
+
+def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
+    if raw is None:
+        raise ctx.err(1, "", "empty diagram (expected a mapping with 'duration', 'blocks', 'connections')")
+    if not isinstance(raw, LineDict):
+        raise ctx.err(getattr(raw, "line", 1), "", f"a diagram must be a mapping of keys (duration, blocks, ...), got {type(raw).__name__}")
+    for k in raw:
+        if k not in TOP_KEYS:
+            raise ctx.err(raw.line_of(k), str(k), f"unknown top-level key (known: {', '.join(TOP_KEYS)})")
+    for k in ("duration", "blocks"):
+        if k not in raw:
+            raise ctx.err(raw.line, k, "missing (required)")
+    out: dict[str, Any] = {}
+    out["description"] = raw.get("description", "")
+    if not isinstance(out["description"], str):
+        raise ctx.err(raw.line_of("description"), "description", "must be text")
+    out["duration"] = _number(ctx, raw["duration"], raw.line_of("duration"), "duration", positive=True)
+    out["duration_line"] = raw.line_of("duration")
+    out["base_step"] = None
+    out["base_step_line"] = raw.line_of("base_step") if "base_step" in raw else raw.line
+    if raw.get("base_step") is not None:
+        out["base_step"] = _number(ctx, raw["base_step"], raw.line_of("base_step"), "base_step", positive=True)
+    out["seed"] = 0
+    if "seed" in raw:
+        out["seed"] = int(_number(ctx, raw["seed"], raw.line_of("seed"), "seed", nonneg=True, integer=True))
+    out["seed_line"] = raw.line_of("seed") if "seed" in raw else raw.line
+
+    # solver
+    solver = SolverOptions()
+    if raw.get("solver") is not None:
+        s = raw["solver"]
+        sl = raw.line_of("solver")
+        if not isinstance(s, LineDict):
+            raise ctx.err(sl, "solver", f"must be a mapping ({', '.join(SOLVER_KEYS)}), got {s!r}")
+        for k in s:
+            if k not in SOLVER_KEYS:
+                raise ctx.err(s.line_of(k), f"solver.{k}", f"unknown solver option (known: {', '.join(SOLVER_KEYS)})")
+        kw: dict[str, Any] = {}
+        if "method" in s:
+            if s["method"] not in SOLVER_METHODS:
+                raise ctx.err(s.line_of("method"), "solver.method", f"must be one of {', '.join(SOLVER_METHODS)}, got {s['method']!r}")
+            kw["method"] = s["method"]
+        for k in ("rtol", "atol"):
+            if k in s:
+                kw[k] = _number(ctx, s[k], s.line_of(k), f"solver.{k}", positive=True)
+        if "rtol" in kw and kw["rtol"] >= 1:
+            raise ctx.err(s.line_of("rtol"), "solver.rtol", f"must be < 1, got {kw['rtol']!r}")
+        if "max_substeps" in s:
+            kw["max_substeps"] = int(_number(ctx, s["max_substeps"], s.line_of("max_substeps"), "solver.max_substeps", positive=True, integer=True))
+        solver = SolverOptions(**kw)
+    out["solver"] = solver
+
+    # blocks
+    blocks_raw = raw["blocks"]
+    bl = raw.line_of("blocks")
+    if not isinstance(blocks_raw, LineDict) or not blocks_raw:
+        raise ctx.err(bl, "blocks", "must be a non-empty mapping of block name -> {type, params, dt}")
+    specs: dict[str, BlockSpec] = {}
+    for name, b in blocks_raw.items():
+        line = blocks_raw.line_of(name)
+        fld = f"blocks.{name}"
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise ctx.err(line, f"blocks.{name}", "a block name must be an identifier (letters, digits, _; not starting with a digit)")
+        if not isinstance(b, LineDict):
+            raise ctx.err(line, fld, f"must be a mapping with 'type' (and optional 'params', 'dt'), got {b!r}")
+        for k in b:
+            if k not in BLOCK_KEYS:
+                raise ctx.err(b.line_of(k), f"{fld}.{k}", f"unknown block field (known: {', '.join(BLOCK_KEYS)})")
+        if "type" not in b:
+            raise ctx.err(b.line or line, f"{fld}.type", "missing (required)")
+        if not isinstance(b["type"], str):
+            raise ctx.err(b.line_of("type"), f"{fld}.type", f"must be a block type name, got {b['type']!r}")
+        dt = None
+        dt_line = b.line_of("dt") if "dt" in b else line
+        if b.get("dt") is not None:
+            dt = _number(ctx, b["dt"], dt_line, f"{fld}.dt", nonneg=True)
+        params = b.get("params")
+        pl = b.line_of("params") if "params" in b else line
+        if params is None:
+            params = LineDict()
+            params.line, params.key_lines = pl, {}
+        if not isinstance(params, LineDict):
+            raise ctx.err(pl, f"{fld}.params", f"must be a mapping of parameter name -> value, got {params!r}")
+        for k in params:
+            if not isinstance(k, str):
+                raise ctx.err(params.line_of(k), f"{fld}.params", f"a parameter name must be text, got {k!r}")
+        specs[name] = BlockSpec(
+            name=name,
+            type=b["type"],
+            params=dict(params),
+            dt=dt,
+            line=line,
+            param_lines={k: params.line_of(k) for k in params},
+            dt_line=dt_line,
+        )
+    out["specs"] = specs
+
+    # connections
+    conns: list[Connection] = []
+    if raw.get("connections") is not None:
+        c = raw["connections"]
+        cl = raw.line_of("connections")
+        if not isinstance(c, LineList):
+            raise ctx.err(cl, "connections", "must be a list of 'src.signal -> dst.signal'")
+        for i, text in enumerate(c):
+            conns.extend(parse_connection(ctx, text, c.line_of(i), f"connections[{i}]"))
+    out["connections"] = conns
+
+    # log
+    out["log"] = None
+    out["log_lines"] = []
+    if raw.get("log") is not None:
+        lg = raw["log"]
+        ll = raw.line_of("log")
+        if not isinstance(lg, LineList):
+            raise ctx.err(ll, "log", "must be a list of 'block.signal' or 'block'")
+        for i, item in enumerate(lg):
+            if not isinstance(item, str):
+                raise ctx.err(lg.line_of(i), f"log[{i}]", f"expected 'block.signal' or 'block', got {item!r}")
+        out["log"] = [s.strip() for s in lg]
+        out["log_lines"] = [lg.line_of(i) for i in range(len(lg))]
+    out["log_step"] = None
+    out["log_step_line"] = raw.line_of("log_step") if "log_step" in raw else raw.line
+    if raw.get("log_step") is not None:
+        out["log_step"] = _number(ctx, raw["log_step"], out["log_step_line"], "log_step", positive=True)
+
+    # plots
+    panels: list[Panel] = []
+    if raw.get("plots") is not None:
+        pr = raw["plots"]
+        pl = raw.line_of("plots")
+        if not isinstance(pr, LineList):
+            raise ctx.err(pl, "plots", "must be a list of panels {title, signals}")
+        for i, pan in enumerate(pr):
+            line = pr.line_of(i)
+            fld = f"plots[{i}]"
+            if not isinstance(pan, LineDict):
+                raise ctx.err(line, fld, "a panel must be a mapping {title, signals, ylabel}")
+            for k in pan:
+                if k not in PANEL_KEYS:
+                    raise ctx.err(pan.line_of(k), f"{fld}.{k}", f"unknown panel field (known: {', '.join(PANEL_KEYS)})")
+            sigs = pan.get("signals")
+            if not isinstance(sigs, LineList) or not sigs or not all(isinstance(s, str) for s in sigs):
+                raise ctx.err(pan.line_of("signals"), f"{fld}.signals", "must be a non-empty list of 'block.signal'")
+            title = pan.get("title", "")
+            ylabel = pan.get("ylabel", "")
+            if not isinstance(title, str) or not isinstance(ylabel, str):
+                raise ctx.err(line, fld, "title and ylabel must be text")
+            panels.append(Panel(title=title, signals=tuple(s.strip() for s in sigs), ylabel=ylabel, line=line))
+    out["plots"] = panels
+    return out
+
+
+# ---------------------------------------------------------------------------
+# the Diagram
+# ---------------------------------------------------------------------------
+
+
+def _gcd_ticks(values: Iterable[int]) -> int:
+    g = 0
+    for v in values:
+        g = math.gcd(g, v)
+    return g
+
+
+@dataclass(frozen=True)
+class _Fields:
+    """Everything a Diagram is made of (immutable; a change makes a new Diagram)."""
+
+    file: str
+    text: str
+    description: str
+    duration: float
+    base_step_given: float | None
+    seed: int
+    solver: SolverOptions
+    specs: Mapping[str, BlockSpec]
+    connections: tuple[Connection, ...]
+    log_given: tuple[str, ...] | None
+    log_step_given: float | None
+    plots: tuple[Panel, ...]
+    lines: Mapping[str, int]  # line of top-level fields
+
+
+class Diagram:
+    """A validated closed-loop diagram.
+
+    Attributes
+    ----------
+    blocks : dict[str, SlipBlock]
+        Block name -> built block (python-control system with ``.kernel``).
+    specs : dict[str, BlockSpec]
+        Block name -> what the file gave (type, params, dt).
+    connections : tuple[Connection, ...]
+        Every ``src.signal -> dst.signal`` (fan-out expanded).
+    duration, base_step : float
+        Simulated time and base step (s).
+    seed : int
+        Seed handed to every block with a ``seed`` parameter not set in the file
+        (block k, in file order, gets ``seed + k``).
+    log : tuple[str, ...]
+        The logged signals ``block.signal``.
+    log_step : float
+        Logging period (s), a multiple of ``base_step``.
+    plots : tuple[Panel, ...]
+        Figure panels.
+    solver : SolverOptions
+        The continuous integrator's settings.
+    source : str
+        The file the diagram was read from (``"<string>"`` for text).
+    text : str
+        The YAML text it was read from.
+    """
+
+    def __init__(self, fields: _Fields) -> None:
+        self._f = fields
+        self._check()
+
+    # -- public attributes -------------------------------------------------
+    @property
+    def source(self) -> str:
+        return self._f.file
+
+    @property
+    def text(self) -> str:
+        return self._f.text
+
+    @property
+    def description(self) -> str:
+        return self._f.description
+
+    @property
+    def duration(self) -> float:
+        return self._f.duration
+
+    @property
+    def seed(self) -> int:
+        return self._f.seed
+
+    @property
+    def solver(self) -> SolverOptions:
+        return self._f.solver
+
+    @property
+    def specs(self) -> dict[str, BlockSpec]:
+        return dict(self._f.specs)
+
+    @property
+    def connections(self) -> tuple[Connection, ...]:
+        return self._f.connections
+
+    @property
+    def plots(self) -> tuple[Panel, ...]:
+        return self._f.plots
+
+    def __repr__(self) -> str:
+        return (
+            f"<Diagram {self.source}: {len(self.blocks)} blocks, {len(self.connections)} connections, "
+            f"duration {self.duration:g} s, base step {self.base_step:g} s>"
+        )
+
+    # -- validation ----------------------------------------------------------
+    def _err(self, line: int | None, fld: str, problem: str) -> DiagramError:
+        return DiagramError(self._f.file, line, fld, problem)
+
+    def _check(self) -> None:
+        f = self._f
+        reg = registry()
+        self.block_types: dict[str, BlockType] = {}
+        for name, s in f.specs.items():
+            if s.type not in reg:
+                raise self._err(s.line, f"blocks.{name}.type", f"unknown block type '{s.type}' (known: {', '.join(reg)})")
+            self.block_types[name] = reg[s.type]
+        self.effective_params = self._effective_params()
+        self.blocks: dict[str, SlipBlock] = self.build_blocks(continuous=False)
+
+        # rates and the base step
+        dts = {n: b.kernel.dt for n, b in self.blocks.items()}
+        disc = [_ticks(d) for d in dts.values() if d > 0]
+        for n, d in dts.items():
+            if d > 0 and _ticks(d) == 0:
+                s = f.specs[n]
+                raise self._err(s.dt_line, f"blocks.{n}.dt", f"{d!r} s is below the time resolution {_TICK:g} s")
+        has_cont = any(d == 0 for d in dts.values())
+        if f.base_step_given is not None:
+            h = f.base_step_given
+            ht = _ticks(h)
+            if ht == 0 or abs(ht * _TICK - h) > 1e-6 * h:
+                raise self._err(f.lines["base_step"], "base_step", f"{h!r} s is not a multiple of the time resolution {_TICK:g} s")
+            for n, d in dts.items():
+                if d > 0 and _ticks(d) % ht != 0:
+                    s = f.specs[n]
+                    raise self._err(
+                        s.dt_line, f"blocks.{n}.dt",
+                        f"dt = {d:g} s is not a multiple of the base step {h:g} s",
+                    )
+        else:
+            ht = _gcd_ticks(disc + ([_ticks(DEFAULT_CONTINUOUS_STEP)] if has_cont or not disc else []))
+        self.base_step = ht * _TICK
+        if self.base_step > f.duration * (1 + 1e-12):
+            raise self._err(f.lines["base_step"], "base_step", f"the base step {self.base_step:g} s is longer than the duration {f.duration:g} s")
+        self.ticks = {n: (_ticks(d) // ht if d > 0 else 0) for n, d in dts.items()}
+
+        # connections: names, directions, drivers
+        drivers: dict[tuple[str, str], Connection] = {}
+        for c in f.connections:
+            for blk, sig, kind in ((c.src, c.src_signal, "output"), (c.dst, c.dst_signal, "input")):
+                if blk not in self.blocks:
+                    raise self._err(c.line, str(c), f"no block named '{blk}' (blocks: {', '.join(self.blocks)})")
+                b = self.blocks[blk]
+                names = b.output_labels if kind == "output" else b.input_labels
+                if sig not in names:
+                    other = b.input_labels if kind == "output" else b.output_labels
+                    hint = f"; '{sig}' is an {'input' if kind == 'output' else 'output'}" if sig in other else ""
+                    raise self._err(
+                        c.line, str(c),
+                        f"block '{blk}' ({b.block_type}) has no {kind} '{sig}' ({kind}s: {', '.join(names) or 'none'}){hint}",
+                    )
+            key = (c.dst, c.dst_signal)
+            if key in drivers:
+                first = drivers[key]
+                raise self._err(
+                    c.line, str(c),
+                    f"input {c.dst}.{c.dst_signal} has two drivers: {first.src}.{first.src_signal} (line {first.line}) and {c.src}.{c.src_signal}",
+                )
+            drivers[key] = c
+        for n, b in self.blocks.items():
+            for sig in b.input_labels:
+                if (n, sig) not in drivers:
+                    raise self._err(
+                        f.specs[n].line, f"blocks.{n}",
+                        f"input '{sig}' of block '{n}' ({b.block_type}) is not connected (add a connection '... -> {n}.{sig}')",
+                    )
+        self.drivers = drivers
+
+        # algebraic loops: the signal-level direct-feedthrough graph
+        self.output_order = _order_calls(self.blocks, drivers, self._f.file)
+
+        # logging
+        if f.log_given is None:
+            self.log = tuple(f"{n}.{s}" for n, b in self.blocks.items() for s in b.output_labels)
+        else:
+            log: list[str] = []
+            for i, item in enumerate(f.log_given):
+                line = f.lines.get(f"log[{i}]", f.lines.get("log", 0))
+                names = self._resolve_signals(item, line, f"log[{i}]")
+                log.extend(x for x in names if x not in log)
+            self.log = tuple(log)
+        if f.log_step_given is not None:
+            lt = _ticks(f.log_step_given)
+            if lt % ht != 0 or lt == 0:
+                raise self._err(f.lines["log_step"], "log_step", f"{f.log_step_given:g} s is not a multiple of the base step {self.base_step:g} s")
+            self.log_every = lt // ht
+        else:
+            self.log_every = 1
+        self.log_step = self.log_every * self.base_step
+        for i, pan in enumerate(f.plots):
+            for s in pan.signals:
+                self._resolve_signals(s, pan.line, f"plots[{i}].signals", single=True)
+
+    def _resolve_signals(self, item: str, line: int, fld: str, single: bool = False) -> list[str]:
+        if "." not in item and not single:
+            if item not in self.blocks:
+                raise self._err(line, fld, f"no block named '{item}'")
+            return [f"{item}.{s}" for s in self.blocks[item].output_labels]
+        m = _SIG.match(item)
+        if not m:
+            raise self._err(line, fld, f"expected 'block.signal', got {item!r}")
+        blk, sig = m.group(1), m.group(2)
+        if blk not in self.blocks:
+            raise self._err(line, fld, f"no block named '{blk}' in '{item}'")
+        outs = self.blocks[blk].output_labels
+        if sig not in outs:
+            raise self._err(line, fld, f"block '{blk}' has no output '{sig}' (outputs: {', '.join(outs) or 'none'})")
+        return [f"{blk}.{sig}"]
+
+    def _effective_params(self) -> dict[str, dict[str, Any]]:
+        """Per block, the parameters handed to its factory (file + diagram seed)."""
+        f = self._f
+        out: dict[str, dict[str, Any]] = {}
+        k = 0
+        for name, s in f.specs.items():
+            bt = self.block_types[name]
+            given = dict(s.params)
+            known = {p.name: p for p in bt.params}
+            for pname in given:
+                if pname not in known:
+                    raise self._err(
+                        s.param_lines.get(pname, s.line), f"blocks.{name}.params.{pname}",
+                        f"unknown parameter of {bt.name} (known: {', '.join(sorted(known)) or 'none'})",
+                    )
+            for pname, p in known.items():
+                if pname in given:
+                    try:
+                        given[pname] = p.check(given[pname], bt.name)
+                    except ValueError as exc:
+                        msg = str(exc)
+                        pre = f"{bt.name}: parameter '{pname}' "
+                        msg = msg[len(pre):] if msg.startswith(pre) else msg
+                        raise self._err(s.param_lines.get(pname, s.line), f"blocks.{name}.params.{pname}", msg) from None
+                elif p.default is None and p.kind not in ("table",):
+                    raise self._err(s.line, f"blocks.{name}.params.{pname}", f"missing required parameter of {bt.name} ({p.doc}, {p.unit})")
+            if "seed" in known and "seed" not in s.params:
+                given["seed"] = known["seed"].check(f.seed + k, bt.name)
+                k += 1
+            elif "seed" in known:
+                k += 1
+            out[name] = given
+        return out
+
+    def build_blocks(self, *, continuous: bool = False) -> dict[str, SlipBlock]:
+        """Build every block from its type's factory (``continuous``: with dt = 0).
+
+        Raises :class:`DiagramError` (line of the block) when a factory rejects
+        its parameters or dt.
+        """
+        out = {}
+        for name, s in self._f.specs.items():
+            bt = self.block_types[name]
+            dt = 0.0 if continuous else (s.dt if s.dt is not None else bt.default_dt)
+            try:
+                blk = bt.factory(name=name, dt=dt, **self.effective_params[name])
+            except ValueError as exc:
+                msg = " ".join(str(exc).split())
+                line, fld = s.line, f"blocks.{name}"
+                m = re.search(r"parameter '([A-Za-z_0-9]+)'", msg)
+                if m and m.group(1) == "dt":
+                    line, fld = s.dt_line, f"blocks.{name}.dt"
+                elif m and m.group(1) in s.param_lines:
+                    line, fld = s.param_lines[m.group(1)], f"blocks.{name}.params.{m.group(1)}"
+                raise self._err(line, fld, msg) from None
+            if not isinstance(blk, SlipBlock):
+                raise self._err(s.line, f"blocks.{name}", f"factory of '{bt.name}' did not return a SlipBlock")
+            out[name] = blk
+        return out
+
+    # -- derived diagrams --------------------------------------------------------
+    def _new(self, **changes: Any) -> "Diagram":
+        return Diagram(dc_replace(self._f, **changes))
+
+    def with_params(self, values: Mapping[str, Any]) -> "Diagram":
+        """A new validated diagram with some block parameters changed.
+
+        ``values`` maps ``"block.param"`` to a value, e.g. ``{"pi.k_p": 2.0}``;
+        ``"block.dt"`` changes a block's sample time.
+        """
+        specs = dict(self._f.specs)
+        for key, v in values.items():
+            m = _SIG.match(key) if isinstance(key, str) else None
+            if not m:
+                raise self._err(None, str(key), "expected 'block.param'")
+            blk, pname = m.group(1), m.group(2)
+            if blk not in specs:
+                raise self._err(None, str(key), f"no block named '{blk}'")
+            s = specs[blk]
+            if pname == "dt":
+                specs[blk] = dc_replace(s, dt=v)
+            else:
+                p = dict(s.params)
+                p[pname] = v
+                specs[blk] = dc_replace(s, params=p)
+        return self._new(specs=specs)
+
+    def replace(self, **changes: Any) -> "Diagram":
+        """A new validated diagram with top-level fields changed.
+
+        Accepts ``duration``, ``base_step``, ``seed``, ``solver`` (a
+        :class:`SolverOptions` or a dict of its fields), ``log`` (list of
+        ``block.signal``/``block``), ``log_step``, ``plots``, ``description``.
+        """
+        f = self._f
+        kw: dict[str, Any] = {}
+        for k, v in changes.items():
+            if k == "duration":
+                kw["duration"] = _number(_Ctx(f.file), v, None, "duration", positive=True)
+            elif k == "base_step":
+                kw["base_step_given"] = None if v is None else _number(_Ctx(f.file), v, None, "base_step", positive=True)
+            elif k == "seed":
+                kw["seed"] = int(_number(_Ctx(f.file), v, None, "seed", nonneg=True, integer=True))
+            elif k == "solver":
+                kw["solver"] = v if isinstance(v, SolverOptions) else dc_replace(f.solver, **dict(v))
+            elif k == "log":
+                kw["log_given"] = None if v is None else tuple(v)
+            elif k == "log_step":
+                kw["log_step_given"] = None if v is None else _number(_Ctx(f.file), v, None, "log_step", positive=True)
+            elif k == "plots":
+                kw["plots"] = tuple(v)
+            elif k == "description":
+                kw["description"] = str(v)
+            else:
+                raise self._err(None, k, f"cannot replace '{k}' (use with_params for block parameters)")
+        return self._new(**kw)
+
+    def add_block(
+        self,
+        name: str,
+        block: SlipBlock | Mapping[str, Any],
+        connections: Iterable[str] = (),
+        *,
+        remove: Iterable[str] = (),
+    ) -> "Diagram":
+        """A new diagram with one more block and connections (``"a.y -> b.u"``).
+
+        ``block`` is a built :class:`SlipBlock` (its type, ``param_values`` and dt
+        are used) or a spec ``{"type": ..., "params": {...}, "dt": ...}``.
+        ``remove`` lists existing connections to drop first.
+        """
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise self._err(None, f"blocks.{name}", "a block name must be an identifier")
+        if name in self._f.specs:
+            raise self._err(None, f"blocks.{name}", f"a block named '{name}' already exists")
+        if isinstance(block, SlipBlock):
+            spec = BlockSpec(name, block.block_type, dict(block.param_values), float(block.kernel.dt))
+        else:
+            extra = set(block) - set(BLOCK_KEYS)
+            if extra or "type" not in block:
+                raise self._err(None, f"blocks.{name}", "expected a SlipBlock or {'type': ..., 'params': ..., 'dt': ...}")
+            spec = BlockSpec(name, block["type"], dict(block.get("params") or {}), block.get("dt"))
+        specs = dict(self._f.specs)
+        specs[name] = spec
+        ctx = _Ctx(self._f.file)
+        drop = set()
+        for r in remove:
+            for c in parse_connection(ctx, r, None, "remove"):
+                key = (c.src, c.src_signal, c.dst, c.dst_signal)
+                if not any((x.src, x.src_signal, x.dst, x.dst_signal) == key for x in self._f.connections):
+                    raise self._err(None, str(c), "no such connection in the diagram")
+                drop.add(key)
+        conns = [x for x in self._f.connections if (x.src, x.src_signal, x.dst, x.dst_signal) not in drop]
+        for text in connections:
+            conns.extend(parse_connection(ctx, text, None, "connection"))
+        return self._new(specs=specs, connections=tuple(conns))
+
+    def insert(
+        self,
+        name: str,
+        block: SlipBlock | Mapping[str, Any],
+        between: str,
+        *,
+        input: str | None = None,
+        output: str | None = None,
+        connections: Iterable[str] = (),
+    ) -> "Diagram":
+        """A new diagram with ``block`` placed on the connection ``between``.
+
+        ``between = "src.sig -> dst.sig"`` becomes ``src.sig -> name.input`` and
+        ``name.output -> dst.sig`` (``input``/``output`` default to the block's
+        first input and output). Extra ``connections`` wire its other inputs,
+        e.g. to inject a test sinusoid at a loop opening::
+
+            d2 = d.insert("inj", {"type": "add"}, between="pi.f_ns -> sum.f_ns",
+                          connections=["probe.y -> inj.u2"]) \
+                  .add_block("probe", {"type": "sine", "params": {"amplitude": 0.1}})
+
+        (add the source first when the inserted block needs it: each step
+        returns a fully validated diagram.)
+        """
+        ctx = _Ctx(self._f.file)
+        (c,) = parse_connection(ctx, between, None, "between")
+        if isinstance(block, SlipBlock):
+            ins, outs = list(block.input_labels), list(block.output_labels)
+        else:
+            reg = registry()
+            t = block.get("type") if isinstance(block, Mapping) else None
+            if t not in reg:
+                raise self._err(None, f"blocks.{name}.type", f"unknown block type {t!r}")
+            ins = [s.name for s in reg[t].inputs]
+            outs = [s.name for s in reg[t].outputs]
+        if not ins or not outs:
+            raise self._err(None, f"blocks.{name}", "a block inserted on a connection needs an input and an output")
+        i = input or ins[0]
+        o = output or outs[0]
+        new = [f"{c.src}.{c.src_signal} -> {name}.{i}", f"{name}.{o} -> {c.dst}.{c.dst_signal}", *connections]
+        return self.add_block(name, block, new, remove=[between])
+
+    # -- export ------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """The diagram as plain data (what a YAML file with the same content holds)."""
+        f = self._f
+        blocks = {}
+        for n, s in f.specs.items():
+            d: dict[str, Any] = {"type": s.type}
+            if s.dt is not None:
+                d["dt"] = s.dt
+            if s.params:
+                d["params"] = {k: _plain(v) for k, v in s.params.items()}
+            blocks[n] = d
+        out: dict[str, Any] = {}
+        if f.description:
+            out["description"] = f.description
+        out["duration"] = f.duration
+        if f.base_step_given is not None:
+            out["base_step"] = f.base_step_given
+        out["seed"] = f.seed
+        out["solver"] = {"method": f.solver.method, "rtol": f.solver.rtol, "atol": f.solver.atol, "max_substeps": f.solver.max_substeps}
+        out["blocks"] = blocks
+        out["connections"] = [str(c) for c in f.connections]
+        if f.log_given is not None:
+            out["log"] = list(f.log_given)
+        if f.log_step_given is not None:
+            out["log_step"] = f.log_step_given
+        if f.plots:
+            out["plots"] = [
+                {"title": p.title, "signals": list(p.signals), **({"ylabel": p.ylabel} if p.ylabel else {})} for p in f.plots
+            ]
+        return out
+
+    def to_yaml(self) -> str:
+        """YAML text of :meth:`to_dict` (loads back to an equal diagram)."""
+        import yaml
+
+        return yaml.safe_dump(self.to_dict(), sort_keys=False, allow_unicode=True)
+
+    def signal_unit(self, signal: str) -> str:
+        """SI unit of an output ``block.signal`` from the registry ('' if unknown)."""
+        blk, sig = signal.split(".", 1)
+        bt = self.block_types[blk]
+        for s in bt.outputs:
+            if s.name == sig:
+                return s.unit
+        return ""
+
+    def resolved_params(self) -> dict[str, dict[str, Any]]:
+        """Per block, every parameter value in force (defaults filled in) and dt."""
+        out = {}
+        for n, b in self.blocks.items():
+            d = {k: _plain(v) for k, v in b.param_values.items()}
+            d["dt"] = b.kernel.dt
+            out[n] = {"type": b.block_type, **d}
+        return out
+
+
+def _order_calls(blocks: Mapping[str, SlipBlock], drivers: Mapping[tuple[str, str], Connection], file: str) -> list[str]:
+    """Block output calls in a topological order of the feedthrough graph.
+
+    Nodes are (block, output); ``(a, y) -> (b, o)`` when ``a.y`` drives an input
+    of ``b`` that ``b.o`` reads at the same instant (the kernels' per-output
+    feedthrough). A cycle is an algebraic loop: :class:`DiagramError` names the
+    blocks on it. The result lists block names; a block appears twice only when
+    some of its outputs must precede another block and others follow it (each
+    call recomputes all of a block's outputs, and later calls see complete
+    inputs).
+    """
+    nodes: list[tuple[str, int]] = []
+    for n, b in blocks.items():
+        nodes.extend((n, j) for j in range(b.noutputs))
+    succ: dict[tuple[str, int], list[tuple[tuple[str, int], Connection]]] = {v: [] for v in nodes}
+    indeg = {v: 0 for v in nodes}
+    for (dst, dsig), c in drivers.items():
+        db = blocks[dst]
+        ui = db.input_labels.index(dsig)
+        si = blocks[c.src].output_labels.index(c.src_signal)
+        for j, ft in enumerate(db.kernel.feedthrough):
+            if ui in ft:
+                succ[(c.src, si)].append(((dst, j), c))
+                indeg[(dst, j)] += 1
+    # Kahn, preferring to continue with the block just emitted
+    ready = [v for v in nodes if indeg[v] == 0]
+    order: list[tuple[str, int]] = []
+    last = None
+    while ready:
+        pick = next((i for i, v in enumerate(ready) if v[0] == last), 0)
+        v = ready.pop(pick)
+        order.append(v)
+        last = v[0]
+        for w, _ in succ[v]:
+            indeg[w] -= 1
+            if indeg[w] == 0:
+                ready.append(w)
+    if len(order) < len(nodes):
+        _raise_loop(succ, {v for v in nodes if indeg[v] > 0}, file)
+    return _compress(order)
+
+
+def _raise_loop(succ, remaining, file: str) -> None:
+    # Every node Kahn could not emit has a predecessor it could not emit either,
+    # so walking backwards from any of them must close a cycle.
+    pred: dict = {}
+    for v, outs in succ.items():
+        for w, c in outs:
+            if v in remaining and w in remaining:
+                pred.setdefault(w, []).append((v, c))
+    v = min(remaining)
+    conns: list[Connection] = []
+    seen: dict[tuple[str, int], int] = {}
+    while v not in seen:
+        seen[v] = len(conns)
+        u, c = pred[v][0]
+        conns.append(c)
+        v = u
+    conns = conns[seen[v]:][::-1]  # forward direction along the loop
+    cyc_conns = conns
+    blocks_on: list[str] = []
+    for c in cyc_conns:
+        if c.src not in blocks_on:
+            blocks_on.append(c.src)
+    chain = " -> ".join(blocks_on + [blocks_on[0]])
+    first = min(cyc_conns, key=lambda c: c.line or 0)
+    raise DiagramError(
+        file, first.line, str(first),
+        f"algebraic loop through blocks {chain} (each passes an input straight to an output at the same "
+        f"instant; break the loop with a block that has state or a sample delay)",
+    )
+
+
+def _compress(order: list[tuple[str, int]]) -> list[str]:
+    """Block call sequence from an ordered list of (block, output) nodes."""
+    calls: list[str] = []
+    for n, _ in order:
+        if not calls or calls[-1] != n:
+            calls.append(n)
+    return calls
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (np.floating,)):
+        return float(v)
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    return v
+
+
+def _fields_from_text(text: str, file: str) -> _Fields:
+    ctx = _Ctx(file)
+    try:
+        raw = parse(text)
+    except YamlError as exc:
+        raise ctx.err(exc.line or 1, exc.field, exc.message) from None
+    r = _parse_raw(ctx, raw)
+    lines = {
+        "duration": r["duration_line"],
+        "base_step": r["base_step_line"],
+        "seed": r["seed_line"],
+        "log_step": r["log_step_line"],
+        "log": raw.line_of("log") if "log" in raw else raw.line,
+    }
+    for i, ln in enumerate(r["log_lines"]):
+        lines[f"log[{i}]"] = ln
+    return _Fields(
+        file=file,
+        text=text,
+        description=r["description"],
+        duration=r["duration"],
+        base_step_given=r["base_step"],
+        seed=r["seed"],
+        solver=r["solver"],
+        specs=r["specs"],
+        connections=tuple(r["connections"]),
+        log_given=None if r["log"] is None else tuple(r["log"]),
+        log_step_given=r["log_step"],
+        plots=tuple(r["plots"]),
+        lines=lines,
+    )
+
+
+def load(source: str | os.PathLike, *, name: str | None = None) -> Diagram:
+    """Read and fully validate a diagram.
+
+    Parameters
+    ----------
+    source : str or path
+        A file path, the name of a shipped diagram (``"slip_avoidance"``), or
+        YAML text (any string containing a newline, or that is not an existing
+        file and does not end in ``.yaml``/``.yml``).
+    name : str, optional
+        File name used in error messages for YAML text (default ``"<string>"``).
+
+    Raises
+    ------
+    DiagramError
+        One line ``FILE:LINE: field: what is wrong``.
+    OSError
+        The file cannot be read.
+    """
+    if isinstance(source, os.PathLike) or (
+        isinstance(source, str) and "\n" not in source and (
+            os.path.exists(source) or source.endswith((".yaml", ".yml"))
+            or _NAME.match(source.replace("paper/", "", 1) or "-")
+        )
+    ):
+        path = Path(source)
+        if not path.exists() and isinstance(source, str) and not source.endswith((".yaml", ".yml")) and _NAME.match(source.replace("paper/", "", 1)):
+            path = shipped(source.replace("paper/", "", 1))
+        if path.is_dir():
+            raise OSError(f"{path}: is a directory, not a diagram file")
+        raw_bytes = path.read_bytes()
+        try:
+            text = raw_bytes.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise DiagramError(str(source), None, "", f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
+        return Diagram(_fields_from_text(text, str(source)))
+    if not isinstance(source, str):
+        raise TypeError(f"load() takes a path or YAML text, got {type(source).__name__}")
+    return Diagram(_fields_from_text(source, name or "<string>"))
+
+
+def validate(source: str | os.PathLike) -> Diagram:
+    """Validate a diagram file (same checks as :func:`load`); returns it."""
+    return load(source)
