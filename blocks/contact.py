@@ -712,6 +712,8 @@ def _cor_outside(ft_n, tau_n, x_start, xmax, pc):
     for _ in range(100):
         f, t, df, dt = nb_ls_d(x, pc)
         h = f + 2.0 * zeta * x * (tau_n - t) - ft_n
+        if h == 0.0:
+            return x
         if h < 0.0:
             lo = x
         else:
@@ -720,7 +722,7 @@ def _cor_outside(ft_n, tau_n, x_start, xmax, pc):
         xn = x - h / dh if dh > 0.0 else 0.5 * (lo + hi)
         if not (xn > lo and xn < hi):
             xn = 0.5 * (lo + hi)
-        if abs(xn - x) <= 1e-13 * (1.0 + x) or hi - lo <= 1e-13 * (1.0 + x):
+        if abs(xn - x) <= 1e-12 * x or hi - lo <= 1e-12 * x:
             return xn
         x = xn
     return x
