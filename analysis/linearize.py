@@ -68,7 +68,7 @@ __all__ = [
 
 #: Block types whose kink at 0 follows the caller's ``kinks`` rule; every other
 #: kink is regularised (slope of |x| at 0 taken as 0).
-KINK_BLOCK_TYPES = ("abs",)
+KINK_BLOCK_TYPES = ("abs", "mode_switch")
 KINK_RULES = ("regularized", "plus", "minus")
 
 Key = tuple[str, str]  # (block name, signal name)
@@ -128,7 +128,7 @@ def block_jacobians(
     *,
     kink: str = "regularized",
     rel_step: float = 1e-6,
-    abs_step: float = 1e-9,
+    abs_step: float = 1e-7,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[NonSmooth]]:
     """Jacobians ``A, B, C, D`` of one block at ``(t, x, u)``.
 
@@ -183,41 +183,28 @@ def block_jacobians(
 
     for j in range(v0.size):
         h = rel_step * abs(v0[j]) + abs_step
-        vp, vm = v0.copy(), v0.copy()
-        vp[j] += h
-        vm[j] -= h
-        fp, fm = ev(vp), ev(vm)
-        right = (fp - f0) / h
-        left = (f0 - fm) / h
-        scale = np.maximum(np.abs(right) + np.abs(left), 1.0)
-        tol = 1e-4 * scale
-        col = 0.5 * (right + left)
-        bad = np.nonzero(np.abs(right - left) > tol)[0]
-        if bad.size:
-            # Distinguish a kink (finite slopes) from a jump (slope ~ 1/h).
-            h2 = h * 0.01
-            vp2, vm2 = v0.copy(), v0.copy()
-            vp2[j] += h2
-            vm2[j] -= h2
-            right2 = (ev(vp2) - f0) / h2
-            left2 = (f0 - ev(vm2)) / h2
-            for i in bad:
-                jump = abs(right2[i] - left2[i]) > 10.0 * abs(right[i] - left[i])
-                if jump:
-                    used = 0.0
-                    kind = "jump"
-                else:
-                    kind = "kink"
-                    if kink == "plus":
-                        used = right2[i]
-                    elif kink == "minus":
-                        used = left2[i]
-                    else:
-                        used = 0.5 * (right2[i] + left2[i])
-                col[i] = used
-                events.append(
-                    NonSmooth(sys.name, rows[i], cols[j], kind, float(left2[i]), float(right2[i]), float(used))
-                )
+        f_at = {}
+        for k in (-2, -1, 1, 2):
+            v = v0.copy()
+            v[j] += k * h
+            f_at[k] = ev(v)
+        # one-sided slopes measured *beside* the point, so that a kink or jump
+        # lying within one step of it (|w| ~ 1e-12 at a hold) does not pollute them
+        right = (f_at[2] - f_at[1]) / h
+        left = (f_at[-1] - f_at[-2]) / h
+        central = (f_at[1] - f_at[-1]) / (2.0 * h)
+        tol = 1e-4 * (np.abs(right) + np.abs(left)) + 1e-8
+        col = central.copy()
+        kinked = np.abs(right - left) > tol
+        jumped = ~kinked & (np.abs(central - 0.5 * (right + left)) > tol + 1e-4 * np.abs(central))
+        for i in np.nonzero(kinked | jumped)[0]:
+            if jumped[i]:
+                kind, used = "jump", 0.5 * (right[i] + left[i])
+            else:
+                kind = "kink"
+                used = right[i] if kink == "plus" else left[i] if kink == "minus" else 0.5 * (right[i] + left[i])
+            col[i] = used
+            events.append(NonSmooth(sys.name, rows[i], cols[j], kind, float(left[i]), float(right[i]), float(used)))
         J[:, j] = col
     A = J[:nx, :nx]
     B = J[:nx, nx:]
@@ -370,6 +357,67 @@ class LinearDiagram:
             if d[1] not in self.blocks[d[0]].inputs:
                 raise ValueError(f"connection -> {d[0]}.{d[1]}: block '{d[0]}' has no input '{d[1]}'")
             self.driver[d] = s
+        self.removed_states: list[str] = []
+        self._prune()
+
+    def _prune(self) -> None:
+        """Drop states no connected input reaches or no connected output sees.
+
+        Such states (a noise counter, the slip distance nobody reads) are modes
+        decoupled from every loop: they change no loop transfer and no closed-loop
+        pole of the interconnection (their own eigenvalue, often 1 for a counter
+        or an integrator, would otherwise show as a spurious marginal pole).
+        Structural test on the nonzero pattern of A, B, C, D and the wiring.
+        """
+        used_out = {s for s, _ in self.connections}
+        used_in = {d for _, d in self.connections}
+        # nodes: ("x", blk, i), ("u", blk, name), ("y", blk, name)
+        succ: dict[tuple, set] = {}
+        def edge(a, b):
+            succ.setdefault(a, set()).add(b)
+        for b in self.blocks.values():
+            A = b.A - (np.eye(b.nx) if b.dt > 0 else 0.0)  # discrete: the self-loop is not a coupling
+            for i in range(b.nx):
+                for j in range(b.nx):
+                    if i != j and A[i, j] != 0:
+                        edge(("x", b.name, j), ("x", b.name, i))
+                for m, s in enumerate(b.inputs):
+                    if b.B[i, m] != 0:
+                        edge(("u", b.name, s), ("x", b.name, i))
+                for k, s in enumerate(b.outputs):
+                    if b.C[k, i] != 0:
+                        edge(("x", b.name, i), ("y", b.name, s))
+            for k, so in enumerate(b.outputs):
+                for m, si in enumerate(b.inputs):
+                    if b.D[k, m] != 0:
+                        edge(("u", b.name, si), ("y", b.name, so))
+        for s, d in self.connections:
+            edge(("y",) + s, ("u",) + d)
+        pred: dict[tuple, set] = {}
+        for a, bs in succ.items():
+            for c in bs:
+                pred.setdefault(c, set()).add(a)
+        def closure(starts, graph):
+            seen, stack = set(starts), list(starts)
+            while stack:
+                n = stack.pop()
+                for m in graph.get(n, ()):
+                    if m not in seen:
+                        seen.add(m)
+                        stack.append(m)
+            return seen
+        reached = closure([("u",) + d for d in used_in], succ)
+        seen = closure([("y",) + s for s in used_out], pred)
+        for name, b in list(self.blocks.items()):
+            keep = [i for i in range(b.nx) if ("x", name, i) in reached and ("x", name, i) in seen]
+            if len(keep) == b.nx:
+                continue
+            self.removed_states += [f"{name}.{b.states[i]}" for i in range(b.nx) if i not in keep]
+            k = np.asarray(keep, dtype=int)
+            self.blocks[name] = LinearBlock(
+                b.name, b.type, b.dt, b.A[np.ix_(k, k)], b.B[k, :], b.C[:, k], b.D, b.inputs, b.outputs,
+                [b.states[i] for i in keep], b.x0[k] if b.x0.size == b.nx else b.x0, b.u0, b.y0, b.nonsmooth,
+            )
 
     # -- helpers --------------------------------------------------------------
     @property
@@ -689,3 +737,45 @@ def _zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray
     Mx[:n, n:] = B * h
     E = scipy.linalg.expm(Mx)
     return E[:n, :n], E[:n, n:]
+
+
+# --------------------------------------------------------------------------- #
+# a whole diagram
+# --------------------------------------------------------------------------- #
+def linearize_diagram(diagram: Any, op: Any, *, continuous: bool = False, kinks: str = "regularized",
+                      blocks: Mapping[str, Any] | None = None) -> LinearDiagram:
+    """Every block of ``diagram`` linearised at the operating point ``op``.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The (noiseless) diagram ``op`` was computed for.
+    op : OperatingPoint
+        From :mod:`analysis.operating_point`.
+    continuous : bool
+        Linearise the blocks' continuous forms (``dt = 0``: the continuous
+        idealisation); their states at rest are solved for the same inputs and
+        outputs as ``op`` (a discretised filter's state is not the continuous one).
+    kinks : {"regularized", "plus", "minus"}
+        Rule at the kink of the controller's absolute value (35) (module docstring).
+    blocks : mapping, optional
+        Prebuilt blocks (name -> SlipBlock) replacing ``diagram.build_blocks``.
+
+    Returns
+    -------
+    LinearDiagram
+    """
+    from .operating_point import block_steady_state, diagram_connections
+
+    if kinks not in KINK_RULES:
+        raise ValueError(f"kinks must be one of {KINK_RULES}, got {kinks!r}")
+    built = dict(blocks) if blocks is not None else diagram.build_blocks(continuous=continuous)
+    lin = []
+    for name, b in built.items():
+        x, u = op.x[name], op.u[name]
+        if continuous and b.nstates != len(x) or (continuous and b.kernel.dt == 0 and b.nstates):
+            targets = dict(zip(op.names[name]["outputs"], op.y[name]))
+            guess = x if b.nstates == len(x) else None
+            x = block_steady_state(b, u, op.t, guess, targets)
+        lin.append(linearize_block(b, x, u, op.t, name=name, kinks=kinks))
+    return LinearDiagram(lin, diagram_connections(diagram), op=op)
