@@ -177,3 +177,41 @@ def test_registry():
 def test_bad_parameters(factory, kw, word):
     with pytest.raises(ValueError, match=word):
         factory(**kw)
+
+
+def test_controller_chain_interconnects_in_python_control():
+    """pi_s, cd_filter, pivot_filter, mode_switch, grasp_sum, gripper_controller, finger
+    (continuous forms) wired with control.interconnect, S, mode and ω̂ as inputs."""
+    from blocks.lti import cd_filter
+    from blocks.pi import pi_s
+    from blocks.pivot import pivot_filter
+    from blocks.static import grasp_sum, mode_switch
+
+    blks = [pi_s(dt=0, name="pi", f_init=2.0), cd_filter(dt=0, name="cd"), pivot_filter(dt=0, name="pf"),
+            mode_switch(dt=0, name="sw"), grasp_sum(dt=0, name="sum"), gripper_controller(dt=0, name="gc"),
+            finger(name="fg", f0=2.0)]
+    sys = control.interconnect(
+        blks,
+        connections=[
+            ["pi.f_track", "sw.f_ns"], ["pf.f_track", "sw.f_ns"], ["sw.f_pi", "pi.f_pi"],
+            ["sw.f_pivot", "pf.f_pivot"], ["sw.f_cd", "cd.f_cd"], ["sum.f_ns", "sw.f_ns"],
+            ["sum.f_nd", "sw.f_nd"], ["gc.f_ref", "sum.f_ref"], ["gc.f_meas", "fg.f_n"],
+            ["fg.v_cmd", "gc.v_cmd"],
+        ],
+        inplist=[["pi.S", "pf.S"], ["pi.mode", "pf.mode", "sw.mode"], ["cd.omega_hat"]],
+        inputs=["S", "mode", "omega_hat"], outlist=["fg.f_n", "sum.f_ref"], outputs=["f_n", "f_ref"],
+    )
+    x0 = np.concatenate([b.x0 for b in blks])
+    x0[2] = 2.0  # pivot filter state already tracking the applied 2 N
+    lin = control.linearize(sys, x0, [0.8, 0.0, 0.0], eps=1e-10)  # x ~ 6e-4 m: small step
+    w = np.array([0.3, 1.0, 10.0])
+    # S -> f_ref is the PI k_p + k_i/s (f_ns = f_pi in avoidance)
+    np.testing.assert_allclose(lin[1, 0](1j * w), 4.0 + 10.0 / (1j * w), rtol=1e-6)
+    # f_n follows f_ref through the force loop: at 2 N, x = sqrt(f/k2) linearises to
+    # f_n/f_ref = k_f/(s + k_f)
+    np.testing.assert_allclose(lin[0, 0](1j * w) / lin[1, 0](1j * w), 10.0 / (1j * w + 10.0), rtol=1e-5)
+    # time response: S = 0.9 -> f_ref = 2.4 N + 1 N/s * t; f_n lags by about k_f^-1 * 1 N/s = 0.1 N
+    t = np.linspace(0.0, 3.0, 301)
+    r = control.input_output_response(sys, t, [np.full_like(t, 0.9), 0 * t, 0 * t], X0=x0)
+    np.testing.assert_allclose(r.outputs[1], 2.4 + t, rtol=1e-6)
+    assert r.outputs[0][-1] == pytest.approx(r.outputs[1][-1] - 0.1, abs=0.01)
