@@ -213,11 +213,15 @@ def cd_filter(*, name: str | None = None, dt: float = 0.002, **given: Any) -> Sl
     method : {'matched', 'tustin', 'zoh', 'foh'}
         Discretisation for dt > 0. Default ``'matched'`` (pole-zero matching with
         the DC gain kept): it keeps the designer's pole and zero exactly and, at
-        500 Hz, matches |C_d(jω)| within 0.02 % up to 50 Hz with at most 1.5° of
-        phase lag (an 81 µs equivalent delay). ``'tustin'`` errs by 1.3 % in
-        magnitude and 0.9° at 50 Hz (frequency warping); ``'zoh'`` (exact for a
-        piecewise-constant ω̂ but adds half a sample of lag to the strictly proper
-        part) by 16 % and 7°. Measured in ``tests/test_block_lti.py``.
+        500 Hz, matches |C_d(jω)| within 0.02 % up to 50 Hz, with a phase lead
+        growing linearly to 1.46° at 50 Hz (an 81 µs advance); its complex error
+        |H_d − C_d|/|C_d| is 1 % at 20 Hz, 2.6 % at 50 Hz. ``'tustin'`` errs by
+        1.3 % in magnitude and 0.9° (lead) at 50 Hz, frequency warping (complex
+        error 1 % at 31.6 Hz, 2.0 % at 50 Hz); ``'zoh'`` (exact at the samples for
+        a piecewise-constant ω̂, but half a sample of lag on the strictly proper
+        part) by 16 % and 7° (lag). No method keeps the complex error below 1 %
+        up to 50 Hz at 500 Hz; 'matched' is the one that keeps the magnitude there.
+        Measured in ``tests/test_block_lti.py``.
     name : str, optional
         Block name.
     dt : float

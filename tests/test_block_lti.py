@@ -110,7 +110,7 @@ def test_500hz_default_matched_within_1pct_below_50hz():
     assert blk.kernel.dt == T and blk.param_values["method"] == "matched"
     f, mag, ph, cplx = _errors(blk)
     assert mag.max() < 1e-3  # measured 0.02 %
-    assert ph.max() < 1.5  # measured 1.46 deg at 50 Hz (81 us equivalent delay)
+    assert ph.max() < 1.5  # measured 1.46 deg lead at 50 Hz (81 us advance)
     assert cplx[f <= 19.0].max() < 0.01  # complex error 1 % reached at ~20 Hz
     # pole and zero exactly the continuous ones mapped by e^{sT}
     assert control.poles(blk.lti)[0].real == pytest.approx(np.exp(-P * T), rel=1e-12)
