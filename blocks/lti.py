@@ -219,7 +219,7 @@ def cd_filter(*, name: str | None = None, dt: float = 0.002, **given: Any) -> Sl
         1.3 % in magnitude and 0.9° (lead) at 50 Hz, frequency warping (complex
         error 1 % at 31.6 Hz, 2.0 % at 50 Hz); ``'zoh'`` (exact at the samples for
         a piecewise-constant ω̂, but half a sample of lag on the strictly proper
-        part) by 16 % and 7° (lag). No method keeps the complex error below 1 %
+        part) by 16 % and 7° (lag). None of these keeps the complex error below 1 %
         up to 50 Hz at 500 Hz; 'matched' is the one that keeps the magnitude there.
         Measured in ``tests/test_block_lti.py``.
     name : str, optional
