@@ -500,7 +500,7 @@ def _pack_cached(contact: ContactParams) -> np.ndarray:
     pc[_T_DT:_T_DT + NGRID] = dt
     pc[_T_W:_T_W + NGRID] = w
     pc[_T_DW:_T_DW + NGRID] = dw
-    pc.setflags(write=False)
+    # left writable: numba compiles a separate specialisation for read-only arrays
     return pc
 
 
@@ -676,15 +676,16 @@ def nb_cor_inside(f_t, tau, pc):
     """|c~| of the virtual CoR inside the LS, (13) first line with σ of (14).
 
     σ = ζ δ |f_t|^(γ+1) / (μ^γ |τ|) does not depend on f_n; |c~| solves
-    f*(c~)^(γ+1)/τ*(c~) = σ (table inversion). Needs |τ| > 0 (τ = 0 gives ``inf``).
+    f*(c~)^(γ+1)/τ*(c~) = σ (table inversion). Needs |τ| > 0 (τ = 0 gives ``CTILDE_INF``).
     """
     atau = abs(tau)
     aft = abs(f_t)
     g1 = pc[PC_GAMMA] + 1.0
     if atau == 0.0:
-        return np.inf
+        return CTILDE_INF
     sig = pc[PC_ZETA] * pc[PC_DELTA] * aft**g1 / (pc[PC_MU] ** pc[PC_GAMMA] * atau)
-    return _inv_w(sig ** (1.0 / g1), pc)
+    x = _inv_w(sig ** (1.0 / g1), pc)
+    return x if x < CTILDE_INF else CTILDE_INF  # also catches overflow to inf
 
 
 @njit(cache=True)
@@ -699,6 +700,8 @@ def _cor_outside(ft_n, tau_n, x_start, xmax, pc):
     zeta = pc[PC_ZETA]
     lo = 0.0
     hi = x_start if x_start > 1.0 else 1.0
+    if hi > xmax:
+        hi = xmax
     while True:
         f, t = nb_ls(hi, pc)
         h = f + 2.0 * zeta * hi * (tau_n - t) - ft_n

@@ -533,3 +533,19 @@ def test_bad_inputs_name_the_parameter():
         C.ls_functions(0.5, zeta=0.9)
     with pytest.raises(ValueError, match="f_t"):
         C.estimate_cor("abc", 1e-3, 1.0, c)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    ft=st.floats(-1e200, 1e200),
+    tau=st.floats(-1e200, 1e200),
+    fn=st.floats(0.0, 1e200),
+)
+def test_cor_and_grasp_force_finite_for_extreme_magnitudes(ft, tau, fn):
+    c = C.ContactParams()
+    est = C.estimate_cor(ft, tau, fn, c)
+    assert math.isfinite(est) and abs(est) <= C.CTILDE_INF
+    assert math.isfinite(C.estimate_cor(ft, tau, fn, c, c_tilde_max=1.5))
+    if abs(ft) < 1e6 and abs(tau) < 1e6:
+        fq = C.quasi_static_grasp_force(ft, tau, c, c_tilde_max=1.5)
+        assert math.isfinite(fq) and fq >= 0
