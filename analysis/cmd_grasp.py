@@ -18,14 +18,9 @@ Print the normalised limit surface f*(c~), tau*(c~) (paper eqs. 5-6) and the
 quasi-static grasp force f_n with slippage indicator S = s_ref (eq. 37) for the
 paper's four objects (Table 2) at the loads of its experiments, next to the forces
 the paper reports. Exp. 4 (aluminium can) loads are the paper's; for exp. 1-3 the
-paper gives no complete load, so the load used is stated on each row. With
+paper gives no complete load: the loads are those of analysis.design_loads (the
+ones the paper diagrams use), and each row says what fixed it. With
 --f-t/--tau, compute the force for your own load instead."""
-
-# Authors' public ROS code used an object mass of 0.35 kg (DESIGN §4.6); the paper
-# gives no mass for the resin blocks.
-_M_ASSUMED = 0.35
-_G = 9.81
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", default=None, help="object of Table 2 for --f-t/--tau (default: all four)")
@@ -42,23 +37,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 _TABLE_C = (0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 3.0, 5.0, 10.0, 100.0, 1000.0)
-
-
-def _implied_load(C, contact, ct: float, fn: float, s_ref: float, cmax):
-    """(f_t, τ) on the σ-curve of c~ that gives S = s_ref at f_n (inverse problem)."""
-    from scipy.optimize import brentq
-
-    f, t = C.ls_functions(ct, zeta=contact.zeta)
-
-    def load(fn_slip):
-        return f * C.max_tangential_force(fn_slip, contact), -t * C.max_torque(fn_slip, contact)
-
-    def resid(lf):
-        ft, tau = load(math.exp(lf))
-        return C.slippage_indicator_static(ft, tau, fn, contact, cmax) - s_ref
-
-    lf = brentq(resid, math.log(fn) - 12.0, math.log(fn), xtol=1e-14)
-    return load(math.exp(lf))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -106,25 +84,18 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {name:18s} {fn:9.4g} {ctv:8.3f} {1e3 * g:9.4g}")
         return 0
 
-    w = _M_ASSUMED * _G
+    from analysis.design_loads import all_designs
+
+    # Loads of exp. 1-3 as the paper's diagrams use them (analysis.design_loads: the
+    # paper reports no masses; each load is fixed by what it does report).
+    paper_fn = {"exp1": "5", "exp2": "5", "exp3": "16", "exp4_full": "8", "exp4_empty": "0.32"}
+    labels = {"exp1": "1 big_resin_block", "exp2": "2 small_resin_block", "exp3": "3 plastic_bottle",
+              "exp4_full": "4 aluminum_can full", "exp4_empty": "4 aluminum_can empty"}
+    by_construction = {"exp1", "exp2"}  # loads solved from the paper's f_n = 5 N
     rows = []
-    # exp. 1: big resin block grasped above its CoG (tau ≈ 0), assumed mass
-    rows.append(("1 big_resin_block", "big_resin_block", w, 0.0, "5",
-                 f"f_t = M g, M = {_M_ASSUMED} kg assumed (authors' code); tau = 0 (above CoG)"))
-    # exp. 3: bottle, tau = 15 N·mm and c~ = 0.3 reported: f_t from (14)
-    bottle = C.contact_params("plastic_bottle", **overrides)
-    f3, t3 = C.ls_functions(0.3, zeta=bottle.zeta)
-    sig3 = f3 ** (bottle.gamma + 1) / t3
-    ft3 = (sig3 * bottle.mu**bottle.gamma * 0.015 / (bottle.zeta * bottle.delta)) ** (1 / (bottle.gamma + 1))
-    # exp. 2: small block, f_n = 5 N and c~ = 0.4 reported, load not given: implied load
-    small = C.contact_params("small_resin_block", **overrides)
-    ft2, tau2 = _implied_load(C, small, 0.4, 5.0, args.s_ref, cmax)
-    rows.append(("2 small_resin_block", "small_resin_block", ft2, abs(tau2), "5",
-                 "load implied by the paper's f_n = 5 N and c~ = 0.4 (so f_n = 5 N by construction)"))
-    rows.append(("3 plastic_bottle", "plastic_bottle", ft3, 0.015, "16",
-                 "tau = 15 N·mm and c~ = 0.3 (paper), f_t from (14)"))
-    rows.append(("4 aluminum_can full", "aluminum_can", 4.0, 0.006, "8", "paper's load"))
-    rows.append(("4 aluminum_can empty", "aluminum_can", 0.24, 0.0, "0.32", "paper's load (tau ≈ 0)"))
+    for key, d in all_designs().items():
+        note = d.how + (" [f_n = paper by construction]" if key in by_construction else "")
+        rows.append((labels.get(key, key), d.obj, d.f_t, d.tau, paper_fn.get(key, "?"), note))
 
     print(f"Quasi-static grasp force: S = sigma0|z|/g = {args.s_ref:g} (37), sigma0 z = tau - c f_t, |c~| saturation {cm}")
     print(f"  {'exp. / object':22s} {'f_t (N)':>8s} {'tau (N·mm)':>10s} {'c~':>7s} {'f_n (N)':>8s} {'paper':>6s}  load")
