@@ -571,7 +571,9 @@ def nb_ls(c_tilde, pc):
         f* in [0, 1), τ* in (0, 1]; f*(0) = 0, τ*(0) = 1.
     """
     x = abs(c_tilde)
-    if x >= pc[PC_CTAB]:
+    if not (x < pc[PC_CTAB]):
+        if x != x:  # NaN in, NaN out (never an out-of-range table read)
+            return np.nan, np.nan
         return 1.0 - pc[PC_A] / (x * x), pc[PC_B] / x
     f, _ = _hermite(pc, x, _T_F, _T_DF)
     t, _ = _hermite(pc, x, _T_T, _T_DT)
@@ -582,7 +584,9 @@ def nb_ls(c_tilde, pc):
 def nb_ls_d(c_tilde, pc):
     """(f*, τ*, df*/d|c~|, dτ*/d|c~|) at c~ (derivatives w.r.t. |c~|)."""
     x = abs(c_tilde)
-    if x >= pc[PC_CTAB]:
+    if not (x < pc[PC_CTAB]):
+        if x != x:
+            return np.nan, np.nan, np.nan, np.nan
         a = pc[PC_A]
         b = pc[PC_B]
         return 1.0 - a / (x * x), b / x, 2.0 * a / (x * x * x), -b / (x * x)
@@ -782,8 +786,11 @@ def nb_cor(f_t, tau, f_n, c_prev, c_tilde_max, pc):
     float
         c~ with sign(c~) = -sign(f_t)·sign(τ) (sign(0) taken as +1). Inside the LS by
         (15): σ inversion (14), independent of f_n; outside: (13) second line.
-        τ ≈ 0 gives ±c_max (pure translation), f_t ≈ 0 gives 0. Never NaN.
+        τ ≈ 0 gives ±c_max (pure translation), f_t ≈ 0 gives 0. Never NaN for
+        finite inputs (a NaN input gives NaN).
     """
+    if f_t != f_t or tau != tau or f_n != f_n:
+        return np.nan  # propagate, so the simulator can name the bad signal
     aft = abs(f_t)
     atau = abs(tau)
     if aft <= EPS_FT and atau <= EPS_TAU:

@@ -549,3 +549,12 @@ def test_cor_and_grasp_force_finite_for_extreme_magnitudes(ft, tau, fn):
     if abs(ft) < 1e6 and abs(tau) < 1e6:
         fq = C.quasi_static_grasp_force(ft, tau, c, c_tilde_max=1.5)
         assert math.isfinite(fq) and fq >= 0
+
+
+def test_kernels_propagate_nan_without_table_reads():
+    pc = C.pack(C.ContactParams())
+    assert all(math.isnan(v) for v in C.nb_ls(float("nan"), pc))
+    assert all(math.isnan(v) for v in C.nb_ls_d(float("nan"), pc))
+    assert math.isnan(C.nb_cor(float("nan"), 1e-3, 1.0, 0.0, 1.5, pc))
+    assert math.isnan(C.nb_cor(1.0, float("nan"), 1.0, 0.0, 1.5, pc))
+    assert math.isnan(C.nb_g(1.0, float("nan"), pc))
