@@ -227,6 +227,12 @@ def _names(blocks) -> dict[str, dict[str, list[str]]]:
     }
 
 
+#: Coordinates of the equilibrium family (any value is a hold): the object's
+#: rotation in the hand and its slip distance. Held at their guess, and their
+#: residual (ω, ω c) is enforced anyway by the slider's own (z, ω) equations.
+_POSITION_STATES = {"slider": ("theta", "slip")}
+
+
 def _clock_states(blocks, connections, x, t) -> set[tuple[str, int]]:
     """States whose residual is a nonzero constant whatever any state does (clocks,
     counters such as a noise sample index): they have no steady state and are held."""
@@ -277,6 +283,10 @@ def solve(
     """
     x0 = {n: np.asarray(x_guess.get(n, b.x0), dtype=float).copy() for n, b in blocks.items()}
     clocks = _clock_states(blocks, connections, x0, t)
+    for n, b in blocks.items():
+        for s in _POSITION_STATES.get(getattr(b, "block_type", ""), ()):
+            if s in b.state_labels:
+                clocks.add((n, b.state_labels.index(s)))
     free = [(n, i) for n, b in blocks.items() for i in range(b.nstates) if (n, i) not in clocks]
     # scale: states of very different sizes (z ~ 1e-3 rad, x_i ~ 5 N)
     scale = np.array([max(abs(x0[n][i]), 1e-3) for n, i in free])
@@ -300,9 +310,15 @@ def solve(
 
     v0 = np.array([x0[n][i] for n, i in free]) / scale
     if free:
-        sol = scipy.optimize.least_squares(F, v0, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=max_nfev,
-                                           method="trf")
-        x = unpack(sol.x)
+        # square system: Powell's hybrid Newton first, least squares as fallback
+        sol = scipy.optimize.root(F, v0, method="hybr", options={"xtol": 1e-14, "maxfev": max_nfev * 10})
+        best = sol.x
+        if not np.all(np.isfinite(best)) or np.max(np.abs(F(best))) > 1e-10:
+            ls = scipy.optimize.least_squares(F, v0, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=max_nfev,
+                                              method="trf", x_scale="jac")
+            if not np.all(np.isfinite(best)) or np.max(np.abs(F(ls.x))) < np.max(np.abs(F(best))):
+                best = ls.x
+        x = unpack(best)
     else:
         x = x0
     r = residual(blocks, connections, x, t)
@@ -326,12 +342,14 @@ def solve(
 # guesses: per-block steady state, the end of a run, the quasi-static force
 # --------------------------------------------------------------------------- #
 def block_steady_state(b: Any, u: Sequence[float], t: float, x_guess: Sequence[float] | None = None,
-                       targets: Mapping[str, float] | None = None) -> np.ndarray:
+                       targets: Mapping[str, float] | None = None, use_residual: bool = True) -> np.ndarray:
     """State of one block at rest for the held input ``u`` (least squares).
 
     Equations: dx/dt = 0 (continuous) or x = step(x, u) (discrete), plus
     ``output[name] = value`` for each of ``targets`` (e.g. a logged output, or the
     grasp force the finger must apply). Clock states (counters) keep their guess.
+    ``use_residual=False`` solves the targets alone (a guess for an integrator
+    whose inputs are not yet consistent).
     """
     x = np.asarray(b.x0 if x_guess is None else x_guess, dtype=float).copy()
     if b.nstates == 0:
@@ -345,13 +363,18 @@ def block_steady_state(b: Any, u: Sequence[float], t: float, x_guess: Sequence[f
         return d if cont else d - xx
 
     r0 = res_of(x)
-    free = []
-    for i in range(b.nstates):
-        xx = x.copy()
-        xx[i] += 1.0 + abs(x[i]) * 1e-3
-        if abs(r0[i]) > 1e-12 and abs(res_of(xx)[i] - r0[i]) < 1e-12 * max(1.0, abs(r0[i])):
-            continue  # clock
-        free.append(i)
+    # a clock's update ignores the state and every input
+    moved = np.zeros(b.nstates, dtype=bool)
+    for j in range(b.nstates + b.ninputs):
+        xx, uu = x.copy(), u.copy()
+        if j < b.nstates:
+            xx[j] += 1e-3 * (1.0 + abs(x[j]))
+        else:
+            uu[j - b.nstates] += 1e-3 * (1.0 + abs(u[j - b.nstates]))
+        d = _call_step(b, t, np.ascontiguousarray(xx), np.ascontiguousarray(uu))
+        rr = d if cont else d - xx
+        moved |= np.abs(rr - r0) > 1e-12 * np.maximum(1.0, np.abs(r0))
+    free = [i for i in range(b.nstates) if moved[i] or abs(r0[i]) <= 1e-12]
     if not free:
         return x
     sc = np.array([max(abs(x[i]), 1e-3) for i in free])
@@ -359,7 +382,7 @@ def block_steady_state(b: Any, u: Sequence[float], t: float, x_guess: Sequence[f
     def F(v):
         xx = x.copy()
         xx[free] = v * sc
-        r = res_of(xx)[free] * (1e-3 if cont else 1.0)
+        r = res_of(xx)[free] * (1e-3 if cont else 1.0) * (1.0 if use_residual else 0.0)
         y = _call_output(b, t, np.ascontiguousarray(xx), u)
         e = [(y[j] - val) / max(abs(val), 1e-3) for j, val in tg]
         return np.concatenate([r / sc, np.asarray(e, dtype=float)])
@@ -416,3 +439,145 @@ def from_simulation(diagram: Any, *, duration: float | None = None, result: Any 
     op.info["t_end"] = t_end
     op.info["end_of_run"] = end
     return op
+
+
+# --------------------------------------------------------------------------- #
+# direct solution at a chosen object, load and grasp force
+# --------------------------------------------------------------------------- #
+def _first(diagram: Any, btype: str) -> str | None:
+    for n, s in diagram.specs.items():
+        if s.type == btype:
+            return n
+    return None
+
+
+def contact_of(diagram: Any, block: str | None = None):
+    """The :class:`~blocks.contact.ContactParams` of a diagram's slider (or ``block``)."""
+    from blocks._contact_params import contact_from
+
+    name = block or _first(diagram, "slider")
+    if name is None:
+        raise ValueError("the diagram has no slider block: no contact to read")
+    b = diagram.blocks[name]
+    return contact_from(b.param_values, diagram.specs[name].params)
+
+
+def load_at_rest(diagram: Any, t: float) -> tuple[float, float]:
+    """(f_ext, tau_ext) of the diagram's load block at time ``t`` with the object at
+    rest in the fingers (θ = 0 and the lift's acceleration at ``t``)."""
+    blocks = diagram.blocks
+    x = {n: b.x0.copy() for n, b in blocks.items()}
+    _, y = evaluate(blocks, diagram_connections(diagram), x, t)
+    name = _first(diagram, "load")
+    if name is None:
+        raise ValueError("the diagram has no load block")
+    b = blocks[name]
+    return float(y[name][b.output_labels.index("f_ext")]), float(y[name][b.output_labels.index("tau_ext")])
+
+
+def quasi_static_force(diagram: Any, t: float) -> float:
+    """The grasp force (N) holding the diagram's load at ``t`` with S = S̄_a
+    (:func:`blocks.contact.quasi_static_grasp_force`; S̄_a of the ``pi_s`` block,
+    c~_max of the CoR estimator)."""
+    from blocks.contact import quasi_static_grasp_force
+
+    f_t, tau = load_at_rest(diagram, t)
+    pi = _first(diagram, "pi_s")
+    s_ref = diagram.blocks[pi].param_values["S_a"] if pi else 0.8
+    cor = _first(diagram, "cor_estimator")
+    cmax = diagram.blocks[cor].param_values.get("c_tilde_max") if cor else None
+    return float(quasi_static_grasp_force(f_t, tau, contact_of(diagram), s_ref=s_ref, c_tilde_max=cmax))
+
+
+def mass_for_force(diagram: Any, f_n: float, t: float) -> float:
+    """Object mass (kg) of the diagram's load block for which the hold needs ``f_n`` (N)."""
+    if not (isinstance(f_n, (int, float)) and f_n > 0 and math.isfinite(f_n)):
+        raise ValueError(f"f_n must be a positive force (N), got {f_n!r}")
+    name = _first(diagram, "load")
+    if name is None:
+        raise ValueError("the diagram has no load block: cannot set a load for f_n")
+
+    def gap(logm):
+        return math.log(quasi_static_force(diagram.with_params({f"{name}.mass": math.exp(logm)}), t)) - math.log(f_n)
+
+    lo, hi = math.log(1e-4), math.log(50.0)
+    if gap(lo) > 0 or gap(hi) < 0:
+        raise ValueError(f"f_n = {f_n:g} N is out of reach with masses 1e-4..50 kg for this load")
+    return math.exp(scipy.optimize.brentq(gap, lo, hi, xtol=1e-12))
+
+
+#: Outputs that a hold fixes at the quasi-static grasp force f* (block type -> output).
+_FORCE_SEEDS = {"finger": "f_n", "pi_s": "f_pi"}
+
+
+def hold_point(
+    diagram: Any,
+    *,
+    obj: str | None = None,
+    mass: float | None = None,
+    l_cog: float | None = None,
+    f_n: float | None = None,
+    t: float | None = None,
+    params: Mapping[str, Any] | None = None,
+) -> tuple[Any, OperatingPoint]:
+    """Solve the hold of ``diagram`` directly, at a chosen object, load and grasp force.
+
+    Steps: noise off; the object's contact preset on every contact block; the
+    load's ``mass``/``l_cog`` (or the mass for which the hold needs ``f_n``); the
+    quasi-static grasp force f* of the load (S = S̄_a, (37)); a guess with every
+    force-carrying block at f* and every other block at rest for its inputs
+    (Gauss-Seidel over the blocks); a least-squares polish of the whole diagram.
+
+    Parameters
+    ----------
+    diagram : Diagram
+    obj : str, optional
+        Contact preset (``big_resin_block``, ..., or ``cardboard``).
+    mass, l_cog : float, optional
+        Load block parameters (kg, m).
+    f_n : float, optional
+        Target grasp force (N): the load's mass is solved for it (overrides ``mass``).
+    t : float, optional
+        Evaluation time (s) of the time-dependent blocks; default the diagram's
+        duration (after the lift and the scheduled pushes).
+    params : mapping, optional
+        Extra ``"block.param"`` changes (gains...).
+
+    Returns
+    -------
+    (Diagram, OperatingPoint)
+        The modified diagram the point belongs to, and the point (``info``
+        carries ``f_star`` the quasi-static force, ``mass``).
+    """
+    d = noiseless(diagram)
+    if params:
+        d = d.with_params(dict(params))
+    if obj is not None:
+        d = with_object(d, obj)
+    load = _first(d, "load")
+    ch = {}
+    if l_cog is not None:
+        ch[f"{load}.l_cog"] = float(l_cog)
+    if mass is not None:
+        ch[f"{load}.mass"] = float(mass)
+    if ch:
+        d = d.with_params(ch)
+    t_op = float(d.duration if t is None else t)
+    if f_n is not None:
+        d = d.with_params({f"{load}.mass": mass_for_force(d, float(f_n), t_op)})
+    f_star = quasi_static_force(d, t_op)
+    blocks = d.blocks
+    conns = diagram_connections(d)
+    x = {n: b.x0.copy() for n, b in blocks.items()}
+    types = _types(d)
+    for _sweep in range(3):
+        for n, b in blocks.items():
+            u, _ = evaluate(blocks, conns, x, t_op)
+            seed = _FORCE_SEEDS.get(types[n])
+            targets = {seed: f_star} if seed else None
+            x[n] = block_steady_state(b, u[n], t_op, x[n], targets, use_residual=seed is None)
+    op = solve(blocks, conns, x, t_op, source="solved")
+    op.info["f_star"] = f_star
+    op.info["mass"] = float(blocks[load].param_values["mass"]) if load else float("nan")
+    op.info["object"] = obj or "diagram"
+    return d, op
