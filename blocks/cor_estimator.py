@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._build import build_block, params
+from ._build import build_block, check_dt, params
 from ._contact_params import CONTACT_PARAMS, contact_pack
 from .contact import nb_cor, nb_radius
 from .core import BlockType, Param, Signal, register
@@ -84,7 +84,7 @@ def cor_estimator(*, name=None, dt=None, **given):
         Inputs ``f_t``, ``tau``, ``f_n``; outputs ``c_tilde``, ``c``, ``y``.
     """
     v = params(COR_ESTIMATOR, given)
-    dt = COR_ESTIMATOR.default_dt if dt is None else dt
+    dt = check_dt(COR_ESTIMATOR.default_dt if dt is None else dt, COR_ESTIMATOR)
     p = np.concatenate([[v["c_tilde_max"], 0.0], contact_pack(v, given)])
     ft = {n: ("f_t", "tau", "f_n") for n in ("c_tilde", "c", "y")}
     if dt:

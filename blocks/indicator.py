@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from ._build import build_block, params
+from ._build import build_block, check_dt, params
 from ._contact_params import CONTACT_PARAMS, contact_pack
 from .contact import PC_SIGMA0, nb_g
 from .core import BlockType, Signal, register
@@ -52,7 +52,7 @@ def slip_indicator(*, name=None, dt=None, **given):
         Inputs ``z_hat``, ``f_n``, ``c_tilde``; output ``S``.
     """
     v = params(SLIP_INDICATOR, given)
-    dt = SLIP_INDICATOR.default_dt if dt is None else dt
+    dt = check_dt(SLIP_INDICATOR.default_dt if dt is None else dt, SLIP_INDICATOR)
     return build_block(
         SLIP_INDICATOR, name=name, dt=dt, p=contact_pack(v, given), x0=[], output=_output, step=None,
         feedthrough={"S": ("z_hat", "f_n", "c_tilde")}, param_values=v,

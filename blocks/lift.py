@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from ._build import build_block, params
+from ._build import build_block, check_dt, params
 from .core import BlockType, Param, Signal, register
 
 __all__ = ["LIFT", "lift", "min_jerk"]
@@ -77,7 +77,7 @@ def lift(*, name=None, dt=None, **given):
         Outputs ``z`` (m), ``v`` (m/s), ``a`` (m/s²); no inputs, no states.
     """
     v = params(LIFT, given)
-    dt = LIFT.default_dt if dt is None else dt
+    dt = check_dt(LIFT.default_dt if dt is None else dt, LIFT)
     return build_block(
         LIFT, name=name, dt=dt, p=[v["t_start"], v["height"], v["duration"]], x0=[],
         output=_output, step=None, feedthrough=None, param_values=v,

@@ -47,7 +47,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._build import build_block, params
+from ._build import build_block, check_dt, params
 from .core import BlockType, Param, Signal, register
 from .lift import min_jerk
 
@@ -126,7 +126,7 @@ def load(*, name=None, dt=None, **given):
         t0 < 0.
     """
     v = params(LOAD, given)
-    dt = LOAD.default_dt if dt is None else dt
+    dt = check_dt(LOAD.default_dt if dt is None else dt, LOAD)
     pulses = np.asarray(v["pulses"], dtype=float).reshape(-1, 4)
     for i, (t0, d, _f, _tq) in enumerate(pulses):
         if d <= 0.0:

@@ -64,7 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ._build import build_block, params
+from ._build import build_block, check_dt, params
 from ._contact_params import CONTACT_PARAMS, contact_from, contact_pack
 from .contact import PC_SIGMA0, PC_SIGMA_Z, ContactParams, nb_g, nb_sigma1, pack
 from .core import BlockType, Param, Signal, register
@@ -325,7 +325,7 @@ def observer(*, name=None, dt=None, **given):
         linearisation somewhere on the envelope.
     """
     v = params(OBSERVER, given)
-    dt = OBSERVER.default_dt if dt is None else dt
+    dt = check_dt(OBSERVER.default_dt if dt is None else dt, OBSERVER)
     if v["max_substeps"] < v["substeps"]:
         raise ValueError(
             f"observer: parameter 'max_substeps' = {v['max_substeps']} must be >= substeps = {v['substeps']}"

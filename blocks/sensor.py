@@ -36,7 +36,7 @@ import math
 
 from numba import njit
 
-from ._build import build_block, params
+from ._build import build_block, check_dt, params
 from .core import BlockType, Param, Signal, register
 from .noise import gauss
 
@@ -117,7 +117,7 @@ def sensor(*, name=None, dt=None, **given):
         Inputs ``f_t``, ``tau``, ``f_n``; outputs ``f_t_m``, ``tau_m``, ``f_n_m``.
     """
     v = params(SENSOR, given)
-    dt = SENSOR.default_dt if dt is None else dt
+    dt = check_dt(SENSOR.default_dt if dt is None else dt, SENSOR)
     fc = v["cutoff_hz"]
     if dt and fc and fc >= 0.5 / float(dt):
         raise ValueError(

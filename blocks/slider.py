@@ -48,7 +48,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._build import build_block, params
+from ._build import build_block, check_dt, params
 from ._contact_params import CONTACT_PARAMS, contact_pack
 from .contact import PC_SIGMA0, PC_SIGMA_Z, nb_cor, nb_g, nb_radius, nb_sigma1
 from .core import BlockType, Param, Signal, register
@@ -169,7 +169,7 @@ def slider(*, name=None, dt=None, **given):
         ``theta``, ``slip``.
     """
     v = params(SLIDER, given)
-    dt = SLIDER.default_dt if dt is None else dt
+    dt = check_dt(SLIDER.default_dt if dt is None else dt, SLIDER)
     if dt != 0:
         raise ValueError(f"slider: parameter 'dt' must be 0 (continuous plant), got {dt!r}")
     pc = contact_pack(v, given)

@@ -1,0 +1,98 @@
+"""Registry: every block type builds with defaults, documents units, rejects bad params."""
+
+import math
+import warnings
+
+import control as ct
+import pytest
+
+from analysis import cli
+from blocks import registry
+from blocks.core import SlipBlock
+
+REG = registry()
+NAMES = sorted(REG)
+
+# Types this engineer owns must be there (others are added by their modules).
+MINE = ("lift", "load", "slider", "sensor", "cor_estimator", "observer", "slip_indicator")
+
+
+def test_physical_and_estimation_blocks_registered():
+    for n in MINE:
+        assert n in REG
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_builds_with_defaults_and_matches_its_declaration(name):
+    bt = REG[name]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # defaults must not warn (e.g. observer RK4 step)
+        b = bt.factory()
+    assert isinstance(b, SlipBlock) and isinstance(b, ct.NonlinearIOSystem)
+    assert b.block_type == name
+    assert b.dt == bt.default_dt
+    assert b.input_labels == [s.name for s in bt.inputs]
+    assert b.output_labels == [s.name for s in bt.outputs]
+    k = b.kernel
+    assert len(k.feedthrough) == len(bt.outputs)
+    ft = {o.name for o, f in zip(bt.outputs, k.feedthrough) if f}
+    assert ft <= set(bt.feedthrough)
+    assert k.x0.size == b.nstates
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_units_on_every_signal_and_param(name):
+    bt = REG[name]
+    for s in bt.inputs + bt.outputs + bt.states:
+        assert s.unit.strip(), f"{name}.{s.name} has no unit"
+    for p in bt.params:
+        assert p.unit.strip(), f"{name} param {p.name} has no unit"
+        assert p.doc.strip(), f"{name} param {p.name} has no description"
+    assert bt.summary.strip()
+
+
+def _bad_value(p):
+    if p.kind == "bool":
+        return 3
+    if p.kind == "choice":
+        return "no-such-choice"
+    if p.kind == "table":
+        return [[1.0] * (len(p.columns) + 1)]
+    if math.isfinite(p.low):
+        return p.low - 1.0 if not p.low_open else p.low
+    if math.isfinite(p.high):
+        return p.high + 1.0 if not p.high_open else p.high
+    return "not-a-number"
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_bad_params_raise_value_error_naming_them(name):
+    bt = REG[name]
+    with pytest.raises(ValueError, match="unknown parameter 'no_such_param'"):
+        bt.factory(no_such_param=1.0)
+    for p in bt.params:
+        with pytest.raises(ValueError, match=f"'{p.name}'"):
+            bt.factory(**{p.name: _bad_value(p)})
+    with pytest.raises(ValueError, match="dt"):
+        bt.factory(dt=-1.0)
+
+
+def test_cli_lists_every_block(capsys):
+    assert cli.main(["blocks", "--brief"]) == 0
+    out = capsys.readouterr().out
+    for n in NAMES:
+        assert n in out
+    assert cli.main(["blocks", "slider"]) == 0
+    out = capsys.readouterr().out
+    for s in REG["slider"].outputs:
+        assert s.name in out
+    assert "J" in out and "7.4e-04" in out or "0.00074" in out
+    assert "[N*m]" in out
+    assert cli.main(["blocks", "--json", "observer"]) == 0
+    import json
+
+    data = json.loads(capsys.readouterr().out)
+    assert data[0]["type"] == "observer"
+    assert {p["name"] for p in data[0]["params"]} >= {"l", "substeps", "mu", "sigma0"}
+    assert cli.main(["blocks", "no_such_block"]) == 2
+    assert "unknown block type" in capsys.readouterr().err
