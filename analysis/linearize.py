@@ -196,6 +196,17 @@ def block_jacobians(
         tol = 1e-4 * (np.abs(right) + np.abs(left)) + 1e-8
         col = central.copy()
         kinked = np.abs(right - left) > tol
+        if kinked.any():
+            # curvature also separates the offset slopes (by 3 h f''): a true kink
+            # keeps its slope jump when the step shrinks, curvature does not
+            g_at = {}
+            for k in (-2, -1, 1, 2):
+                v = v0.copy()
+                v[j] += k * h * 0.1
+                g_at[k] = ev(v)
+            r2 = (g_at[2] - g_at[1]) / (0.1 * h)
+            l2 = (g_at[-1] - g_at[-2]) / (0.1 * h)
+            kinked &= np.abs(r2 - l2) > 0.5 * np.abs(right - left)
         jumped = ~kinked & (np.abs(central - 0.5 * (right + left)) > tol + 1e-4 * np.abs(central))
         for i in np.nonzero(kinked | jumped)[0]:
             if jumped[i]:
@@ -205,6 +216,11 @@ def block_jacobians(
                 used = right[i] if kink == "plus" else left[i] if kink == "minus" else 0.5 * (right[i] + left[i])
             col[i] = used
             events.append(NonSmooth(sys.name, rows[i], cols[j], kind, float(left[i]), float(right[i]), float(used)))
+        # below the finite-difference noise floor (rounding of f over the step) a
+        # derivative is not resolved: structural zero (e.g. d sin(phi)/d theta at
+        # phi = pi/2), so that pruning sees the true coupling pattern
+        floor = 100.0 * np.finfo(float).eps * np.max(np.abs(np.stack([f_at[k] for k in f_at])), axis=0) / h
+        col[np.abs(col) < floor] = 0.0
         J[:, j] = col
     A = J[:nx, :nx]
     B = J[:nx, nx:]
@@ -359,6 +375,99 @@ class LinearDiagram:
             self.driver[d] = s
         self.removed_states: list[str] = []
         self._prune()
+
+    def _graph(self) -> dict[tuple, set]:
+        """Structural graph: nodes ("x", blk, i), ("u", blk, sig), ("y", blk, sig)."""
+        succ: dict[tuple, set] = {}
+
+        def edge(a, b):
+            succ.setdefault(a, set()).add(b)
+
+        for b in self.blocks.values():
+            A = b.A - (np.eye(b.nx) if b.dt > 0 else 0.0)  # discrete: the self-loop is not a coupling
+            for i in range(b.nx):
+                for j in range(b.nx):
+                    if i != j and A[i, j] != 0:
+                        edge(("x", b.name, j), ("x", b.name, i))
+                for m, s in enumerate(b.inputs):
+                    if b.B[i, m] != 0:
+                        edge(("u", b.name, s), ("x", b.name, i))
+                for k, s in enumerate(b.outputs):
+                    if b.C[k, i] != 0:
+                        edge(("x", b.name, i), ("y", b.name, s))
+            for k, so in enumerate(b.outputs):
+                for m, si in enumerate(b.inputs):
+                    if b.D[k, m] != 0:
+                        edge(("u", b.name, si), ("y", b.name, so))
+        for s, d in self.connections:
+            edge(("y",) + s, ("u",) + d)
+        return succ
+
+    @staticmethod
+    def _closure(starts, graph, skip=None):
+        seen, stack = set(starts), list(starts)
+        while stack:
+            n = stack.pop()
+            for m in graph.get(n, ()):
+                if skip is not None and (n, m) == skip:
+                    continue
+                if m not in seen:
+                    seen.add(m)
+                    stack.append(m)
+        return seen
+
+    def _keep_override(self, keep: set, names: list[str]) -> dict[str, np.ndarray]:
+        idx = {}
+        for name in names:
+            b = self.blocks[name]
+            k = [i for i in range(b.nx) if ("x", name, i) in keep]
+            if len(k) < b.nx:
+                idx[name] = np.asarray(k, dtype=int)
+        return idx
+
+    def _merge(self, names: list[str], idx: Mapping[str, np.ndarray],
+               override: Mapping[str, LinearBlock] | None) -> dict[str, LinearBlock]:
+        """Blocks (user override or base) with the states ``idx`` kept."""
+        out = dict(override or {})
+        for name, k in idx.items():
+            b = out.get(name, self.blocks[name])
+            out[name] = LinearBlock(b.name, b.type, b.dt, b.A[..., k[:, None], k[None, :]], b.B[..., k, :],
+                                    b.C[..., :, k], b.D, b.inputs, b.outputs, [b.states[i] for i in k],
+                                    b.x0, b.u0, b.y0, b.nonsmooth)
+        return out
+
+    def path_override(self, src: Key, dst: Key, names: list[str]) -> dict[str, np.ndarray]:
+        """Blocks reduced to the states on some path ``dst.in -> ... -> src.out``
+        (with the opened connection removed): the only states L depends on. A
+        state driven by the loop but feeding nothing back (the object's angle θ
+        when the load ignores it) would otherwise add a spurious pole at 0 / 1."""
+        g = self._graph()
+        pred: dict[tuple, set] = {}
+        for a, bs in g.items():
+            for c in bs:
+                pred.setdefault(c, set()).add(a)
+        cut = (("y",) + tuple(src), ("u",) + tuple(dst))
+        fwd = self._closure([("u",) + tuple(dst)], g, skip=cut)
+        bwd = self._closure([("y",) + tuple(src)], pred, skip=(cut[1], cut[0]))
+        return self._keep_override(fwd & bwd, names)
+
+    def cycle_override(self, names: list[str]) -> dict[str, np.ndarray]:
+        """Blocks reduced to the states that lie on a feedback cycle (the closed
+        loop's poles; tails driven by a loop, or driving it, keep their own modes)."""
+        g = self._graph()
+        pred: dict[tuple, set] = {}
+        for a, bs in g.items():
+            for c in bs:
+                pred.setdefault(c, set()).add(a)
+        keep = set()
+        states = [("x", n, i) for n in names for i in range(self.blocks[n].nx)]
+        for s in states:
+            if s in keep:
+                continue
+            f = self._closure([m for m in g.get(s, ())], g)
+            if s in f:  # s reaches itself through other nodes
+                keep |= {t for t in f if t[0] == "x" and s in self._closure([t], g)} | {s}
+        return self._keep_override(keep, names)
 
     def _prune(self) -> None:
         """Drop states no connected input reaches or no connected output sees.
@@ -534,7 +643,8 @@ class LinearDiagram:
         """
         src, dst = self._parse_opening(opening)
         names = self.loop_blocks(src, dst)
-        A, B, C, D, out_keys, allw = self._continuous(names, [dst], [src], cut={dst})
+        over = self._merge(names, self.path_override(src, dst, names), None)
+        A, B, C, D, out_keys, allw = self._continuous(names, [dst], [src], cut={dst}, override=over)
         # inputs driven from outside the loop are constant at the operating point
         r = out_keys.index(src)
         L = control.ss(A, -B[:, :1], C[r:r + 1], -D[r:r + 1, :1], dt=0,
@@ -544,7 +654,8 @@ class LinearDiagram:
     def continuous_closed_loop_poles(self) -> np.ndarray:
         """Eigenvalues (1/s) of the whole closed loop, continuous idealisation."""
         names = list(self.blocks)
-        A, *_ = self._continuous(names, [], [], cut=set())
+        over = self._merge(names, self.cycle_override(names), None)
+        A, *_ = self._continuous(names, [], [], cut=set(), override=over)
         return np.linalg.eigvals(A) if A.size else np.zeros(0)
 
     # -- sampled data ---------------------------------------------------------
@@ -572,7 +683,7 @@ class LinearDiagram:
         return groups
 
     def _phase_maps(self, groups: list[_Group], w_key: Key | None, v_key: Key | None, N: int,
-                    batch: tuple[int, ...] = ()):
+                    batch: tuple[int, ...] = (), gains: Mapping[Key, float] | None = None):
         """Per-phase maps ``X+ = P_k X + Q_k w``, ``v = R_k X + S_k w`` (k = 0..N-1)."""
         # layout
         xo, ho, uo, yo = {}, {}, {}, {}
@@ -597,7 +708,7 @@ class LinearDiagram:
                 continue
             s = self.driver.get(key)
             if s is not None and s in yidx:
-                M[n, yidx[s]] = 1.0
+                M[n, yidx[s]] = float((gains or {}).get(key, 1.0))
         E = np.zeros((nU, 1))
         if w_key is not None:
             if w_key not in in_keys:
@@ -666,7 +777,7 @@ class LinearDiagram:
         """
         src, dst = self._parse_opening(opening)
         names = self.loop_blocks(src, dst)
-        over = dict(override or {})
+        over = self._merge(names, self.path_override(src, dst, names), override)
         dts = [over.get(n, self.blocks[n]).dt for n in names]
         if h is None:
             h = base_step(dts)
@@ -709,18 +820,62 @@ class LinearDiagram:
         P, Q, R, S = maps[0]
         return P, Q, R, S, T
 
+    def gain_margin_exact(self, opening: str | tuple[Key, Key], *, k_max: float = 1e4,
+                          rtol: float = 1e-4) -> tuple[float, float]:
+        """Exact gain margins of the sampled-data loop at ``opening``: the factors
+        ``(k_low, k_high)`` (``k_low < 1 < k_high``) on the opened connection at
+        which the multi-rate closed loop (monodromy over the period) loses
+        stability; ``0`` / ``inf`` when none is found in ``[1/k_max, k_max]``.
+        Exact for any opening (no rate conversion at the opening).
+        """
+        src, dst = self._parse_opening(opening)
+
+        def radius(k):
+            Phi, _ = self.monodromy(gains={dst: k})
+            return float(np.max(np.abs(np.linalg.eigvals(Phi)))) if Phi.size else 0.0
+
+        if radius(1.0) >= 1.0:
+            return math.nan, math.nan
+
+        def edge(a, b):  # a stable, b unstable
+            while abs(math.log(b / a)) > rtol:
+                m = math.sqrt(a * b)
+                if radius(m) < 1.0:
+                    a = m
+                else:
+                    b = m
+            return math.sqrt(a * b)
+
+        grid_up = np.geomspace(1.0, k_max, 25)[1:]
+        k_high = math.inf
+        prev = 1.0
+        for k in grid_up:
+            if radius(k) >= 1.0:
+                k_high = edge(prev, k)
+                break
+            prev = k
+        k_low = 0.0
+        prev = 1.0
+        for k in np.geomspace(1.0, 1.0 / k_max, 25)[1:]:
+            if radius(k) >= 1.0:
+                k_low = edge(prev, k)
+                break
+            prev = k
+        return k_low, k_high
+
     def monodromy(self, *, h: float | None = None, override: Mapping[str, LinearBlock] | None = None,
-                  batch: tuple[int, ...] = (), names: list[str] | None = None):
+                  batch: tuple[int, ...] = (), names: list[str] | None = None,
+                  gains: Mapping[Key, float] | None = None):
         """Closed-loop state transition over one period ``(Phi, T)``: the sampled-data
         loop is stable iff every eigenvalue of ``Phi`` lies inside the unit circle."""
-        over = dict(override or {})
         names = list(names or self.blocks)
+        over = self._merge(names, self.cycle_override(names), override)
         dts = [over.get(n, self.blocks[n]).dt for n in names]
         if h is None:
             h = base_step(dts)
         groups = self._groups(names, h, over)
         N = self._period(groups)
-        maps, nX = self._phase_maps(groups, None, None, N, batch)
+        maps, nX = self._phase_maps(groups, None, None, N, batch, gains=gains)
         Phi = np.broadcast_to(np.eye(nX), batch + (nX, nX)).copy()
         for (P, Q, R, S) in maps:
             Phi = P @ Phi
