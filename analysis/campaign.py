@@ -343,3 +343,355 @@ def save_campaign(campaign: Campaign, path: str | Path, comments: list[str] | No
             fh.write(h + "\n")
         fh.write(header + "\n")
         np.savetxt(fh, data, delimiter=",", fmt=["%.6f", "%d", "%.9g", "%.9g", "%.9g", "%.9g"])
+
+
+# ---------------------------------------------------------------------------
+# Synthetic campaign: the paper's bench (Figure 4) simulated with the slider plant
+# ---------------------------------------------------------------------------
+
+import time as _time  # noqa: E402
+
+from numba import njit, prange  # noqa: E402
+
+from blocks.contact import PACK_SIZE as _PACK_SIZE, nb_ftmax, nb_taumax  # noqa: E402
+from blocks.lift import min_jerk  # noqa: E402
+from blocks.sensor import sensor as _sensor_factory  # noqa: E402
+from blocks.slider import slider as _slider_factory, slider_stiffness, slider_terms  # noqa: E402
+
+# The block kernels (module-level numba functions; the parameters live in ``p``).
+_PLANT = _slider_factory().kernel
+_SENSOR = _sensor_factory().kernel
+_PLANT_STEP = _PLANT.step
+_PLANT_OUT = _PLANT.output
+_SENSOR_STEP = _SENSOR.step
+_SENSOR_OUT = _SENSOR.output
+
+#: Parameters the paper identifies (Table 1 order; its "σ1" in P is σ0).
+PARAM_NAMES = ("mu", "beta_a", "sigma0", "sigma_z", "delta", "gamma")
+
+# Manoeuvre timing (s): rest, load ramp past the LS, release, rest.
+T_REST0 = 0.1
+T_RELEASE = 0.15
+T_REST1 = 0.25
+# The release stops at this residual load (LS units of the path, well inside the LS),
+# not at zero: a load that vanishes makes the plant's CoR jump to 0 (nb_cor's c_prev),
+# g drops below sigma0|z| of the still-deflected bristles, and with sigma_z >> sigma1
+# the plant (2) then has a spurious fast instability (ω grows at
+# sigma_z (sigma0 |z|/g - 1)/J). The bench never returns to exactly zero load.
+A_RESIDUAL = 0.05
+
+
+@dataclass(frozen=True)
+class CampaignDesign:
+    """How the synthetic bench loads the slider, manoeuvre by manoeuvre.
+
+    Each manoeuvre presses the slider with a constant normal force ``f_n`` and
+    applies a load wrench along a fixed direction of the normalised LS plane,
+    ``(f_ext / f_tmax, tau_ext / tau_max) ∝ (cos α, sin α)`` (α = 0: pure
+    translation, α = π/2: pure rotation; signs random), whose magnitude rises
+    linearly from 0 over ``t_ramp`` past the LS up to the load at which the
+    steady sliding velocity would be ``omega_peak``, and is then released (minimum-
+    jerk) and the slider left to stop.
+    """
+
+    f_n: np.ndarray  # (M,) N
+    alpha: np.ndarray  # (M,) rad
+    sign_f: np.ndarray  # (M,) ±1
+    sign_tau: np.ndarray  # (M,) ±1
+    omega_peak: np.ndarray  # (M,) rad/s
+    t_ramp: np.ndarray  # (M,) s
+
+
+def design_campaign(
+    n_manoeuvres: int = 1342,
+    seed: int = 0,
+    f_n_range: tuple[float, float] = (0.5, 5.0),
+    omega_range: tuple[float, float] = (0.05, 0.8),
+    t_ramp_range: tuple[float, float] = (0.5, 0.9),
+) -> CampaignDesign:
+    """Random manoeuvre design of the synthetic bench (seeded).
+
+    ``f_n`` is log-uniform in ``f_n_range`` (N; inside the paper's 0.2–10 N), α
+    uniform on [0, π/2], the peak sliding velocity increases over the campaign
+    from ``omega_range[0]`` to ``omega_range[1]`` (rad/s, ±20 % jitter), as the
+    paper's robot pushes "with increasing forces and torques, resulting in
+    increasing sliding velocity" (§4).
+    """
+    n = _check_int(n_manoeuvres, "manoeuvres", 1)
+    seed = _check_int(seed, "seed", 0)
+    for name, (lo, hi) in (("f_n_range", f_n_range), ("omega_range", omega_range), ("t_ramp_range", t_ramp_range)):
+        if not (0.0 < lo <= hi and math.isfinite(hi)):
+            raise ValueError(f"design_campaign: parameter '{name}' must satisfy 0 < low <= high, got {(lo, hi)}")
+    rng = np.random.default_rng(seed)
+    f_n = np.exp(rng.uniform(math.log(f_n_range[0]), math.log(f_n_range[1]), n))
+    alpha = rng.uniform(0.0, 0.5 * math.pi, n)
+    ramp = np.linspace(0.0, 1.0, n) if n > 1 else np.zeros(1)
+    omega_peak = (omega_range[0] + (omega_range[1] - omega_range[0]) * ramp) * rng.uniform(0.8, 1.2, n)
+    return CampaignDesign(
+        f_n=f_n,
+        alpha=alpha,
+        sign_f=rng.choice([-1.0, 1.0], n),
+        sign_tau=rng.choice([-1.0, 1.0], n),
+        omega_peak=omega_peak,
+        t_ramp=rng.uniform(t_ramp_range[0], t_ramp_range[1], n),
+    )
+
+
+def _check_int(v: Any, name: str, low: int) -> int:
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or int(v) < low:
+        raise ValueError(f"parameter '{name}' must be an integer >= {low}, got {v!r}")
+    return int(v)
+
+
+@njit(cache=True)
+def _omega_ss(a, fdir, tdir, g1, f_n, p):
+    """Steady sliding velocity (rad/s, >= 0) of the plant under the load (a fdir, a^g1 tdir).
+
+    From the plant's own terms (1)-(2) at ż = ω̇ = 0: |τ_e| = g + σ1 |ω|.
+    """
+    x = np.zeros(4)
+    u = np.empty(3)
+    u[0] = a * fdir
+    u[1] = a ** g1 * tdir
+    u[2] = f_n
+    ct, c, g, s1, te, zd, wd, y = slider_terms(x, u, p)
+    w = (abs(te) - g) / s1
+    return w if w > 0.0 else 0.0
+
+
+@njit(cache=True)
+def _peak_load(fdir, tdir, g1, f_n, omega_peak, p):
+    """Load scale a with steady sliding velocity ``omega_peak`` (bisection, in LS units)."""
+    lo = 0.0
+    hi = 2.0
+    while _omega_ss(hi, fdir, tdir, g1, f_n, p) < omega_peak and hi < 1e9:
+        lo = hi
+        hi *= 2.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if _omega_ss(mid, fdir, tdir, g1, f_n, p) < omega_peak:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+@njit(cache=True)
+def _load_scale(t, a_peak, t_ramp):
+    """Load scale at manoeuvre time t: rest (0), linear ramp to ``a_peak``, min-jerk release
+    to ``A_RESIDUAL``, rest."""
+    if t <= T_REST0:
+        return 0.0
+    if t <= T_REST0 + t_ramp:
+        return a_peak * (t - T_REST0) / t_ramp
+    s = min_jerk((t - T_REST0 - t_ramp) / T_RELEASE)[0]
+    return a_peak + (A_RESIDUAL - a_peak) * s
+
+
+@njit(cache=True)
+def _rk4_plant(t, x, h, a_peak, t_ramp, fdir, tdir, g1, f_n, p, u, k1, k2, k3, k4, xs):
+    """One RK4 step of the slider plant kernel with the load evaluated at the stages."""
+    for stage in range(4):
+        if stage == 0:
+            ts = t
+            for i in range(4):
+                xs[i] = x[i]
+        elif stage == 1:
+            ts = t + 0.5 * h
+            for i in range(4):
+                xs[i] = x[i] + 0.5 * h * k1[i]
+        elif stage == 2:
+            ts = t + 0.5 * h
+            for i in range(4):
+                xs[i] = x[i] + 0.5 * h * k2[i]
+        else:
+            ts = t + h
+            for i in range(4):
+                xs[i] = x[i] + h * k3[i]
+        a = _load_scale(ts, a_peak, t_ramp)
+        u[0] = a * fdir
+        u[1] = a ** g1 * tdir
+        u[2] = f_n
+        if stage == 0:
+            _PLANT_STEP(ts, xs, u, p, k1)
+        elif stage == 1:
+            _PLANT_STEP(ts, xs, u, p, k2)
+        elif stage == 2:
+            _PLANT_STEP(ts, xs, u, p, k3)
+        else:
+            _PLANT_STEP(ts, xs, u, p, k4)
+    for i in range(4):
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(parallel=True, cache=True)
+def _simulate(f_n, fdir, tdir, g1, a_peak, t_ramp, n_samples, starts, dt, hrate, p_plant, p_sensor,
+              out_ft, out_tau, out_fn, out_omega, out_substeps):
+    """Simulate every manoeuvre (prange) and sample it through the sensor kernel.
+
+    Plant: RK4 on the slider kernel, substeps per sample chosen from
+    ``slider_stiffness`` so that h·rate <= ``hrate`` (inside RK4's stability
+    interval 2.785). Sensor: the sensor block's kernel, its sample counter set to
+    the global sample index so the noise of every sample is distinct.
+    """
+    m = f_n.size
+    for j in prange(m):
+        x = np.zeros(4)
+        u = np.zeros(3)
+        y = np.zeros(8)
+        k1 = np.zeros(4)
+        k2 = np.zeros(4)
+        k3 = np.zeros(4)
+        k4 = np.zeros(4)
+        xs = np.zeros(4)
+        xsen = np.zeros(4)
+        xsen_next = np.zeros(4)
+        usen = np.zeros(3)
+        ysen = np.zeros(3)
+        nsub_total = 0
+        for k in range(n_samples[j]):
+            t = k * dt
+            row = starts[j] + k
+            a = _load_scale(t, a_peak[j], t_ramp[j])
+            u[0] = a * fdir[j]
+            u[1] = a ** g1 * tdir[j]
+            u[2] = f_n[j]
+            _PLANT_OUT(t, x, u, p_plant, y)
+            usen[0] = y[0]
+            usen[1] = y[1]
+            usen[2] = f_n[j]
+            xsen[0] = float(row)
+            _SENSOR_OUT(t, xsen, usen, p_sensor, ysen)
+            _SENSOR_STEP(t, xsen, usen, p_sensor, xsen_next)
+            out_ft[row] = ysen[0]
+            out_tau[row] = ysen[1]
+            out_fn[row] = ysen[2]
+            out_omega[row] = x[1]
+            # integrate to the next sample; the step follows the current fastest rate
+            # (it changes within a sample: the load's CoR, hence g and sigma1, moves)
+            tl = t
+            t_end = t + dt
+            while tl < t_end:
+                a = _load_scale(tl, a_peak[j], t_ramp[j])
+                u[0] = a * fdir[j]
+                u[1] = a ** g1 * tdir[j]
+                rate = slider_stiffness(x, u, p_plant)
+                h = hrate / rate if rate > 0.0 else dt
+                if tl + h >= t_end - 1e-9 * dt:
+                    h = t_end - tl
+                _rk4_plant(tl, x, h, a_peak[j], t_ramp[j], fdir[j], tdir[j], g1, f_n[j], p_plant,
+                           u, k1, k2, k3, k4, xs)
+                tl += h
+                nsub_total += 1
+        out_substeps[j] = nsub_total
+
+
+@njit(parallel=True, cache=True)
+def _peak_loads(fdir, tdir, g1, f_n, omega_peak, p):
+    out = np.empty(f_n.size)
+    for j in prange(f_n.size):
+        out[j] = _peak_load(fdir[j], tdir[j], g1, f_n[j], omega_peak[j], p)
+    return out
+
+
+def synthetic_campaign(
+    n_manoeuvres: int = 1342,
+    seed: int = 0,
+    *,
+    truth: dict[str, float] | None = None,
+    J: float | None = None,
+    c_tilde_max: float | None = None,
+    noise: bool = True,
+    dt: float = 0.002,
+    hrate: float = 1.0,
+    design: CampaignDesign | None = None,
+    **design_kw: Any,
+) -> Campaign:
+    """Simulate the paper's bench: sliding manoeuvres of the slider plant, sampled by the sensor.
+
+    Parameters
+    ----------
+    n_manoeuvres : int
+        Number of manoeuvres (default 1342, as the paper's Figure 5).
+    seed : int
+        Seeds both the manoeuvre design and the sensor noise.
+    truth : dict, optional
+        True contact parameters (any of :data:`PARAM_NAMES`, and ``zeta``);
+        default Table 1.
+    J, c_tilde_max : float, optional
+        Slider inertia (kg·m²) and CoR saturation; default the slider block's
+        (7.4e-4 kg·m², 1.5).
+    noise : bool
+        Sensor noise on f_t, τ, f_n (the sensor block's default standard
+        deviations, 0.1/3 N and 0.002/3 N·m); False for noiseless data.
+    dt : float
+        Sample period (s), default 0.002 (500 Hz).
+    hrate : float
+        Plant RK4 substep bound: h · (fastest rate of ``slider_stiffness``) <= hrate.
+    design : CampaignDesign, optional
+        Manoeuvre design; default :func:`design_campaign` (``design_kw`` are
+        passed to it).
+
+    Returns
+    -------
+    Campaign
+        With ``meta``: ``truth.<name>``, ``J``, ``c_tilde_max``, ``seed``,
+        ``noise``, ``sim_seconds``, ``plant_substeps``.
+    """
+    if not (isinstance(dt, (int, float)) and 0 < dt < 1):
+        raise ValueError(f"synthetic_campaign: parameter 'dt' must be in (0, 1) s, got {dt!r}")
+    if not (0 < hrate <= 2.7):
+        raise ValueError(f"synthetic_campaign: parameter 'hrate' must be in (0, 2.7], got {hrate!r}")
+    truth = dict(truth or {})
+    bad = [k for k in truth if k not in PARAM_NAMES + ("zeta",)]
+    if bad:
+        raise ValueError(f"synthetic_campaign: unknown parameter(s) {bad} in 'truth' (known: {PARAM_NAMES})")
+    kw: dict[str, Any] = dict(truth)
+    if J is not None:
+        kw["J"] = J
+    if c_tilde_max is not None:
+        kw["c_tilde_max"] = c_tilde_max
+    plant = _slider_factory(**kw)
+    pv = plant.param_values
+    sen = _sensor_factory(seed=int(seed)) if noise else _sensor_factory(std_f_t=0.0, std_tau=0.0, std_f_n=0.0)
+    if design is None:
+        design = design_campaign(n_manoeuvres, seed, **design_kw)
+    m = design.f_n.size
+    p_plant = plant.kernel.p
+    pc = p_plant[p_plant.size - _PACK_SIZE:]
+    # load direction in SI from the LS-normalised direction
+    ftm = np.array([nb_ftmax(f, pc) for f in design.f_n])
+    tqm = np.array([nb_taumax(f, pc) for f in design.f_n])
+    fdir = design.sign_f * np.cos(design.alpha) * ftm
+    tdir = design.sign_tau * np.sin(design.alpha) * tqm
+    t0 = _time.perf_counter()
+    g1 = float(pv["gamma"]) + 1.0
+    a_peak = _peak_loads(fdir, tdir, g1, design.f_n, design.omega_peak, p_plant)
+    dur = T_REST0 + design.t_ramp + T_RELEASE + T_REST1
+    n_samples = np.floor(dur / dt + 1e-9).astype(np.int64) + 1
+    starts = np.concatenate([[0], np.cumsum(n_samples)]).astype(np.int64)
+    n = int(starts[-1])
+    f_t = np.empty(n)
+    tau = np.empty(n)
+    f_n = np.empty(n)
+    omega = np.empty(n)
+    nsub = np.zeros(m, dtype=np.int64)
+    _simulate(design.f_n, fdir, tdir, g1, a_peak, design.t_ramp, n_samples, starts, float(dt), float(hrate),
+              p_plant, sen.kernel.p, f_t, tau, f_n, omega, nsub)
+    sim_s = _time.perf_counter() - t0
+    # campaign clock: manoeuvres one after another
+    t = np.empty(n)
+    t_start = 0.0
+    man = np.empty(n, dtype=np.int64)
+    for j in range(m):
+        k = np.arange(n_samples[j])
+        t[starts[j]:starts[j + 1]] = t_start + k * dt
+        man[starts[j]:starts[j + 1]] = j
+        t_start += n_samples[j] * dt
+    meta = {f"truth.{k}": float(pv[k]) for k in PARAM_NAMES}
+    meta["truth.zeta"] = float(pv["zeta"])
+    meta.update({"J": float(pv["J"]), "c_tilde_max": float(pv["c_tilde_max"]), "seed": float(seed),
+                 "noise": 1.0 if noise else 0.0, "sim_seconds": round(sim_s, 3),
+                 "plant_substeps": float(nsub.sum())})
+    return Campaign(t=t, manoeuvre=man, f_n=f_n, f_t=f_t, tau=tau, omega=omega, starts=starts, meta=meta,
+                    source=f"<synthetic campaign seed={seed}>")
