@@ -64,7 +64,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {ct[i]:8.3g} {f[i]:10.6f} {t[i]:10.6f} {sig[i]:11.5g}")
         a_b = C.pack(shape)
         print(
-            f"  asymptotes: f* = 1 - {a_b[C.PC_A]:.5f}/c~^2, tau* = {a_b[C.PC_B]:.5f}/c~ (c~ -> inf); "
+            f"  asymptotes: f* = 1 - {a_b[C.PC_A]:.5f}/c~^2 - {a_b[C.PC_A4]:.5f}/c~^4, "
+            f"tau* = {a_b[C.PC_B]:.5f}/c~ + {a_b[C.PC_B3]:.5f}/c~^3 (c~ -> inf); "
             f"f* = {a_b[C.PC_S0]:.5f} c~ (c~ -> 0)"
         )
         print()

@@ -8,7 +8,8 @@ Times, after a warm-up call (numba compilation excluded):
   Newton) and degenerate ones (τ = 0, f_t = 0), and each kind alone;
 - ``quasi_static_grasp_force`` on 1e4 loads.
 
-Prints the time, the time per sample and the ratio to the 1 s target.
+Prints the time, the time per sample, the ratio to the 1 s target and the cost
+per sample in units of one ``ls_functions`` evaluation.
 
 Run: ``python benchmarks/bench_contact.py [--n 1000000]``
 """
@@ -87,9 +88,13 @@ def main(argv: list[str] | None = None) -> int:
     t = _best(lambda: C.quasi_static_grasp_force(ftl, taul, c, c_tilde_max=1.5))
     rows.append(("quasi_static_grasp_force", m, t))
 
-    print(f"{'what':34s} {'samples':>9s} {'time (s)':>9s} {'ns/sample':>10s} {'time/1 s target':>16s}")
+    # per-sample cost relative to one LS evaluation: steadier than seconds on a
+    # shared machine
+    ls_ns = 1e9 * t_ls / n
+    print(f"{'what':34s} {'samples':>9s} {'time (s)':>9s} {'ns/sample':>10s} {'time/1 s target':>16s} {'x LS eval':>10s}")
     for name, k, t in rows:
-        print(f"{name:34s} {k:9d} {t:9.4f} {1e9 * t / k:10.1f} {t / 1.0:16.4f}")
+        ns = 1e9 * t / k
+        print(f"{name:34s} {k:9d} {t:9.4f} {ns:10.1f} {t / 1.0:16.4f} {ns / ls_ns:10.1f}")
     return 0
 
 

@@ -41,8 +41,8 @@ done once per shape (cached) on ``NGRID`` nodes uniform in ``u = c~/(1 + c~)`` f
 Hermite interpolation (O(1) indexing). Above ``C_TAB`` the exact asymptotes are
 used (derived by expanding ``1/d`` in ``1/c~``, moments ``M_j = ∫_0^1 p r**j dr``)::
 
-    f*   -> 1 - a / c~**2,  a = <r**2>/4 = M3 / (4 M1)
-    tau* -> b / c~,         b = <r**2>/(2 zeta) = M3 / (2 M2)
+    f*   -> 1 - a / c~**2 - a4 / c~**4,  a = <r**2>/4 = M3/(4 M1),  a4 = 3 M5/(64 M1)
+    tau* -> b / c~ + b3 / c~**3,         b = <r**2>/(2 zeta) = M3/(2 M2),  b3 = M5/(16 M2)
 
 and for small ``c~``: ``f* ≈ s0 c~`` with ``s0 = M0 / (2 M1)``, ``tau*(0) = 1``.
 
@@ -96,6 +96,11 @@ __all__ = [
     "PC_GAMMA",
     "PC_ZETA",
     "PC_K",
+    "PC_A",
+    "PC_A4",
+    "PC_B",
+    "PC_B3",
+    "PC_S0",
     "FN_FLOOR",
     "CTILDE_INF",
     "EPS_FT",
@@ -146,16 +151,23 @@ PC_B = 9  # asymptote tau* -> b/c~
 PC_S0 = 10  # slope f* ≈ s0 c~ at c~ = 0
 PC_DU = 11  # grid step in u
 PC_CTAB = 12  # last tabulated c~
-PC_WTAB = 13  # w = sigma^(1/(gamma+1)) at the last node
-_HEADER = 16
+PC_WTAB = 13  # w = sigma^(1/(gamma+1)) at the last node (informative)
+PC_A4 = 14  # next asymptotic term: f* = 1 - a/c~^2 - a4/c~^4
+PC_B3 = 15  # next asymptotic term: tau* = b/c~ + b3/c~^3
+PC_LNSIGK = 16  # ln(zeta delta / mu^gamma), the constant of (14)
+_HEADER = 20
 _T_F = _HEADER
 _T_DF = _HEADER + NGRID
 _T_T = _HEADER + 2 * NGRID
 _T_DT = _HEADER + 3 * NGRID
 _T_W = _HEADER + 4 * NGRID
 _T_DW = _HEADER + 5 * NGRID
+_T_LW = _HEADER + 6 * NGRID  # ln w (node 0: _LN_ZERO)
+_T_LC = _HEADER + 7 * NGRID  # ln c~ (node 0: _LN_ZERO)
+_T_LE = _HEADER + 8 * NGRID  # d ln c~ / d ln w (node 0: unused)
+_LN_ZERO = -745.0  # finite stand-in for ln 0 (the packed vector stays finite)
 #: Length of ``pack(contact)`` (the same for every contact).
-PACK_SIZE = _HEADER + 6 * NGRID
+PACK_SIZE = _HEADER + 9 * NGRID
 
 ZETA_HERTZ = 3.0 * math.pi / 16.0
 ZETA_UNIFORM = 2.0 / 3.0
@@ -443,8 +455,10 @@ def _ls_table(k: float):
     """LS table of one pressure shape: (f, df/du, tau, dtau/du, a, b, s0, du)."""
     from scipy.interpolate import CubicSpline
 
-    m0, m1, m2, m3 = (_moment(j, k) for j in range(4))
+    m0, m1, m2, m3, _, m5 = (_moment(j, k) for j in range(6))
     a = m3 / (4.0 * m1)
+    a4 = 3.0 * m5 / (64.0 * m1)
+    b3 = m5 / (16.0 * m2)
     b = m3 / (2.0 * m2)
     s0 = m0 / (2.0 * m1)
     u = _grid_u()
@@ -459,8 +473,8 @@ def _ls_table(k: float):
         t[i] = abs(nt) / (2.0 * math.pi * m2)
     cT = c[-1]
     # clamped splines: exact slopes at c~ = 0 and the asymptotic ones at C_TAB
-    dfdu_end = 2.0 * a * (1.0 + cT) ** 2 / cT**3
-    dtdu_end = -b * (1.0 + cT) ** 2 / cT**2
+    dfdu_end = (2.0 * a / cT**3 + 4.0 * a4 / cT**5) * (1.0 + cT) ** 2
+    dtdu_end = -(b / cT**2 + 3.0 * b3 / cT**4) * (1.0 + cT) ** 2
     sf = CubicSpline(u, f, bc_type=((1, s0), (1, dfdu_end)))
     st = CubicSpline(u, t, bc_type=((1, 0.0), (1, dtdu_end)))
     df = sf(u, 1)
@@ -468,12 +482,12 @@ def _ls_table(k: float):
     du = float(u[1] - u[0])
     for arr in (f, df, t, dt):
         arr.setflags(write=False)
-    return f, df, t, dt, a, b, s0, du
+    return f, df, t, dt, a, b, a4, b3, s0, du
 
 
 @functools.lru_cache(maxsize=64)
 def _pack_cached(contact: ContactParams) -> np.ndarray:
-    f, df, t, dt, a, b, s0, du = _ls_table(contact.k)
+    f, df, t, dt, a, b, a4, b3, s0, du = _ls_table(contact.k)
     g1 = contact.gamma + 1.0
     # w = sigma^(1/(gamma+1)) = f / tau^(1/(gamma+1)), increasing in c~ (inverse table of (14))
     tq = t ** (1.0 / g1)
@@ -489,6 +503,8 @@ def _pack_cached(contact: ContactParams) -> np.ndarray:
     pc[PC_ZETA] = contact.zeta
     pc[PC_K] = 0.0 if math.isinf(contact.k) else contact.k
     pc[PC_A] = a
+    pc[PC_A4] = a4
+    pc[PC_B3] = b3
     pc[PC_B] = b
     pc[PC_S0] = s0
     pc[PC_DU] = du
@@ -500,6 +516,15 @@ def _pack_cached(contact: ContactParams) -> np.ndarray:
     pc[_T_DT:_T_DT + NGRID] = dt
     pc[_T_W:_T_W + NGRID] = w
     pc[_T_DW:_T_DW + NGRID] = dw
+    u = _grid_u()
+    c = u[1:] / (1.0 - u[1:])
+    pc[_T_LW] = pc[_T_LC] = _LN_ZERO
+    pc[_T_LE] = 1.0
+    pc[_T_LW + 1:_T_LW + NGRID] = np.log(w[1:])
+    pc[_T_LC + 1:_T_LC + NGRID] = np.log(c)
+    # d ln c / d ln w = w (dc/du) / (c dw/du), dc/du = (1 + c)^2
+    pc[_T_LE + 1:_T_LE + NGRID] = w[1:] * (1.0 + c) ** 2 / (c * dw[1:])
+    pc[PC_LNSIGK] = math.log(contact.zeta * contact.delta) - contact.gamma * math.log(contact.mu)
     # left writable: numba compiles a separate specialisation for read-only arrays
     return pc
 
@@ -574,7 +599,8 @@ def nb_ls(c_tilde, pc):
     if not (x < pc[PC_CTAB]):
         if x != x:  # NaN in, NaN out (never an out-of-range table read)
             return np.nan, np.nan
-        return 1.0 - pc[PC_A] / (x * x), pc[PC_B] / x
+        x2 = x * x
+        return 1.0 - (pc[PC_A] + pc[PC_A4] / x2) / x2, (pc[PC_B] + pc[PC_B3] / x2) / x
     f, _ = _hermite(pc, x, _T_F, _T_DF)
     t, _ = _hermite(pc, x, _T_T, _T_DT)
     return f, t
@@ -589,7 +615,15 @@ def nb_ls_d(c_tilde, pc):
             return np.nan, np.nan, np.nan, np.nan
         a = pc[PC_A]
         b = pc[PC_B]
-        return 1.0 - a / (x * x), b / x, 2.0 * a / (x * x * x), -b / (x * x)
+        a4 = pc[PC_A4]
+        b3 = pc[PC_B3]
+        x2 = x * x
+        return (
+            1.0 - (a + a4 / x2) / x2,
+            (b + b3 / x2) / x,
+            (2.0 * a + 4.0 * a4 / x2) / (x2 * x),
+            -(b + 3.0 * b3 / x2) / x2,
+        )
     f, dfu = _hermite(pc, x, _T_F, _T_DF)
     t, dtu = _hermite(pc, x, _T_T, _T_DT)
     dudx = 1.0 / ((1.0 + x) * (1.0 + x))
@@ -637,42 +671,60 @@ def nb_sigma1(f_n, c_tilde, pc):
 
 
 @njit(cache=True)
-def _inv_w(w, pc):
-    """|c~| >= 0 with σ(c~)^(1/(γ+1)) = w (inverse table of (14), no iteration)."""
-    if w <= 0.0:
+def _inv_lnw(lw, pc):
+    """|c~| >= 0 with ln σ(c~)^(1/(γ+1)) = lw (inverse table of (14), no iteration)."""
+    if lw <= _LN_ZERO:
         return 0.0
-    if w >= pc[PC_WTAB]:
-        # c~ > C_TAB: sigma = c/b (1 - a/c^2)^(g+1) ≈ (c - (g+1) a/c)/b
-        sig = w ** (pc[PC_GAMMA] + 1.0)
+    if lw >= pc[_T_LW + NGRID - 1]:
+        # c~ > C_TAB: sigma = (c/b) (1 - a/c^2)^(g+1) / (1 + b3/(b c^2))
+        #                  ≈ (c - K/c)/b,  K = (g+1) a + b3/b  (relative error O(c~^-4))
+        sig = math.exp((pc[PC_GAMMA] + 1.0) * lw)
         a = pc[PC_A]
         b = pc[PC_B]
         bs = b * sig
-        return 0.5 * (bs + math.sqrt(bs * bs + 4.0 * (pc[PC_GAMMA] + 1.0) * a))
+        kk = (pc[PC_GAMMA] + 1.0) * a + pc[PC_B3] / b
+        return 0.5 * (bs + math.sqrt(bs * bs + 4.0 * kk))
     lo = 0
     hi = NGRID - 1
     while hi - lo > 1:
         mid = (lo + hi) >> 1
-        if pc[_T_W + mid] <= w:
+        if pc[_T_LW + mid] <= lw:
             lo = mid
         else:
             hi = mid
-    du = pc[PC_DU]
-    w0 = pc[_T_W + lo]
-    w1 = pc[_T_W + lo + 1]
-    h = w1 - w0
-    s = (w - w0) / h
-    u0 = lo * du
-    u1 = u0 + du
-    d0 = h / pc[_T_DW + lo]  # du/dw * h
-    d1 = h / pc[_T_DW + lo + 1]
+    if lo == 0:
+        # first interval (c~ -> 0, w ≈ s0 c~): cubic Hermite of u(w), du/dw = 1/(dw/du)
+        du = pc[PC_DU]
+        w = math.exp(lw)
+        h = pc[_T_W + 1]
+        s = w / h
+        d0 = h / pc[_T_DW]
+        d1 = h / pc[_T_DW + 1]
+        s2 = s * s
+        s3 = s2 * s
+        u = (s3 - 2 * s2 + s) * d0 + (-2 * s3 + 3 * s2) * du + (s3 - s2) * d1
+        if u < 0.0:
+            u = 0.0
+        elif u > du:
+            u = du
+        return u / (1.0 - u)
+    # elsewhere: cubic Hermite of ln c~ against ln w. Both ends are nearly linear in
+    # these variables (w ∝ c~ near 0, w ∝ c~^(1/(γ+1)) far away), where u(w) is not.
+    l0 = pc[_T_LW + lo]
+    h = pc[_T_LW + lo + 1] - l0
+    s = (lw - l0) / h
+    e0 = pc[_T_LE + lo] * h
+    e1 = pc[_T_LE + lo + 1] * h
+    L0 = pc[_T_LC + lo]
+    L1 = pc[_T_LC + lo + 1]
     s2 = s * s
     s3 = s2 * s
-    u = (2 * s3 - 3 * s2 + 1) * u0 + (s3 - 2 * s2 + s) * d0 + (-2 * s3 + 3 * s2) * u1 + (s3 - s2) * d1
-    if u < u0:
-        u = u0
-    elif u > u1:
-        u = u1
-    return u / (1.0 - u)
+    L = (2 * s3 - 3 * s2 + 1) * L0 + (s3 - 2 * s2 + s) * e0 + (-2 * s3 + 3 * s2) * L1 + (s3 - s2) * e1
+    if L < L0:
+        L = L0
+    elif L > L1:
+        L = L1
+    return math.exp(L)
 
 
 @njit(cache=True)
@@ -684,11 +736,13 @@ def nb_cor_inside(f_t, tau, pc):
     """
     atau = abs(tau)
     aft = abs(f_t)
-    g1 = pc[PC_GAMMA] + 1.0
     if atau == 0.0:
         return CTILDE_INF
-    sig = pc[PC_ZETA] * pc[PC_DELTA] * aft**g1 / (pc[PC_MU] ** pc[PC_GAMMA] * atau)
-    x = _inv_w(sig ** (1.0 / g1), pc)
+    if aft == 0.0:
+        return 0.0
+    # ln w = ln σ / (γ+1), σ = ζδ/μ^γ |f_t|^(γ+1)/|τ|, in logs (no overflow)
+    lw = math.log(aft) + (pc[PC_LNSIGK] - math.log(atau)) / (pc[PC_GAMMA] + 1.0)
+    x = _inv_lnw(lw, pc)
     return x if x < CTILDE_INF else CTILDE_INF  # also catches overflow to inf
 
 
@@ -1006,8 +1060,9 @@ def ls_functions(c_tilde: Any, k: float | None = None, zeta: float | None = None
     """Normalised limit-surface magnitudes f*(c~), τ*(c~) of (5), (6).
 
     Tabulated once per pressure shape from the disc integrals (module docstring)
-    and interpolated; exact at c~ = 0 (f* = 0, τ* = 1), asymptotes f* = 1 - a/c~²,
-    τ* = b/c~ beyond c~ = ``C_TAB``; even in c~.
+    and interpolated; exact at c~ = 0 (f* = 0, τ* = 1), asymptotes f* = 1 - a/c~² - a4/c~⁴,
+    τ* = b/c~ + b3/c~³ (coefficients from the pressure moments) beyond c~ = ``C_TAB``;
+    even in c~.
 
     Parameters
     ----------

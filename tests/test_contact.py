@@ -28,9 +28,9 @@ def _p(r2: float, k: float) -> float:
     return max(0.0, 1.0 - r2 ** (k / 2.0)) ** (1.0 / k)
 
 
-def _moments(k: float) -> tuple[float, ...]:
-    """M_j = ∫_0^1 p(r) r^j dr by adaptive quadrature."""
-    return tuple(integrate.quad(lambda r: _p(r * r, k) * r**j, 0.0, 1.0, epsabs=1e-13)[0] for j in range(4))
+def _moments(k: float, n: int = 4) -> tuple[float, ...]:
+    """M_j = ∫_0^1 p(r) r^j dr, j < n, by adaptive quadrature."""
+    return tuple(integrate.quad(lambda r: _p(r * r, k) * r**j, 0.0, 1.0, epsabs=1e-13)[0] for j in range(n))
 
 
 def _direct_ls(ct: float, k: float) -> tuple[float, float]:
@@ -180,16 +180,24 @@ def test_ls_convex_and_normal_is_the_twist(k):
 
 @pytest.mark.parametrize("k", (2.0, 4.0, math.inf))
 def test_ls_asymptote_from_moments(k):
-    """f* -> 1 - a/c~², τ* -> b/c~, a = <r²>/4, b = <r²>/(2ζ), moments by quadrature."""
-    _, m1, m2, m3 = _moments(k)
-    a, b = m3 / (4 * m1), m3 / (2 * m2)
-    for ct in (200.0, 900.0, 1100.0, 1e4, 1e8):  # inside and beyond the table
+    """f* -> 1 - a/c~² - a4/c~⁴, τ* -> b/c~ + b3/c~³ with moments by quadrature.
+
+    Expanding 1/d in 1/c~ (<r^n> = ∫p r^(n+1) dr / ∫p r dr): a = <r²>/4,
+    a4 = 3<r⁴>/64, b = <r²>/(2ζ), b3 = <r⁴>/(16ζ).
+    """
+    m0, m1, m2, m3, m4, m5 = _moments(k, 6)
+    a, a4 = m3 / (4 * m1), 3 * m5 / (64 * m1)
+    b, b3 = m3 / (2 * m2), m5 / (16 * m2)
+    for ct in (200.0, 900.0, 999.0, 1000.0, 1001.0, 1e4, 1e8):  # inside and beyond the table
         f, t = C.ls_functions(ct, k=k)
-        if ct < 1e5:  # beyond, 1 - a/c~² rounds to 1 in float64
-            assert (1 - f) * ct**2 == pytest.approx(a, rel=1e-3 if ct < 1e3 else 1e-6)
-        assert t * ct == pytest.approx(b, rel=1e-3 if ct < 1e3 else 1e-12)
+        assert f == pytest.approx(1 - a / ct**2 - a4 / ct**4, abs=1e-14)
+        assert t == pytest.approx(b / ct + b3 / ct**3, rel=1e-10)
+    # the direct integration confirms the b3 term: at c~ = 10 it removes > 99 % of
+    # the error of b/c~ alone (what is left is the O(c~^-5) term)
+    _, td = _direct_ls(10.0, k)
+    assert abs(td - (b / 10 + b3 / 1e3)) < 1e-2 * abs(td - b / 10)
     if math.isinf(k):
-        assert (a, b) == (pytest.approx(1 / 8), pytest.approx(3 / 8))
+        assert (a, b, b3) == (pytest.approx(1 / 8), pytest.approx(3 / 8), pytest.approx(1 / 32))
     # the paper's k ≈ 4: τ* ≈ 0.36/c~
     if k == 4.0:
         assert b == pytest.approx(0.36, abs=0.005)
@@ -257,7 +265,12 @@ def test_cor_round_trip_on_ls(obj):
     est = C.estimate_cor(ft, tau, fn, c)
     expect = -s_f * s_t * ct  # sign rule
     np.testing.assert_allclose(est, expect, rtol=1e-3)
-    assert np.max(np.abs(est / expect - 1)) < 1e-5
+    assert np.max(np.abs(est / expect - 1)) < 1e-8
+    # far CoRs, across the end of the table (c~ = 1000) into the asymptotes
+    ct, fn, s_f, s_t = _random_cases(rng, 2000, 2.5, 5.0)
+    f, t = C.ls_functions(ct)
+    est = C.estimate_cor(s_f * f * C.max_tangential_force(fn, c), s_t * t * C.max_torque(fn, c), fn, c)
+    assert np.max(np.abs(est / (-s_f * s_t * ct) - 1)) < 1e-8
 
 
 def test_cor_inside_independent_of_fn_and_classified_inside():
