@@ -469,6 +469,17 @@ class LinearDiagram:
                 keep |= {t for t in f if t[0] == "x" and s in self._closure([t], g)} | {s}
         return self._keep_override(keep, names)
 
+    def _cycle_blocks(self) -> set[str]:
+        """Blocks on a cycle of the block-level connection graph."""
+        succ: dict[str, set[str]] = {n: set() for n in self.blocks}
+        for s, d in self.connections:
+            succ[s[0]].add(d[0])
+        on = set()
+        for n in self.blocks:
+            if n in self._closure(list(succ[n]), succ):
+                on.add(n)
+        return on
+
     def _prune(self) -> None:
         """Drop states no connected input reaches or no connected output sees.
 
@@ -685,6 +696,18 @@ class LinearDiagram:
     def _phase_maps(self, groups: list[_Group], w_key: Key | None, v_key: Key | None, N: int,
                     batch: tuple[int, ...] = (), gains: Mapping[Key, float] | None = None):
         """Per-phase maps ``X+ = P_k X + Q_k w``, ``v = R_k X + S_k w`` (k = 0..N-1)."""
+        # keep only outputs that drive an input here (or are v) and inputs that are
+        # driven here (or are w): the others carry zero deviation
+        all_out = {k for g in groups for k in g.outputs}
+        needed_out = {self.driver[k] for g in groups for k in g.inputs if k in self.driver and k != w_key}
+        needed_out = (needed_out & all_out) | ({v_key} if v_key is not None else set())
+        red = []
+        for g in groups:
+            ro = [i for i, k in enumerate(g.outputs) if k in needed_out]
+            ri = [i for i, k in enumerate(g.inputs) if k == w_key or (k in self.driver and self.driver[k] in all_out)]
+            red.append(_Group(g.name, g.period, g.A, g.B[..., :, ri], g.C[..., ro, :], g.D[..., ro, :][..., :, ri],
+                              [g.inputs[i] for i in ri], [g.outputs[i] for i in ro], g.states))
+        groups = red
         # layout
         xo, ho, uo, yo = {}, {}, {}, {}
         nX = nU = nY = 0
@@ -869,7 +892,11 @@ class LinearDiagram:
         """Closed-loop state transition over one period ``(Phi, T)``: the sampled-data
         loop is stable iff every eigenvalue of ``Phi`` lies inside the unit circle."""
         names = list(names or self.blocks)
-        over = self._merge(names, self.cycle_override(names), override)
+        idx = self.cycle_override(names)
+        # blocks with no state on a cycle and no output on one add nothing
+        onc = self._cycle_blocks()
+        names = [n for n in names if n in onc]
+        over = self._merge(names, {k: v for k, v in idx.items() if k in names}, override)
         dts = [over.get(n, self.blocks[n]).dt for n in names]
         if h is None:
             h = base_step(dts)
