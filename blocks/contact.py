@@ -45,6 +45,12 @@ used (derived by expanding ``1/d`` in ``1/c~``, moments ``M_j = ∫_0^1 p r**j d
     tau* -> b / c~ + b3 / c~**3,         b = <r**2>/(2 zeta) = M3/(2 M2),  b3 = M5/(16 M2)
 
 and for small ``c~``: ``f* ≈ s0 c~`` with ``s0 = M0 / (2 M1)``, ``tau*(0) = 1``.
+Against the direct disc integrals the table agrees to ~1e-12 (tests).
+
+Virtual CoR. Inside the LS, ``w = sigma**(1/(gamma+1))`` is increasing in ``c~``;
+it is inverted without iteration: binary search in the node table of ``ln w``, then
+a cubic Hermite of ``ln c~`` against ``ln w`` (round trip ~1e-9 relative). Outside,
+(13) second line has a unique root, found by a bracketed Newton/bisection.
 
 Two layers, one formula each:
 
@@ -57,6 +63,11 @@ Two layers, one formula each:
 
 Normal forces below ``FN_FLOOR`` (1e-3 N) are raised to it inside the kernels so
 that nothing divides by zero; ``g`` itself is never floored.
+
+Caveat (numba ``cache=True``): a cached kernel of another module embeds the code of
+the ``nb_*`` functions it calls, and numba does not notice when this file changes.
+After changing the kernels or the ``pack`` layout here, delete the ``*.nbi``/``*.nbc``
+files of the calling modules in their ``__pycache__``.
 """
 
 from __future__ import annotations
