@@ -16,6 +16,8 @@
 # the output driving input slot i. ``order`` is the static output order
 # (topological sort of the direct-feedthrough graph).
 
+import math
+
 XO = 0
 NX = 1
 UO = 2
@@ -163,10 +165,175 @@ def integrate(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
 
 
 @njit(cache=True)
+def _lu(a, piv):
+    """In-place LU with partial pivoting of a small dense matrix; False if singular."""
+    n = a.shape[0]
+    for j in range(n):
+        p = j
+        m = abs(a[j, j])
+        for i in range(j + 1, n):
+            if abs(a[i, j]) > m:
+                m = abs(a[i, j])
+                p = i
+        piv[j] = p
+        if m == 0.0 or m != m:
+            return False
+        if p != j:
+            for q in range(n):
+                tmp = a[j, q]
+                a[j, q] = a[p, q]
+                a[p, q] = tmp
+        for i in range(j + 1, n):
+            a[i, j] /= a[j, j]
+            f = a[i, j]
+            for q in range(j + 1, n):
+                a[i, q] -= f * a[j, q]
+    return True
+
+
+@njit(cache=True)
+def _lu_solve(a, piv, b):
+    """Solve in place with the factors of _lu."""
+    n = a.shape[0]
+    for j in range(n):
+        p = piv[j]
+        if p != j:
+            tmp = b[j]
+            b[j] = b[p]
+            b[p] = tmp
+    for i in range(n):
+        acc = b[i]
+        for q in range(i):
+            acc -= a[i, q] * b[q]
+        b[i] = acc
+    for i in range(n - 1, -1, -1):
+        acc = b[i]
+        for q in range(i + 1, n):
+            acc -= a[i, q] * b[q]
+        b[i] = acc / a[i, i]
+
+
+@njit(cache=True)
+def integrate_ros(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
+                  rtol, atol, max_sub, RJ, RL, piv, RV, stats):
+    """Linearly implicit Rosenbrock 2(3) of Shampine & Reichelt (MATLAB ode23s).
+
+    L-stable, for the stiff phases of the plant (sliding at low grasp force,
+    where the bristle rate sigma0 |omega| / g reaches 1e5-1e7 1/s). Jacobian by
+    forward differences at every step (the continuous state is small), the
+    time derivative likewise; error estimate h/6 (k1 - 2 k2 + k3), max norm on
+    atol + rtol |x|. Same return codes and stats as ``integrate`` (stats[3] +=
+    Rosenbrock steps).
+    """
+    n = xc.size
+    d = 1.0 / (2.0 + math.sqrt(2.0))
+    e32 = 6.0 + math.sqrt(2.0)
+    F0 = RV[0]
+    F1 = RV[1]
+    F2 = RV[2]
+    k1 = RV[3]
+    k2 = RV[4]
+    k3 = RV[5]
+    T = RV[6]
+    yt = RV[7]
+    Fp = RV[8]
+    span = t1 - t0
+    hs = hsug[1]
+    if hs <= 0.0 or hs > span:
+        hs = span
+    hmin = 1e-13 * span
+    tau = t0
+    rhs(tau, xc, F0, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+    stats[2] += 1
+    nsub = 0
+    while True:
+        last = False
+        h = hs
+        if tau + h >= t1 - 1e-9 * span:
+            h = t1 - tau
+            last = True
+        # Jacobian and time derivative by forward differences
+        for j in range(n):
+            dj = 1.5e-8 * max(abs(xc[j]), 1e-6)
+            for m in range(n):
+                yt[m] = xc[m]
+            yt[j] += dj
+            rhs(tau, yt, Fp, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+            for m in range(n):
+                RJ[m, j] = (Fp[m] - F0[m]) / dj
+        dtt = 1.5e-8 * max(abs(tau), span)
+        rhs(tau + dtt, xc, Fp, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+        for m in range(n):
+            T[m] = (Fp[m] - F0[m]) / dtt
+        stats[2] += n + 1
+        for m in range(n):
+            for q in range(n):
+                RL[m, q] = -h * d * RJ[m, q]
+            RL[m, m] += 1.0
+        ok = _lu(RL, piv)
+        err = 2.0
+        if ok:
+            for m in range(n):
+                k1[m] = F0[m] + h * d * T[m]
+            _lu_solve(RL, piv, k1)
+            for m in range(n):
+                yt[m] = xc[m] + 0.5 * h * k1[m]
+            rhs(tau + 0.5 * h, yt, F1, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+            for m in range(n):
+                k2[m] = F1[m] - k1[m]
+            _lu_solve(RL, piv, k2)
+            for m in range(n):
+                k2[m] += k1[m]
+                yt[m] = xc[m] + h * k2[m]
+            rhs(tau + h, yt, F2, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+            for m in range(n):
+                k3[m] = F2[m] - e32 * (k2[m] - F1[m]) - 2.0 * (k1[m] - F0[m]) + h * d * T[m]
+            _lu_solve(RL, piv, k3)
+            stats[2] += 2
+            err = 0.0
+            for m in range(n):
+                e = abs(h / 6.0 * (k1[m] - 2.0 * k2[m] + k3[m]))
+                sc = atol + rtol * max(abs(xc[m]), abs(yt[m]))
+                r = e / sc
+                if not (r <= err):
+                    err = r
+        nsub += 1
+        if err <= 1.0:
+            stats[0] += 1
+            stats[3] += 1
+            for m in range(n):
+                xc[m] = yt[m]
+                F0[m] = F2[m]
+            fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.8 * err ** (-1.0 / 3.0)))
+            if last:
+                hsug[1] = hs * fac if h >= hs * 0.999 else hs
+                return 0
+            tau += h
+            hs = h * fac
+        else:
+            stats[1] += 1
+            if err != err or err > 1e300:
+                hs = h * 0.1
+            else:
+                hs = h * max(0.1, 0.8 * err ** (-1.0 / 3.0))
+            if hs < hmin:
+                hsug[1] = hs
+                return 3
+        if nsub > max_sub:
+            return 4
+
+
+@njit(cache=True)
 def run_chunk(k0, k1, nsteps, h, order, B, X, XN, U, P, Y, DX, usrc, dblocks, cidx, cblocks,
               xc, hsug, A, bw, bh, c, order_low, rtol, atol, max_sub, K, xs, xn,
-              log_idx, log_every, LOG, stats, fail):
+              RJ, RL, piv, RV, x_save, method, log_idx, log_every, LOG, stats, fail):
     """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs).
+
+    method[0]: 0 = the explicit tableau, 1 = Rosenbrock, 2 = auto (explicit;
+    a base step that needs more than method[1] explicit substeps is redone with
+    Rosenbrock, which then runs the next method[2] base steps; method[3] is that
+    countdown, kept between chunks; a Rosenbrock base step that needs more
+    than method[4] substeps is redone explicitly without a cap).
 
     Returns 0 when done, else a failure code with fail = [step, index]:
     1 non-finite output Y[index], 2 non-finite state X[index], 3 step underflow,
@@ -201,8 +368,38 @@ def run_chunk(k0, k1, nsteps, h, order, B, X, XN, U, P, Y, DX, usrc, dblocks, ci
         if cidx.size > 0:
             for i in range(cidx.size):
                 xc[i] = X[cidx[i]]
-            code = integrate(t, (k + 1) * h, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
-                             A, bw, bh, c, order_low, rtol, atol, max_sub, K, xs, xn, stats)
+            t1 = (k + 1) * h
+            code = 0
+            use_ros = method[0] == 1 or (method[0] == 2 and method[3] > 0)
+            if not use_ros:
+                cap = max_sub if method[0] == 0 else method[1]
+                for i in range(cidx.size):
+                    x_save[i] = xc[i]
+                code = integrate(t, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
+                                 A, bw, bh, c, order_low, rtol, atol, cap, K, xs, xn, stats)
+                if code != 0 and method[0] == 2:
+                    # too stiff for the explicit method: redo this step implicitly
+                    for i in range(cidx.size):
+                        xc[i] = x_save[i]
+                    use_ros = True
+                    method[3] = method[2]
+            if use_ros:
+                if method[0] == 2:
+                    for i in range(cidx.size):
+                        x_save[i] = xc[i]
+                code = integrate_ros(t, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
+                                     rtol, atol, max_sub if method[0] == 1 else method[4], RJ, RL, piv, RV, stats)
+                stats[4] += 1
+                if method[3] > 0:
+                    method[3] -= 1
+                if code != 0 and method[0] == 2:
+                    # a kink (a limit switching on) rather than stiffness: the
+                    # Rosenbrock Jacobian straddles it; the explicit method steps over
+                    for i in range(cidx.size):
+                        xc[i] = x_save[i]
+                    method[3] = 0
+                    code = integrate(t, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
+                                     A, bw, bh, c, order_low, rtol, atol, max_sub, K, xs, xn, stats)
             for i in range(cidx.size):
                 X[cidx[i]] = xc[i]
             if code != 0:

@@ -443,14 +443,22 @@ def simulate(
     DX = np.zeros_like(X)
     U = np.zeros(plan.nu)
     Y = np.zeros(plan.ny)
-    A, bw, bh, c, order_low = TABLEAUS[diagram.solver.method]
+    A, bw, bh, c, order_low = TABLEAUS.get(diagram.solver.method, TABLEAUS["bs23"])
     nc = plan.cidx.size
     K = np.zeros((bw.size, nc))
     xc = np.zeros(nc)
     xs = np.zeros(nc)
     xn = np.zeros(nc)
-    hsug = np.array([h])
-    stats = np.zeros(3, dtype=np.int64)
+    hsug = np.array([h, h])
+    stats = np.zeros(5, dtype=np.int64)
+    RJ = np.zeros((nc, nc))
+    RL = np.zeros((nc, nc))
+    piv = np.zeros(nc, dtype=np.int64)
+    RV = np.zeros((9, nc))
+    x_save = np.zeros(nc)
+    solver = diagram.solver
+    m0 = 1 if solver.method == "ros23" else (2 if solver.auto_stiff else 0)
+    method = np.array([m0, solver.stiff_substeps, 20, 0, 200], dtype=np.int64)
     fail = np.zeros(2, dtype=np.int64)
     rtol, atol = diagram.solver.rtol, diagram.solver.atol
     max_sub = diagram.solver.max_substeps
@@ -467,7 +475,8 @@ def simulate(
         code = mod.run_chunk(
             k, k1, nsteps, h, plan.order, plan.B, X, XN, U, plan.P, Y, DX, plan.usrc,
             plan.dblocks, plan.cidx, plan.cblocks, xc, hsug, A, bw, bh, c, float(order_low),
-            rtol, atol, max_sub, K, xs, xn, log_idx, log_every, LOG, stats, fail,
+            rtol, atol, max_sub, K, xs, xn, RJ, RL, piv, RV, x_save, method,
+            log_idx, log_every, LOG, stats, fail,
         )
         if first_call is None:
             first_call = time.perf_counter() - tc
@@ -496,14 +505,17 @@ def simulate(
         "base_step": h,
         "log_step": h * log_every,
         "continuous": continuous,
-        "solver": {"method": diagram.solver.method, "rtol": rtol, "atol": atol, "max_substeps": max_sub},
+        "solver": dict(vars(diagram.solver)) if hasattr(diagram.solver, "__dict__") else str(diagram.solver),
         "versions": versions(),
         "timing_s": {
             "plan_and_import": t_mod - t_build,
             "first_chunk_including_compile": first_call,
             "run": t_end - t_run,
         },
-        "integrator": {"substeps": int(stats[0]), "rejected": int(stats[1]), "rhs_evaluations": int(stats[2])},
+        "integrator": {
+            "substeps": int(stats[0]), "rejected": int(stats[1]), "rhs_evaluations": int(stats[2]),
+            "rosenbrock_substeps": int(stats[3]), "rosenbrock_base_steps": int(stats[4]),
+        },
     }
     return Result(tvec, signals, units, meta)
 

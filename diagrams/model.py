@@ -69,8 +69,8 @@ TOP_KEYS = (
 )
 BLOCK_KEYS = ("type", "dt", "params", "description")
 PANEL_KEYS = ("title", "signals", "ylabel")
-SOLVER_KEYS = ("method", "rtol", "atol", "max_substeps")
-SOLVER_METHODS = ("bs23", "dopri5")
+SOLVER_KEYS = ("method", "rtol", "atol", "max_substeps", "auto_stiff", "stiff_substeps")
+SOLVER_METHODS = ("bs23", "dopri5", "ros23")
 
 # Default base step when the diagram has continuous blocks: the continuous part is
 # integrated adaptively inside it, so it only sets how often outputs are refreshed.
@@ -135,17 +135,25 @@ class Panel:
 
 @dataclass(frozen=True)
 class SolverOptions:
-    """The adaptive embedded Runge-Kutta integrator of the continuous blocks.
+    """The adaptive integrator of the continuous blocks (inside each base step).
 
-    ``method`` ``"bs23"`` (Bogacki-Shampine 3(2), default) or ``"dopri5"``
-    (Dormand-Prince 5(4)); error control per component on
-    ``atol + rtol |x|`` (max norm); at most ``max_substeps`` substeps per base step.
+    ``method``: ``"bs23"`` (Bogacki-Shampine 3(2) explicit embedded RK,
+    default), ``"dopri5"`` (Dormand-Prince 5(4)) or ``"ros23"`` (the
+    L-stable Rosenbrock 2(3) of MATLAB's ode23s, numerical Jacobian). With
+    ``auto_stiff`` (default true) an explicit method that needs more than
+    ``stiff_substeps`` substeps in one base step (a stiff phase: sliding at low
+    grasp force) redoes that step with ``ros23``, which then runs 20 base steps
+    before the explicit method is tried again. Error control per component on
+    ``atol + rtol |x|`` (max norm); at most ``max_substeps`` substeps per base
+    step.
     """
 
     method: str = "bs23"
     rtol: float = 1e-6
     atol: float = 1e-9
     max_substeps: int = 100000
+    auto_stiff: bool = True
+    stiff_substeps: int = 12
 
 
 def shipped(name: str) -> Path:
@@ -272,8 +280,13 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
                 kw[k] = _number(ctx, s[k], s.line_of(k), f"solver.{k}", positive=True)
         if "rtol" in kw and kw["rtol"] >= 1:
             raise ctx.err(s.line_of("rtol"), "solver.rtol", f"must be < 1, got {kw['rtol']!r}")
-        if "max_substeps" in s:
-            kw["max_substeps"] = int(_number(ctx, s["max_substeps"], s.line_of("max_substeps"), "solver.max_substeps", positive=True, integer=True))
+        for k in ("max_substeps", "stiff_substeps"):
+            if k in s:
+                kw[k] = int(_number(ctx, s[k], s.line_of(k), f"solver.{k}", positive=True, integer=True))
+        if "auto_stiff" in s:
+            if not isinstance(s["auto_stiff"], bool):
+                raise ctx.err(s.line_of("auto_stiff"), "solver.auto_stiff", f"must be true or false, got {s['auto_stiff']!r}")
+            kw["auto_stiff"] = s["auto_stiff"]
         solver = SolverOptions(**kw)
     out["solver"] = solver
 
@@ -647,8 +660,12 @@ class Diagram:
             dt = 0.0 if continuous else (s.dt if s.dt is not None else bt.default_dt)
             try:
                 blk = bt.factory(name=name, dt=dt, **self.effective_params[name])
-            except ValueError as exc:
+            except (ValueError, TypeError, ArithmeticError) as exc:
+                # a factory's own cross-parameter checks (ValueError); other kinds
+                # are reported the same way, with their type, rather than a traceback
                 msg = " ".join(str(exc).split())
+                if not isinstance(exc, ValueError):
+                    msg = f"{bt.name} rejected its parameters: {type(exc).__name__}: {msg}"
                 line, fld = s.line, f"blocks.{name}"
                 m = re.search(r"parameter '([A-Za-z_0-9]+)'", msg)
                 if m and m.group(1) == "dt":
@@ -819,7 +836,7 @@ class Diagram:
         if f.base_step_given is not None:
             out["base_step"] = f.base_step_given
         out["seed"] = f.seed
-        out["solver"] = {"method": f.solver.method, "rtol": f.solver.rtol, "atol": f.solver.atol, "max_substeps": f.solver.max_substeps}
+        out["solver"] = dict(vars(f.solver))
         out["blocks"] = blocks
         out["connections"] = [str(c) for c in f.connections]
         if f.log_given is not None:
@@ -1003,23 +1020,26 @@ def load(source: str | os.PathLike, *, name: str | None = None) -> Diagram:
     OSError
         The file cannot be read.
     """
-    if isinstance(source, os.PathLike) or (
-        isinstance(source, str) and "\n" not in source and (
-            os.path.exists(source) or source.endswith((".yaml", ".yml"))
-            or _NAME.match(source.replace("paper/", "", 1) or "-")
-        )
-    ):
+    path: Path | None = None
+    if isinstance(source, os.PathLike):
         path = Path(source)
-        if not path.exists() and isinstance(source, str) and not source.endswith((".yaml", ".yml")) and _NAME.match(source.replace("paper/", "", 1)):
-            path = shipped(source.replace("paper/", "", 1))
+    elif isinstance(source, str) and "\n" not in source:
+        if os.path.exists(source) or source.strip().endswith((".yaml", ".yml")):
+            path = Path(source)
+        elif _NAME.match(source.replace("paper/", "", 1)):
+            try:
+                path = shipped(source.replace("paper/", "", 1))
+            except OSError:
+                path = None  # not a shipped name: read it as YAML text
+    if path is not None:
         if path.is_dir():
             raise OSError(f"{path}: is a directory, not a diagram file")
         raw_bytes = path.read_bytes()
         try:
             text = raw_bytes.decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise DiagramError(str(source), None, "", f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
-        return Diagram(_fields_from_text(text, str(source)))
+            raise DiagramError(str(path), None, "", f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
+        return Diagram(_fields_from_text(text, str(path)))
     if not isinstance(source, str):
         raise TypeError(f"load() takes a path or YAML text, got {type(source).__name__}")
     return Diagram(_fields_from_text(source, name or "<string>"))
