@@ -151,6 +151,11 @@ def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str,
         pos = [x for x in dms if x >= 0]
         out["delay_margin"] = float(min(pos)) if pos else 0.0
         out["crossovers"] = [float(x) for x in wcs]
+    elif mag[-1] > 1.0:
+        # |L| > 1 up to the top of the grid (the Nyquist frequency of a discrete L):
+        # no gain crossover, no phase margin to speak of
+        out.update(pm=math.nan, w_c=math.nan, delay_margin=math.nan, crossovers=[],
+                   note="|L| > 1 up to the highest frequency analysed: no gain crossover")
     else:
         out.update(pm=math.inf, w_c=math.nan, delay_margin=math.inf, crossovers=[])
     if L.dt:

@@ -124,7 +124,7 @@ def batched_loop_margins(A, B, C, D, T: float, w: np.ndarray) -> dict[str, np.nd
     phc = ph[r, i] + f * (ph[r, i + 1] - ph[r, i])
     pm = np.degrees(np.mod(phc + math.pi, 2 * math.pi))
     pm = np.where(pm > 180.0, pm - 360.0, pm)
-    out["pm"] = np.where(has, pm, np.inf)
+    out["pm"] = np.where(has, pm, np.where(mag[:, -1] > 1.0, np.nan, np.inf))  # nan: |L| > 1 to Nyquist
     out["w_c"] = np.where(has, wc, np.nan)
     # phase crossovers of any odd multiple of -180 deg
     k = np.floor((ph - math.pi) / (2 * math.pi))
