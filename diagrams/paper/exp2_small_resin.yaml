@@ -1,0 +1,144 @@
+# Paper experiment 2 (§6, Figures 12-13): lifting the small resin block far
+# from its CoG.
+#
+# The block lies on the desk and is grasped off its centre of gravity, so the
+# fingers carry its weight and a gravitational torque: the estimated CoR is
+# c~ = 0.4 (the paper), the grasp force settles at about 5 N "even if the small
+# block was lighter than the big one" because the torque must be sustained too.
+# From t = 17 s an operator pushes the block (force and torque pulses).
+#
+# How the load was chosen (analysis/design_loads.py, design_exp2): the paper
+# gives no mass or lever arm. Inside the limit surface c~ depends only on the
+# ratio |f_t|^(gamma+1)/|tau| (14), so c~ = 0.4 fixes tau as a function of f_t,
+# and the quasi-static grasp force (37) with S = 0.8 then fixes the scale: with
+# Table 2's mu = 0.7, f_t = 1.2014 N and tau = 4.1536 N*mm per finger give
+# f_n = 5.000 N and c~ = 0.400. Two fingers: m = 2 f_t / g = 0.2449 kg; lever
+# l_cog = tau / f_t = 3.457 mm with the lever horizontal (phi0 = pi/2).
+# Disturbances (not quantified in the paper): half-sine pushes of 0.3-0.5 s,
+# forces up to 0.6 N (half the load) and torques up to 2 N*mm.
+#
+# Lift: 10 cm in 2 s (minimum jerk), 1 s -> 3 s. Sensor: SUNTouch at 500 Hz.
+description: paper exp. 2, small resin block grasped off its CoG (Fig. 13)
+duration: 27.0          # s
+base_step: 0.001        # s: the robot's 1 kHz
+seed: 21
+solver: {method: bs23, rtol: 1.0e-6, atol: 1.0e-9}
+
+shared:
+  contact: &contact
+    object: small_resin_block        # Table 2: mu 0.7, beta_A 1.825e7; the rest Table 1
+  lift_start: &lift_start 1.0        # s
+
+blocks:
+  lift:
+    type: lift
+    dt: 0.001
+    params: {t_start: *lift_start, height: 0.1, duration: 2.0}
+  load:
+    type: load
+    params:
+      mass: 0.2449                   # kg: f_t = 1.2014 N per finger (see above)
+      l_cog: 0.003457                # m: tau = 4.1536 N*mm with the lever horizontal
+      phi0: 1.5707963267948966       # rad: lever horizontal (block lying on the desk)
+      supported_until_lift: true
+      t_lift: *lift_start
+      transfer_time: 0.1
+      # operator pushes [t0 (s), duration (s), force (N), torque (N*m)] from t = 17 s
+      pulses: [[17.0, 0.4, 0.6, 0.0], [19.0, 0.3, 0.0, 0.002], [21.0, 0.5, 0.5, 0.001], [23.0, 0.4, -0.4, 0.0]]
+  slider:
+    type: slider
+    params: {<<: *contact, J: 7.4e-4}
+
+  sensor:
+    type: sensor
+    dt: 0.002
+  cor:
+    type: cor_estimator
+    dt: 0.002
+    params: {<<: *contact, c_tilde_max: 1.5}
+  observer:
+    type: observer
+    dt: 0.002
+    params: *contact
+  indicator:
+    type: slip_indicator
+    dt: 0.002
+    params: *contact
+
+  mode:                              # 0 = slipping avoidance throughout
+    type: constant
+    params: {value: 0.0}
+  no_pivot:
+    type: constant
+    params: {value: 0.0}
+  pi:
+    type: pi_s
+    dt: 0.002
+    params: {k_p: 4.0, k_i: 10.0, S_a: 0.8}
+  cd:
+    type: cd_filter
+    dt: 0.002
+    params: {k_cd: 10.0, z_cd: 250.0, p_cd: 7.0}
+  switch:
+    type: mode_switch
+    dt: 0.002
+  sum:
+    type: grasp_sum
+    dt: 0.002
+  ref_filter:
+    type: lag
+    dt: 0.002
+    params: {tau: 0.00318, k: 1.0}   # s: the authors' 50 Hz low-pass of the reference
+
+  gripper:
+    type: gripper_controller
+    dt: 0.02
+    params: {k_f: 10.0}
+  finger:
+    type: finger
+    params: {f0: 0.03}
+
+connections:
+  - lift.a -> load.a_lift
+  - slider.theta -> load.theta
+  - load.f_ext -> slider.f_ext
+  - load.tau_ext -> slider.tau_ext
+  - finger.f_n -> slider.f_n, sensor.f_n
+  - slider.f_t -> sensor.f_t
+  - slider.tau -> sensor.tau
+  - sensor.f_t_m -> cor.f_t
+  - sensor.tau_m -> cor.tau
+  - sensor.f_n_m -> cor.f_n, observer.f_n, indicator.f_n, gripper.f_meas
+  - cor.y -> observer.y
+  - cor.c_tilde -> observer.c_tilde, indicator.c_tilde
+  - observer.z_hat -> indicator.z_hat
+  - observer.omega_hat -> cd.omega_hat
+  - indicator.S -> pi.S
+  - mode.y -> pi.mode, switch.mode
+  - switch.f_ns -> pi.f_track
+  - pi.f_pi -> switch.f_pi
+  - no_pivot.y -> switch.f_pivot
+  - cd.f_cd -> switch.f_cd
+  - switch.f_ns -> sum.f_ns
+  - switch.f_nd -> sum.f_nd
+  - sum.f_ref -> ref_filter.u
+  - ref_filter.y -> gripper.f_ref
+  - gripper.v_cmd -> finger.v_cmd
+
+log:
+  - lift
+  - load
+  - slider
+  - sensor
+  - cor
+  - observer
+  - indicator.S
+  - pi.f_pi
+  - cd.f_cd
+  - sum.f_ref
+  - finger.f_n
+
+plots:
+  - {title: Grasp force, signals: [finger.f_n]}
+  - {title: Slippage indicator and CoR, signals: [indicator.S, cor.c_tilde]}
+  - {title: Estimated sliding velocity, signals: [observer.omega_hat]}

@@ -1,0 +1,155 @@
+# Paper experiment 3 (§6, Figures 14-15): lifting a plastic bottle far from its
+# CoG, then pivoting it to the vertical in the fingers.
+#
+# The bottle lies knocked over on the desk and is grasped off its centre of
+# gravity, so the fingers carry its weight and a gravitational torque. The robot
+# lifts it (paper: "after the lift (t = 6 s)"); the slipping-avoidance loop
+# settles. At t = 11.5 s the supervisor switches to pivoting: the pivoting
+# filter replaces the PI and the grasp force decreases exponentially, the bottle
+# swings toward the vertical (phi -> 0), the gravity torque falls, c~ rises, and
+# when |c~| > 1 (paper: t = 16 s) slipping avoidance takes over again.
+#
+# How the load was chosen (analysis/design_loads.py, design_exp3): the paper
+# reports three numbers for the hold after the lift: torque 15 N*mm, c~ = 0.3
+# and grasp force 16 N. Under the paper's own model (13)-(14), (37) no load has
+# all three (design_loads.bottle_consistency): for c~ = 0.3 and f_n = 16 N the
+# torque would be 23.2 N*mm; for 15 N*mm and 16 N, c~ would be 0.73. We keep the
+# two numbers that are loads or drive the experiment: tau = 15 N*mm (reported
+# load) and c~ = 0.3 (why pivoting is possible). (14) then fixes f_t = 2.5132 N
+# per finger, i.e. m = 2 f_t / g = 0.5124 kg, lever l_cog = tau / f_t = 5.968 mm
+# with the lever horizontal (phi0 = pi/2, bottle lying down), and the model's
+# grasp force is 11.3 N, not 16 N (reported as such in the summary).
+#
+# Lift: 10 cm in 2 s from t = 4 s (ends at 6 s, as the paper). Pivoting filter
+# tau_p = 0.5 s, S_p = 1.1 (DESIGN §4.6: the authors' code; not in the paper).
+# Slider inertia J = 7.4e-4 kg*m^2 (the authors' I_o): pivoting is a rotation
+# about the grasp axis.
+
+description: paper exp. 3, plastic bottle grasped far from its CoG, lifted, pivoted (Fig. 15)
+duration: 24.0          # s
+base_step: 0.001        # s
+seed: 31
+solver: {method: bs23, rtol: 1.0e-6, atol: 1.0e-9}
+
+shared:
+  contact: &contact
+    object: plastic_bottle           # Table 2: mu 0.85, beta_A 1.963e7; the rest Table 1
+  lift_start: &lift_start 4.0        # s
+
+blocks:
+  lift:
+    type: lift
+    dt: 0.001
+    params: {t_start: *lift_start, height: 0.1, duration: 2.0}
+  load:
+    type: load
+    params:
+      mass: 0.5124                   # kg: f_t = 2.5132 N per finger (see above)
+      l_cog: 0.005968                # m: tau = 15 N*mm with the lever horizontal
+      phi0: 1.5707963267948966       # rad: bottle lying down, lever horizontal
+      supported_until_lift: true
+      t_lift: *lift_start
+      transfer_time: 0.5
+  slider:
+    type: slider
+    params: {<<: *contact, J: 7.4e-4}
+
+  sensor:
+    type: sensor
+    dt: 0.002
+  cor:
+    type: cor_estimator
+    dt: 0.002
+    params: {<<: *contact, c_tilde_max: 1.5}
+  observer:
+    type: observer
+    dt: 0.002
+    params: *contact
+  indicator:
+    type: slip_indicator
+    dt: 0.002
+    params: *contact
+
+  supervisor:                        # mode: 0 = slipping avoidance, 1 = pivoting
+    type: supervisor
+    dt: 0.002
+    params: {t_pivot: 11.5, c_end: 1.0, t_min: 0.1}   # paper: pivoting from 11.5 s until c~ > 1
+  pivot:
+    type: pivot_filter
+    dt: 0.002
+    params: {tau_p: 0.5, S_p: 1.1}
+  pi:
+    type: pi_s
+    dt: 0.002
+    params: {k_p: 4.0, k_i: 10.0, S_a: 0.8}
+  cd:
+    type: cd_filter
+    dt: 0.002
+    params: {k_cd: 10.0, z_cd: 250.0, p_cd: 7.0}
+  switch:
+    type: mode_switch
+    dt: 0.002
+  sum:
+    type: grasp_sum
+    dt: 0.002
+  ref_filter:
+    type: lag
+    dt: 0.002
+    params: {tau: 0.00318, k: 1.0}
+
+  gripper:
+    type: gripper_controller
+    dt: 0.02
+    params: {k_f: 10.0}
+  finger:
+    type: finger
+    params: {f0: 0.03}
+
+connections:
+  - lift.a -> load.a_lift
+  - slider.theta -> load.theta
+  - load.f_ext -> slider.f_ext
+  - load.tau_ext -> slider.tau_ext
+  - finger.f_n -> slider.f_n, sensor.f_n
+  - slider.f_t -> sensor.f_t
+  - slider.tau -> sensor.tau
+  - sensor.f_t_m -> cor.f_t
+  - sensor.tau_m -> cor.tau
+  - sensor.f_n_m -> cor.f_n, observer.f_n, indicator.f_n, gripper.f_meas
+  - cor.y -> observer.y
+  - cor.c_tilde -> observer.c_tilde, indicator.c_tilde
+  - observer.z_hat -> indicator.z_hat
+  - observer.omega_hat -> cd.omega_hat
+  - indicator.S -> pi.S
+  - supervisor.mode -> pi.mode, pivot.mode, switch.mode
+  - cor.c_tilde -> supervisor.c_tilde
+  - indicator.S -> pivot.S
+  - switch.f_ns -> pivot.f_track
+  - switch.f_ns -> pi.f_track
+  - pi.f_pi -> switch.f_pi
+  - pivot.f_pivot -> switch.f_pivot
+  - cd.f_cd -> switch.f_cd
+  - switch.f_ns -> sum.f_ns
+  - switch.f_nd -> sum.f_nd
+  - sum.f_ref -> ref_filter.u
+  - ref_filter.y -> gripper.f_ref
+  - gripper.v_cmd -> finger.v_cmd
+
+log:
+  - lift
+  - load
+  - slider
+  - sensor
+  - cor.c_tilde
+  - observer
+  - indicator.S
+  - pi.f_pi
+  - pivot.f_pivot
+  - supervisor.mode
+  - cd.f_cd
+  - sum.f_ref
+  - finger.f_n
+
+plots:
+  - {title: Grasp force and torque, signals: [finger.f_n, sensor.tau_m]}
+  - {title: Estimated CoR, signals: [cor.c_tilde]}

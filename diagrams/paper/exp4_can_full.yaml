@@ -1,0 +1,137 @@
+# Paper experiment 4 (§6, Figures 16-17), first repetition: lifting the FULL
+# aluminium can.
+#
+# The can is grasped above its centre of gravity and lifted; the paper measured
+# (after the lift, t = 3 s) a tangential load of 4 N and a torsional load of
+# 6 N*mm, and the controller settled at 8 N.
+#
+# How the load was chosen (analysis/design_loads.py, design_exp4): the paper's
+# loads are used as given. f_t = 4 N per finger: m = 2 f_t / g = 0.8155 kg;
+# tau = 6 N*mm: l_cog = tau / f_t = 1.5 mm with the lever horizontal (a small
+# offset of the grasp from the vertical through the CoG). With Table 2's
+# mu = 0.75 the model's quasi-static grasp force (37) at S = 0.8 is 8.90 N
+# (c~ = 0.77), not the 8 N the paper reports (11 % higher).
+#
+# Lift: 10 cm in 2 s (minimum jerk), 1 s -> 3 s (the paper: lift over at 3 s).
+description: paper exp. 4, aluminium can, full (Fig. 17)
+duration: 10.0          # s
+base_step: 0.001        # s: the robot's 1 kHz
+seed: 41
+solver: {method: bs23, rtol: 1.0e-6, atol: 1.0e-9}
+
+shared:
+  contact: &contact
+    object: aluminum_can             # Table 2: mu 0.75, beta_A 2.121e7; the rest Table 1
+  lift_start: &lift_start 1.0        # s
+
+blocks:
+  lift:
+    type: lift
+    dt: 0.001
+    params: {t_start: *lift_start, height: 0.1, duration: 2.0}
+  load:
+    type: load
+    params:
+      mass: 0.8155                   # kg: f_t = 4 N per finger (reported)
+      l_cog: 0.0015                  # m: tau = 6 N*mm (reported) with the lever horizontal
+      phi0: 1.5707963267948966       # rad
+      supported_until_lift: true
+      t_lift: *lift_start
+      transfer_time: 0.1
+  slider:
+    type: slider
+    params: {<<: *contact, J: 7.4e-4}
+
+  sensor:
+    type: sensor
+    dt: 0.002
+  cor:
+    type: cor_estimator
+    dt: 0.002
+    params: {<<: *contact, c_tilde_max: 1.5}
+  observer:
+    type: observer
+    dt: 0.002
+    params: *contact
+  indicator:
+    type: slip_indicator
+    dt: 0.002
+    params: *contact
+
+  mode:                              # 0 = slipping avoidance throughout
+    type: constant
+    params: {value: 0.0}
+  no_pivot:
+    type: constant
+    params: {value: 0.0}
+  pi:
+    type: pi_s
+    dt: 0.002
+    params: {k_p: 4.0, k_i: 10.0, S_a: 0.8}
+  cd:
+    type: cd_filter
+    dt: 0.002
+    params: {k_cd: 10.0, z_cd: 250.0, p_cd: 7.0}
+  switch:
+    type: mode_switch
+    dt: 0.002
+  sum:
+    type: grasp_sum
+    dt: 0.002
+  ref_filter:
+    type: lag
+    dt: 0.002
+    params: {tau: 0.00318, k: 1.0}   # s: the authors' 50 Hz low-pass of the reference
+
+  gripper:
+    type: gripper_controller
+    dt: 0.02
+    params: {k_f: 10.0}
+  finger:
+    type: finger
+    params: {f0: 0.03}
+
+connections:
+  - lift.a -> load.a_lift
+  - slider.theta -> load.theta
+  - load.f_ext -> slider.f_ext
+  - load.tau_ext -> slider.tau_ext
+  - finger.f_n -> slider.f_n, sensor.f_n
+  - slider.f_t -> sensor.f_t
+  - slider.tau -> sensor.tau
+  - sensor.f_t_m -> cor.f_t
+  - sensor.tau_m -> cor.tau
+  - sensor.f_n_m -> cor.f_n, observer.f_n, indicator.f_n, gripper.f_meas
+  - cor.y -> observer.y
+  - cor.c_tilde -> observer.c_tilde, indicator.c_tilde
+  - observer.z_hat -> indicator.z_hat
+  - observer.omega_hat -> cd.omega_hat
+  - indicator.S -> pi.S
+  - mode.y -> pi.mode, switch.mode
+  - switch.f_ns -> pi.f_track
+  - pi.f_pi -> switch.f_pi
+  - no_pivot.y -> switch.f_pivot
+  - cd.f_cd -> switch.f_cd
+  - switch.f_ns -> sum.f_ns
+  - switch.f_nd -> sum.f_nd
+  - sum.f_ref -> ref_filter.u
+  - ref_filter.y -> gripper.f_ref
+  - gripper.v_cmd -> finger.v_cmd
+
+log:
+  - lift
+  - load
+  - slider
+  - sensor
+  - cor
+  - observer
+  - indicator.S
+  - pi.f_pi
+  - cd.f_cd
+  - sum.f_ref
+  - finger.f_n
+
+plots:
+  - {title: Grasp force, signals: [finger.f_n]}
+  - {title: Slippage indicator and CoR, signals: [indicator.S, cor.c_tilde]}
+  - {title: Estimated sliding velocity, signals: [observer.omega_hat]}
