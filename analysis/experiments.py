@@ -293,20 +293,31 @@ def run_all(*, params: dict | None = None, durations: dict | None = None, progre
     progress : callable, optional
         Called with a one-line message per case.
     """
+    from diagrams import SimulationError
+
     results: dict[str, Any] = {}
     measures: dict[str, Any] = {}
+    errors: dict[str, str] = {}
     timing: dict[str, float] = {}
     for e in EXPERIMENTS:
         for c in e.cases:
             t0 = time.perf_counter()
-            r = run_case(c, duration=(durations or {}).get(c.key), params=params)
+            try:
+                r = run_case(c, duration=(durations or {}).get(c.key), params=params)
+            except SimulationError as exc:
+                # a run that stops (NaN, integrator failure) is reported, not hidden
+                timing[c.key] = time.perf_counter() - t0
+                errors[c.key] = " ".join(str(exc).split())
+                if progress:
+                    progress(f"{c.key}: FAILED after {timing[c.key]:.1f} s wall: {errors[c.key]}")
+                continue
             timing[c.key] = time.perf_counter() - t0
             results[c.key] = r
             measures[c.key] = measure_case(c, r)
             if progress:
                 h = measures[c.key]["hold"]
                 progress(f"{c.key}: {timing[c.key]:.1f} s wall, f_n {h['f_n']:.3f} N, S {h['S']:.3f}")
-    return {"results": results, "measures": measures, "timing": timing}
+    return {"results": results, "measures": measures, "errors": errors, "timing": timing}
 
 
 # ---------------------------------------------------------------------------
@@ -336,7 +347,7 @@ def _rel(paper: float | None, sim: float | None) -> float | None:
     return sim / paper - 1.0
 
 
-def summary_rows(measures: dict[str, Any]) -> list[dict[str, Any]]:
+def summary_rows(measures: dict[str, Any], errors: dict[str, str] | None = None) -> list[dict[str, Any]]:
     """Rows ``{experiment, quantity, unit, paper, sim, rel_diff, note}`` (SI values).
 
     ``paper`` is ``None`` where the paper reports no number (ω̂ peaks, slip
@@ -351,6 +362,8 @@ def summary_rows(measures: dict[str, Any]) -> list[dict[str, Any]]:
 
     for e in EXPERIMENTS:
         for c in e.cases:
+            if errors and c.key in errors:
+                add(c.key, "run", "", None, None, f"simulation failed: {errors[c.key]}")
             if c.key not in measures:
                 continue
             m = measures[c.key]
@@ -432,13 +445,19 @@ def _clean(o: Any) -> Any:
     return o
 
 
-def write_summary(out_dir: str | Path, measures: dict[str, Any], timing: dict[str, float] | None = None) -> dict[str, Path]:
+def write_summary(
+    out_dir: str | Path,
+    measures: dict[str, Any],
+    timing: dict[str, float] | None = None,
+    errors: dict[str, str] | None = None,
+) -> dict[str, Path]:
     """Write ``summary.json`` (rows + every measure) and ``summary.md``; return their paths."""
     d = Path(out_dir)
     d.mkdir(parents=True, exist_ok=True)
-    rows = summary_rows(measures)
+    rows = summary_rows(measures, errors)
     js = d / "summary.json"
-    js.write_text(json.dumps(_clean({"rows": rows, "measures": measures, "timing_s": timing or {}}), indent=2))
+    js.write_text(json.dumps(_clean({"rows": rows, "measures": measures, "errors": errors or {},
+                                     "timing_s": timing or {}}), indent=2))
     md = d / "summary.md"
     md.write_text(
         "# slipsim reproduce: the paper's experiments (Costanzo et al. 2023, §6) vs simulation\n\n"
