@@ -143,6 +143,12 @@ def _replay(f_t, tau, f_n, starts, p_cor, p_obs, out_wh, out_ct):
             xc[0] = xc_n[0]
 
 
+def _mse(w: np.ndarray, omega: np.ndarray) -> float:
+    e = w - omega
+    v = float(np.mean(e * e))
+    return min(v, 1e6) if math.isfinite(v) else 1e6
+
+
 def _sample_period(c: Campaign) -> float:
     """The campaign's (uniform) sample period; the observer block runs at a fixed rate."""
     inner = np.ones(c.n_samples - 1, dtype=bool)
@@ -250,11 +256,7 @@ class ObserverCost:
 
     def __call__(self, params: dict[str, float]) -> float:
         """Cost (32): mean squared ω̂ − ω ((rad/s)²); a large finite value if ω̂ diverges."""
-        e = self.omega_hat(params) - self._omega
-        v = float(np.mean(e * e))
-        if not math.isfinite(v):
-            return 1e6
-        return min(v, 1e6)
+        return _mse(self.omega_hat(params), self._omega)
 
     def rmse(self, params: dict[str, float]) -> float:
         """√(32) (rad/s)."""
@@ -432,9 +434,11 @@ def identify(
     free: tuple[str, ...] = PARAM_NAMES,
     bounds: dict[str, tuple[float, float]] | None = None,
     bound_factor: float = 10.0,
-    method: str = "SLSQP",
-    maxiter: int = 60,
+    method: str = "trust-constr",
+    maxiter: int = 100,
     ftol: float = 1e-10,
+    gtol: float = 1e-6,
+    xtol: float = 1e-4,
     fd_step: float = 1e-3,
     progress: Callable[[str], None] | None = None,
 ) -> IdentificationResult:
@@ -453,9 +457,18 @@ def identify(
         manoeuvre is within a factor of a few; the paper bounds the space "to
         facilitate convergence").
     method : str
-        ``"SLSQP"`` or ``"trust-constr"``.
+        ``"trust-constr"`` (default: SQP trust region with the Gauss–Newton
+        Hessian 2JᵀJ/N of the residuals, interior point for the bounds) or
+        ``"SLSQP"`` (SQP with a quasi-Newton Hessian; zig-zags on the β_A–δ ridge).
+    maxiter : int
+        Iteration limit.
+    ftol : float
+        SLSQP's tolerance on the (normalised) cost.
+    gtol, xtol : float
+        trust-constr's tolerances on the gradient norm and the step (log coordinates).
     fd_step : float
-        Forward-difference step in log coordinates.
+        Forward-difference step in log coordinates (residual Jacobian: one cost
+        evaluation per free parameter).
     progress : callable, optional
         Called with one line per iteration (iteration, cost, RMSE, evaluations,
         elapsed); e.g. ``lambda s: print(s, file=sys.stderr)``.
@@ -492,28 +505,65 @@ def identify(
 
     t0 = time.perf_counter()
     n0, e0 = cost.n_evals, cost.eval_seconds
-    c_guess = cost(guess)
+    omega = cost.campaign.omega
+    n_samp = omega.size
+    w_guess = cost.omega_hat(guess)
+    c_guess = _mse(w_guess, omega)
     norm = c_guess if c_guess > 0 else 1.0
-    cache: dict[bytes, float] = {}
+    cache: dict[bytes, Any] = {}
     history: list[dict[str, float]] = []
 
-    def f(x):
-        x = np.clip(x, lb, ub)
+    def residual(x):
+        """ω̂ − ω at x (cached: fun, jac and hess are asked at the same points)."""
         key = x.tobytes()
         if key not in cache:
-            cache[key] = cost(to_params(x)) / norm
+            if len(cache) > 64:
+                cache.clear()
+            w = cost.omega_hat(to_params(x))
+            cache[key] = w - omega if np.all(np.isfinite(w)) else None
         return cache[key]
 
-    def grad(x):
+    def f(x):
         x = np.clip(np.asarray(x, dtype=float), lb, ub)
-        f0 = f(x)
-        g = np.empty(x.size)
+        r = residual(x)
+        return min(float(r @ r) / n_samp, 1e6) / norm if r is not None else 1e6 / norm
+
+    jac_cache: dict[bytes, Any] = {}
+
+    def jacobian(x):
+        """Residual Jacobian ∂(ω̂ − ω)/∂x by forward differences (one cost evaluation per column)."""
+        x = np.clip(np.asarray(x, dtype=float), lb, ub)
+        key = x.tobytes()
+        if key in jac_cache:
+            return jac_cache[key]
+        r0 = residual(x)
+        if r0 is None:
+            return None, None
+        J = np.empty((n_samp, x.size))
         for i in range(x.size):
             xp = x.copy()
             step = fd_step if xp[i] + fd_step <= ub[i] else -fd_step
             xp[i] += step
-            g[i] = (f(xp) - f0) / step
-        return g
+            rp = residual(xp)
+            J[:, i] = 0.0 if rp is None else (rp - r0) / step
+        jac_cache.clear()
+        jac_cache[key] = (r0, J)
+        return r0, J
+
+    def grad(x):
+        r0, J = jacobian(x)
+        if r0 is None:
+            return np.zeros(len(free))
+        return 2.0 * (J.T @ r0) / (n_samp * norm)
+
+    def hess(x, *args):
+        # Gauss-Newton: the cost is a mean of squares, so 2 JᵀJ/N is its Hessian up to
+        # the residual curvature; it makes the SQP steps Newton-like on the ridges
+        # (β_A δ⁴ in σ1 (17)) where a quasi-Newton update zig-zags.
+        r0, J = jacobian(x)
+        if r0 is None:
+            return np.eye(len(free))
+        return 2.0 * (J.T @ J) / (n_samp * norm)
 
     it = [0]
 
@@ -522,7 +572,7 @@ def identify(
         fk = f(xk) * norm
         row = {"iteration": it[0], "cost": fk, "rmse": math.sqrt(fk), "evals": cost.n_evals - n0,
                "elapsed": time.perf_counter() - t0}
-        row.update(to_params(xk))
+        row.update(to_params(np.clip(xk, lb, ub)))
         history.append(row)
         if progress:
             ps = " ".join(f"{k}={row[k]:.4g}" for k in free)
@@ -530,17 +580,25 @@ def identify(
                      f"evals {row['evals']:4d}  {row['elapsed']:7.1f} s  {ps}")
 
     if progress:
-        progress(f"start: cost {c_guess:.6e} (rad/s)^2  rmse {math.sqrt(c_guess):.5f} rad/s  "
+        progress(f"start ({method}): cost {c_guess:.6e} (rad/s)^2  rmse {math.sqrt(c_guess):.5f} rad/s  "
                  f"({cost.campaign.n_manoeuvres} manoeuvres, {cost.campaign.n_samples} samples)")
     x0 = np.zeros(len(free))
+    cache[x0.tobytes()] = w_guess - omega
     if method == "SLSQP":
         res = minimize(f, x0, jac=grad, method="SLSQP", bounds=Bounds(lb, ub), callback=callback,
                        options={"maxiter": maxiter, "ftol": ftol})
     else:
-        res = minimize(f, x0, jac=grad, method="trust-constr", bounds=Bounds(lb, ub),
-                       callback=lambda xk, state: callback(xk),
-                       options={"maxiter": maxiter, "gtol": 1e-8, "xtol": 1e-8})
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "delta_grad == 0.0" notes of trust-constr
+            res = minimize(f, x0, jac=grad, hess=hess, method="trust-constr", bounds=Bounds(lb, ub, keep_feasible=True),
+                           callback=lambda xk, state: callback(xk),
+                           options={"maxiter": maxiter, "gtol": gtol, "xtol": xtol,
+                                    "initial_tr_radius": 0.3, "initial_barrier_parameter": 1e-3})
     x_best = np.clip(res.x, lb, ub)
+    # the best point seen (a line search or barrier step may end elsewhere)
+    for row in history:
+        if row["cost"] < f(x_best) * norm:
+            x_best = np.array([math.log(row[k] / sc) for k, sc in zip(free, scale)])
     best = to_params(x_best)
     c_best = f(x_best) * norm
     return IdentificationResult(
