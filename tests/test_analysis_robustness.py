@@ -1,0 +1,102 @@
+"""analysis.robustness: maps agree with single-point analysis; the linear model agrees
+with the nonlinear multi-rate simulation."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import diagrams
+from analysis import operating_point as opm
+from analysis import robustness as rb
+from analysis.linearize import linearize_diagram
+from analysis.loops import analyze_loop
+
+warnings.simplefilter("ignore")
+
+
+@pytest.fixture(scope="module")
+def hold():
+    return opm.hold_point(diagrams.load("slip_avoidance"), f_n=1.0, l_cog=0.002, t=12.0)
+
+
+def test_gain_map_points_equal_single_point_analysis(hold):
+    d, op = hold
+    kp = np.array([1.0, 4.0, 12.0, 30.0])
+    ki = np.array([2.0, 10.0, 60.0])
+    m = rb.gain_map(d, op, kp, ki, progress=False)
+    assert m["affine"] and m["points"] == 12
+    for i, j in [(1, 1), (2, 0), (3, 2)]:
+        dd = d.with_params({"pi.k_p": float(kp[i]), "pi.k_i": float(ki[j])})
+        ld = linearize_diagram(dd, op)
+        Phi, _ = ld.monodromy()
+        assert m["radius"][i, j] == pytest.approx(np.max(np.abs(np.linalg.eigvals(Phi))), rel=1e-9)
+        r = analyze_loop(ld, "f_ref", types=rb.types_of(dd))
+        assert m["stable"][i, j] == r.margins["stable"]
+        if r.margins["stable"]:
+            assert m["pm"][i, j] == pytest.approx(r.margins["pm"], abs=0.5)
+            assert m["gm"][i, j] == pytest.approx(r.margins["gm"], rel=0.02)
+    # the paper's gains hold at 1 N; a 30 x larger k_p does not
+    assert m["stable"][1, 1] and not m["stable"][3, 1]
+    with pytest.raises(ValueError, match="kp"):
+        rb.gain_map(d, op, [], [1.0], progress=False)
+
+
+def test_cd_map_small(hold):
+    d, op = hold
+    c = rb.cd_map(d, op, [10.0], [250.0, 5.0], [7.0], progress=False)
+    assert c["points"] == 1 and np.isnan(c["radius"][0, 1, 0])  # z_cd <= p_cd skipped
+    assert c["stable"][0, 0, 0]
+    with pytest.raises(ValueError, match="k_cd"):
+        rb.cd_map(d, op, [-1.0], [250.0], [7.0], progress=False)
+
+
+def test_sinusoid_at_crossover_matches_sampled_data_L(hold):
+    d, op = hold
+    rows = rb.sinusoid_check(d, op, [42.0], settle=1.0, periods=3)
+    r = rows[0]
+    assert abs(r["gain_err"]) < 0.10 and abs(r["phase_err"]) < 10.0
+    # the continuous idealisation misses the phase the rates cost (~27 deg here)
+    Lc = analyze_loop(linearize_diagram(d, op, continuous=True), "f_ref", types=rb.types_of(d), kind="continuous").L
+    ph_c = np.degrees(np.angle(Lc(1j * 42.0)))
+    assert abs(((r["phase_meas"] - ph_c) + 180) % 360 - 180) > 15.0
+
+
+@pytest.mark.slow
+def test_sinusoid_below_near_above_crossover(hold):
+    d, op = hold
+    rows = rb.sinusoid_check(d, op, [10.0, 42.0, 100.0], settle=2.0, periods=3)
+    for r in rows:
+        print(r)
+        assert abs(r["gain_err"]) < 0.10 and abs(r["phase_err"]) < 10.0
+
+
+@pytest.mark.slow
+def test_map_predictions_in_time(hold):
+    """The map's stability boundary at k_i = 10 (bisection on the monodromy radius),
+    checked in the nonlinear multi-rate run started at the hold and kicked by a
+    small force pulse."""
+    d, op = hold
+
+    def radius(kp):
+        Phi, _ = linearize_diagram(d.with_params({"pi.k_p": kp, "pi.k_i": 10.0}), op).monodromy()
+        return np.max(np.abs(np.linalg.eigvals(Phi)))
+
+    a, b = 4.0, 60.0
+    assert radius(a) < 1.0 < radius(b)
+    while b - a > 0.01:
+        c = 0.5 * (a + b)
+        a, b = (c, b) if radius(c) < 1.0 else (a, c)
+    base = rb.start_at_hold(d, op).with_params({"load.pulses": [[0.5, 0.1, 0.05, 0.0]]})
+
+    def swing(kp):
+        r = diagrams.simulate(base.with_params({"pi.k_p": kp, "pi.k_i": 10.0}), duration=5.0)
+        f, t = r["finger.f_n"], r.t
+        return np.ptp(f[(t > 1.0) & (t < 2.0)]), np.ptp(f[t > 4.0])
+
+    early, late = swing(4.0)  # the paper's gains: the push dies out
+    assert late < 1e-4 and late < early / 100
+    early, late = swing(0.9 * a)  # just inside the boundary: decays, slowly
+    assert late < early / 10
+    early, late = swing(1.1 * a)  # just outside: a sustained oscillation
+    assert late > 0.05 and late > 0.5 * early
