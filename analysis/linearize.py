@@ -951,7 +951,22 @@ def linearize_diagram(diagram: Any, op: Any, *, continuous: bool = False, kinks:
 
     if kinks not in KINK_RULES:
         raise ValueError(f"kinks must be one of {KINK_RULES}, got {kinks!r}")
-    built = dict(blocks) if blocks is not None else diagram.build_blocks(continuous=continuous)
+    if blocks is not None:
+        built = dict(blocks)
+    elif not continuous:
+        built = diagram.build_blocks()
+    else:
+        # every block in its continuous form; a block that has none (the
+        # supervisor's mode latch is discrete by nature) stays as it is: its
+        # states must then drop out of the loops (they are mode logic at a hold)
+        built = {}
+        discrete = diagram.build_blocks()
+        for name in discrete:
+            bt = diagram.block_types[name]
+            try:
+                built[name] = bt.factory(name=name, dt=0.0, **diagram.effective_params[name])
+            except ValueError:
+                built[name] = discrete[name]
     lin = []
     for name, b in built.items():
         x, u = op.x[name], op.u[name]

@@ -387,8 +387,19 @@ def block_steady_state(b: Any, u: Sequence[float], t: float, x_guess: Sequence[f
         e = [(y[j] - val) / max(abs(val), 1e-3) for j, val in tg]
         return np.concatenate([r / sc, np.asarray(e, dtype=float)])
 
-    sol = scipy.optimize.least_squares(F, x[free] / sc, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200)
-    x[free] = sol.x * sc
+    # a clipped output (PI at its lower clamp) is flat: if the first guess lands
+    # there, restart from the block's initial state and from the target value
+    starts = [x[free] / sc, np.asarray(b.x0, dtype=float)[free] / sc]
+    if tg:
+        starts.append(np.full(len(free), tg[0][1]) / sc)
+    best = None
+    for v0 in starts:
+        sol = scipy.optimize.least_squares(F, v0, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200)
+        if best is None or sol.cost < best.cost:
+            best = sol
+        if best.cost < 1e-20:
+            break
+    x[free] = best.x * sc
     return x
 
 
@@ -506,6 +517,19 @@ def mass_for_force(diagram: Any, f_n: float, t: float) -> float:
     return math.exp(scipy.optimize.brentq(gap, lo, hi, xtol=1e-12))
 
 
+def default_hold_time(diagram: Any) -> float:
+    """Where a hold is sought by default: the end of the run, or, in a diagram
+    that pivots (a ``supervisor`` with ``t_pivot >= 0``), just before pivoting
+    starts (the hold in slipping-avoidance mode)."""
+    t = float(diagram.duration)
+    for n, s in diagram.specs.items():
+        if s.type == "supervisor":
+            tp = float(diagram.blocks[n].param_values.get("t_pivot", -1.0))
+            if 0.0 <= tp < t:
+                t = max(tp - 0.01, 0.0)
+    return t
+
+
 #: Outputs that a hold fixes at the quasi-static grasp force f* (block type -> output).
 _FORCE_SEEDS = {"finger": "f_n", "pi_s": "f_pi"}
 
@@ -538,8 +562,9 @@ def hold_point(
     f_n : float, optional
         Target grasp force (N): the load's mass is solved for it (overrides ``mass``).
     t : float, optional
-        Evaluation time (s) of the time-dependent blocks; default the diagram's
-        duration (after the lift and the scheduled pushes).
+        Evaluation time (s) of the time-dependent blocks; default
+        :func:`default_hold_time` (the end of the run, after the lift and the
+        scheduled pushes, or just before a scheduled pivot).
     params : mapping, optional
         Extra ``"block.param"`` changes (gains...).
 
@@ -562,7 +587,7 @@ def hold_point(
         ch[f"{load}.mass"] = float(mass)
     if ch:
         d = d.with_params(ch)
-    t_op = float(d.duration if t is None else t)
+    t_op = float(default_hold_time(d) if t is None else t)
     if f_n is not None:
         d = d.with_params({f"{load}.mass": mass_for_force(d, float(f_n), t_op)})
     f_star = quasi_static_force(d, t_op)
