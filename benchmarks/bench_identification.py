@@ -1,0 +1,93 @@
+"""Benchmark: identification on a full 1342-manoeuvre synthetic campaign (paper §4).
+
+Generates the campaign (slider plant + sensor noise, Table 1 truth), starts the
+SQP from a guess 30 % off on every parameter, and prints the fitted parameters
+next to the truth, the RMSE of ω̂ next to the paper's 0.0222 rad/s and the RMSE
+with the true parameters (the floor set by the noise and by the observer's lag),
+the time to identify, the number of cost evaluations and the time per evaluation,
+and the identifiability profiles (cost rise at ±30 %). Also writes the JSON and
+figures to ``--out``.
+
+Run: ``python benchmarks/bench_identification.py [--manoeuvres 1342] [--out DIR]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--manoeuvres", type=int, default=1342)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--offset", type=float, default=0.3)
+    ap.add_argument("--method", default="trust-constr")
+    ap.add_argument("--out", default="bench-identification")
+    ap.add_argument("--no-scan", action="store_true")
+    args = ap.parse_args(argv)
+
+    from analysis.campaign import save_campaign, synthetic_campaign
+    from analysis.fig_identification import figure5, profile_figure
+    from analysis.identification import (
+        PARAM_NAMES, ObserverCost, gauss_newton_summary, identify, offset_guess, profile_scan, stderr_progress,
+    )
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    camp = synthetic_campaign(args.manoeuvres, args.seed)
+    t_gen = time.perf_counter() - t0
+    print(f"campaign: {camp.n_manoeuvres} manoeuvres, {camp.n_samples} samples, generated in {t_gen:.1f} s "
+          f"(plant simulation {camp.meta['sim_seconds']:.1f} s, {camp.meta['plant_substeps'] / camp.n_samples:.1f} "
+          f"RK4 substeps per sample)")
+    save_campaign(camp, out / "campaign.csv")
+    truth = {k: camp.meta[f"truth.{k}"] for k in PARAM_NAMES}
+    cost = ObserverCost(camp)
+    cost(truth)  # compile outside the timings
+    t1 = time.perf_counter()
+    rmse_truth = cost.rmse(truth)
+    t_eval = time.perf_counter() - t1
+    print(f"one cost evaluation: {t_eval:.3f} s ({1e6 * t_eval / camp.n_samples:.2f} us per sample)")
+    guess = offset_guess(truth, args.offset)
+    res = identify(cost, guess, method=args.method, progress=stderr_progress)
+    print()
+    print(f"identification ({args.method}): {res.message}")
+    print(f"  time to identify {res.seconds:.1f} s ({res.seconds / 60:.2f} min), {res.n_iterations} iterations, "
+          f"{res.n_evals} cost evaluations, {res.eval_seconds / res.n_evals:.3f} s per evaluation")
+    print(f"  RMSE of omega_hat: fitted {res.rmse:.5f} rad/s, with the true parameters {rmse_truth:.5f} rad/s, "
+          f"guess {math.sqrt(res.cost_guess):.5f} rad/s, paper 0.0222 rad/s")
+    print(f"  {'param':8s} {'truth':>12s} {'guess':>12s} {'fitted':>12s} {'error':>9s}")
+    for k in PARAM_NAMES:
+        print(f"  {k:8s} {truth[k]:12.5g} {guess[k]:12.5g} {res.params[k]:12.5g} {100 * (res.params[k] / truth[k] - 1):+8.2f} %")
+    report = {"n_manoeuvres": camp.n_manoeuvres, "n_samples": camp.n_samples, "generate_seconds": t_gen,
+              "truth": truth, "guess": guess, "fitted": res.params,
+              "relative_error": {k: res.params[k] / truth[k] - 1 for k in PARAM_NAMES},
+              "rmse": res.rmse, "rmse_truth": rmse_truth, "rmse_guess": math.sqrt(res.cost_guess), "rmse_paper": 0.0222,
+              "seconds": res.seconds, "iterations": res.n_iterations, "cost_evaluations": res.n_evals,
+              "seconds_per_evaluation": res.eval_seconds / res.n_evals, "message": res.message, "history": res.history}
+    if not args.no_scan:
+        t2 = time.perf_counter()
+        scan = profile_scan(cost, res.params)
+        gn = gauss_newton_summary(cost, res.params)
+        print(f"\nidentifiability ({time.perf_counter() - t2:.1f} s): cost rise at +-30 % (the smaller side), "
+              f"Gauss-Newton relative std. error (i.i.d. residuals: optimistic)")
+        for k in PARAM_NAMES:
+            flag = "  <- flat: not identifiable from these data" if scan["rise_at_span"][k] < 0.01 else ""
+            print(f"  {k:8s} rise {100 * scan['rise_at_span'][k]:9.3f} %   se {100 * gn['relative_std_error'][k]:8.3f} %{flag}")
+        print(f"  Gauss-Newton condition number {gn['condition_number']:.3g}")
+        report["profiles"] = scan
+        report["gauss_newton"] = gn
+        profile_figure(scan, out / "profiles.png", truth=truth, fitted=res.params)
+    figure5(camp, cost.omega_hat(res.params), out / "figure5.png", rmse=res.rmse)
+    (out / "identification.json").write_text(json.dumps(report, indent=1))
+    print(f"\nwrote {out}/identification.json, figure5.png, profiles.png, campaign.csv")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
