@@ -34,6 +34,8 @@ Defaults and why.
   5 N; independent of l for large l) after a fast transient at l(σ1+σ_z); in slip
   at lσ1 (≈ 560 1/s with Table 1 at 5 N, only ≈ 2–10 1/s with the Table 2 objects,
   whose β_A is 250× smaller: the observer sees their slip mostly through ẑ).
+  Started from ẑ = 0 in the middle of a slide, ω̂ is right only once ẑ has
+  climbed to g/σ0 by integrating ω̂ (≈ 0.35 s with Table 1 at 5 N).
 - ``substeps = 10`` (RK4 step 0.2 ms at 500 Hz): stable in stick for the above,
   and in slip for σ0|ω̂|/g < 2.785/0.2 ms ≈ 1.4e4 1/s, i.e. |ω̂| < 3.4 rad/s at
   5 N (g = 4.0e-3 N·m, c~ = 0) and < 0.35 rad/s at 0.32 N (the empty can).

@@ -26,8 +26,10 @@ noiseless sensor. ``theta = ∫ω`` is the object's rotation relative to the fin
 (the load's pendulum input) and ``slip = ∫ω c`` the translational slip of the
 contact centre.
 
-Stiffness. In stick the linearisation is s² + (σ1+σ_z)/J s + σ0/J (fast root
-≈ (σ1+σ_z)/J ≈ 3.2e3 1/s with Table 1 at 5 N); while slipping ż relaxes at
+Stiffness. In stick the linearisation at z = 0 is s² + (σ1+σ_z)/J s + σ0/J (fast
+root ≈ (σ1+σ_z)/J ≈ 3.2e3 1/s with Table 1 at 5 N). With the bristles loaded the
+approach to rest is slower: the slow root is ≈ σ0 b/(σ1 + σ_z b),
+b = 1 − σ0|z|/g (≈ 4 1/s at S = 0.65, Table 1, 5 N). While slipping ż relaxes at
 σ0|ω|/g, which grows as f_n (hence g) falls. The block is meant for an adaptive
 (embedded RK or implicit) integrator; :func:`slider_stiffness` returns the current
 fastest rate so integrators and tests can check their step. |ω| is used
