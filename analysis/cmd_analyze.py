@@ -89,6 +89,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="loop opening (repeatable): f_ref, S, omega_hat or 'src.out -> dst.in' (default f_ref)")
     parser.add_argument("--kinks", choices=("all", "regularized", "plus", "minus"), default="all",
                         help="slope of |.| of (35) at the hold (default all three)")
+    parser.add_argument("--envelope", default=None, metavar="F1,F2,...",
+                        help="also margins at holds with these grasp forces (N) for the four Table 2 objects "
+                             "(envelope.json, envelope.png), e.g. 0.2,0.5,1,2,5,10,16")
+    parser.add_argument("--uncertainty", action="store_true",
+                        help="also worst-case margins with the real object off the model: mu +-20%%, "
+                             "beta_A x/÷2, mass +-20%% (uncertainty.json)")
 
 
 def _clean(v):
@@ -153,13 +159,42 @@ def run(args: argparse.Namespace) -> int:
         tag = re.sub(r"[^A-Za-z0-9_]+", "_", o).strip("_")
         main = per[rules[0]]
         title = (f"{Path(args.file).stem}: opening {main[0].opening}, hold f_n = "
-                 f"{op.info.get('f_star', float('nan')):.3g} N, |.| slope: {rules[0]}")
+                 f"{_fn(op):.3g} N, |.| slope: {rules[0]}")
         fa.bode_figure(main, out / f"bode_{tag}.png", title=title)
         fa.nyquist_figure(main, out / f"nyquist_{tag}.png", title=title)
         fa.sensitivity_figure(main, out / f"sensitivity_{tag}.png", title=title)
+    from .robustness import envelope, rate_comparison, uncertainty
+
+    report["rates"] = rate_comparison(d, op, openings=[o for o in openings if o != "omega_hat"] or ["f_ref"])
+    if args.envelope:
+        try:
+            forces = [float(x) for x in args.envelope.split(",") if x.strip()]
+        except ValueError:
+            raise ValueError(f"--envelope expects forces in N separated by commas, got {args.envelope!r}") from None
+        rows = envelope(d, forces=forces, l_cog=args.l_cog, t=op.t, openings=[openings[0]])
+        (out / "envelope.json").write_text(json.dumps(_clean(rows), indent=2))
+        fa.envelope_figure(rows, out / "envelope.png", opening=openings[0])
+    if args.uncertainty:
+        u = uncertainty(d, obj=args.object, f_n=float(_fn(op)), l_cog=args.l_cog, t=op.t,
+                        opening=openings[0])
+        (out / "uncertainty.json").write_text(json.dumps(_clean(u), indent=2))
+        w = u["worst"]
+        print(f"uncertainty ({len(u['rows'])} corners): worst PM {w['pm']:.1f} deg, GM {w['gm_db']:.1f} dB, "
+              f"disk alpha {w['disk_alpha']:.2f}, Ms {w['Ms']:.2f}, all stable {w['all_stable']}, "
+              f"true S up to {w['S_true_max']:.2f}")
     (out / "margins.json").write_text(json.dumps(_clean(report), indent=2))
-    print(f"hold: f_n = {op.info.get('f_star', float('nan')):.4g} N (residual {op.residual:.1e}); "
+    print(f"hold: f_n = {_fn(op):.4g} N (residual {op.residual:.1e}); "
           f"removed decoupled states: {', '.join(report['removed_states']) or 'none'}")
     print(loop_table(all_results))
     print(f"wrote {out}/margins.json and Bode/Nyquist/sensitivity PNGs")
     return 0
+
+
+def _fn(op) -> float:
+    """Grasp force (N) at the hold: the finger's output, else the quasi-static force."""
+    if "f_n" in op.info:
+        return float(op.info["f_n"])
+    for blk, nm in op.names.items():
+        if "f_n" in nm["outputs"] and "v_cmd" in nm["inputs"]:
+            return float(op[f"{blk}.f_n"])
+    return float(op.info.get("f_star", float("nan")))

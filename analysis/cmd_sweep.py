@@ -65,7 +65,9 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     m = gain_map(d, op, kp, ki, opening=args.open, progress=not args.no_progress)
-    f_star = op.info.get("f_star", float("nan"))
+    from .cmd_analyze import _fn
+
+    f_star = _fn(op)
     fa.map_figure(m, out / "map_kp_ki.png",
                   title=f"{Path(args.file).stem}: (k_p, k_i) map at the hold f_n = {f_star:.3g} N, "
                         f"opening {m['opening']} ({m['points']} points, {m['seconds']:.1f} s)")

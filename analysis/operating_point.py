@@ -489,15 +489,19 @@ def load_at_rest(diagram: Any, t: float) -> tuple[float, float]:
 def quasi_static_force(diagram: Any, t: float) -> float:
     """The grasp force (N) holding the diagram's load at ``t`` with S = S̄_a
     (:func:`blocks.contact.quasi_static_grasp_force`; S̄_a of the ``pi_s`` block,
-    c~_max of the CoR estimator)."""
+    c~_max of the CoR estimator, the contact model of the slippage indicator)."""
     from blocks.contact import quasi_static_grasp_force
 
     f_t, tau = load_at_rest(diagram, t)
+    # the force the *controller* settles at: its own contact model (the
+    # indicator's), which may differ from the plant's (uncertainty studies)
+    ind = _first(diagram, "slip_indicator")
     pi = _first(diagram, "pi_s")
     s_ref = diagram.blocks[pi].param_values["S_a"] if pi else 0.8
     cor = _first(diagram, "cor_estimator")
     cmax = diagram.blocks[cor].param_values.get("c_tilde_max") if cor else None
-    return float(quasi_static_grasp_force(f_t, tau, contact_of(diagram), s_ref=s_ref, c_tilde_max=cmax))
+    contact = contact_of(diagram, ind) if ind else contact_of(diagram)
+    return float(quasi_static_grasp_force(f_t, tau, contact, s_ref=s_ref, c_tilde_max=cmax))
 
 
 def mass_for_force(diagram: Any, f_n: float, t: float) -> float:
@@ -603,6 +607,8 @@ def hold_point(
             x[n] = block_steady_state(b, u[n], t_op, x[n], targets, use_residual=seed is None)
     op = solve(blocks, conns, x, t_op, source="solved")
     op.info["f_star"] = f_star
+    fin = _first(d, "finger")
+    op.info["f_n"] = float(op[f"{fin}.f_n"]) if fin else f_star
     op.info["mass"] = float(blocks[load].param_values["mass"]) if load else float("nan")
     op.info["object"] = obj or "diagram"
     return d, op

@@ -365,7 +365,7 @@ def envelope(
         for fn in forces:
             d, op = opm.hold_point(diagram, obj=obj, f_n=fn, l_cog=l_cog, t=t)
             loops, ld, _ = _loops_at(d, op, openings)
-            row = {"object": obj or "diagram", "f_n": float(op.info["f_star"]), "mass": op.info["mass"],
+            row = {"object": obj or "diagram", "f_n": float(op.info["f_n"]), "mass": op.info["mass"],
                    "c_tilde": _get(op, d, "cor_estimator", "c_tilde"), "dS_dfn": _dS_dfn(d, op)}
             for (o, k), r in loops.items():
                 m = r.margins
@@ -437,9 +437,8 @@ def uncertainty(
         r = loops[(opening, "sampled")]
         f_t, tau = opm.load_at_rest(d, op.t)
         true_c = opm.contact_of(d)
-        s_true = float(slippage_indicator_static(f_t, tau, op[f"{_first(d, 'finger')}.f_n"] if _has(d, "finger")
-                                                 else op.info["f_star"], true_c, cmax))
-        rows.append({"mu_factor": a, "beta_a_factor": b, "mass_factor": c, "f_n": op.info["f_star"],
+        s_true = float(slippage_indicator_static(f_t, tau, op.info["f_n"], true_c, cmax))
+        rows.append({"mu_factor": a, "beta_a_factor": b, "mass_factor": c, "f_n": op.info["f_n"],
                      "S_true": s_true, **{k: r.margins[k] for k in ("gm_db", "pm", "w_c", "delay_margin",
                                                                     "disk_alpha", "Ms", "stable")}})
         bar.update()
