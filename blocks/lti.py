@@ -272,7 +272,7 @@ CD_FILTER = register(
             Param("k_cd", 10.0, "N*s/rad", "high-frequency gain, eq. (36)", low=0.0, low_open=True),
             Param("z_cd", 250.0, "rad/s", "zero, eq. (36); must exceed p_cd", low=0.0, low_open=True),
             Param("p_cd", 7.0, "rad/s", "pole, eq. (36)", low=0.0, low_open=True),
-            Param("method", "matched", "", "discretisation for dt > 0 (python-control sample_system)",
+            Param("method", "matched", "-", "discretisation for dt > 0 (python-control sample_system)",
                   kind="choice", choices=METHODS),
         ),
         default_dt=0.002,
