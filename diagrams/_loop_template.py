@@ -85,7 +85,7 @@ def rhs(t, xc, dxc, cidx, cblocks, order, B, X, U, P, Y, DX, usrc):
 
 @njit(cache=True)
 def integrate(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
-              A, bw, bh, c, order_low, rtol, atol, max_sub, K, xs, xn, stats):
+              A, bw, bh, c, order_low, rtol, atol, max_sub, K, xs, xn, stats, fsal):
     """Adaptive embedded FSAL Runge-Kutta from t0 to t1 (lands exactly on t1).
 
     Returns 0, or 3 (step size underflow / non-finite derivative) or 4 (more than
@@ -94,8 +94,10 @@ def integrate(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
     """
     s = bw.size
     n = xc.size
-    rhs(t0, xc, K[0], cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
-    stats[2] += 1
+    if fsal[0] == 0:
+        rhs(t0, xc, K[0], cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+        stats[2] += 1
+    fsal[0] = 0
     tau = t0
     span = t1 - t0
     hs = hsug[0]
@@ -116,7 +118,10 @@ def integrate(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
                 for j in range(i):
                     acc += A[i, j] * K[j, m]
                 xs[m] = xc[m] + h * acc
-            rhs(tau + c[i] * h, xs, K[i], cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+            ti = tau + c[i] * h
+            if last and c[i] == 1.0:
+                ti = t1  # exactly: the FSAL stage may be reused at the next base step
+            rhs(ti, xs, K[i], cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
         stats[2] += s - 1
         # FSAL: the last stage's argument is the new state
         for m in range(n):
@@ -148,6 +153,7 @@ def integrate(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
                     hsug[0] = hs * fac
                 else:
                     hsug[0] = hs
+                fsal[0] = 1  # K[0] = f(t1, x(t1)) with this step's held inputs
                 return 0
             tau += h
             hs = h * fac
@@ -324,9 +330,9 @@ def integrate_ros(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usr
 
 
 @njit(cache=True)
-def run_chunk(k0, k1, nsteps, h, order, B, X, XN, U, P, Y, DX, usrc, dblocks, cidx, cblocks,
+def run_chunk(k0, k1, nsteps, h, order, rorder, B, X, XN, U, P, Y, DX, usrc, dblocks, cidx, cblocks,
               xc, hsug, A, bw, bh, c, order_low, rtol, atol, max_sub, K, xs, xn,
-              RJ, RL, piv, RV, x_save, method, log_idx, log_every, LOG, stats, fail):
+              RJ, RL, piv, RV, x_save, method, hidx, hprev, fsal, log_idx, log_every, LOG, stats, fail):
     """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs).
 
     method[0]: 0 = the explicit tableau, 1 = Rosenbrock, 2 = auto (explicit;
@@ -334,6 +340,11 @@ def run_chunk(k0, k1, nsteps, h, order, B, X, XN, U, P, Y, DX, usrc, dblocks, ci
     Rosenbrock, which then runs the next method[2] base steps; method[3] is that
     countdown, kept between chunks; a Rosenbrock base step that needs more
     than method[4] substeps is redone explicitly without a cap).
+
+    First-same-as-last across base steps: when none of the discrete outputs the
+    continuous blocks read (Y[hidx]) changed at this step, the last stage of the
+    previous explicit step is f(t, x) with the same inputs, so it is reused
+    (fsal[0] = 1); hprev holds those outputs from the previous step.
 
     Returns 0 when done, else a failure code with fail = [step, index]:
     1 non-finite output Y[index], 2 non-finite state X[index], 3 step underflow,
@@ -354,6 +365,15 @@ def run_chunk(k0, k1, nsteps, h, order, B, X, XN, U, P, Y, DX, usrc, dblocks, ci
                 LOG[row, i] = Y[log_idx[i]]
         if k >= nsteps:
             continue
+        # the held inputs of the continuous part: reuse the FSAL derivative?
+        same = True
+        for i in range(hidx.size):
+            v = Y[hidx[i]]
+            if v != hprev[i]:
+                same = False
+                hprev[i] = v
+        if not same:
+            fsal[0] = 0
         # discrete state updates at their hits (inputs complete for this instant)
         for j in range(dblocks.size):
             b = dblocks[j]
@@ -375,8 +395,8 @@ def run_chunk(k0, k1, nsteps, h, order, B, X, XN, U, P, Y, DX, usrc, dblocks, ci
                 cap = max_sub if method[0] == 0 else method[1]
                 for i in range(cidx.size):
                     x_save[i] = xc[i]
-                code = integrate(t, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
-                                 A, bw, bh, c, order_low, rtol, atol, cap, K, xs, xn, stats)
+                code = integrate(t, t1, xc, hsug, cidx, cblocks, rorder, B, X, U, P, Y, DX, usrc,
+                                 A, bw, bh, c, order_low, rtol, atol, cap, K, xs, xn, stats, fsal)
                 if code != 0 and method[0] == 2:
                     # too stiff for the explicit method: redo this step implicitly
                     for i in range(cidx.size):
@@ -384,10 +404,11 @@ def run_chunk(k0, k1, nsteps, h, order, B, X, XN, U, P, Y, DX, usrc, dblocks, ci
                     use_ros = True
                     method[3] = method[2]
             if use_ros:
+                fsal[0] = 0
                 if method[0] == 2:
                     for i in range(cidx.size):
                         x_save[i] = xc[i]
-                code = integrate_ros(t, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
+                code = integrate_ros(t, t1, xc, hsug, cidx, cblocks, rorder, B, X, U, P, Y, DX, usrc,
                                      rtol, atol, max_sub if method[0] == 1 else method[4], RJ, RL, piv, RV, stats)
                 stats[4] += 1
                 if method[3] > 0:
@@ -398,8 +419,8 @@ def run_chunk(k0, k1, nsteps, h, order, B, X, XN, U, P, Y, DX, usrc, dblocks, ci
                     for i in range(cidx.size):
                         xc[i] = x_save[i]
                     method[3] = 0
-                    code = integrate(t, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
-                                     A, bw, bh, c, order_low, rtol, atol, max_sub, K, xs, xn, stats)
+                    code = integrate(t, t1, xc, hsug, cidx, cblocks, rorder, B, X, U, P, Y, DX, usrc,
+                                     A, bw, bh, c, order_low, rtol, atol, max_sub, K, xs, xn, stats, fsal)
             for i in range(cidx.size):
                 X[cidx[i]] = xc[i]
             if code != 0:

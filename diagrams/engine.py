@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from .model import Diagram, _order_calls
+from .model import Diagram, _order_groups
 
 __all__ = ["simulate", "Result", "SimulationError", "cache_dir", "TABLEAUS"]
 
@@ -247,6 +247,7 @@ class Plan:
     P: np.ndarray
     usrc: np.ndarray
     order: np.ndarray
+    rorder: np.ndarray
     dblocks: np.ndarray
     cblocks: np.ndarray
     cidx: np.ndarray
@@ -300,18 +301,16 @@ def build_plan(diagram: Diagram, *, continuous: bool = False) -> Plan:
     for (dst, dsig), c in diagram.drivers.items():
         b = names.index(dst)
         usrc[B[b, 2] + blocks[dst].input_labels.index(dsig)] = y_index[f"{c.src}.{c.src_signal}"]
-    if continuous:
-        calls = _order_calls(blocks, diagram.drivers, diagram.source)
-    else:
-        calls = diagram.output_order
-    order = np.array([names.index(n) for n in calls], dtype=np.int64)
+    groups = _order_groups(blocks, diagram.drivers, diagram.source) if continuous else diagram.output_groups
+    order = np.array([names.index(n) for n, _ in groups], dtype=np.int64)
+    rorder = np.array([names.index(n) for n, _ in _rhs_groups(blocks, diagram.drivers, groups)], dtype=np.int64)
     dblocks = np.array([b for b in range(len(names)) if B[b, 10] > 0 and B[b, 1] > 0], dtype=np.int64)
     cblocks = np.array([b for b in range(len(names)) if B[b, 10] == 0 and B[b, 1] > 0], dtype=np.int64)
     cidx = np.array([i for b in cblocks for i in range(B[b, 0], B[b, 0] + B[b, 1])], dtype=np.int64)
     return Plan(
         names=names, blocks=blocks, B=B,
         X0=np.concatenate(X0) if X0 else np.zeros(0), P=np.concatenate(P) if P else np.zeros(0),
-        usrc=usrc, order=order, dblocks=dblocks, cblocks=cblocks, cidx=cidx, ny=yo, nu=uo,
+        usrc=usrc, order=order, rorder=rorder, dblocks=dblocks, cblocks=cblocks, cidx=cidx, ny=yo, nu=uo,
         y_names=y_names, x_names=x_names, y_index=y_index, out_refs=out_refs, step_refs=step_refs,
     )
 
@@ -319,6 +318,37 @@ def build_plan(diagram: Diagram, *, continuous: bool = False) -> Plan:
 # ---------------------------------------------------------------------------
 # results
 # ---------------------------------------------------------------------------
+
+
+def _rhs_groups(blocks, drivers, groups):
+    """The output calls the continuous right-hand side needs.
+
+    Inside the integration only continuous blocks are re-evaluated, and only
+    the outputs that reach an input of a continuous block with states (its
+    derivative) matter: e.g. the slider's friction outputs feed only the 500 Hz
+    sensor, so its second call of the step is not repeated at every stage.
+    """
+    cont = {n: b.kernel.dt == 0 for n, b in blocks.items()}
+    needed: set[tuple[str, int]] = set()
+    stack: list[tuple[str, int]] = []
+
+    def push_inputs(n: str, idxs) -> None:
+        b = blocks[n]
+        for ui in idxs:
+            c = drivers[(n, b.input_labels[ui])]
+            if cont[c.src]:
+                stack.append((c.src, blocks[c.src].output_labels.index(c.src_signal)))
+
+    for n, b in blocks.items():
+        if cont[n] and b.nstates:
+            push_inputs(n, range(b.ninputs))
+    while stack:
+        v = stack.pop()
+        if v in needed:
+            continue
+        needed.add(v)
+        push_inputs(v[0], blocks[v[0]].kernel.feedthrough[v[1]])
+    return [(n, outs) for n, outs in groups if cont[n] and any((n, j) in needed for j in outs)]
 
 
 class Result:
@@ -516,6 +546,14 @@ def simulate(
     rtol, atol = diagram.solver.rtol, diagram.solver.atol
     max_sub = diagram.solver.max_substeps
 
+    # discrete outputs read by continuous blocks (held during the integration)
+    cont_b = {b for b in range(len(plan.names)) if plan.B[b, 10] == 0}
+    hidx = np.array(sorted({
+        int(plan.usrc[i]) for b in cont_b for i in range(plan.B[b, 2], plan.B[b, 2] + plan.B[b, 3])
+        if _block_of_y(plan, int(plan.usrc[i])) not in cont_b
+    }), dtype=np.int64)
+    hprev = np.full(hidx.size, np.nan)
+    fsal = np.zeros(1, dtype=np.int64)
     bar = _Progress(progress, diagram.duration)
     chunk = max(1000, (nsteps + 1) // 100)
     k = 0
@@ -526,9 +564,9 @@ def simulate(
         k1 = min(nsteps + 1, k + chunk)
         tc = time.perf_counter()
         code = mod.run_chunk(
-            k, k1, nsteps, h, plan.order, plan.B, X, XN, U, plan.P, Y, DX, plan.usrc,
+            k, k1, nsteps, h, plan.order, plan.rorder, plan.B, X, XN, U, plan.P, Y, DX, plan.usrc,
             plan.dblocks, plan.cidx, plan.cblocks, xc, hsug, A, bw, bh, c, float(order_low),
-            rtol, atol, max_sub, K, xs, xn, RJ, RL, piv, RV, x_save, method,
+            rtol, atol, max_sub, K, xs, xn, RJ, RL, piv, RV, x_save, method, hidx, hprev, fsal,
             log_idx, log_every, LOG, stats, fail,
         )
         if first_call is None:
@@ -571,6 +609,13 @@ def simulate(
         },
     }
     return Result(tvec, signals, units, meta)
+
+
+def _block_of_y(plan: Plan, yi: int) -> int:
+    for b in range(len(plan.names)):
+        if plan.B[b, 4] <= yi < plan.B[b, 4] + plan.B[b, 5]:
+            return b
+    raise IndexError(yi)  # pragma: no cover
 
 
 def _plain(v: Any) -> Any:

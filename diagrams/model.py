@@ -574,7 +574,8 @@ class Diagram:
         self.drivers = drivers
 
         # algebraic loops: the signal-level direct-feedthrough graph
-        self.output_order = _order_calls(self.blocks, drivers, self._f.file)
+        self.output_groups = _order_groups(self.blocks, drivers, self._f.file)
+        self.output_order = [n for n, _ in self.output_groups]
 
         # logging
         if f.log_given is None:
@@ -875,6 +876,13 @@ class Diagram:
 
 
 def _order_calls(blocks: Mapping[str, SlipBlock], drivers: Mapping[tuple[str, str], Connection], file: str) -> list[str]:
+    """Block names in output-call order (see :func:`_order_groups`)."""
+    return [n for n, _ in _order_groups(blocks, drivers, file)]
+
+
+def _order_groups(
+    blocks: Mapping[str, SlipBlock], drivers: Mapping[tuple[str, str], Connection], file: str
+) -> list[tuple[str, tuple[int, ...]]]:
     """Block output calls in a topological order of the feedthrough graph.
 
     Nodes are (block, output); ``(a, y) -> (b, o)`` when ``a.y`` drives an input
@@ -898,13 +906,22 @@ def _order_calls(blocks: Mapping[str, SlipBlock], drivers: Mapping[tuple[str, st
             if ui in ft:
                 succ[(c.src, si)].append(((dst, j), c))
                 indeg[(dst, j)] += 1
-    # Kahn, preferring to continue with the block just emitted
+    # Kahn's algorithm. To call each block as few times as possible, prefer the
+    # block just emitted, then nodes whose block has every remaining output
+    # ready (a block is split only when the graph forces it).
     ready = [v for v in nodes if indeg[v] == 0]
     order: list[tuple[str, int]] = []
+    left = {n: blocks[n].noutputs for n in blocks}
     last = None
     while ready:
-        pick = next((i for i, v in enumerate(ready) if v[0] == last), 0)
+        pick = next((i for i, v in enumerate(ready) if v[0] == last), None)
+        if pick is None:
+            nready: dict[str, int] = {}
+            for v in ready:
+                nready[v[0]] = nready.get(v[0], 0) + 1
+            pick = next((i for i, v in enumerate(ready) if nready[v[0]] == left[v[0]]), 0)
         v = ready.pop(pick)
+        left[v[0]] -= 1
         order.append(v)
         last = v[0]
         for w, _ in succ[v]:
@@ -947,13 +964,15 @@ def _raise_loop(succ, remaining, file: str) -> None:
     )
 
 
-def _compress(order: list[tuple[str, int]]) -> list[str]:
-    """Block call sequence from an ordered list of (block, output) nodes."""
-    calls: list[str] = []
-    for n, _ in order:
-        if not calls or calls[-1] != n:
-            calls.append(n)
-    return calls
+def _compress(order: list[tuple[str, int]]) -> list[tuple[str, tuple[int, ...]]]:
+    """Block call sequence (block, outputs) from an ordered list of (block, output) nodes."""
+    calls: list[tuple[str, list[int]]] = []
+    for n, j in order:
+        if calls and calls[-1][0] == n:
+            calls[-1][1].append(j)
+        else:
+            calls.append((n, [j]))
+    return [(n, tuple(js)) for n, js in calls]
 
 
 def _plain(v: Any) -> Any:

@@ -155,6 +155,7 @@ log:
 
 # Figure panels for `slipsim run` (units come from the registry; torques in N*mm).
 plots:
+  - {title: Robot lift, signals: [lift.z]}
   - {title: Grasp force, signals: [finger.f_n, sum.f_ref, pi.f_pi]}
   - {title: Load on the finger, signals: [load.f_ext, sensor.f_t_m]}
   - {title: Torque, signals: [load.tau_ext, sensor.tau_m]}

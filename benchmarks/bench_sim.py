@@ -1,0 +1,154 @@
+"""Benchmark: slipsim's compiled multi-rate simulator vs python-control.
+
+One process, the same diagram (default: the shipped slip_avoidance), four ways:
+
+1. python-control ``input_output_response`` on ``diagrams.to_iosys(diagram)``
+   (the continuous idealisation: every block dt = 0) with LSODA,
+2. the same with solve_ivp's default RK45,
+3. slipsim's simulator with every block continuous (``continuous=True``): the
+   same ODE, our adaptive integrator,
+4. slipsim's simulator at the real rates (1 kHz / 500 Hz / 50 Hz / continuous).
+
+python-control sweeps every subsystem in Python on each right-hand-side call,
+so it is slow: LSODA runs over the whole duration by default (``--horizon`` to
+shorten it), RK45 over ``--rk45-horizon`` (default 5 s). slipsim is timed on
+each horizon too, so every ratio compares equal horizons. Tolerances: both integrators at rtol 1e-6,
+atol 1e-9 (the diagram's solver settings) unless ``--pc-rtol``/``--pc-atol``.
+Also printed: the largest difference of f_n, ω and ẑ between python-control and
+slipsim's continuous run, and the compile times (cold: fresh caches in a
+subprocess; warm: loading the cached compiled loop).
+
+Run: ``python benchmarks/bench_sim.py`` or ``slipsim bench``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+SIGNALS = ("finger.f_n", "slider.omega", "observer.z_hat")
+
+
+def _best(fn, repeats: int):
+    times, out = [], None
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return min(times), out
+
+
+def _cold_compile(diagram_name: str, everything: bool) -> float:
+    """Seconds of the first simulate() in a fresh process with empty caches."""
+    code = (
+        "import time, diagrams\n"
+        f"d = diagrams.load({diagram_name!r}).replace(duration=0.01)\n"
+        "t = time.perf_counter(); diagrams.simulate(d); print(time.perf_counter() - t)\n"
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, SLIPSIM_CACHE_DIR=os.path.join(tmp, "slipsim"))
+        if everything:
+            env["NUMBA_CACHE_DIR"] = os.path.join(tmp, "numba")
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def _warm_load(diagram_name: str) -> float:
+    code = (
+        "import time, diagrams\n"
+        f"d = diagrams.load({diagram_name!r}).replace(duration=0.01)\n"
+        "t = time.perf_counter(); diagrams.simulate(d); print(time.perf_counter() - t)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--diagram", default="slip_avoidance", help="diagram file or shipped name")
+    ap.add_argument("--horizon", type=float, default=None, help="LSODA horizon (s), default the diagram's duration")
+    ap.add_argument("--rk45-horizon", type=float, default=5.0, help="RK45 horizon (s), default 5")
+    ap.add_argument("--full", action="store_true", help="run both python-control methods over the whole duration")
+    ap.add_argument("--repeats", type=int, default=3, help="repeats of the slipsim runs (best is reported)")
+    ap.add_argument("--pc-rtol", type=float, default=None, help="python-control rtol (default: the diagram's)")
+    ap.add_argument("--pc-atol", type=float, default=None, help="python-control atol (default: the diagram's)")
+    ap.add_argument("--no-cold", action="store_true", help="skip the cold-compile measurements (subprocesses)")
+    ap.add_argument("--json", default=None, help="also write the numbers to this JSON file")
+    args = ap.parse_args(argv)
+
+    import control
+
+    import diagrams
+
+    report: dict = {}
+    print(f"slipsim simulator benchmark: {args.diagram}")
+    if not args.no_cold:
+        cold_all = _cold_compile(args.diagram, everything=True)
+        cold_loop = _cold_compile(args.diagram, everything=False)
+        warm = _warm_load(args.diagram)
+        report["compile_s"] = {"cold_everything": cold_all, "cold_loop_only": cold_loop, "warm_load": warm}
+        print(f"compile: cold (all numba caches empty) {cold_all:.1f} s; cold loop only (block kernels cached) "
+              f"{cold_loop:.1f} s; warm (load cached loop, new process) {warm:.2f} s")
+
+    d = diagrams.load(args.diagram)
+    T_full = d.duration
+    rtol = args.pc_rtol if args.pc_rtol is not None else d.solver.rtol
+    atol = args.pc_atol if args.pc_atol is not None else d.solver.atol
+    horizons = {
+        "LSODA": T_full if (args.full or args.horizon is None) else min(args.horizon, T_full),
+        "RK45": T_full if args.full else min(args.rk45_horizon, T_full),
+    }
+    diagrams.simulate(d.replace(duration=0.01))  # compile / load once
+    diagrams.simulate(d.replace(duration=0.01), continuous=True)
+
+    t_real_full, r_real_full = _best(lambda: diagrams.simulate(d), args.repeats)
+    t_cont_full, _ = _best(lambda: diagrams.simulate(d, continuous=True), args.repeats)
+    ig = r_real_full.meta["integrator"]
+    print(f"slipsim, real rates, {T_full:g} s: {t_real_full:.3f} s  ({ig['rhs_evaluations']} rhs evaluations, "
+          f"{ig['substeps']} substeps, {ig['rejected']} rejected, {ig['rosenbrock_base_steps']} base steps by Rosenbrock)")
+    print(f"slipsim, continuous, {T_full:g} s: {t_cont_full:.3f} s")
+    report["slipsim_s"] = {"real_full": t_real_full, "continuous_full": t_cont_full, "full_duration": T_full}
+    report["python_control"] = {}
+    for method, H in horizons.items():
+        dh = d.replace(duration=H)
+        t_real_h, _ = _best(lambda: diagrams.simulate(dh), args.repeats)
+        t_cont_h, r_cont_h = _best(lambda: diagrams.simulate(dh, continuous=True), args.repeats)
+        sys_ = diagrams.to_iosys(dh)
+        tt = r_cont_h.t
+        t0 = time.perf_counter()
+        res = control.input_output_response(
+            sys_, tt, 0, X0=sys_.x0, t_eval=tt, solve_ivp_method=method,
+            solve_ivp_kwargs=dict(rtol=rtol, atol=atol),
+        )
+        tp = time.perf_counter() - t0
+        diffs = {}
+        for name in SIGNALS:
+            a = res.outputs[sys_.output_labels.index(sys_.signal_names[name])]
+            b = r_cont_h[name]
+            scale = float(np.abs(a).max()) or 1.0
+            diffs[name] = {"max_abs": float(np.abs(a - b).max()), "max_rel_to_peak": float(np.abs(a - b).max() / scale)}
+        report["python_control"][method] = {
+            "horizon_s": H, "time_s": tp, "slipsim_real_s": t_real_h, "slipsim_continuous_s": t_cont_h,
+            "ratio_vs_real": tp / t_real_h, "ratio_vs_continuous": tp / t_cont_h, "difference": diffs,
+        }
+        print(f"python-control {method:5s} over {H:g} s (rtol {rtol:g}, atol {atol:g}): {tp:.2f} s; slipsim on the same "
+              f"{H:g} s: real rates {t_real_h:.3f} s ({tp / t_real_h:.0f}x faster), continuous {t_cont_h:.3f} s "
+              f"({tp / t_cont_h:.0f}x faster)")
+        for name, dd in diffs.items():
+            print(f"    {name:16s} largest |python-control - slipsim continuous| = {dd['max_abs']:.3g} "
+                  f"({dd['max_rel_to_peak']:.2g} of its peak)")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(report, fh, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
