@@ -44,7 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cd", action="store_true", help="also map the C_d parameters")
     parser.add_argument("--kcd", default="1:100:15:log", help="k_cd grid (default 1:100:15:log)")
     parser.add_argument("--zcd", default="20:2500:15:log", help="z_cd grid (default 20:2500:15:log)")
-    parser.add_argument("--pcd", default="2:20:3:log", help="p_cd grid (default 2:20:3:log)")
+    parser.add_argument("--pcd", default="3.5:14:3:log", help="p_cd grid (default 3.5:14:3:log: 3.5, 7, 14)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
@@ -77,8 +77,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"(k_p, k_i) map: {m['points']} points in {m['seconds']:.2f} s; stable {int(m['stable'].sum())}; "
           f"diagram's gains {m['paper']}")
     if args.cd:
-        c = cd_map(d, op, _range(args.kcd), _range(args.zcd), _range(args.pcd), opening=args.open,
-                   progress=not args.no_progress)
+        c = cd_map(d, op, _range(args.kcd), _range(args.zcd), _range(args.pcd), progress=not args.no_progress)
         fa.cd_map_figure(c, out / "map_cd.png")
         cdata = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in c.items()}
         (out / "map_cd.json").write_text(json.dumps(_clean(cdata)))

@@ -173,24 +173,26 @@ def cd_map_figure(cmap: dict[str, Any], path: str | Path, title: str = "") -> Pa
     K, Z = np.meshgrid(k, z, indexing="ij")
     for l in range(n):
         ax = axs[0, l]
-        pm = np.where(cmap["stable"][:, :, l], cmap["pm"][:, :, l], np.nan)
-        cs = ax.contourf(K, Z, np.where(np.isfinite(pm), pm, np.nan), levels=np.arange(0, 181, 10), cmap="viridis")
+        gm = np.where(cmap["stable"][:, :, l], cmap["gm"][:, :, l], np.nan)
+        gmdb = 20 * np.log10(np.where(np.isfinite(gm) & (gm > 0), gm, np.nan))
+        cs = ax.contourf(K, Z, gmdb, levels=20, cmap="viridis")
         r = cmap["radius"][:, :, l]
         if np.nanmin(r) < 1 < np.nanmax(r):
             ax.contour(K, Z, r, levels=[1.0], colors="r")
         ax.contourf(K, Z, np.where(np.isnan(r), np.nan, (r >= 1).astype(float)), levels=[0.5, 1.5],
                     colors="none", hatches=["//"])
         pk, pz, pp = cmap["paper"]
-        if abs(p[l] - pp) <= 0.5 * (p[1] - p[0] if n > 1 else abs(pp) + 1):
-            ax.plot(pk, pz, "w*", ms=14, mec="k", label="paper")
+        if abs(p[l] - pp) <= 1e-9 * max(1.0, pp):
+            ax.plot(pk, pz, "w*", ms=14, mec="k", label=f"diagram's C_d (k_cd={pk:g}, z_cd={pz:g}, p_cd={pp:g})")
             ax.legend(fontsize=7)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("k_cd (N s/rad)")
         ax.set_ylabel("z_cd (rad/s)")
         ax.set_title(f"p_cd = {p[l]:g} rad/s", fontsize=9)
-        fig.colorbar(cs, ax=ax, label="worst PM (deg), slopes ±1 of |.|")
-    fig.suptitle(title or f"C_d map (36), {cmap['points']} points, {cmap['seconds']:.1f} s; hatched = unstable",
+        fig.colorbar(cs, ax=ax, label="worst GM (dB), |.| slopes ±1")
+    fig.suptitle(title or f"C_d map (36) at the hold, opening {cmap['opening']}: {cmap['points']} points, "
+                          f"{cmap['seconds']:.1f} s; hatched = unstable",
                  fontsize=10)
     fig.tight_layout()
     path = Path(path)

@@ -278,10 +278,14 @@ def cd_map(
     z_cd: Sequence[float],
     p_cd: Sequence[float],
     *,
-    opening: str = "f_ref",
+    opening: str = "omega_hat",
     progress: bool = True,
 ) -> dict[str, Any]:
     """Stability and margins over the C_d parameters (36), both slopes of |.| (35).
+
+    Margins are those of the loop C_d closes (opened at ω̂ into C_d by default);
+    at a hold that loop has no gain crossover, so its gain margin (how far k_cd
+    could grow) is the informative number.
 
     At a hold ω̂ = 0 sits on the kink of |C_d ω̂|: the map is computed with slope
     +1 and with slope -1 and a point counts as stable only if both are
