@@ -15,8 +15,19 @@
 # forces up to 2 N (about half the load) and torques up to 2 N*mm, chosen so
 # the observer sees clear slip peaks without the block being torn out.
 #
-# Lift: 10 cm in 2 s (minimum jerk), 1 s -> 3 s. Sensor: SUNTouch at 500 Hz,
-# noise std = accuracy / 3 (the sensor block's defaults), seeded.
+# Lift: 10 cm in 2 s (minimum jerk), 1 s -> 3 s. Sensor: SUNTouch at 500 Hz.
+#
+# Common choices (all five paper diagrams). The desk carries the object until
+# the lift starts; its weight then moves onto the fingers with a 1 s
+# minimum-jerk take-over (load.transfer_time): the real desk keeps carrying what
+# the fingers cannot yet hold, while the load block applies the weight on a
+# schedule, so a faster take-over drops the object before the 50 Hz gripper
+# loop can follow. The sensor is noiseless: the paper gives the SUNTouch's
+# accuracy (0.1 N, 2 N*mm), not its noise, and that accuracy read as noise
+# (the sensor block's defaults) exceeds the empty can's whole friction-torque
+# range (tau_max(0.38 N) = 0.25 N*mm), which the paper's hold of the empty can
+# rules out. Controller gains are the paper's (k_p 4, k_i 10, S_a 0.8, C_d 10
+# (s+250)/(s+7)); the rest are the blocks' defaults.
 
 description: paper exp. 1, big resin block grasped above its CoG (Fig. 11)
 duration: 25.0          # s
@@ -41,7 +52,7 @@ blocks:
       l_cog: 0.0                     # m: grasped above the CoG, no torque
       supported_until_lift: true
       t_lift: *lift_start
-      transfer_time: 0.1
+      transfer_time: 1.0             # s: desk -> fingers weight take-over (see the note above)
       # operator pushes [t0 (s), duration (s), force (N), torque (N*m)] from t = 14 s
       pulses: [[14.0, 0.4, 2.0, 0.0], [16.0, 0.3, -1.5, 0.0], [18.0, 0.5, 1.5, 0.002], [20.5, 0.4, 0.0, -0.002]]
   slider:
@@ -51,6 +62,7 @@ blocks:
   sensor:
     type: sensor
     dt: 0.002
+    params: {std_f_t: 0.0, std_tau: 0.0, std_f_n: 0.0}   # noiseless (see the note above)
   cor:
     type: cor_estimator
     dt: 0.002

@@ -13,6 +13,19 @@
 # (c~ = 0.77), not the 8 N the paper reports (11 % higher).
 #
 # Lift: 10 cm in 2 s (minimum jerk), 1 s -> 3 s (the paper: lift over at 3 s).
+#
+# Common choices (all five paper diagrams). The desk carries the object until
+# the lift starts; its weight then moves onto the fingers with a 1 s
+# minimum-jerk take-over (load.transfer_time): the real desk keeps carrying what
+# the fingers cannot yet hold, while the load block applies the weight on a
+# schedule, so a faster take-over drops the object before the 50 Hz gripper
+# loop can follow. The sensor is noiseless: the paper gives the SUNTouch's
+# accuracy (0.1 N, 2 N*mm), not its noise, and that accuracy read as noise
+# (the sensor block's defaults) exceeds the empty can's whole friction-torque
+# range (tau_max(0.38 N) = 0.25 N*mm), which the paper's hold of the empty can
+# rules out. Controller gains are the paper's (k_p 4, k_i 10, S_a 0.8, C_d 10
+# (s+250)/(s+7)); the rest are the blocks' defaults.
+
 description: paper exp. 4, aluminium can, full (Fig. 17)
 duration: 10.0          # s
 base_step: 0.001        # s: the robot's 1 kHz
@@ -37,7 +50,7 @@ blocks:
       phi0: 1.5707963267948966       # rad
       supported_until_lift: true
       t_lift: *lift_start
-      transfer_time: 0.1
+      transfer_time: 1.0             # s: desk -> fingers weight take-over (see the note above)
   slider:
     type: slider
     params: {<<: *contact, J: 7.4e-4}
@@ -45,6 +58,7 @@ blocks:
   sensor:
     type: sensor
     dt: 0.002
+    params: {std_f_t: 0.0, std_tau: 0.0, std_f_n: 0.0}   # noiseless (see the note above)
   cor:
     type: cor_estimator
     dt: 0.002
