@@ -139,6 +139,12 @@ def run(args: argparse.Namespace) -> int:
               "sign_convention": "L = -dv/dw at the opening src.out -> dst.in (negative feedback: w = -L w)",
               "removed_states": lds[rules[0]][0].removed_states,
               "nonsmooth": [e.as_dict() for e in lds[rules[0]][0].nonsmooth], "loops": {}}
+    jumps = sorted({f"{e.block}.{e.row}/{e.col}" for e in lds[rules[0]][0].nonsmooth if e.kind == "jump"})
+    if jumps:
+        report["warnings"] = [
+            "the hold sits on a discontinuity (a sign that flips with the perturbation, e.g. the CoR sign "
+            "of (13) at zero torque): the linear model holds only for perturbations that keep that sign; "
+            "jumps at " + ", ".join(jumps)]
     all_results = []
     for o in openings:
         per = {}
@@ -186,6 +192,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"hold: f_n = {_fn(op):.4g} N (residual {op.residual:.1e}); "
           f"removed decoupled states: {', '.join(report['removed_states']) or 'none'}")
     print(loop_table(all_results))
+    for w in report.get("warnings", []):
+        print(f"warning: {w}")
     print(f"wrote {out}/margins.json and Bode/Nyquist/sensitivity PNGs")
     return 0
 
