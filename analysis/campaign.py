@@ -408,11 +408,17 @@ def design_campaign(
     f_n_range: tuple[float, float] = (0.5, 5.0),
     omega_range: tuple[float, float] = (0.05, 0.8),
     t_ramp_range: tuple[float, float] = (0.5, 0.9),
+    alpha_range_deg: tuple[float, float] = (10.0, 90.0),
 ) -> CampaignDesign:
     """Random manoeuvre design of the synthetic bench (seeded).
 
     ``f_n`` is log-uniform in ``f_n_range`` (N; inside the paper's 0.2–10 N), α
-    uniform on [0, π/2], the peak sliding velocity increases over the campaign
+    uniform in ``alpha_range_deg``. The default lower end, 10°, already saturates
+    the CoR at c~ = 1.5 while sliding (the estimator's and plant's stand-in for a
+    translation, paper §6); an exactly pure translation (α = 0) is left out because
+    the sign of ω about the CoR is then set by the sign of a vanishing torque
+    (sign(c~) = −sign(f_t) sign(τ)): the inertial and noise parts of the measured
+    τ flip it against the plant's, and "ω" is ill-defined. The peak sliding velocity increases over the campaign
     from ``omega_range[0]`` to ``omega_range[1]`` (rad/s, ±20 % jitter), as the
     paper's robot pushes "with increasing forces and torques, resulting in
     increasing sliding velocity" (§4).
@@ -424,7 +430,10 @@ def design_campaign(
             raise ValueError(f"design_campaign: parameter '{name}' must satisfy 0 < low <= high, got {(lo, hi)}")
     rng = np.random.default_rng(seed)
     f_n = np.exp(rng.uniform(math.log(f_n_range[0]), math.log(f_n_range[1]), n))
-    alpha = rng.uniform(0.0, 0.5 * math.pi, n)
+    a_lo, a_hi = alpha_range_deg
+    if not (0.0 <= a_lo <= a_hi <= 90.0):
+        raise ValueError(f"design_campaign: parameter 'alpha_range_deg' must satisfy 0 <= low <= high <= 90, got {alpha_range_deg}")
+    alpha = np.radians(rng.uniform(a_lo, a_hi, n))
     ramp = np.linspace(0.0, 1.0, n) if n > 1 else np.zeros(1)
     omega_peak = (omega_range[0] + (omega_range[1] - omega_range[0]) * ramp) * rng.uniform(0.8, 1.2, n)
     return CampaignDesign(

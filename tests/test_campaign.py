@@ -111,3 +111,123 @@ def test_bad_files_give_one_line_errors(tmp_path, case):
 def test_time_may_restart_between_manoeuvres(tmp_path):
     c = load_campaign(_write(tmp_path, HEADER + "\n0,0,1,0,0,0\n0.002,0,1,0,0,0\n0,1,1,0,0,0\n0.002,1,1,0,0,0\n"))
     assert c.n_manoeuvres == 2
+
+
+# ---------------------------------------------------------------------------
+# Synthetic campaign (the paper's bench simulated with the slider and sensor blocks)
+# ---------------------------------------------------------------------------
+
+from analysis.campaign import PARAM_NAMES, design_campaign, synthetic_campaign  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def pair():
+    """The same 12 manoeuvres with and without sensor noise."""
+    return synthetic_campaign(12, seed=4), synthetic_campaign(12, seed=4, noise=False)
+
+
+def test_synthetic_layout_and_truth(pair):
+    noisy, clean = pair
+    assert noisy.n_manoeuvres == 12
+    np.testing.assert_array_equal(noisy.starts, clean.starts)
+    tr = noisy.truth()
+    assert tr["mu"] == 0.47 and tr["beta_a"] == 4.9e9 and tr["gamma"] == 0.254  # Table 1
+    assert noisy.meta["J"] == 7.4e-4 and noisy.meta["c_tilde_max"] == 1.5  # slider block defaults
+    dt = np.diff(noisy.t)
+    np.testing.assert_allclose(dt, 0.002, rtol=1e-9)  # 500 Hz, one campaign clock
+    for j in range(12):
+        s = slice(noisy.starts[j], noisy.starts[j + 1])
+        assert np.ptp(clean.f_n[s]) == 0.0  # constant normal force per manoeuvre
+        assert 0.5 <= clean.f_n[s][0] <= 5.0
+
+
+def test_ground_truth_is_noiseless_and_sensor_noise_has_block_std(pair):
+    noisy, clean = pair
+    np.testing.assert_array_equal(noisy.omega, clean.omega)  # ground truth without noise
+    for name, std in (("f_t", 0.1 / 3), ("tau", 0.002 / 3), ("f_n", 0.1 / 3)):
+        e = getattr(noisy, name) - getattr(clean, name)
+        assert abs(e.mean()) < 4 * std / math.sqrt(e.size)
+        assert e.std() == pytest.approx(std, rel=0.05)
+
+
+def test_manoeuvres_rest_slide_and_stop(pair):
+    _, c = pair
+    d = design_campaign(12, 4)
+    for j in range(12):
+        w = c.omega[c.starts[j]:c.starts[j + 1]]
+        assert np.all(w[:50] == 0.0)  # 0.1 s at rest before the load ramp
+        peak = np.abs(w).max()
+        # the ramp ends at the load whose steady sliding velocity is the design's peak
+        assert peak == pytest.approx(d.omega_peak[j], rel=0.05)
+        assert abs(w[-1]) < 0.01 * peak  # released: at rest again
+        # sliding at increasing velocity along the ramp (monotone up to the peak)
+        k = int(np.argmax(np.abs(w)))
+        assert np.all(np.diff(np.abs(w[:k])) > -1e-3 * peak)
+
+
+def test_sliding_balances_friction_at_peak(pair):
+    """Near the end of the ramp the plant slides at the steady state of (1)-(2)."""
+    from blocks.contact import contact_params, nb_cor, nb_g, nb_radius, nb_sigma1, pack
+
+    _, c = pair
+    pc = pack(contact_params())
+    for j in range(12):
+        s = slice(c.starts[j], c.starts[j + 1])
+        k = int(np.argmax(np.abs(c.omega[s])))
+        ft, tq, fn, w = c.f_t[s][k], c.tau[s][k], c.f_n[s][k], c.omega[s][k]
+        ct = nb_cor(ft, tq, fn, 0.0, 1.5, pc)
+        y = tq - ct * nb_radius(fn, pc) * ft  # (20)
+        # |y| = g + sigma1 |omega| in steady sliding (z = g/sigma0, zdot = 0)
+        assert abs(y) == pytest.approx(nb_g(fn, ct, pc) + nb_sigma1(fn, ct, pc) * abs(w), rel=0.05)
+
+
+def test_seeds_reproduce_and_differ():
+    a = synthetic_campaign(3, seed=11)
+    b = synthetic_campaign(3, seed=11)
+    c = synthetic_campaign(3, seed=12)
+    np.testing.assert_array_equal(a.tau, b.tau)
+    assert not np.array_equal(a.tau[: c.tau.size], c.tau[: a.tau.size])
+
+
+def test_plant_step_converged():
+    """The ground truth does not depend on the plant's RK4 step bound (h * rate <= hrate)."""
+    a = synthetic_campaign(5, seed=3, noise=False, hrate=1.0)
+    b = synthetic_campaign(5, seed=3, noise=False, hrate=0.25)
+    e = a.omega - b.omega
+    assert np.sqrt(np.mean(e * e)) < 1e-3
+    assert np.abs(e).max() < 0.03 * np.abs(b.omega).max()
+
+
+def test_synthetic_round_trip(tmp_path, pair):
+    noisy, _ = pair
+    p = tmp_path / "syn.csv"
+    save_campaign(noisy, p)
+    d = load_campaign(p)
+    assert d.truth() == noisy.truth()
+    np.testing.assert_allclose(d.omega, noisy.omega, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(d.tau, noisy.tau, rtol=1e-8, atol=1e-15)
+
+
+def test_design_and_generator_reject_bad_input():
+    with pytest.raises(ValueError, match="'manoeuvres'"):
+        design_campaign(0)
+    with pytest.raises(ValueError, match="'seed'"):
+        design_campaign(3, seed=-1)
+    with pytest.raises(ValueError, match="'f_n_range'"):
+        design_campaign(3, f_n_range=(2.0, 1.0))
+    with pytest.raises(ValueError, match="'truth'"):
+        synthetic_campaign(2, truth={"nu": 1.0})
+    with pytest.raises(ValueError, match="gamma"):
+        synthetic_campaign(2, truth={"gamma": 0.4})
+    with pytest.raises(ValueError, match="'dt'"):
+        synthetic_campaign(2, dt=0.0)
+
+
+def test_cli_campaign_writes_a_loadable_file(tmp_path):
+    from analysis.cli import main
+
+    out = tmp_path / "c.csv"
+    assert main(["campaign", "-o", str(out), "--manoeuvres", "3", "--seed", "2"]) == 0
+    c = load_campaign(out)
+    assert c.n_manoeuvres == 3 and set(c.truth()) >= set(PARAM_NAMES)
+    assert main(["campaign", "-o", str(out), "--manoeuvres", "0"]) == 2  # one-line error, status 2
