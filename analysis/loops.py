@@ -18,6 +18,15 @@ work on any diagram wired like Figure 6:
 
 Any ``"src.out -> dst.in"`` or ``"dst.in"`` of the diagram works too.
 
+Exactness. At an input of the slowest block on the loop (``f_ref``: the 50 Hz
+gripper) the lifted sampled-data L is exact. At a faster signal (``S``, ``omega_hat``
+at 500 Hz inside the 50 Hz loop) the loop is periodically time varying; L is then
+computed with the injection held over the slow period (ZOH toward the slowest rate,
+as Simulink's rate conversion does), which is conservative; the exact gain margin at
+any opening comes from the multi-rate closed loop itself
+(:meth:`analysis.linearize.LinearDiagram.gain_margin_exact`) and is the same at every
+break point of a single loop.
+
 Margins reported (:func:`margins`): gain margin (absolute and dB) and its phase
 crossover, phase margin (deg) and the gain crossover ``w_c``, the delay margin
 ``pm / w_c`` (s; smallest over every gain crossover), the symmetric disk margin
@@ -245,7 +254,17 @@ def analyze_loop(
         L = ld.sampled_loop(opening, method="d2d")
     else:
         raise ValueError(f"kind must be 'sampled', 'd2d' or 'continuous', got {kind!r}")
-    return LoopResult(name, opening, kind, kinks, L, margins(L, omega))
+    res = LoopResult(name, opening, kind, kinks, L, margins(L, omega))
+    if kind == "sampled":
+        dst = opening.split("->")[1].strip().split(".")[0]
+        dt_dst = ld.blocks[dst].dt
+        if L.dt and 0 < dt_dst < L.dt - 1e-12:
+            # the reader runs faster than the loop's period: L is not time invariant
+            # there; the injection is held over the slow period (Simulink-style)
+            res.info["note"] = (f"opening read at {1 / dt_dst:g} Hz inside a {1 / L.dt:g} Hz loop: injection "
+                                f"held over {L.dt:g} s (ZOH toward the slowest rate), an approximation; "
+                                f"use gain_margin_exact for the exact gain margin")
+    return res
 
 
 def loop_table(results: list[LoopResult]) -> str:
