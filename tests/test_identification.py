@@ -1,0 +1,195 @@
+"""Identification (32)-(33): cost through the blocks' kernels, minimum at the truth,
+recovery of the well-identified parameters, identifiability, bad input, CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from analysis.campaign import Campaign, synthetic_campaign
+from analysis.identification import (
+    PARAM_NAMES, PHYSICAL_BOUNDS, TABLE1, ObserverCost, gauss_newton_summary, identify, initial_guess,
+    offset_guess, profile_scan,
+)
+
+
+@pytest.fixture(scope="module")
+def clean():
+    return synthetic_campaign(20, seed=5, noise=False)
+
+
+@pytest.fixture(scope="module")
+def clean_cost(clean):
+    return ObserverCost(clean)
+
+
+@pytest.fixture(scope="module")
+def noisy40():
+    return synthetic_campaign(40, seed=9)
+
+
+def test_replay_is_the_blocks_stepped_one_by_one(clean, clean_cost):
+    """The batched cost runs exactly the CoR estimator and observer block kernels."""
+    from blocks.cor_estimator import cor_estimator
+    from blocks.observer import observer
+
+    cor = cor_estimator(dt=0.002).kernel
+    obs = observer(dt=0.002).kernel
+    wh, ct = clean_cost.simulate(TABLE1)
+    j = 3
+    s = slice(clean.starts[j], clean.starts[j + 1])
+    xc, xo = cor.x0.copy(), obs.x0.copy()
+    yc, yo, nxc, nxo = np.zeros(3), np.zeros(2), np.zeros(1), np.zeros(2)
+    ref = []
+    for ft, tq, fn in zip(clean.f_t[s], clean.tau[s], clean.f_n[s]):
+        u = np.array([ft, tq, fn])
+        cor.output(0.0, xc, u, cor.p, yc)
+        uo = np.array([yc[2], fn, yc[0]])  # y (20), f_n, c~
+        obs.output(0.0, xo, uo, obs.p, yo)
+        ref.append(yo[1])
+        obs.step(0.0, xo, uo, obs.p, nxo)
+        cor.step(0.0, xc, u, cor.p, nxc)
+        xo, xc = nxo.copy(), nxc.copy()
+    np.testing.assert_allclose(wh[s], ref, rtol=0, atol=1e-14)
+    assert wh[clean.starts[j]] == 0.0  # reset at the start of every manoeuvre
+
+
+def test_observer_tracks_the_plant_with_the_truth(clean, clean_cost):
+    rmse = clean_cost.rmse(TABLE1)
+    # floor without noise: the observer's lag 1/(l sigma1) on the fast releases
+    assert 0.0 < rmse < 0.03
+    assert rmse < 0.05 * np.abs(clean.omega).max()
+
+
+def test_cost_is_minimal_at_the_truth_on_noiseless_data(clean_cost):
+    c0 = clean_cost(TABLE1)
+    for k in ("mu", "beta_a", "delta", "gamma"):
+        for f in (0.9, 1.1):
+            p = dict(TABLE1)
+            p[k] *= f
+            assert clean_cost(p) > c0, k
+    # sigma0 and sigma_z barely matter for this data (the identifiability finding):
+    for k in ("sigma0", "sigma_z"):
+        for f in (0.9, 1.1):
+            p = dict(TABLE1)
+            p[k] *= f
+            assert abs(clean_cost(p) / c0 - 1.0) < 0.01, k
+
+
+def test_identify_recovers_well_identified_parameters(noisy40):
+    """40 noisy manoeuvres, start 30 % off on every parameter; sigma0, sigma_z held at the
+    (wrong) guess as they are not identifiable from such data (see the profile test).
+
+    What such a small campaign determines (tolerances): gamma 2 %; the viscous group
+    beta_A delta^4 of sigma1 (17) 5 %. beta_A and delta separately lie on a ridge
+    of that group (they are told apart only through the LS normalisation of c~ and
+    g), so they are not asserted here; the full 1342-manoeuvre benchmark reports
+    them. The fit is at least as good as the truth (noise and the observer's finite
+    gain l move the optimum away from it)."""
+    truth = noisy40.truth()
+    truth = {k: truth[k] for k in PARAM_NAMES}
+    cost = ObserverCost(noisy40)
+    guess = offset_guess(truth, 0.3)
+    res = identify(cost, guess, free=("mu", "beta_a", "delta", "gamma"))
+    err = {k: res.params[k] / truth[k] - 1.0 for k in PARAM_NAMES}
+    assert abs(err["gamma"]) < 0.02
+    assert abs((1 + err["beta_a"]) * (1 + err["delta"]) ** 4 - 1) < 0.05
+    assert res.rmse <= cost.rmse(truth) * 1.001
+    assert res.rmse < 0.3 * math.sqrt(res.cost_guess)
+    assert res.params["sigma0"] == guess["sigma0"]  # fixed ones untouched
+    assert res.n_evals == cost.n_evals - 1  # every evaluation counted (one extra: the truth's rmse)
+    assert res.history and res.history[-1]["evals"] <= res.n_evals
+
+
+def test_slsqp_also_descends(clean):
+    cost = ObserverCost(clean.subset(range(6)))
+    guess = offset_guess(TABLE1, 0.3)
+    res = identify(cost, guess, method="SLSQP", free=("beta_a", "delta", "gamma"), maxiter=8)
+    assert res.cost < 0.5 * res.cost_guess
+
+
+def test_profiles_show_which_parameters_are_identifiable(clean_cost):
+    scan = profile_scan(clean_cost, TABLE1, span=0.3, points=3)
+    rise = scan["rise_at_span"]
+    for k in ("beta_a", "delta", "gamma"):
+        assert rise[k] > 0.5, k  # cost up by more than 50 % at +-30 %
+    for k in ("sigma0", "sigma_z"):
+        assert abs(rise[k]) < 0.02, k  # flat
+    gn = gauss_newton_summary(clean_cost, TABLE1)
+    assert gn["condition_number"] > 1e3  # a nearly flat direction exists
+    assert all(math.isfinite(v) for v in gn["relative_std_error"].values())
+
+
+def test_offset_guess_is_off_on_every_parameter():
+    g = offset_guess(TABLE1, 0.3)
+    for k in PARAM_NAMES:
+        assert abs(g[k] / TABLE1[k] - 1.0) == pytest.approx(0.3)
+    assert 0 < g["gamma"] < 1 / 3
+    with pytest.raises(ValueError, match="'offset'"):
+        offset_guess(TABLE1, 1.5)
+
+
+def test_initial_guess_from_single_manoeuvres(noisy40):
+    ig = initial_guess(noisy40)
+    p = ig["params"]
+    for k in PARAM_NAMES:
+        lo, hi = PHYSICAL_BOUNDS[k]
+        assert lo <= p[k] <= hi
+    # the sliding slope fixes the viscous group beta_A rho^4 (17) (within the f_n^(4 (gamma - 1/6))
+    # of the mid-range gamma guess); the stick phase gives sigma_z
+    group = p["beta_a"] * p["delta"] ** 4 / (TABLE1["beta_a"] * TABLE1["delta"] ** 4)
+    assert 0.5 < group < 2.0
+    assert 0.5 < p["sigma_z"] / TABLE1["sigma_z"] < 2.0
+    assert p["gamma"] == pytest.approx(1 / 6)
+    assert ig["rotational"] != ig["translational"]
+    assert set(ig["notes"]) == set(PARAM_NAMES)
+
+
+def test_bad_input_is_named():
+    c = synthetic_campaign(2, seed=1, noise=False)
+    cost = ObserverCost(c)
+    bad = dict(TABLE1, gamma=0.4)
+    with pytest.raises(ValueError, match="'gamma'"):
+        identify(cost, bad)
+    with pytest.raises(ValueError, match="'free'"):
+        identify(cost, TABLE1, free=("nu",))
+    with pytest.raises(ValueError, match="'method'"):
+        identify(cost, TABLE1, method="BFGS")
+    with pytest.raises(ValueError, match="missing parameter 'mu'"):
+        identify(cost, {k: v for k, v in TABLE1.items() if k != "mu"})
+    # a jittery clock: the observer runs at a fixed rate
+    t = c.t.copy()
+    t[5] += 0.0005
+    jit = Campaign(t=t, manoeuvre=c.manoeuvre, f_n=c.f_n, f_t=c.f_t, tau=c.tau, omega=c.omega, starts=c.starts)
+    with pytest.raises(ValueError, match="sample period varies"):
+        ObserverCost(jit)
+
+
+def test_cli_identify_writes_yaml_json_and_figures(tmp_path):
+    from analysis.cli import main
+    from blocks.observer import observer
+
+    data = tmp_path / "c.csv"
+    assert main(["campaign", "-o", str(data), "--manoeuvres", "8", "--seed", "3"]) == 0
+    out = tmp_path / "id"
+    assert main(["identify", str(data), "-o", str(out), "--guess-offset", "0.3", "--maxiter", "15",
+                 "--fix", "sigma0", "--fix", "sigma_z"]) == 0
+    params = yaml.safe_load((out / "params.yaml").read_text())
+    assert set(params) == set(PARAM_NAMES)
+    observer(**params)  # usable as block parameters
+    rep = json.loads((out / "identification.json").read_text())
+    assert rep["n_manoeuvres"] == 8 and rep["cost_evaluations"] > 0
+    assert rep["rmse"] <= rep["rmse_guess"]
+    assert set(rep["relative_error"]) == set(PARAM_NAMES)
+    assert "sigma0" in rep["flat_parameters"]
+    for f in ("figure5.png", "profiles.png"):
+        assert (out / f).stat().st_size > 10_000
+    # no truth in the file: --guess-offset is refused with a one-line error
+    lines = [ln for ln in data.read_text().splitlines() if not ln.startswith("# truth.")]
+    (tmp_path / "nt.csv").write_text("\n".join(lines) + "\n")
+    assert main(["identify", str(tmp_path / "nt.csv"), "-o", str(out), "--guess-offset", "0.3"]) == 2
+    assert main(["identify", str(data), "-o", str(out), "--fix", "nu"]) == 2
