@@ -53,7 +53,7 @@ def test_interconnection_agrees_with_control_interconnect(holds):
     keep = {n for n, b in ldc.blocks.items() if b.inputs}  # sources are constants: no deviation
     systems = [ldc.blocks[n].ss() for n in keep]
     conns = [[f"{dd[0]}.{dd[1]}", f"{s[0]}.{s[1]}"] for s, dd in ldc.connections if s[0] in keep]
-    ic = control.interconnect(systems, connections=conns, inplist=[], outlist=[])
+    ic = control.interconnect(systems, connections=conns, inplist=[], outlist=[], check_unused=False)
     theirs = np.sort_complex(np.linalg.eigvals(ic.A))
     mine = ldc.continuous_closed_loop_poles()
     for p in mine:  # every pole of the loop's cycles is a pole of the whole interconnection
