@@ -20,14 +20,25 @@ File format (CSV, one row per sample, comma separated)::
   A few scaled units are converted to SI on load (``ms``, ``mN``, ``N*mm``,
   ``mN*m``, ``deg/s``); anything else is an error.
 * ``manoeuvre`` is an integer id; the rows of a manoeuvre are contiguous and its
-  time strictly increases. The sample period need not be uniform: the observer is
-  stepped over each interval t[k] - t[k-1].
+  time strictly increases (it may restart between manoeuvres). The identification
+  runs the observer block at a fixed rate, so it needs a uniform sample period
+  (within 5 %); the loader itself accepts any increasing clock.
 * ``omega`` is the ground truth (rad/s, about the CoR, as the slider state of
   (1)-(2)); ``f_t``/``tau`` are the measured friction wrench in the contact frame
   (the inputs of (13)-(16), (20)).
 
 Every problem with a file raises a one-line ``ValueError`` that names the file,
 and where it applies the line and the column.
+
+Synthetic campaigns (:func:`synthetic_campaign`) stand in for the paper's bench:
+per manoeuvre a constant normal force and a load ramp along a fixed force/torque
+mix (from a c~-saturated, translation-like load to pure rotation) rising past the
+limit surface, so the slider slides at increasing velocity, then released. The
+slider plant block (1)-(2) is integrated by RK4 in compiled code with the step
+following its fastest local rate (``slider_stiffness``), the friction wrench is
+sampled at 500 Hz through the sensor block's kernel (seeded noise), and the
+plant's ω is the noiseless ground truth. The true parameters go into the file's
+metadata (``# truth.mu = 0.47`` ...).
 """
 
 from __future__ import annotations

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 HELP = "identify mu, beta_a, sigma0, sigma_z, delta, gamma from a sliding campaign CSV (eqs. 32-33)"
 DESCRIPTION = """\
@@ -108,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
         "rmse": res.rmse,
         "rmse_guess": math.sqrt(res.cost_guess),
         "rmse_paper": 0.0222,
+        "at_bound": res.at_bound,
         "success": res.success,
         "message": res.message,
         "iterations": res.n_iterations,
@@ -140,7 +140,9 @@ def run(args: argparse.Namespace) -> int:
         if truth:
             line += f"   truth {truth[k]:12.6g}   error {100 * report['relative_error'][k]:+7.2f} %"
         if "flat_parameters" in report and k in report["flat_parameters"]:
-            line += "   (flat: not identifiable from these data)"
+            line += "   (flat: < 1 % cost rise at +-30 %, poorly identified by these data)"
+        if k in res.at_bound:
+            line += "   (at its bound)"
         print(line)
     print(f"{res.n_evals} cost evaluations, {res.seconds:.1f} s of optimisation, total {time.perf_counter() - t_all:.1f} s; "
           f"wrote {out}/params.yaml, identification.json, figure5.png" + ("" if args.no_scan else ", profiles.png"))

@@ -46,9 +46,9 @@ from typing import Any, Callable
 import numpy as np
 from numba import njit, prange
 
-from blocks.contact import PACK_SIZE, contact_params, pack, nb_ls
-from blocks.cor_estimator import COR_ESTIMATOR, cor_estimator
-from blocks.observer import OBSERVER, ObserverStepWarning, observer
+from blocks.contact import PACK_SIZE, contact_params, pack
+from blocks.cor_estimator import cor_estimator
+from blocks.observer import ObserverStepWarning, observer
 
 from .campaign import PARAM_NAMES, Campaign
 
@@ -453,6 +453,17 @@ class IdentificationResult:
     free: tuple[str, ...]
     bounds: dict[str, tuple[float, float]]
     history: list[dict[str, float]] = field(default_factory=list)
+
+    @property
+    def at_bound(self) -> list[str]:
+        """Free parameters that ended within 1 % of a bound (the data did not hold them)."""
+        out = []
+        for k in self.free:
+            lo, hi = self.bounds[k]
+            v = self.params[k]
+            if v <= lo * 1.01 or v >= hi / 1.01:
+                out.append(k)
+        return out
 
 
 def identify(

@@ -64,7 +64,9 @@ def main(argv=None) -> int:
     print(f"  {'param':8s} {'truth':>12s} {'guess':>12s} {'fitted':>12s} {'error':>9s}")
     for k in PARAM_NAMES:
         print(f"  {k:8s} {truth[k]:12.5g} {guess[k]:12.5g} {res.params[k]:12.5g} {100 * (res.params[k] / truth[k] - 1):+8.2f} %")
-    report = {"n_manoeuvres": camp.n_manoeuvres, "n_samples": camp.n_samples, "generate_seconds": t_gen,
+    if res.at_bound:
+        print(f"  at their bounds (guess x/÷ 10): {', '.join(res.at_bound)}")
+    report = {"at_bound": res.at_bound, "n_manoeuvres": camp.n_manoeuvres, "n_samples": camp.n_samples, "generate_seconds": t_gen,
               "truth": truth, "guess": guess, "fitted": res.params,
               "relative_error": {k: res.params[k] / truth[k] - 1 for k in PARAM_NAMES},
               "rmse": res.rmse, "rmse_truth": rmse_truth, "rmse_guess": math.sqrt(res.cost_guess), "rmse_paper": 0.0222,
@@ -77,7 +79,7 @@ def main(argv=None) -> int:
         print(f"\nidentifiability ({time.perf_counter() - t2:.1f} s): cost rise at +-30 % (the smaller side), "
               f"Gauss-Newton relative std. error (i.i.d. residuals: optimistic)")
         for k in PARAM_NAMES:
-            flag = "  <- flat: not identifiable from these data" if scan["rise_at_span"][k] < 0.01 else ""
+            flag = "  <- flat (< 1 %): poorly identified by these data" if scan["rise_at_span"][k] < 0.01 else ""
             print(f"  {k:8s} rise {100 * scan['rise_at_span'][k]:9.3f} %   se {100 * gn['relative_std_error'][k]:8.3f} %{flag}")
         print(f"  Gauss-Newton condition number {gn['condition_number']:.3g}")
         report["profiles"] = scan
