@@ -152,6 +152,8 @@ def run(args: argparse.Namespace) -> int:
             ld, ldc = lds[k]
             rs = [analyze_loop(ld, o, types=types, kinks=k), analyze_loop(ld, o, types=types, kind="d2d", kinks=k),
                   analyze_loop(ldc, o, types=types, kind="continuous", kinks=k)]
+            if "note" in rs[0].info:  # a fast opening: add the exact fundamental-harmonic loop
+                rs.insert(1, analyze_loop(ld, o, types=types, kind="harmonic", kinks=k))
             k_low, k_high = ld.gain_margin_exact(rs[0].opening)
             rs[0].info["gm_exact_high"] = k_high
             rs[0].info["gm_exact_low"] = k_low

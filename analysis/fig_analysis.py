@@ -15,24 +15,31 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+import control  # noqa: E402
 
 from .loops import LoopResult, _freqresp, frequency_grid  # noqa: E402
 
 __all__ = ["bode_figure", "nyquist_figure", "sensitivity_figure", "map_figure", "cd_map_figure", "envelope_figure"]
 
-_STYLE = {"sampled": ("C0", "-"), "d2d": ("C2", "--"), "continuous": ("C3", ":")}
-_LABEL = {"sampled": "sampled data (exact lifting)", "d2d": "d2d rate conversion (Simulink-style)",
-          "continuous": "continuous idealisation"}
+_STYLE = {"sampled": ("C0", "-"), "harmonic": ("C1", "-."), "d2d": ("C2", "--"), "continuous": ("C3", ":")}
+_LABEL = {"sampled": "sampled data (exact lifting)", "harmonic": "sampled data, fundamental harmonic L_00 (exact)",
+          "d2d": "d2d rate conversion (Simulink-style)", "continuous": "continuous idealisation"}
+
+
+def _is_frd(L) -> bool:
+    return isinstance(L, control.FrequencyResponseData)
 
 
 def _grid(results: Sequence[LoopResult]) -> np.ndarray:
-    ws = [frequency_grid(r.L, n=1200) for r in results]
+    ws = [np.asarray(r.L.omega) if _is_frd(r.L) else frequency_grid(r.L, n=1200) for r in results]
     lo = min(w[0] for w in ws)
     hi = max(w[-1] for w in ws)
     return np.logspace(math.log10(lo), math.log10(hi), 1500)
 
 
 def _resp(r: LoopResult, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    if _is_frd(r.L):
+        return np.asarray(r.L.omega), np.asarray(r.L.frdata)[0, 0]
     if r.L.dt:
         w = w[w < math.pi / r.L.dt]
     return w, _freqresp(r.L, w)
@@ -51,7 +58,7 @@ def bode_figure(results: Sequence[LoopResult], path: str | Path, title: str = ""
             lab += f": PM {m['pm']:.1f}°, w_c {m['w_c']:.3g} rad/s"
         ax1.semilogx(ww, 20 * np.log10(np.abs(L)), color=c, ls=ls, label=lab)
         ax2.semilogx(ww, np.degrees(np.unwrap(np.angle(L))), color=c, ls=ls)
-        if r.L.dt:
+        if r.L.dt and not _is_frd(r.L):
             for ax in (ax1, ax2):
                 ax.axvline(math.pi / r.L.dt, color=c, lw=0.6, alpha=0.5)
     ax1.axhline(0.0, color="k", lw=0.6)

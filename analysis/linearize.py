@@ -823,6 +823,71 @@ class LinearDiagram:
             return A, -B, C, -D, T
         return control.ss(A, -B, C, -D, dt=T, inputs=["w"], outputs=["v"], name="L")
 
+    def harmonic_response(self, opening: str | tuple[Key, Key], omega: np.ndarray, *, h: float | None = None,
+                          override: Mapping[str, LinearBlock] | None = None) -> tuple[np.ndarray, float]:
+        """Fundamental-harmonic loop response ``L_00(jω)`` at any opening (exact).
+
+        The multi-rate loop is periodically time varying when the opening is read
+        faster than the loop's period (S at 500 Hz inside the 50 Hz loop). A
+        sinusoid injected at the reader's rate then returns the injected frequency
+        plus aliases; ``L_00`` is the part at the injected frequency, i.e. exactly
+        what a Fourier correlation of a sinusoid test measures. From the lifted
+        system ``G`` (inputs and outputs at every reader hit of one period)::
+
+            L_00(ω) = -(1/M) Σ_r Σ_k e^{-jω t_r} G_rk(e^{jω N h}) e^{jω t_k}
+
+        over the ``M`` reader hits ``t_r, t_k`` of the period. At an opening read by
+        the slowest block (M = 1) it equals the lifted ``L`` of :meth:`sampled_loop`.
+
+        Returns ``(L_00 at omega, reader sample time)``.
+        """
+        src, dst = self._parse_opening(opening)
+        names = self.loop_blocks(src, dst)
+        over = self._merge(names, self.path_override(src, dst, names), override)
+        dts = [over.get(n, self.blocks[n]).dt for n in names]
+        if h is None:
+            h = base_step(dts)
+        groups = self._groups(names, h, over, cut={dst})
+        N = self._period(groups)
+        maps, nX = self._phase_maps(groups, dst, src, N)
+        reader = over.get(dst[0], self.blocks[dst[0]])
+        nr = _ratio(reader.dt, h) if reader.dt > 0 else 1
+        hits = list(range(0, N, nr))
+        M = len(hits)
+        # propagate: state at phase r from X_0 and from the injections before r
+        P = [m[0] for m in maps]
+        Q = [m[1] for m in maps]
+        R = [m[2] for m in maps]
+        S = [m[3] for m in maps]
+
+        def prod(a, b):  # P_{b-1} ... P_a
+            out = np.eye(nX)
+            for i in range(a, b):
+                out = P[i] @ out
+            return out
+
+        Phi = prod(0, N)
+        Bl = np.column_stack([prod(k + 1, N) @ Q[k] for k in hits]) if nX else np.zeros((0, M))
+        Cl = np.vstack([R[r] @ prod(0, r) for r in hits]) if nX else np.zeros((M, 0))
+        Dl = np.zeros((M, M))
+        for a, r in enumerate(hits):
+            for b, k in enumerate(hits):
+                if k < r:
+                    Dl[a, b] = float((R[r] @ prod(k + 1, r) @ Q[k])[0, 0])
+                elif k == r:
+                    Dl[a, b] = float(S[r][0, 0])
+        w = np.asarray(omega, dtype=float)
+        T = N * h
+        t = np.array(hits) * h
+        out = np.empty(w.size, dtype=complex)
+        eye = np.eye(nX)
+        for i, wi in enumerate(w):
+            z = np.exp(1j * wi * T)
+            G = Dl + (Cl @ np.linalg.solve(z * eye - Phi, Bl) if nX else 0.0)
+            e = np.exp(1j * wi * t)
+            out[i] = -(np.conj(e) @ G @ e) / M
+        return out, nr * h
+
     def _d2d_loop(self, names, src, dst, h, over):
         blocks = [over.get(n, self.blocks[n]) for n in names]
         T = max([b.dt for b in blocks if b.dt > 0], default=h)

@@ -49,7 +49,8 @@ import numpy as np
 
 from .linearize import KINK_RULES, LinearDiagram
 
-__all__ = ["OPENINGS", "resolve_opening", "LoopResult", "margins", "analyze_loop", "frequency_grid", "loop_table"]
+__all__ = ["OPENINGS", "resolve_opening", "LoopResult", "margins", "response_margins", "analyze_loop",
+           "frequency_grid", "loop_table"]
 
 #: Named openings: (block type, input) of the destination.
 OPENINGS: dict[str, tuple[str, str]] = {
@@ -105,10 +106,6 @@ def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str,
     """
     w = frequency_grid(L) if omega is None else np.asarray(omega, dtype=float)
     Ljw = _freqresp(L, w)
-    out: dict[str, Any] = {"dt": float(L.dt or 0.0)}
-    peak = float(np.max(np.abs(Ljw)))
-    out["max_abs_L"] = peak
-    # closed loop poles of w = -L w: eigenvalues of A - B C / (1 + D)
     A, B, C, D = L.A, L.B, L.C, L.D
     d = 1.0 + D[0, 0]
     if abs(d) < 1e-14:
@@ -121,8 +118,45 @@ def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str,
     else:
         mx = float(np.max(acl.real)) if acl.size else -np.inf
         stable = mx < -1e-9
-    out["max_cl_pole"] = mx
-    out["stable"] = bool(stable)
+    Lny = complex(_freqresp(L, np.array([math.pi / L.dt]))[0]) if L.dt else None
+    out = response_margins(w, Ljw, dt=float(L.dt or 0.0), nyquist=Lny, stable=stable, max_cl_pole=mx)
+    if not out["zero_loop"]:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            dm, dgm, dpm = control.disk_margins(L, w, skew=0.0)
+        out["disk_alpha"], out["disk_gm_db"], out["disk_pm"] = float(dm), float(dgm), float(dpm)
+    return out
+
+
+def _disk(alpha: float) -> tuple[float, float]:
+    """Disk gain margin (dB) and phase margin (deg) of a symmetric (skew 0) disk
+    margin ``alpha`` (the formulas of ``control.disk_margins``)."""
+    g_min = (1 - 0.5 * alpha) / (1 + 0.5 * alpha)
+    g_max = (1 + 0.5 * alpha) / (1 - 0.5 * alpha) if alpha < 2 else math.inf
+    dgm = 20 * math.log10(min(1 / g_min, g_max)) if g_min > 0 else math.inf
+    if math.isinf(g_max):
+        return dgm, 90.0
+    c = (1 + g_min * g_max) / (g_min + g_max)
+    return dgm, (math.degrees(math.acos(c)) if abs(c) < 1 else math.inf)
+
+
+def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist: complex | None = None,
+                     stable: bool | None = None, max_cl_pole: float = math.nan) -> dict[str, Any]:
+    """Margins from a frequency response ``L(jω)`` on the grid ``w`` (rad/s).
+
+    ``nyquist``: L at the Nyquist frequency of a discrete loop (a real negative
+    value there is a phase crossover); ``stable``: the closed loop's stability
+    when known from elsewhere (poles, monodromy). The disk margin is the symmetric
+    one, ``alpha = 1 / max|S - 1/2|`` (skew 0, SISO), with its disk gain and
+    phase margins.
+    """
+    w = np.asarray(w, dtype=float)
+    Ljw = np.asarray(Ljw, dtype=complex)
+    out: dict[str, Any] = {"dt": float(dt)}
+    peak = float(np.max(np.abs(Ljw)))
+    out["max_abs_L"] = peak
+    out["max_cl_pole"] = max_cl_pole
+    out["stable"] = bool(stable) if stable is not None else None
     if peak < 1e-9:
         out.update(zero_loop=True, gm=math.inf, gm_db=math.inf, w_pc=math.nan, pm=math.inf, w_c=math.nan,
                    delay_margin=math.inf, disk_alpha=math.inf, disk_gm_db=math.inf, disk_pm=math.inf,
@@ -167,13 +201,13 @@ def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str,
                    note="|L| > 1 up to the highest frequency analysed: no gain crossover")
     else:
         out.update(pm=math.inf, w_c=math.nan, delay_margin=math.inf, crossovers=[])
-    if L.dt:
+    if nyquist is not None and dt:
         # at the Nyquist frequency a discrete L is real: a negative value is a
         # phase crossover the open grid cannot bracket
-        Lny = complex(_freqresp(L, np.array([math.pi / L.dt]))[0])
+        Lny = complex(nyquist)
         if Lny.real < 0 and abs(Lny.imag) <= 1e-9 * abs(Lny) + 1e-15:
             gms.append(1.0 / abs(Lny.real))
-            wpcs.append(math.pi / L.dt)
+            wpcs.append(math.pi / dt)
     if gms:
         # the gain margin is the factor closest to 1 from above (increase) or below
         # (decrease) that destabilises: report the smallest |log gm|
@@ -187,17 +221,12 @@ def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str,
     i = int(np.argmax(np.abs(Sjw)))
     out["Ms"], out["w_Ms"], out["Mt"] = float(np.abs(Sjw[i])), float(w[i]), float(np.max(np.abs(Tjw)))
     out["stability_margin"] = float(1.0 / out["Ms"])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            dm, dgm, dpm = control.disk_margins(L, w, skew=0.0)
-            out["disk_alpha"], out["disk_gm_db"], out["disk_pm"] = float(dm), float(dgm), float(dpm)
-        except Exception as exc:  # pragma: no cover - python-control without disk_margins
-            # symmetric disk margin alpha = 1 / max|S - T/2 ...| = 1 / max|S + (skew-1)/2| with skew 0
-            alpha = float(1.0 / np.max(np.abs(Sjw - 0.5)))
-            out["disk_alpha"], out["disk_gm_db"], out["disk_pm"] = alpha, math.nan, math.nan
-            out["disk_note"] = f"computed by formula ({exc})"
+    alpha = float(1.0 / np.max(np.abs(Sjw - 0.5)))
+    out["disk_alpha"] = alpha
+    out["disk_gm_db"], out["disk_pm"] = _disk(alpha)
     return out
+
+
 
 
 @dataclass
@@ -206,9 +235,9 @@ class LoopResult:
 
     name: str
     opening: str
-    kind: str  # "sampled" (lifted), "d2d", "continuous"
+    kind: str  # "sampled" (lifted), "harmonic" (L_00, FRD), "d2d", "continuous"
     kinks: str
-    L: control.StateSpace
+    L: Any  # control.StateSpace, or control.FrequencyResponseData for "harmonic"
     margins: dict[str, Any]
     info: dict[str, Any] = field(default_factory=dict)
 
@@ -224,7 +253,7 @@ class LoopResult:
 
     def as_dict(self) -> dict[str, Any]:
         return {"name": self.name, "opening": self.opening, "kind": self.kind, "kinks": self.kinks,
-                "nstates": int(self.L.nstates), **self.margins, **self.info}
+                "nstates": int(getattr(self.L, "nstates", 0) or 0), **self.margins, **self.info}
 
 
 def analyze_loop(
@@ -238,9 +267,10 @@ def analyze_loop(
 ) -> LoopResult:
     """Open ``ld`` at ``opening`` and compute L and its margins.
 
-    ``kind``: ``"sampled"`` (exact multi-rate lifting), ``"d2d"`` (Simulink-style
-    per-block rate conversion), ``"continuous"`` (``ld`` must hold continuous
-    forms).
+    ``kind``: ``"sampled"`` (exact multi-rate lifting; ZOH-held injection at a
+    fast opening), ``"harmonic"`` (fundamental-harmonic response of the multi-rate
+    loop, exact at any opening, an FRD), ``"d2d"`` (Simulink-style per-block rate
+    conversion), ``"continuous"`` (``ld`` must hold continuous forms).
     """
     name = opening
     if types is not None and opening in OPENINGS:
@@ -252,8 +282,20 @@ def analyze_loop(
         kind = "sampled"
     elif kind == "d2d":
         L = ld.sampled_loop(opening, method="d2d")
+    elif kind == "harmonic":
+        src, dst = ld._parse_opening(opening)
+        reader_dt = ld.blocks[dst[0]].dt or ld.sampled_loop(opening).dt
+        w = np.logspace(-2, math.log10(0.999 * math.pi / reader_dt), 800) if omega is None else np.asarray(omega)
+        H, Tr = ld.harmonic_response(opening, w)
+        Phi, _ = ld.monodromy()
+        rad = float(np.max(np.abs(np.linalg.eigvals(Phi)))) if Phi.size else 0.0
+        L = control.frd(H, w, dt=Tr)
+        m = response_margins(w, H, dt=Tr, stable=rad < 1.0, max_cl_pole=rad)
+        return LoopResult(name, opening, kind, kinks, L, m,
+                          {"note": "fundamental-harmonic response L_00 of the multi-rate loop (exact at any "
+                                   "opening; a FrequencyResponseData)"})
     else:
-        raise ValueError(f"kind must be 'sampled', 'd2d' or 'continuous', got {kind!r}")
+        raise ValueError(f"kind must be 'sampled', 'harmonic', 'd2d' or 'continuous', got {kind!r}")
     res = LoopResult(name, opening, kind, kinks, L, margins(L, omega))
     if kind == "sampled":
         dst = opening.split("->")[1].strip().split(".")[0]

@@ -566,7 +566,9 @@ def sinusoid_check(
     over ``periods`` whole periods, the signals at the destination's sample hits
     (``w`` = what ``dst`` reads = ``inj.y``, ``v`` = ``src.out``) are correlated
     with ``e^{-jωt}``; the measured loop transfer is ``-V/W`` (the sign convention
-    of :mod:`analysis.loops`). Compared with the sampled-data ``L(e^{jωT})``.
+    of :mod:`analysis.loops`). Compared with the sampled-data loop: its
+    fundamental-harmonic response (:meth:`~analysis.linearize.LinearDiagram.harmonic_response`,
+    equal to the lifted ``L(e^{jωT})`` at the 50 Hz gripper's input), or ``L`` if given.
 
     Returns rows: ``w`` (rad/s), measured and predicted gain and phase (deg), the
     gain error (relative) and the phase error (deg).
@@ -577,9 +579,9 @@ def sinusoid_check(
     ld = linearize_diagram(d, op)
     o = resolve_opening(ld, types, opening) if opening in OPENINGS else opening
     src, dst = (s.strip() for s in o.split("->"))
-    if L is None:
-        L = ld.sampled_loop(o)
-    T = float(L.dt)
+    # the destination reads the loop at its own rate: sample there; predict with
+    # the fundamental-harmonic response (= the lifted L at a slow-rate opening)
+    T = float(ld.blocks[dst.split(".")[0]].dt) or float(ld.sampled_loop(o).dt)
     if amplitude is None:
         amplitude = 0.02 * max(abs(op[src]), 0.05)
     base = start_at_hold(d, op)
@@ -604,7 +606,7 @@ def sinusoid_check(
         wv = r["inj.y"][sel] - op[src]
         V, W = _fourier(ts, v, w), _fourier(ts, wv, w)
         meas = -V / W
-        pred = complex(L(np.exp(1j * w * T)))
+        pred = complex(L(np.exp(1j * w * L.dt))) if L is not None else complex(ld.harmonic_response(o, np.array([w]))[0][0])
         rows.append({"w": w, "gain_meas": abs(meas), "gain_pred": abs(pred),
                      "phase_meas": math.degrees(np.angle(meas)), "phase_pred": math.degrees(np.angle(pred)),
                      "gain_err": abs(meas) / abs(pred) - 1.0,

@@ -62,13 +62,31 @@ def test_sinusoid_at_crossover_matches_sampled_data_L(hold):
     assert abs(((r["phase_meas"] - ph_c) + 180) % 360 - 180) > 15.0
 
 
+def test_harmonic_response_is_exact_where_lifting_is_and_fixes_fast_openings(hold):
+    d, op = hold
+    ld = linearize_diagram(d, op)
+    w = np.array([1.0, 10.0, 42.0, 100.0])
+    L = ld.sampled_loop("ref_filter.y -> gripper.f_ref")
+    H, Tr = ld.harmonic_response("ref_filter.y -> gripper.f_ref", w)
+    assert Tr == pytest.approx(0.02)
+    np.testing.assert_allclose(H, L(np.exp(1j * w * L.dt)), rtol=1e-9)
+    # at S (read at 500 Hz) the loop is periodic: the measured fundamental follows L_00
+    r = rb.sinusoid_check(d, op, [42.0], opening="S", settle=1.0, periods=3, amplitude=0.002)[0]
+    assert abs(r["gain_err"]) < 0.10 and abs(r["phase_err"]) < 10.0
+    # while the ZOH-held (Simulink-style) L at S is off by tens of degrees there
+    Ls = ld.sampled_loop("indicator.S -> pi.S")
+    zoh = np.degrees(np.angle(Ls(np.exp(1j * 42.0 * Ls.dt))))
+    assert abs(((zoh - r["phase_meas"]) + 180) % 360 - 180) > 20.0
+
+
 @pytest.mark.slow
 def test_sinusoid_below_near_above_crossover(hold):
     d, op = hold
-    rows = rb.sinusoid_check(d, op, [10.0, 42.0, 100.0], settle=2.0, periods=3)
-    for r in rows:
-        print(r)
-        assert abs(r["gain_err"]) < 0.10 and abs(r["phase_err"]) < 10.0
+    for opening, amp in (("f_ref", 0.02), ("S", 0.002)):
+        rows = rb.sinusoid_check(d, op, [10.0, 42.0, 100.0], opening=opening, settle=2.0, periods=3, amplitude=amp)
+        for r in rows:
+            print(opening, r)
+            assert abs(r["gain_err"]) < 0.10 and abs(r["phase_err"]) < 10.0
 
 
 @pytest.mark.slow
