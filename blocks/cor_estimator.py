@@ -12,6 +12,14 @@ saturation ``c_tilde_max`` defaults to 1.5, the paper's experiments (§6, exp. 1
 "we saturated the normalized CoR to an upper limit of 1.5"). Its state is the
 last c~, returned when both f_t and τ vanish (no load: CoR undefined).
 
+Side of a saturated CoR. Near a pure translation (|c~| at ``c_tilde_max``) the
+torque is ≈ 0 and the sign rule sign(c~) = −sign(f_t)·sign(τ) follows the sign
+of whatever small torque is measured (the slider's inertial couple −Jω̇, noise),
+while y = τ − c f_t jumps by 2 c~_max ρ f_t when the side flips, so the observer
+(21)–(22) loses the slip. While saturated, c~ therefore keeps the side of the
+previous sample; it changes side only through an unsaturated value (a torque
+large enough to place the CoR inside ±c~_max) or from no load (c~_prev = 0).
+
 Block ``cor_estimator`` (default dt 0.002 s, 500 Hz): inputs ``f_t`` (N), ``tau``
 (N·m), ``f_n`` (N); outputs ``c_tilde`` (-), ``c`` (m), ``y`` (N·m), all with
 direct feedthrough; state ``c_prev`` (dt > 0). With dt = 0 it is a static map
@@ -39,6 +47,8 @@ def cor_outputs(f_t, tau, f_n, c_prev, p):
     """(c~, c, y) of (13)–(15), c = c~ρ and (20) for one sample."""
     pc = p[_OFF:]
     ct = nb_cor(f_t, tau, f_n, c_prev, p[0], pc)
+    if abs(ct) >= p[0] and c_prev != 0.0 and (ct > 0.0) != (c_prev > 0.0):
+        ct = -ct  # saturated: keep the CoR's side (see the module docstring)
     c = ct * nb_radius(f_n, pc)
     return ct, c, tau - c * f_t
 
