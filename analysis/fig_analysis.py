@@ -26,6 +26,12 @@ _LABEL = {"sampled": "sampled data (exact lifting)", "harmonic": "sampled data, 
           "d2d": "d2d rate conversion (Simulink-style)", "continuous": "continuous idealisation"}
 
 
+def _label(r: LoopResult) -> str:
+    if r.kind == "sampled" and "note" in r.info:
+        return "sampled data, injection held over the slow period (ZOH, approximate here)"
+    return _LABEL.get(r.kind, r.kind)
+
+
 def _is_frd(L) -> bool:
     return isinstance(L, control.FrequencyResponseData)
 
@@ -52,7 +58,7 @@ def bode_figure(results: Sequence[LoopResult], path: str | Path, title: str = ""
     for r in results:
         ww, L = _resp(r, w)
         c, ls = _STYLE.get(r.kind, ("k", "-"))
-        lab = f"{_LABEL.get(r.kind, r.kind)}"
+        lab = _label(r)
         m = r.margins
         if np.isfinite(m.get("pm", np.nan)):
             lab += f": PM {m['pm']:.1f}°, w_c {m['w_c']:.3g} rad/s"
@@ -64,6 +70,9 @@ def bode_figure(results: Sequence[LoopResult], path: str | Path, title: str = ""
     ax1.axhline(0.0, color="k", lw=0.6)
     for k in (-180, -540):
         ax2.axhline(k, color="k", lw=0.6, ls="--")
+    lo, hi = ax2.get_ylim()
+    ax2.set_ylim(max(lo, -720.0), min(hi, 90.0))
+    ax1.set_ylim(max(ax1.get_ylim()[0], -100.0), ax1.get_ylim()[1])
     ax1.set_ylabel("|L| (dB)")
     ax2.set_ylabel("phase of L (deg)")
     ax2.set_xlabel("frequency (rad/s)   [thin vertical lines: Nyquist frequency of the sampled loop]")
@@ -88,7 +97,7 @@ def nyquist_figure(results: Sequence[LoopResult], path: str | Path, title: str =
     for r in results:
         ww, L = _resp(r, w)
         c, ls = _STYLE.get(r.kind, ("k", "-"))
-        ax.plot(L.real, L.imag, color=c, ls=ls, label=_LABEL.get(r.kind, r.kind))
+        ax.plot(L.real, L.imag, color=c, ls=ls, label=_label(r))
         ax.plot(L.real, -L.imag, color=c, ls=ls, alpha=0.35)
         a = r.margins.get("disk_alpha", np.nan)
         if np.isfinite(a) and a < 2:
@@ -96,7 +105,7 @@ def nyquist_figure(results: Sequence[LoopResult], path: str | Path, title: str =
             lo, hi = (2 - a) / (2 + a), (2 + a) / (2 - a)
             cx, rad = -0.5 * (1 / lo + 1 / hi), 0.5 * (1 / lo - 1 / hi)
             ax.plot(cx + rad * np.cos(th), rad * np.sin(th), color=c, lw=0.6, ls="-.",
-                    label=f"disk margin alpha = {a:.2f} ({_LABEL.get(r.kind, r.kind).split(' ')[0]})")
+                    label=f"disk margin alpha = {a:.2f} ({r.kind})")
     ax.plot([-1], [0], "kx", ms=10, mew=2, label="-1")
     ax.set_xlim(-3, 1.5)
     ax.set_ylim(-2.5, 2.5)
