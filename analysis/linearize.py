@@ -16,9 +16,19 @@ Two linear models of the same closed loop, side by side:
     fast subsystem driven by a held slow input is ``A^10, sum A^i B``). For an
     opening at a faster signal the injected signal is held over the slow period
     (ZOH toward the slowest rate, as Simulink's rate conversion does) and the
-    response sampled at the slow hits. The Simulink-style alternative (every block
-    converted by itself, ``c2d``/``d2d`` with ZOH, to the slowest rate, then
-    interconnected) is available as ``method="d2d"`` for comparison.
+    response sampled at the slow hits; the exact alternative there is the
+    fundamental-harmonic response :meth:`LinearDiagram.harmonic_response` (what a
+    sinusoid test measures), and the exact gain margin at any opening is
+    :meth:`LinearDiagram.gain_margin_exact` (the multi-rate closed loop's monodromy
+    with a gain on the opened connection). The Simulink-style alternative (every
+    block converted by itself, ``c2d``/``d2d`` with ZOH, to the slowest rate, then
+    interconnected) is available as ``method="d2d"`` for comparison: it turns each
+    500 Hz block with state into a 20 ms delay and underestimates the margins.
+
+Decoupled states are dropped: structurally (a noise counter nobody reads), per
+opening (states on no path from the opening's input to its output, e.g. the
+object's angle when the load does not depend on it) and for closed-loop poles
+(states on no feedback cycle). They change no loop transfer and no feedback pole.
 
 Sign convention of a loop opening ``src.out -> dst.in``: the connection is cut, an
 input ``w`` replaces ``dst.in`` and the output ``v`` is ``src.out``; the loop closes
@@ -34,10 +44,12 @@ differences of the block kernels (the very equations the simulator runs):
 * a **kink** (``|.|`` at 0, slopes -1 / +1): in the plant (1), the observer (21)
   and everywhere except the controller's absolute value of (35), the
   *regularised* slope is used (``|w| ~ sqrt(w^2 + eps^2)``, slope 0 at stick:
-  pre-sliding is linear). For the ``abs`` block of (35) the caller chooses
-  ``kinks="regularized"`` (slope 0: the ``C_d`` path drops out at a hold),
-  ``"plus"`` (slope +1) or ``"minus"`` (slope -1); :mod:`analysis.loops` reports
-  all three and the worse;
+  pre-sliding is linear). For the absolute value of (35) (the ``abs`` block, or
+  the ``mode_switch`` that applies it to ``f_cd``) the caller chooses
+  ``kinks="regularized"`` (slope 0: the ``C_d`` path drops out at a hold; also the
+  describing-function gain of |.| for an oscillation centred on the kink, which
+  only makes even harmonics), ``"plus"`` (slope +1) or ``"minus"`` (slope -1);
+  ``slipsim analyze`` reports all three and the worse;
 * a **jump** (``sign(w)`` while sticking, detected because the one-sided
   difference grows as 1/h when the step shrinks): the signum is held at its
   sticking value, slope 0.
