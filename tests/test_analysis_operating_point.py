@@ -53,3 +53,14 @@ def test_named_values_and_bad_input(diagram):
         opm.hold_point(diagram, f_n=-1.0)
     with pytest.raises(ValueError, match="out of reach"):
         opm.mass_for_force(diagram, 1e6, 12.0)
+
+
+def test_end_of_run_hold_agrees_with_direct_solve(diagram):
+    op = opm.from_simulation(diagram, duration=13.0)  # before the pushes at 14 s
+    d, op2 = opm.hold_point(diagram, t=13.0)
+    assert op.source == "simulation" and op.residual < 1e-9
+    # the object turned a little in the hand during the lift (theta is kept from
+    # the run), which changes the gravity torque slightly
+    assert op["finger.f_n"] == pytest.approx(op2["finger.f_n"], rel=1e-4)
+    assert op["indicator.S"] == pytest.approx(0.8, abs=1e-8)
+    assert op.info["end_of_run"]["finger.f_n"] == pytest.approx(op["finger.f_n"], rel=1e-3)
