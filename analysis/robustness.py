@@ -481,11 +481,14 @@ def rate_comparison(diagram: Any, op: Any, openings: Sequence[str] = ("f_ref", "
                   for n, s in diagram.specs.items()} - {0.0})
     for o in openings:
         rs = analyze_loop(ld, o, types=types)
+        if "note" in rs.info:  # a fast opening: the exact loop there is the harmonic one
+            rs = analyze_loop(ld, o, types=types, kind="harmonic")
         rc = analyze_loop(ldc, o, types=types, kind="continuous")
         rd = analyze_loop(ld, o, types=types, kind="d2d")
         dpm = rc.margins["pm"] - rs.margins["pm"]
         wc = rs.margins["w_c"]
         out["openings"][o] = {
+            "sampled_kind": rs.kind,
             "sampled": {k: rs.margins[k] for k in ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")},
             "d2d": {k: rd.margins[k] for k in ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")},
             "continuous": {k: rc.margins[k] for k in ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")},
@@ -500,7 +503,10 @@ def rate_comparison(diagram: Any, op: Any, openings: Sequence[str] = ("f_ref", "
         kf = diagram.blocks[g].param_values["k_f"]
     except (ValueError, KeyError):
         Tg, kf = 0.0, float("nan")
-    fast = min([d for d in dts if d > 0], default=0.0)
+    try:  # the tactile rate: the sensor's sample time
+        fast = float(diagram.blocks[_first(diagram, "sensor")].kernel.dt)
+    except ValueError:
+        fast = min([d for d in dts if d > 0], default=0.0)
     out["zoh_delays_s"] = {"gripper_50Hz_half_sample": Tg / 2, "tactile_500Hz_half_sample": fast / 2}
     # the gripper's inner loop dx/dt = k_f (x_ref - x) sampled at Tg: pole 1 - k_f Tg
     # (forward Euler through the ZOH integrator) instead of exp(-k_f Tg)
