@@ -57,6 +57,7 @@ __all__ = [
     "design_exp3",
     "design_exp4",
     "bottle_consistency",
+    "translation_inertia",
     "all_designs",
 ]
 
@@ -250,6 +251,20 @@ def bottle_consistency() -> dict:
     }
 
 
+def translation_inertia(d: LoadDesign, c_tilde_max: float = C_TILDE_MAX) -> float:
+    """Slider inertia J (kg·m²) equivalent to a *translating* load, m_share (c~_max ρ)².
+
+    The slider (1)-(2) describes every motion as a rotation about the CoR. For a
+    pure force the CoR is at infinity, but the estimator (and the slider) saturate
+    it at c = c~_max ρ(f_n); a translation at speed v is then a rotation ω = v / c,
+    whose kinetic energy ½ m v² needs J = m c² (parallel axes, no turn of the body
+    itself). With the object's own rotational inertia instead (7.4e-4 kg·m², the
+    authors' I_o) the translating block would weigh J / c² ≈ 45 kg.
+    """
+    rho = float(C.contact_radius(d.f_n, _contact(d.obj)))
+    return SHARE * d.mass * (c_tilde_max * rho) ** 2
+
+
 def all_designs() -> dict[str, LoadDesign]:
     """Every hold of the four experiments by key."""
     ds = [design_exp1(), design_exp2(), design_exp3(), design_exp4(True), design_exp4(False)]
@@ -259,7 +274,8 @@ def all_designs() -> dict[str, LoadDesign]:
 def _main() -> None:  # pragma: no cover - a printout for the diagram comments
     for d in all_designs().values():
         print(f"{d.name:11s} {d.obj:18s} f_t {d.f_t:.6g} N  tau {d.tau * 1e3:.6g} N*mm  "
-              f"m {d.mass:.6g} kg  l_cog {d.l_cog * 1e3:.6g} mm  f_n {d.f_n:.5g} N  c~ {d.c_tilde:.4g}")
+              f"m {d.mass:.6g} kg  l_cog {d.l_cog * 1e3:.6g} mm  f_n {d.f_n:.5g} N  c~ {d.c_tilde:.4g}  "
+              f"J_translation {translation_inertia(d):.3g} kg*m^2")
     print({k: round(v, 6) for k, v in bottle_consistency().items()})
 
 

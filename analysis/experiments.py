@@ -133,8 +133,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
     Experiment(
         "exp4", "aluminium can, full and empty", 17,
         (
-            Case("exp4_full", "exp4_can_full.yaml", "aluminum_can", (1.0, 3.0), (7.0, 10.0)),
-            Case("exp4_empty", "exp4_can_empty.yaml", "aluminum_can", (1.0, 3.0), (7.0, 10.0)),
+            Case("exp4_full", "exp4_can_full.yaml", "aluminum_can", (1.0, 3.0), (12.0, 16.0)),
+            Case("exp4_empty", "exp4_can_empty.yaml", "aluminum_can", (1.0, 3.0), (12.0, 16.0)),
         ),
         {"exp4_full.f_n": 8.0, "exp4_full.f_t": 4.0, "exp4_full.tau": 0.006, "exp4_empty.f_n": 0.32,
          "exp4_empty.f_t": 0.24, "exp4_empty.tau": 0.0, "ratio": 8.0 / 0.32, "S": S_A},

@@ -56,8 +56,12 @@ blocks:
       # operator pushes [t0 (s), duration (s), force (N), torque (N*m)] from t = 14 s
       pulses: [[14.0, 0.4, 2.0, 0.0], [16.0, 0.3, -1.5, 0.0], [18.0, 0.5, 1.5, 0.002], [20.5, 0.4, 0.0, -0.002]]
   slider:
+    # J: the block translates (no torque), which the slider describes as a rotation
+    # about the saturated CoR c = 1.5 rho(5 N) = 4.06 mm; the equivalent inertia is
+    # m_share c^2 = 6.0e-6 kg*m^2 (design_loads.translation_inertia). The authors'
+    # I_o = 7.4e-4 would make the translating block weigh J / c^2 = 45 kg.
     type: slider
-    params: {<<: *contact, J: 7.4e-4}
+    params: {<<: *contact, J: 6.0e-6}
 
   sensor:
     type: sensor

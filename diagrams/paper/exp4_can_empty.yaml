@@ -25,7 +25,7 @@
 # (s+250)/(s+7)); the rest are the blocks' defaults.
 
 description: paper exp. 4, aluminium can, empty (Fig. 17)
-duration: 10.0          # s
+duration: 16.0          # s
 base_step: 0.001        # s: the robot's 1 kHz
 seed: 42
 solver: {method: bs23, rtol: 1.0e-6, atol: 1.0e-9}
@@ -49,6 +49,9 @@ blocks:
       t_lift: *lift_start
       transfer_time: 1.0             # s: desk -> fingers weight take-over (see the note above)
   slider:
+    # J: the translation equivalent m_share (1.5 rho)^2 = 1.1e-7 kg*m^2 (as exp. 1)
+    # gives the same hold (0.3803 N, S 0.800) but a stiff plant (16 s of wall time
+    # instead of 0.2 s); the can does not slide, so the default is kept.
     type: slider
     params: {<<: *contact, J: 7.4e-4}
 

@@ -27,7 +27,7 @@
 # (s+250)/(s+7)); the rest are the blocks' defaults.
 
 description: paper exp. 4, aluminium can, full (Fig. 17)
-duration: 10.0          # s
+duration: 16.0          # s
 base_step: 0.001        # s: the robot's 1 kHz
 seed: 41
 solver: {method: bs23, rtol: 1.0e-6, atol: 1.0e-9}
