@@ -829,6 +829,18 @@ class LinearDiagram:
                 Gam = P @ Gam + Q
                 Phi = P @ Phi
             A, B, C, D, T = Phi, Gam, maps[0][2], maps[0][3], N * h
+            # states overwritten within the period before they are read (the hold
+            # of an output recomputed at phase 0) have zero columns: drop them
+            # (exactly; they would be poles at z = 0 that confuse polynomial
+            # margin routines)
+            keep = np.nonzero(np.any(np.abs(np.concatenate([A, C], axis=-2)) > 0,
+                                     axis=tuple(range(A.ndim - 2)) + (A.ndim - 2,)))[0]
+            while keep.size < A.shape[-1]:
+                A = A[..., keep[:, None], keep[None, :]]
+                B = B[..., keep, :]
+                C = C[..., :, keep]
+                keep = np.nonzero(np.any(np.abs(np.concatenate([A, C], axis=-2)) > 0,
+                                         axis=tuple(range(A.ndim - 2)) + (A.ndim - 2,)))[0]
         else:
             raise ValueError(f"method must be 'lifted' or 'd2d', got {method!r}")
         if raw:
