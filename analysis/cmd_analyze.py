@@ -32,7 +32,7 @@ def add_op_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", default=None, help="contact preset for every contact block (e.g. aluminum_can)")
     parser.add_argument("--mass", type=float, default=None, help="object mass (kg)")
     parser.add_argument("--l-cog", type=float, default=None, help="CoG distance from the grasp axis (m)")
-    parser.add_argument("--t", type=float, default=None, help="time (s) at which sources are evaluated (default: end of the diagram)")
+    parser.add_argument("--t", type=float, default=None, help="time (s) at which sources are evaluated (default: end of the run, or just before a scheduled pivot)")
     parser.add_argument("--set", action="append", default=[], metavar="BLOCK.PARAM=VALUE",
                         help="change a block parameter (repeatable), e.g. pi.k_p=2")
     parser.add_argument("--from-sim", action="store_true", help="operating point from the end of a noiseless run")
