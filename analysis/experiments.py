@@ -365,6 +365,14 @@ def summary_rows(measures: dict[str, Any], errors: dict[str, str] | None = None)
             if errors and c.key in errors:
                 add(c.key, "run", "", None, None, f"simulation failed: {errors[c.key]}")
             if c.key not in measures:
+                # the paper's numbers stay in the table (with their notes), unmatched
+                pre = "" if len(e.cases) == 1 else f"{c.key}."
+                units = {"f_n": "N", "S": "1", "c_tilde": "1", "f_t": "N", "tau": "N*m", "t_pivot_start": "s",
+                         "t_pivot_end": "s", "c_tilde_end": "1"}
+                for q, unit in units.items():
+                    v = e.paper.get(pre + q, e.paper.get(q) if not pre or q == "S" else None)
+                    if v is not None:
+                        add(c.key, q, unit, v, None)
                 continue
             m = measures[c.key]
             h = m["hold"]

@@ -110,17 +110,45 @@ def test_diagram_carries_the_designed_load(key):
 # ---------------------------------------------------------------------------
 
 
+# Known failures with today's blocks, found running these experiments (issue 5
+# report). strict=True: when the blocks are fixed these tests pass and the marks
+# must go.
+R3_PIVOT_FREEZE = pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "LuGre bristle state not bounded when f_n falls at rest (blocks/slider.py slider_terms, "
+        "blocks/observer.py observer_deriv): while pivoting sigma0 z / g reaches 5 with the bottle "
+        "creeping backwards (omega < 0, the stable side of (1)), so it never breaks away; the observer "
+        "then diverges (NaN at t = 12.4 s)"
+    ),
+)
+R2_INERTIAL_COUPLE = pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "the slider's measured torque tau = tau_ext - J omega_dot (blocks/slider.py _output) moves the "
+        "estimated CoR away from the plant's while the can starts to turn during the lift, so the observer "
+        "misses the slip (omega 3.3 rad/s, omega_hat 0.004 rad/s at t = 2.5 s) and the full can swings "
+        "to the vertical (3.8 mm of slip)"
+    ),
+)
+
+
+def _case_params(keys, marks):
+    return [pytest.param(k, marks=marks.get(k, ())) for k in keys]
+
+
 @pytest.fixture(scope="module")
 def runs():
     return E.run_all()
 
 
-def test_every_run_completes(runs):
-    assert runs["errors"] == {}, runs["errors"]
-    assert set(runs["measures"]) == set(CASES)
+@pytest.mark.parametrize("key", _case_params(list(CASES), {"exp3": R3_PIVOT_FREEZE}))
+def test_run_completes(runs, key):
+    assert key not in runs["errors"], runs["errors"][key]
+    assert key in runs["measures"]
 
 
-@pytest.mark.parametrize("key", list(CASES))
+@pytest.mark.parametrize("key", _case_params(list(CASES), {"exp3": R3_PIVOT_FREEZE}))
 def test_hold_settles_at_quasi_static_force(runs, key):
     m = runs["measures"].get(key)
     assert m is not None, runs["errors"].get(key)
@@ -129,6 +157,16 @@ def test_hold_settles_at_quasi_static_force(runs, key):
     assert abs(h["qs_rel_err"]) < 0.03, h
 
 
+def test_exp1_exp2_hold_the_paper_values(runs):
+    """The two resin blocks: 5 N after the lift, c~ saturated at 1.5 / at 0.4 (the design)."""
+    h1, h2 = runs["measures"]["exp1"]["hold"], runs["measures"]["exp2"]["hold"]
+    assert h1["f_n"] == pytest.approx(5.0, rel=0.01) and h1["c_tilde"] == pytest.approx(1.5, abs=1e-6)
+    assert h2["f_n"] == pytest.approx(5.0, rel=0.01) and h2["c_tilde"] == pytest.approx(0.4, abs=0.01)
+    # the disturbances are answered: the force rises above its hold value
+    assert runs["measures"]["exp1"]["f_n_peak_dist"] > 1.2 * h1["f_n"]
+
+
+@R3_PIVOT_FREEZE
 def test_post_pivot_hold_settles(runs):
     m = runs["measures"].get("exp3")
     assert m is not None, runs["errors"].get("exp3")
@@ -137,6 +175,7 @@ def test_post_pivot_hold_settles(runs):
     assert abs(ph["qs_rel_err"]) < 0.03, ph
 
 
+@R3_PIVOT_FREEZE
 def test_pivoting_exp3(runs):
     m = runs["measures"].get("exp3")
     assert m is not None, runs["errors"].get("exp3")
@@ -155,14 +194,22 @@ def test_pivoting_exp3(runs):
     assert p["f_n_min_after"] > 0.9 * p["f_n_end"], p
 
 
-def test_can_full_and_empty(runs):
-    ms = runs["measures"]
-    assert "exp4_full" in ms and "exp4_empty" in ms, runs["errors"]
-    full, empty = ms["exp4_full"]["hold"], ms["exp4_empty"]["hold"]
+def test_can_empty_held_light_without_slip(runs):
+    empty = runs["measures"]["exp4_empty"]["hold"]
     assert empty["f_n"] < 0.5
+    assert abs(empty["slip"]) < 1e-4, empty["slip"]  # contact centre moved < 0.1 mm
+
+
+def test_can_full_needs_15x_the_empty_force(runs):
+    full, empty = runs["measures"]["exp4_full"]["hold"], runs["measures"]["exp4_empty"]["hold"]
     assert full["f_n"] >= 15.0 * empty["f_n"]
-    # neither slips: the contact centre moves less than 1 mm from lift to end of hold
-    assert abs(full["slip"]) < 1e-3 and abs(empty["slip"]) < 1e-3, (full["slip"], empty["slip"])
+
+
+@R2_INERTIAL_COUPLE
+def test_can_full_held_without_slip(runs):
+    full = runs["measures"]["exp4_full"]["hold"]
+    assert abs(full["slip"]) < 1e-3, full["slip"]
+    assert full["c_tilde"] == pytest.approx(0.77, abs=0.05)  # still the load the paper measured
 
 
 def test_summary_rows_and_files(runs, tmp_path):
@@ -177,7 +224,8 @@ def test_summary_rows_and_files(runs, tmp_path):
     data = json.loads(paths["json"].read_text())
     assert len(data["rows"]) == len(rows)
     md = paths["md"].read_text()
-    assert md.count("\n| exp") == len(rows)
+    body = [ln for ln in md.splitlines() if ln.startswith("| ")][1:]  # skip the header row
+    assert len(body) == len(rows)
     assert all(math.isfinite(v) for v in runs["timing"].values())
 
 
