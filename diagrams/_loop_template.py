@@ -221,15 +221,22 @@ def _lu_solve(a, piv, b):
 
 @njit(cache=True)
 def integrate_ros(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
-                  rtol, atol, max_sub, RJ, RL, piv, RV, stats):
+                  rtol, atol, max_sub, RJ, RL, piv, RV, stats, fsal, jac):
     """Linearly implicit Rosenbrock 2(3) of Shampine & Reichelt (MATLAB ode23s).
 
     L-stable, for the stiff phases of the plant (sliding at low grasp force,
-    where the bristle rate sigma0 |omega| / g reaches 1e5-1e7 1/s). Jacobian by
-    forward differences at every step (the continuous state is small), the
-    time derivative likewise; error estimate h/6 (k1 - 2 k2 + k3), max norm on
-    atol + rtol |x|. Same return codes and stats as ``integrate`` (stats[3] +=
-    Rosenbrock steps).
+    where the bristle rate sigma0 |omega| / g reaches 1e5-1e7 1/s, and the
+    stick mode near -(sigma1 + sigma_z)/J). Jacobian and time derivative by
+    forward differences (the continuous state is small); error estimate
+    h/6 (k1 - 2 k2 + k3), max norm on atol + rtol |x|.
+
+    Jacobian reuse (a W-method): the Jacobian is kept for up to jac[2] base
+    steps (jac = [valid, age, max_age]) and refreshed at once when a step
+    with an old Jacobian is rejected, so the error control always judges a
+    step made with a fresh one before shrinking the step. jac[2] = 0 gives a
+    new Jacobian at every substep (classical ode23s). fsal[1] = 1: F0 from the
+    previous base step is still f(t0, x0). Same return codes and stats as
+    ``integrate`` (stats[3] += Rosenbrock steps).
     """
     n = xc.size
     d = 1.0 / (2.0 + math.sqrt(2.0))
@@ -249,29 +256,49 @@ def integrate_ros(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usr
         hs = span
     hmin = 1e-13 * span
     tau = t0
-    rhs(tau, xc, F0, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
-    stats[2] += 1
+    if fsal[1] == 0:
+        rhs(tau, xc, F0, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+        stats[2] += 1
+    fsal[1] = 0
     nsub = 0
+    since = 0  # substeps since the Jacobian was refreshed (many: refresh it)
     while True:
         last = False
         h = hs
         if tau + h >= t1 - 1e-9 * span:
             h = t1 - tau
             last = True
-        # Jacobian and time derivative by forward differences
-        for j in range(n):
-            dj = 1.5e-8 * max(abs(xc[j]), 1e-6)
+        fresh = False
+        if jac[0] == 0 or jac[2] == 0 or jac[1] >= jac[2] or since > 8:
+            fresh = True
+            jac[0] = 1
+            jac[1] = 0
+            since = 0
+        since += 1
+        if fresh:
+          # Jacobian and time derivative by forward differences
+          for j in range(n):
+            dj = 1.5e-8 * max(abs(xc[j]), atol / rtol)  # sqrt(eps) x the state's scale
             for m in range(n):
                 yt[m] = xc[m]
             yt[j] += dj
             rhs(tau, yt, Fp, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
             for m in range(n):
                 RJ[m, j] = (Fp[m] - F0[m]) / dj
-        dtt = 1.5e-8 * max(abs(tau), span)
-        rhs(tau + dtt, xc, Fp, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
-        for m in range(n):
-            T[m] = (Fp[m] - F0[m]) / dtt
-        stats[2] += n + 1
+          # time derivative: forward and backward differences; where they
+          # disagree an input jumps at tau (a step source), and the smaller
+          # one (the smooth side) is used
+          dtt = 1.5e-8 * max(abs(tau), span)
+          rhs(tau + dtt, xc, Fp, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+          rhs(tau - dtt, xc, yt, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+          for m in range(n):
+              tf = (Fp[m] - F0[m]) / dtt
+              tb = (F0[m] - yt[m]) / dtt
+              if abs(tf - tb) <= 0.1 * (abs(tf) + abs(tb)) + 1e-300:
+                  T[m] = 0.5 * (tf + tb)
+              else:
+                  T[m] = tf if abs(tf) < abs(tb) else tb
+          stats[2] += n + 2
         for m in range(n):
             for q in range(n):
                 RL[m, q] = -h * d * RJ[m, q]
@@ -291,7 +318,7 @@ def integrate_ros(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usr
             for m in range(n):
                 k2[m] += k1[m]
                 yt[m] = xc[m] + h * k2[m]
-            rhs(tau + h, yt, F2, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+            rhs(t1 if last else tau + h, yt, F2, cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
             for m in range(n):
                 k3[m] = F2[m] - e32 * (k2[m] - F1[m]) - 2.0 * (k1[m] - F0[m]) + h * d * T[m]
             _lu_solve(RL, piv, k3)
@@ -313,12 +340,17 @@ def integrate_ros(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usr
             fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.8 * err ** (-1.0 / 3.0)))
             if last:
                 hsug[1] = hs * fac if h >= hs * 0.999 else hs
+                fsal[1] = 1  # F0 = f(t1, x(t1)) with this step's held inputs
+                jac[1] += 1
                 return 0
             tau += h
             hs = h * fac
         else:
             stats[1] += 1
-            if err != err or err > 1e300:
+            if not fresh:
+                jac[0] = 0  # retry the same step with a fresh Jacobian
+                hs = h
+            elif err != err or err > 1e300:
                 hs = h * 0.1
             else:
                 hs = h * max(0.1, 0.8 * err ** (-1.0 / 3.0))
@@ -332,14 +364,16 @@ def integrate_ros(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usr
 @njit(cache=True)
 def run_chunk(k0, k1, nsteps, h, order, rorder, B, X, XN, U, P, Y, DX, usrc, dblocks, cidx, cblocks,
               xc, hsug, A, bw, bh, c, order_low, rtol, atol, max_sub, K, xs, xn,
-              RJ, RL, piv, RV, x_save, method, hidx, hprev, fsal, log_idx, log_every, LOG, stats, fail):
+              RJ, RL, piv, RV, x_save, method, hidx, hprev, fsal, jac, log_idx, log_every, LOG, stats, fail):
     """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs).
 
-    method[0]: 0 = the explicit tableau, 1 = Rosenbrock, 2 = auto (explicit;
-    a base step that needs more than method[1] explicit substeps is redone with
-    Rosenbrock, which then runs the next method[2] base steps; method[3] is that
-    countdown, kept between chunks; a Rosenbrock base step that needs more
-    than method[4] substeps is redone explicitly without a cap).
+    method[0]: 0 = the explicit tableau, 1 = Rosenbrock, 2 = explicit with
+    stiff switching (a base step that needs more than method[1] explicit
+    substeps is redone with Rosenbrock, which then runs the next method[2]
+    base steps; method[3] is that countdown, kept between chunks), 3 =
+    Rosenbrock first. In modes 2 and 3 a Rosenbrock base step that needs more
+    than method[4] substeps (a kink: a limit switching on inside the step) is
+    redone explicitly without a cap.
 
     First-same-as-last across base steps: when none of the discrete outputs the
     continuous blocks read (Y[hidx]) changed at this step, the last stage of the
@@ -374,6 +408,7 @@ def run_chunk(k0, k1, nsteps, h, order, rorder, B, X, XN, U, P, Y, DX, usrc, dbl
                 hprev[i] = v
         if not same:
             fsal[0] = 0
+            fsal[1] = 0
         # discrete state updates at their hits (inputs complete for this instant)
         for j in range(dblocks.size):
             b = dblocks[j]
@@ -390,8 +425,9 @@ def run_chunk(k0, k1, nsteps, h, order, rorder, B, X, XN, U, P, Y, DX, usrc, dbl
                 xc[i] = X[cidx[i]]
             t1 = (k + 1) * h
             code = 0
-            use_ros = method[0] == 1 or (method[0] == 2 and method[3] > 0)
+            use_ros = method[0] == 1 or method[0] == 3 or (method[0] == 2 and method[3] > 0)
             if not use_ros:
+                fsal[1] = 0  # the explicit method runs: the Rosenbrock F0 goes stale
                 cap = max_sub if method[0] == 0 else method[1]
                 for i in range(cidx.size):
                     x_save[i] = xc[i]
@@ -405,15 +441,16 @@ def run_chunk(k0, k1, nsteps, h, order, rorder, B, X, XN, U, P, Y, DX, usrc, dbl
                     method[3] = method[2]
             if use_ros:
                 fsal[0] = 0
-                if method[0] == 2:
+                if method[0] >= 2:
                     for i in range(cidx.size):
                         x_save[i] = xc[i]
                 code = integrate_ros(t, t1, xc, hsug, cidx, cblocks, rorder, B, X, U, P, Y, DX, usrc,
-                                     rtol, atol, max_sub if method[0] == 1 else method[4], RJ, RL, piv, RV, stats)
+                                     rtol, atol, max_sub if method[0] == 1 else method[4], RJ, RL, piv, RV, stats,
+                                     fsal, jac)
                 stats[4] += 1
                 if method[3] > 0:
                     method[3] -= 1
-                if code != 0 and method[0] == 2:
+                if code != 0 and method[0] >= 2:
                     # a kink (a limit switching on) rather than stiffness: the
                     # Rosenbrock Jacobian straddles it; the explicit method steps over
                     for i in range(cidx.size):

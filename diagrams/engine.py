@@ -210,6 +210,18 @@ def registry_kernels() -> tuple[list[tuple[str, str]], list[tuple[str, str]]]:
     return list(o), list(s)
 
 
+def diagram_kernels(diagram: Diagram) -> tuple[list[tuple[str, str]], list[tuple[str, str]]]:
+    """Sorted (output, step) kernel refs of a diagram's blocks, discrete and continuous."""
+    outs: set[tuple[str, str]] = set()
+    steps: set[tuple[str, str]] = set()
+    for blocks in (diagram.blocks, diagram.build_blocks(continuous=True, strict=False)):
+        for b in blocks.values():
+            outs.add(_kernel_ref(b.kernel.output))
+            if b.nstates:
+                steps.add(_kernel_ref(b.kernel.step))
+    return sorted(outs), sorted(steps)
+
+
 def dispatch_module(out_refs: list[tuple[str, str]], step_refs: list[tuple[str, str]]) -> Any:
     """The compiled loop for this kernel set (generated and imported once)."""
     src = _dispatch_source(out_refs, step_refs)
@@ -258,16 +270,21 @@ class Plan:
     y_index: dict[str, int]
     out_refs: list[tuple[str, str]]
     step_refs: list[tuple[str, str]]
+    kept_discrete: list[str]
 
 
 def build_plan(diagram: Diagram, *, continuous: bool = False) -> Plan:
     """Flatten a diagram into the loop's arrays (``continuous``: every block dt = 0)."""
-    blocks = diagram.build_blocks(continuous=True) if continuous else diagram.blocks
+    blocks = diagram.build_blocks(continuous=True, strict=False) if continuous else diagram.blocks
+    kept = list(diagram.kept_discrete) if continuous else []
     names = list(blocks)
     h = diagram.base_step
-    # Start from every registered type's kernels, so one compiled module serves
-    # every diagram (and its continuous form) built from the registry.
-    out_refs, step_refs = registry_kernels()
+    # The kernels of this diagram's blocks at their rates and in their continuous
+    # forms, sorted: one compiled module serves every diagram with the same
+    # block types, run either way. (Not every registered kernel: a dispatcher
+    # holding kernels that call other compiled functions costs ~150 ns per call
+    # even on its other branches, measured.)
+    out_refs, step_refs = diagram_kernels(diagram)
     B = np.zeros((len(names), 11), dtype=np.int64)
     xo = uo = yo = po = 0
     X0, P = [], []
@@ -312,6 +329,7 @@ def build_plan(diagram: Diagram, *, continuous: bool = False) -> Plan:
         X0=np.concatenate(X0) if X0 else np.zeros(0), P=np.concatenate(P) if P else np.zeros(0),
         usrc=usrc, order=order, rorder=rorder, dblocks=dblocks, cblocks=cblocks, cidx=cidx, ny=yo, nu=uo,
         y_names=y_names, x_names=x_names, y_index=y_index, out_refs=out_refs, step_refs=step_refs,
+        kept_discrete=kept,
     )
 
 
@@ -490,7 +508,8 @@ def simulate(
         Rebuild every block with dt = 0 (the continuous idealisation: discrete
         controllers become their continuous forms) and integrate the whole loop
         as one ODE with the same adaptive integrator; outputs still logged at the
-        base step.
+        base step. A block whose type has no continuous form (the supervisor's
+        mode latch) keeps its rate (``meta["kept_discrete"]`` names them).
     progress : bool
         Show a progress bar on stderr when the run lasts more than ~2 s.
 
@@ -540,7 +559,12 @@ def simulate(
     RV = np.zeros((9, nc))
     x_save = np.zeros(nc)
     solver = diagram.solver
-    m0 = 1 if solver.method == "ros23" else (2 if solver.auto_stiff else 0)
+    if solver.method == "auto":
+        m0 = 3
+    elif solver.method == "ros23":
+        m0 = 1
+    else:
+        m0 = 2 if solver.auto_stiff else 0
     method = np.array([m0, solver.stiff_substeps, 20, 0, 200], dtype=np.int64)
     fail = np.zeros(2, dtype=np.int64)
     rtol, atol = diagram.solver.rtol, diagram.solver.atol
@@ -553,7 +577,8 @@ def simulate(
         if _block_of_y(plan, int(plan.usrc[i])) not in cont_b
     }), dtype=np.int64)
     hprev = np.full(hidx.size, np.nan)
-    fsal = np.zeros(1, dtype=np.int64)
+    fsal = np.zeros(2, dtype=np.int64)
+    jac = np.array([0, 0, solver.jacobian_age, 0], dtype=np.int64)
     bar = _Progress(progress, diagram.duration)
     chunk = max(1000, (nsteps + 1) // 100)
     k = 0
@@ -566,7 +591,7 @@ def simulate(
         code = mod.run_chunk(
             k, k1, nsteps, h, plan.order, plan.rorder, plan.B, X, XN, U, plan.P, Y, DX, plan.usrc,
             plan.dblocks, plan.cidx, plan.cblocks, xc, hsug, A, bw, bh, c, float(order_low),
-            rtol, atol, max_sub, K, xs, xn, RJ, RL, piv, RV, x_save, method, hidx, hprev, fsal,
+            rtol, atol, max_sub, K, xs, xn, RJ, RL, piv, RV, x_save, method, hidx, hprev, fsal, jac,
             log_idx, log_every, LOG, stats, fail,
         )
         if first_call is None:
@@ -596,6 +621,7 @@ def simulate(
         "base_step": h,
         "log_step": h * log_every,
         "continuous": continuous,
+        "kept_discrete": plan.kept_discrete,  # blocks without a continuous form (continuous=True)
         "solver": dict(vars(diagram.solver)) if hasattr(diagram.solver, "__dict__") else str(diagram.solver),
         "versions": versions(),
         "timing_s": {

@@ -69,8 +69,8 @@ TOP_KEYS = (
 )
 BLOCK_KEYS = ("type", "dt", "params", "description")
 PANEL_KEYS = ("title", "signals", "ylabel")
-SOLVER_KEYS = ("method", "rtol", "atol", "max_substeps", "auto_stiff", "stiff_substeps")
-SOLVER_METHODS = ("bs23", "dopri5", "ros23")
+SOLVER_KEYS = ("method", "rtol", "atol", "max_substeps", "auto_stiff", "stiff_substeps", "jacobian_age")
+SOLVER_METHODS = ("auto", "bs23", "dopri5", "ros23")
 
 # Default base step when the diagram has continuous blocks: the continuous part is
 # integrated adaptively inside it, so it only sets how often outputs are refreshed.
@@ -137,23 +137,36 @@ class Panel:
 class SolverOptions:
     """The adaptive integrator of the continuous blocks (inside each base step).
 
-    ``method``: ``"bs23"`` (Bogacki-Shampine 3(2) explicit embedded RK,
-    default), ``"dopri5"`` (Dormand-Prince 5(4)) or ``"ros23"`` (the
-    L-stable Rosenbrock 2(3) of MATLAB's ode23s, numerical Jacobian). With
-    ``auto_stiff`` (default true) an explicit method that needs more than
-    ``stiff_substeps`` substeps in one base step (a stiff phase: sliding at low
-    grasp force) redoes that step with ``ros23``, which then runs 20 base steps
-    before the explicit method is tried again. Error control per component on
-    ``atol + rtol |x|`` (max norm); at most ``max_substeps`` substeps per base
-    step.
+    ``method``:
+
+    ``"auto"`` (default)
+        the L-stable Rosenbrock 2(3) of MATLAB's ode23s (``ros23``) with its
+        Jacobian (forward differences) kept for up to ``jacobian_age`` base
+        steps and refreshed when a step fails; a base step that needs more
+        than 200 Rosenbrock substeps (a kink, such as a force limit switching
+        on inside the step) is redone with ``bs23``. Stable at the plant's
+        stick mode (about -3e3 1/s) and in fast sliding at low grasp force
+        (bristle rate up to 1e7 1/s).
+    ``"ros23"``
+        the Rosenbrock method alone (``jacobian_age: 0``: a new Jacobian at
+        every substep, classical ode23s).
+    ``"bs23"``, ``"dopri5"``
+        explicit embedded Runge-Kutta (Bogacki-Shampine 3(2), Dormand-Prince
+        5(4)); with ``auto_stiff`` (default true) a base step that needs more
+        than ``stiff_substeps`` substeps is redone with ``ros23``, which then
+        runs 20 base steps before the explicit method is tried again.
+
+    Error control per component on ``atol + rtol |x|`` (max norm); at most
+    ``max_substeps`` substeps per base step.
     """
 
-    method: str = "bs23"
-    rtol: float = 1e-6
-    atol: float = 1e-9
+    method: str = "auto"
+    rtol: float = 1e-5
+    atol: float = 1e-8
     max_substeps: int = 100000
     auto_stiff: bool = True
     stiff_substeps: int = 12
+    jacobian_age: int = 20
 
 
 def shipped(name: str) -> Path:
@@ -283,6 +296,8 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
         for k in ("max_substeps", "stiff_substeps"):
             if k in s:
                 kw[k] = int(_number(ctx, s[k], s.line_of(k), f"solver.{k}", positive=True, integer=True))
+        if "jacobian_age" in s:
+            kw["jacobian_age"] = int(_number(ctx, s["jacobian_age"], s.line_of("jacobian_age"), "solver.jacobian_age", nonneg=True, integer=True))
         if "auto_stiff" in s:
             if not isinstance(s["auto_stiff"], bool):
                 raise ctx.err(s.line_of("auto_stiff"), "solver.auto_stiff", f"must be true or false, got {s['auto_stiff']!r}")
@@ -649,16 +664,28 @@ class Diagram:
             out[name] = given
         return out
 
-    def build_blocks(self, *, continuous: bool = False) -> dict[str, SlipBlock]:
+    def build_blocks(self, *, continuous: bool = False, strict: bool = True) -> dict[str, SlipBlock]:
         """Build every block from its type's factory (``continuous``: with dt = 0).
 
         Raises :class:`DiagramError` (line of the block) when a factory rejects
-        its parameters or dt.
+        its parameters or dt. With ``continuous`` and ``strict=False`` a block
+        whose type has no continuous form (it refuses dt = 0, e.g. the
+        supervisor's mode latch) keeps its own rate; their names are in
+        ``self.kept_discrete`` afterwards.
         """
         out = {}
+        self.kept_discrete: list[str] = []
         for name, s in self._f.specs.items():
             bt = self.block_types[name]
-            dt = 0.0 if continuous else (s.dt if s.dt is not None else bt.default_dt)
+            own_dt = s.dt if s.dt is not None else bt.default_dt
+            dt = 0.0 if continuous else own_dt
+            if continuous and not strict and own_dt != 0:
+                try:
+                    out[name] = bt.factory(name=name, dt=0.0, **self.effective_params[name])
+                    continue
+                except ValueError:
+                    self.kept_discrete.append(name)
+                    dt = own_dt
             try:
                 blk = bt.factory(name=name, dt=dt, **self.effective_params[name])
             except (ValueError, TypeError, ArithmeticError) as exc:

@@ -21,7 +21,7 @@ description: slipping avoidance and pivoting (Figure 6b), plastic bottle grasped
 duration: 20.0          # s
 base_step: 0.001        # s: the fastest rate (robot, 1 kHz); continuous blocks integrate adaptively inside it
 seed: 1                 # seeds the sensor noise: same file + seed -> bit-identical results
-solver: {method: bs23, rtol: 1.0e-6, atol: 1.0e-9}
+solver: {method: auto, rtol: 1.0e-5, atol: 1.0e-8}   # the continuous part: see diagrams.SolverOptions
 
 # A place for YAML anchors: parameter sets written once, used by several blocks.
 shared:

@@ -20,6 +20,7 @@ def _d(text: str) -> diagrams.Diagram:
 
 LAGS = """\
     duration: 1.0
+    solver: {rtol: 1.0e-8, atol: 1.0e-11}
     blocks:
       stp: {type: step, params: {t_step: 0.2, initial: 0.0, final: 1.0}}
       lagc: {type: lag, params: {tau: 0.1, k: 2.0}}
@@ -97,15 +98,17 @@ def test_feedback_loop_through_a_lag_reaches_its_fixed_point():
     assert r["g.y"][-1] == pytest.approx(4.0 * 1.5 / 5.0, rel=1e-6)
     # closed-loop time constant tau / (1 + k)
     i = np.searchsorted(r.t, 0.01)
-    assert r["g.y"][i] == pytest.approx(1.2 * (1 - math.exp(-r.t[i] * 5 / 0.05)), rel=1e-5)
+    assert r["g.y"][i] == pytest.approx(1.2 * (1 - math.exp(-r.t[i] * 5 / 0.05)), rel=2e-4)
 
 
-@pytest.mark.parametrize("method", ["bs23", "dopri5", "ros23"])
+@pytest.mark.parametrize("method", ["auto", "bs23", "dopri5", "ros23"])
 def test_every_integrator_is_accurate(method):
-    d = _d(LAGS).replace(solver={"method": method})
-    r = diagrams.simulate(d)
-    exact = np.where(r.t >= 0.2, 2.0 * (1.0 - np.exp(-(r.t - 0.2) / 0.1)), 0.0)
-    assert np.abs(r["lagc.y"] - exact).max() < 2e-5
+    for rtol, atol in ((1e-5, 1e-8), (1e-8, 1e-11)):
+        d = _d(LAGS).replace(solver={"method": method, "rtol": rtol, "atol": atol})
+        r = diagrams.simulate(d)
+        exact = np.where(r.t >= 0.2, 2.0 * (1.0 - np.exp(-(r.t - 0.2) / 0.1)), 0.0)
+        # global error of a few hundred steps of local error <= rtol |y| + atol
+        assert np.abs(r["lagc.y"] - exact).max() < 100 * (rtol * 2.0 + atol), (method, rtol)
 
 
 def test_stiff_block_switches_to_rosenbrock_and_stays_accurate():
@@ -124,10 +127,10 @@ def test_stiff_block_switches_to_rosenbrock_and_stays_accurate():
     assert r.meta["integrator"]["rosenbrock_base_steps"] > 100
     # a lag much faster than the input follows it: y = u lagged by tau
     assert r["fast.y"][0] == 0.0
-    assert np.abs(r["fast.y"] - np.sin(2 * np.pi * 5 * (r.t - 1e-6)))[1:].max() < 1e-6
-    explicit = diagrams.simulate(d.replace(solver={"auto_stiff": False}))
+    assert np.abs(r["fast.y"] - np.sin(2 * np.pi * 5 * (r.t - 1e-6)))[1:].max() < 2e-5  # rtol 1e-5
+    explicit = diagrams.simulate(d.replace(solver={"method": "bs23", "auto_stiff": False}))
     assert explicit.meta["integrator"]["substeps"] > 10 * r.meta["integrator"]["substeps"]
-    assert np.abs(explicit["fast.y"] - r["fast.y"]).max() < 1e-5
+    assert np.abs(explicit["fast.y"] - r["fast.y"]).max() < 4e-5
 
 
 def test_nan_stops_the_run_naming_time_block_and_signal():

@@ -36,6 +36,26 @@
 # range (tau_max(0.38 N) = 0.25 N*mm), which the paper's hold of the empty can
 # rules out. Controller gains are the paper's (k_p 4, k_i 10, S_a 0.8, C_d 10
 # (s+250)/(s+7)); the rest are the blocks' defaults.
+#
+# Start in the fingers (this diagram only; exp. 1-2 use the desk take-over).
+# With the 1 s desk-to-finger take-over the load is the right one at the start
+# but the object turns in the fingers during the lift: while it accelerates, the
+# slider's measured torque tau_ext - J omega_dot (blocks/slider.py) puts the
+# estimated CoR away from the plant's, so the observer misses the slip (issue 5
+# report, R2); the full can swings to the vertical (3.8 mm of slip), the bottle
+# turns 25-40 deg before pivoting. So the object is held from t = 0 at about
+# 1.2x its hold force (finger.f0, pi.f_init) and the controller lowers the grip
+# to the least that holds; the lift (inertial load) follows.
+#
+# Pivoting (this diagram). tau_p = 2 s, S_p = 1.1 (not in the paper). With the
+# authors' 0.5 s (DESIGN 4.6) the force falls so fast (3x faster than e^(-t/tau_p)
+# while S < 1) that the bottle lurches, its inertial couple throws c~ past 1 and
+# pivoting ends at 11.64 s with the bottle still horizontal; the end time grows
+# with tau_p (2 s: 13.9 s, 3 s: 15.0 s; the paper's 16 s would be tau_p ~ 3.8 s).
+# The nudge (0.5 N*mm, 1 s half-sine from 11.5 s) stands in for the vibrations
+# that start a real slip: without it the model's bristle state stays frozen
+# above its bound g/sigma0 as the force falls (issue 5 report, R3) and the
+# bottle never turns (the shipped diagrams/pivoting.yaml also nudges).
 
 description: paper exp. 3, plastic bottle grasped far from its CoG, lifted, pivoted (Fig. 15)
 duration: 24.0          # s
@@ -59,9 +79,9 @@ blocks:
       mass: 0.5124                   # kg: f_t = 2.5132 N per finger (see above)
       l_cog: 0.005968                # m: tau = 15 N*mm with the lever horizontal
       phi0: 1.5707963267948966       # rad: bottle lying down, lever horizontal
-      supported_until_lift: true
-      t_lift: *lift_start
-      transfer_time: 1.0             # s: desk -> fingers weight take-over (see the note above)
+      supported_until_lift: false    # held in the fingers from t = 0 (see the note above)
+      # a gentle nudge as pivoting starts [t0 (s), duration (s), force (N), torque (N*m)]
+      pulses: [[11.5, 1.0, 0.0, 0.0005]]
   slider:
     type: slider
     params: {<<: *contact, J: 7.4e-4}
@@ -90,11 +110,11 @@ blocks:
   pivot:
     type: pivot_filter
     dt: 0.002
-    params: {tau_p: 0.5, S_p: 1.1}
+    params: {tau_p: 2.0, S_p: 1.1}   # s: see the note above
   pi:
     type: pi_s
     dt: 0.002
-    params: {k_p: 4.0, k_i: 10.0, S_a: 0.8}
+    params: {k_p: 4.0, k_i: 10.0, S_a: 0.8, f_init: 13.0}   # N: start from the initial grip
   cd:
     type: cd_filter
     dt: 0.002
@@ -116,7 +136,7 @@ blocks:
     params: {k_f: 10.0}
   finger:
     type: finger
-    params: {f0: 0.03}
+    params: {f0: 13.0}                  # N: initial grip, about 1.2x the hold force
 
 connections:
   - lift.a -> load.a_lift

@@ -25,6 +25,16 @@
 # range (tau_max(0.38 N) = 0.25 N*mm), which the paper's hold of the empty can
 # rules out. Controller gains are the paper's (k_p 4, k_i 10, S_a 0.8, C_d 10
 # (s+250)/(s+7)); the rest are the blocks' defaults.
+#
+# Start in the fingers (this diagram only; exp. 1-2 use the desk take-over).
+# With the 1 s desk-to-finger take-over the load is the right one at the start
+# but the object turns in the fingers during the lift: while it accelerates, the
+# slider's measured torque tau_ext - J omega_dot (blocks/slider.py) puts the
+# estimated CoR away from the plant's, so the observer misses the slip (issue 5
+# report, R2); the full can swings to the vertical (3.8 mm of slip), the bottle
+# turns 25-40 deg before pivoting. So the object is held from t = 0 at about
+# 1.2x its hold force (finger.f0, pi.f_init) and the controller lowers the grip
+# to the least that holds; the lift (inertial load) follows.
 
 description: paper exp. 4, aluminium can, full (Fig. 17)
 duration: 16.0          # s
@@ -48,9 +58,7 @@ blocks:
       mass: 0.8155                   # kg: f_t = 4 N per finger (reported)
       l_cog: 0.0015                  # m: tau = 6 N*mm (reported) with the lever horizontal
       phi0: 1.5707963267948966       # rad
-      supported_until_lift: true
-      t_lift: *lift_start
-      transfer_time: 1.0             # s: desk -> fingers weight take-over (see the note above)
+      supported_until_lift: false    # held in the fingers from t = 0 (see the note above)
   slider:
     type: slider
     params: {<<: *contact, J: 7.4e-4}
@@ -81,7 +89,7 @@ blocks:
   pi:
     type: pi_s
     dt: 0.002
-    params: {k_p: 4.0, k_i: 10.0, S_a: 0.8}
+    params: {k_p: 4.0, k_i: 10.0, S_a: 0.8, f_init: 10.5}   # N: start from the initial grip
   cd:
     type: cd_filter
     dt: 0.002
@@ -103,7 +111,7 @@ blocks:
     params: {k_f: 10.0}
   finger:
     type: finger
-    params: {f0: 0.03}
+    params: {f0: 10.5}                  # N: initial grip, about 1.2x the hold force
 
 connections:
   - lift.a -> load.a_lift
