@@ -32,7 +32,7 @@ and where it applies the line and the column.
 
 Synthetic campaigns (:func:`synthetic_campaign`) stand in for the paper's bench:
 per manoeuvre a constant normal force and a load ramp along a fixed force/torque
-mix (from a c~-saturated, translation-like load to pure rotation) rising past the
+mix (from a near-translation, α = 2°, to pure rotation) rising past the
 limit surface, so the slider slides at increasing velocity, then released. The
 slider plant block (1)-(2) is integrated by RK4 in compiled code with the step
 following its fastest local rate (``slider_stiffness``), the friction wrench is
@@ -366,7 +366,7 @@ from numba import njit, prange  # noqa: E402
 
 from blocks.contact import PACK_SIZE as _PACK_SIZE, nb_ftmax, nb_taumax  # noqa: E402
 from blocks.lift import min_jerk  # noqa: E402
-from blocks.sensor import sensor as _sensor_factory  # noqa: E402
+from blocks.sensor import SENSOR as _SENSOR_TYPE, sensor as _sensor_factory  # noqa: E402
 from blocks.slider import slider as _slider_factory, slider_stiffness, slider_terms  # noqa: E402
 
 # The block kernels (module-level numba functions; the parameters live in ``p``).
@@ -390,6 +390,16 @@ T_REST1 = 0.25
 # the plant (2) then has a spurious fast instability (ω grows at
 # sigma_z (sigma0 |z|/g - 1)/J). The bench never returns to exactly zero load.
 A_RESIDUAL = 0.05
+# Pre-twist: a small torque (A_PRETWIST tau_max, at least 4 sensor-noise std, the
+# manoeuvre's torque sign; at small f_n it exceeds the LS and twists the slider) applied
+# over T_PRE before the ramp and faded out early in it (from 20 % to 30 % of the ramp).
+# The CoR of a near-translation is saturated (|c~| = 1.5) and the CoR estimator keeps
+# the side of a saturated CoR; without the twist that side would be set by the first
+# loaded sample, whose torque is the slider's inertial couple and noise. With it the
+# CoR starts at the centre (c~ = 0, f_t = 0) and moves out on the side of the load's
+# torque, through unsaturated values, as the robot of the bench would twist first.
+A_PRETWIST = 0.3
+T_PRE = 0.05
 
 
 @dataclass(frozen=True)
@@ -419,17 +429,20 @@ def design_campaign(
     f_n_range: tuple[float, float] = (0.5, 5.0),
     omega_range: tuple[float, float] = (0.05, 0.8),
     t_ramp_range: tuple[float, float] = (0.5, 0.9),
-    alpha_range_deg: tuple[float, float] = (10.0, 90.0),
+    alpha_range_deg: tuple[float, float] = (2.0, 90.0),
 ) -> CampaignDesign:
     """Random manoeuvre design of the synthetic bench (seeded).
 
     ``f_n`` is log-uniform in ``f_n_range`` (N; inside the paper's 0.2–10 N), α
-    uniform in ``alpha_range_deg``. The default lower end, 10°, already saturates
-    the CoR at c~ = 1.5 while sliding (the estimator's and plant's stand-in for a
-    translation, paper §6); an exactly pure translation (α = 0) is left out because
-    the sign of ω about the CoR is then set by the sign of a vanishing torque
-    (sign(c~) = −sign(f_t) sign(τ)): the inertial and noise parts of the measured
-    τ flip it against the plant's, and "ω" is ill-defined. The peak sliding velocity increases over the campaign
+    uniform in ``alpha_range_deg``. At the default lower end, 2°, the CoR is
+    already saturated at c~ = 1.5 while sliding (the estimator's and plant's
+    stand-in for a translation, paper §6) and the small torque still exceeds the
+    sensor noise and the slider's inertial torque J ω̇ once sliding; these
+    near-translations are what tell δ from β_A (through the LS normalisation of
+    c~, (13)-(15)): with α >= 10° only the group β_A δ⁴ of σ1 (17) is found. An
+    exactly pure translation (α = 0) is left out: the sign of ω about the CoR is
+    then set by the sign of a vanishing torque (sign(c~) = −sign(f_t) sign(τ)),
+    which noise and J ω̇ flip against the plant's, so "ω" is ill-defined. The peak sliding velocity increases over the campaign
     from ``omega_range[0]`` to ``omega_range[1]`` (rad/s, ±20 % jitter), as the
     paper's robot pushes "with increasing forces and torques, resulting in
     increasing sliding velocity" (§4).
@@ -509,7 +522,26 @@ def _load_scale(t, a_peak, t_ramp):
 
 
 @njit(cache=True)
-def _rk4_plant(t, x, h, a_peak, t_ramp, fdir, tdir, g1, f_n, p, u, k1, k2, k3, k4, xs):
+def _pretwist(t, t_ramp):
+    """Weight (0..1) of the pre-twist torque: in over T_PRE before the ramp, out early in it."""
+    if t < T_REST0 - T_PRE:
+        return 0.0
+    if t < T_REST0:
+        return min_jerk((t - T_REST0 + T_PRE) / T_PRE)[0]
+    t1 = T_REST0 + 0.2 * t_ramp
+    return 1.0 - min_jerk((t - t1) / (0.1 * t_ramp))[0]
+
+
+@njit(cache=True)
+def _set_load(t, a_peak, t_ramp, fdir, tdir, g1, tpre, u):
+    """Load wrench at manoeuvre time t into u[0] (f_ext, N), u[1] (tau_ext, N·m)."""
+    a = _load_scale(t, a_peak, t_ramp)
+    u[0] = a * fdir
+    u[1] = a ** g1 * tdir + tpre * _pretwist(t, t_ramp)
+
+
+@njit(cache=True)
+def _rk4_plant(t, x, h, a_peak, t_ramp, fdir, tdir, g1, tpre, f_n, p, u, k1, k2, k3, k4, xs):
     """One RK4 step of the slider plant kernel with the load evaluated at the stages."""
     for stage in range(4):
         if stage == 0:
@@ -528,9 +560,7 @@ def _rk4_plant(t, x, h, a_peak, t_ramp, fdir, tdir, g1, f_n, p, u, k1, k2, k3, k
             ts = t + h
             for i in range(4):
                 xs[i] = x[i] + h * k3[i]
-        a = _load_scale(ts, a_peak, t_ramp)
-        u[0] = a * fdir
-        u[1] = a ** g1 * tdir
+        _set_load(ts, a_peak, t_ramp, fdir, tdir, g1, tpre, u)
         u[2] = f_n
         if stage == 0:
             _PLANT_STEP(ts, xs, u, p, k1)
@@ -545,7 +575,7 @@ def _rk4_plant(t, x, h, a_peak, t_ramp, fdir, tdir, g1, f_n, p, u, k1, k2, k3, k
 
 
 @njit(parallel=True, cache=True)
-def _simulate(f_n, fdir, tdir, g1, a_peak, t_ramp, n_samples, starts, dt, hrate, p_plant, p_sensor,
+def _simulate(f_n, fdir, tdir, g1, tpre, a_peak, t_ramp, n_samples, starts, dt, hrate, p_plant, p_sensor,
               out_ft, out_tau, out_fn, out_omega, out_substeps):
     """Simulate every manoeuvre (prange) and sample it through the sensor kernel.
 
@@ -572,9 +602,7 @@ def _simulate(f_n, fdir, tdir, g1, a_peak, t_ramp, n_samples, starts, dt, hrate,
         for k in range(n_samples[j]):
             t = k * dt
             row = starts[j] + k
-            a = _load_scale(t, a_peak[j], t_ramp[j])
-            u[0] = a * fdir[j]
-            u[1] = a ** g1 * tdir[j]
+            _set_load(t, a_peak[j], t_ramp[j], fdir[j], tdir[j], g1, tpre[j], u)
             u[2] = f_n[j]
             _PLANT_OUT(t, x, u, p_plant, y)
             usen[0] = y[0]
@@ -592,14 +620,12 @@ def _simulate(f_n, fdir, tdir, g1, a_peak, t_ramp, n_samples, starts, dt, hrate,
             tl = t
             t_end = t + dt
             while tl < t_end:
-                a = _load_scale(tl, a_peak[j], t_ramp[j])
-                u[0] = a * fdir[j]
-                u[1] = a ** g1 * tdir[j]
+                _set_load(tl, a_peak[j], t_ramp[j], fdir[j], tdir[j], g1, tpre[j], u)
                 rate = slider_stiffness(x, u, p_plant)
                 h = hrate / rate if rate > 0.0 else dt
                 if tl + h >= t_end - 1e-9 * dt:
                     h = t_end - tl
-                _rk4_plant(tl, x, h, a_peak[j], t_ramp[j], fdir[j], tdir[j], g1, f_n[j], p_plant,
+                _rk4_plant(tl, x, h, a_peak[j], t_ramp[j], fdir[j], tdir[j], g1, tpre[j], f_n[j], p_plant,
                            u, k1, k2, k3, k4, xs)
                 tl += h
                 nsub_total += 1
@@ -696,7 +722,11 @@ def synthetic_campaign(
     f_n = np.empty(n)
     omega = np.empty(n)
     nsub = np.zeros(m, dtype=np.int64)
-    _simulate(design.f_n, fdir, tdir, g1, a_peak, design.t_ramp, n_samples, starts, float(dt), float(hrate),
+    # above the sensor's torque noise (its default std, so noisy and noiseless campaigns
+    # share the same manoeuvres) as well as a fraction of the LS torque
+    std_tau = float(_SENSOR_TYPE.param("std_tau").default)
+    tpre = design.sign_tau * np.maximum(A_PRETWIST * tqm, 4.0 * std_tau)
+    _simulate(design.f_n, fdir, tdir, g1, tpre, a_peak, design.t_ramp, n_samples, starts, float(dt), float(hrate),
               p_plant, sen.kernel.p, f_t, tau, f_n, omega, nsub)
     sim_s = _time.perf_counter() - t0
     # campaign clock: manoeuvres one after another

@@ -144,8 +144,9 @@ def _replay(f_t, tau, f_n, starts, p_cor, p_obs, out_wh, out_ct):
 
 
 def _mse(w: np.ndarray, omega: np.ndarray) -> float:
-    e = w - omega
-    v = float(np.mean(e * e))
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverging candidate: penalised below
+        e = w - omega
+        v = float(np.mean(e * e))
     return min(v, 1e6) if math.isfinite(v) else 1e6
 
 
@@ -559,7 +560,8 @@ def identify(
             if len(cache) > 64:
                 cache.clear()
             w = cost.omega_hat(to_params(x))
-            cache[key] = w - omega if np.all(np.isfinite(w)) else None
+            ok = np.all(np.isfinite(w)) and float(np.max(np.abs(w))) < 1e3  # rad/s: diverged otherwise
+            cache[key] = w - omega if ok else None
         return cache[key]
 
     def f(x):

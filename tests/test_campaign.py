@@ -155,14 +155,16 @@ def test_manoeuvres_rest_slide_and_stop(pair):
     d = design_campaign(12, 4)
     for j in range(12):
         w = c.omega[c.starts[j]:c.starts[j + 1]]
-        assert np.all(w[:50] == 0.0)  # 0.1 s at rest before the load ramp
+        assert np.all(w[:25] == 0.0)  # at rest before the pre-twist (0.05 s) and the ramp (0.1 s)
         peak = np.abs(w).max()
         # the ramp ends at the load whose steady sliding velocity is the design's peak
         assert peak == pytest.approx(d.omega_peak[j], rel=0.05)
         assert abs(w[-1]) < 0.01 * peak  # released: at rest again
-        # sliding at increasing velocity along the ramp (monotone up to the peak)
+        # sliding at increasing velocity along the ramp (monotone up to the peak, once the
+        # pre-twist, which may twist the slider a little at small f_n, has faded)
         k = int(np.argmax(np.abs(w)))
-        assert np.all(np.diff(np.abs(w[:k])) > -1e-3 * peak)
+        k0 = int((0.1 + 0.3 * d.t_ramp[j]) / 0.002) + 1  # pre-twist gone at 30 % of the ramp
+        assert np.all(np.diff(np.abs(w[k0:k])) > -1e-3 * peak)
 
 
 def test_sliding_balances_friction_at_peak(pair):
