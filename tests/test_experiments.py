@@ -110,45 +110,18 @@ def test_diagram_carries_the_designed_load(key):
 # ---------------------------------------------------------------------------
 
 
-# Known failures with today's blocks, found running these experiments (issue 5
-# report). strict=True: when the blocks are fixed these tests pass and the marks
-# must go.
-R3_PIVOT_FREEZE = pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "LuGre bristle state not bounded when f_n falls at rest (blocks/slider.py slider_terms, "
-        "blocks/observer.py observer_deriv): while pivoting sigma0 z / g reaches 5 with the bottle "
-        "creeping backwards (omega < 0, the stable side of (1)), so it never breaks away; the observer "
-        "then diverges (NaN at t = 12.4 s)"
-    ),
-)
-R2_INERTIAL_COUPLE = pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "the slider's measured torque tau = tau_ext - J omega_dot (blocks/slider.py _output) moves the "
-        "estimated CoR away from the plant's while the can starts to turn during the lift, so the observer "
-        "misses the slip (omega 3.3 rad/s, omega_hat 0.004 rad/s at t = 2.5 s) and the full can swings "
-        "to the vertical (3.8 mm of slip)"
-    ),
-)
-
-
-def _case_params(keys, marks):
-    return [pytest.param(k, marks=marks.get(k, ())) for k in keys]
-
-
 @pytest.fixture(scope="module")
 def runs():
     return E.run_all()
 
 
-@pytest.mark.parametrize("key", _case_params(list(CASES), {"exp3": R3_PIVOT_FREEZE}))
+@pytest.mark.parametrize("key", list(CASES))
 def test_run_completes(runs, key):
     assert key not in runs["errors"], runs["errors"][key]
     assert key in runs["measures"]
 
 
-@pytest.mark.parametrize("key", _case_params(list(CASES), {"exp3": R3_PIVOT_FREEZE}))
+@pytest.mark.parametrize("key", list(CASES))
 def test_hold_settles_at_quasi_static_force(runs, key):
     m = runs["measures"].get(key)
     assert m is not None, runs["errors"].get(key)
@@ -166,7 +139,6 @@ def test_exp1_exp2_hold_the_paper_values(runs):
     assert runs["measures"]["exp1"]["f_n_peak_dist"] > 1.2 * h1["f_n"]
 
 
-@R3_PIVOT_FREEZE
 def test_post_pivot_hold_settles(runs):
     m = runs["measures"].get("exp3")
     assert m is not None, runs["errors"].get("exp3")
@@ -175,7 +147,6 @@ def test_post_pivot_hold_settles(runs):
     assert abs(ph["qs_rel_err"]) < 0.03, ph
 
 
-@R3_PIVOT_FREEZE
 def test_pivoting_exp3(runs):
     m = runs["measures"].get("exp3")
     assert m is not None, runs["errors"].get("exp3")
@@ -205,10 +176,9 @@ def test_can_full_needs_15x_the_empty_force(runs):
     assert full["f_n"] >= 15.0 * empty["f_n"]
 
 
-@R2_INERTIAL_COUPLE
 def test_can_full_held_without_slip(runs):
     full = runs["measures"]["exp4_full"]["hold"]
-    assert abs(full["slip"]) < 1e-3, full["slip"]
+    assert abs(full["slip"]) < 1e-4, full["slip"]  # contact centre moved < 0.1 mm
     assert full["c_tilde"] == pytest.approx(0.77, abs=0.05)  # still the load the paper measured
 
 

@@ -17,7 +17,7 @@
 #
 # Lift: 10 cm in 2 s (minimum jerk), 1 s -> 3 s. Sensor: SUNTouch at 500 Hz.
 #
-# Common choices (all five paper diagrams). The desk carries the object until
+# Common choices (the five paper diagrams, unless stated below). The desk carries the object until
 # the lift starts; its weight then moves onto the fingers with a 1 s
 # minimum-jerk take-over (load.transfer_time): the real desk keeps carrying what
 # the fingers cannot yet hold, while the load block applies the weight on a

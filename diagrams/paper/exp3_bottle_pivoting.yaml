@@ -20,12 +20,11 @@
 # with the lever horizontal (phi0 = pi/2, bottle lying down), and the model's
 # grasp force is 11.3 N, not 16 N (reported as such in the summary).
 #
-# Lift: 10 cm in 2 s from t = 4 s (ends at 6 s, as the paper). Pivoting filter
-# tau_p = 0.5 s, S_p = 1.1 (DESIGN §4.6: the authors' code; not in the paper).
-# Slider inertia J = 7.4e-4 kg*m^2 (the authors' I_o): pivoting is a rotation
-# about the grasp axis.
+# Lift: 10 cm in 2 s from t = 4 s (ends at 6 s, as the paper). Slider inertia
+# J = 7.4e-4 kg*m^2 (the authors' I_o): pivoting is a rotation about the grasp
+# axis.
 #
-# Common choices (all five paper diagrams). The desk carries the object until
+# Common choices (the five paper diagrams, unless stated below). The desk carries the object until
 # the lift starts; its weight then moves onto the fingers with a 1 s
 # minimum-jerk take-over (load.transfer_time): the real desk keeps carrying what
 # the fingers cannot yet hold, while the load block applies the weight on a
