@@ -30,6 +30,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument("--save-signals", action="store_true",
                         help="also write each run's logged signals (CSV, NPZ, meta) under DIR/<case>/")
+    parser.add_argument("--sensor-noise", action="store_true",
+                        help="run with the sensor block's default noise (std = accuracy/3: 0.033 N, 0.67 N*mm) "
+                             "instead of the diagrams' noiseless sensor")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines (the table is still printed)")
 
 
@@ -49,7 +52,13 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print("slipsim reproduce: running the paper's experiments (first run compiles the kernels)",
               file=sys.stderr, flush=True)
-    run_out = E.run_all(progress=progress)
+    params = None
+    if args.sensor_noise:
+        from blocks.core import registry
+
+        sensor = registry()["sensor"]
+        params = {f"sensor.{n}": sensor.param(n).default for n in ("std_f_t", "std_tau", "std_f_n")}
+    run_out = E.run_all(progress=progress, params=params)
     results, measures, errors = run_out["results"], run_out["measures"], run_out["errors"]
     if args.save_signals:
         for key, r in results.items():
@@ -59,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
         from .fig_paper import plot_all
 
         figs = plot_all(results, out, measures)
-    paths = E.write_summary(out, measures, run_out["timing"], errors)
+    paths = E.write_summary(out, measures, run_out["timing"], errors,
+                            note="sensor noise: the sensor block's defaults" if args.sensor_noise else "")
     wall = time.perf_counter() - t0
     if not args.quiet:
         for num, p in sorted(figs.items()):

@@ -458,17 +458,24 @@ def write_summary(
     measures: dict[str, Any],
     timing: dict[str, float] | None = None,
     errors: dict[str, str] | None = None,
+    note: str = "",
 ) -> dict[str, Path]:
-    """Write ``summary.json`` (rows + every measure) and ``summary.md``; return their paths."""
+    """Write ``summary.json`` (rows + every measure) and ``summary.md``; return their paths.
+
+    ``note`` (one line, e.g. the run's options) goes under the Markdown title and
+    into the JSON.
+    """
     d = Path(out_dir)
     d.mkdir(parents=True, exist_ok=True)
     rows = summary_rows(measures, errors)
     js = d / "summary.json"
     js.write_text(json.dumps(_clean({"rows": rows, "measures": measures, "errors": errors or {},
-                                     "timing_s": timing or {}}), indent=2))
+                                     "timing_s": timing or {}, "note": note}), indent=2))
     md = d / "summary.md"
     md.write_text(
         "# slipsim reproduce: the paper's experiments (Costanzo et al. 2023, §6) vs simulation\n\n"
+        + (f"{note}\n\n" if note else "")
+        + "SI units except torques (N·mm) and displacements (mm); rel. diff. = simulated / paper − 1.\n\n"
         + markdown_table(rows)
         + "\n"
     )

@@ -128,6 +128,7 @@ def plot_fig15(r, case, path: Path, pivot: dict | None = None) -> Path:
             ax.fill_between(t, 0, 1, where=on, transform=ax.get_xaxis_transform(), color="0.85",
                             alpha=0.6, lw=0, label="pivoting" if ax is axes[0] else None)
     for ax in axes:
+        _mark(ax, case.lift[0], "lift")
         _mark(ax, case.lift[1], "lift over")
     return _finish(fig, axes, path, "Fig. 15 (simulated) — exp. 3: the plastic bottle, lift and pivoting")
 
@@ -148,6 +149,7 @@ def plot_fig17(r_full, r_empty, case, path: Path) -> Path:
     axes[1].set_ylabel(r"$\mathcal{S}$ (-)")
     axes[1].set_ylim(0.0, 1.5)
     for ax in axes:
+        _mark(ax, case.lift[0], "lift")
         _mark(ax, case.lift[1], "lift over")
     fig_axes = list(axes)
     for ax in fig_axes:
