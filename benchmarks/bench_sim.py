@@ -37,12 +37,15 @@ SIGNALS = ("finger.f_n", "slider.omega", "observer.z_hat")
 
 
 def _best(fn, repeats: int):
-    times, out = [], None
+    """Best wall time of ``repeats`` runs (and that run's CPU time, result)."""
+    best, out = (float("inf"), float("inf")), None
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         out = fn()
-        times.append(time.perf_counter() - t)
-    return min(times), out
+        w, c = time.perf_counter() - t, time.process_time() - c
+        if w < best[0]:
+            best = (w, c)
+    return best, out
 
 
 def _cold_compile(diagram_name: str, everything: bool) -> float:
@@ -108,26 +111,27 @@ def main(argv: list[str] | None = None) -> int:
     diagrams.simulate(d.replace(duration=0.01))  # compile / load once
     diagrams.simulate(d.replace(duration=0.01), continuous=True)
 
-    t_real_full, r_real_full = _best(lambda: diagrams.simulate(d), args.repeats)
-    t_cont_full, _ = _best(lambda: diagrams.simulate(d, continuous=True), args.repeats)
+    (t_real_full, c_real_full), r_real_full = _best(lambda: diagrams.simulate(d), args.repeats)
+    (t_cont_full, c_cont_full), _ = _best(lambda: diagrams.simulate(d, continuous=True), args.repeats)
     ig = r_real_full.meta["integrator"]
-    print(f"slipsim, real rates, {T_full:g} s: {t_real_full:.3f} s  ({ig['rhs_evaluations']} rhs evaluations, "
-          f"{ig['substeps']} substeps, {ig['rejected']} rejected, {ig['rosenbrock_base_steps']} base steps by Rosenbrock)")
-    print(f"slipsim, continuous, {T_full:g} s: {t_cont_full:.3f} s")
-    report["slipsim_s"] = {"real_full": t_real_full, "continuous_full": t_cont_full, "full_duration": T_full}
+    print(f"slipsim, real rates, {T_full:g} s: {t_real_full:.3f} s wall, {c_real_full:.3f} s CPU  ({ig['rhs_evaluations']} "
+          f"rhs evaluations, {ig['substeps']} substeps, {ig['rejected']} rejected)")
+    print(f"slipsim, continuous, {T_full:g} s: {t_cont_full:.3f} s wall, {c_cont_full:.3f} s CPU")
+    report["slipsim_s"] = {"real_full": t_real_full, "continuous_full": t_cont_full, "full_duration": T_full,
+                           "real_full_cpu": c_real_full, "continuous_full_cpu": c_cont_full}
     report["python_control"] = {}
     for method, H in horizons.items():
         dh = d.replace(duration=H)
-        t_real_h, _ = _best(lambda: diagrams.simulate(dh), args.repeats)
-        t_cont_h, r_cont_h = _best(lambda: diagrams.simulate(dh, continuous=True), args.repeats)
+        (t_real_h, c_real_h), _ = _best(lambda: diagrams.simulate(dh), args.repeats)
+        (t_cont_h, c_cont_h), r_cont_h = _best(lambda: diagrams.simulate(dh, continuous=True), args.repeats)
         sys_ = diagrams.to_iosys(dh)
         tt = r_cont_h.t
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = control.input_output_response(
             sys_, tt, 0, X0=sys_.x0, t_eval=tt, solve_ivp_method=method,
             solve_ivp_kwargs=dict(rtol=rtol, atol=atol),
         )
-        tp = time.perf_counter() - t0
+        tp, cp = time.perf_counter() - t0, time.process_time() - c0
         diffs = {}
         for name in SIGNALS:
             a = res.outputs[sys_.output_labels.index(sys_.signal_names[name])]
@@ -135,12 +139,14 @@ def main(argv: list[str] | None = None) -> int:
             scale = float(np.abs(a).max()) or 1.0
             diffs[name] = {"max_abs": float(np.abs(a - b).max()), "max_rel_to_peak": float(np.abs(a - b).max() / scale)}
         report["python_control"][method] = {
-            "horizon_s": H, "time_s": tp, "slipsim_real_s": t_real_h, "slipsim_continuous_s": t_cont_h,
-            "ratio_vs_real": tp / t_real_h, "ratio_vs_continuous": tp / t_cont_h, "difference": diffs,
+            "horizon_s": H, "time_s": tp, "cpu_s": cp, "slipsim_real_s": t_real_h, "slipsim_continuous_s": t_cont_h,
+            "slipsim_real_cpu_s": c_real_h, "slipsim_continuous_cpu_s": c_cont_h,
+            "ratio_vs_real": tp / t_real_h, "ratio_vs_continuous": tp / t_cont_h,
+            "cpu_ratio_vs_real": cp / c_real_h, "cpu_ratio_vs_continuous": cp / c_cont_h, "difference": diffs,
         }
-        print(f"python-control {method:5s} over {H:g} s (rtol {rtol:g}, atol {atol:g}): {tp:.2f} s; slipsim on the same "
-              f"{H:g} s: real rates {t_real_h:.3f} s ({tp / t_real_h:.0f}x faster), continuous {t_cont_h:.3f} s "
-              f"({tp / t_cont_h:.0f}x faster)")
+        print(f"python-control {method:5s} over {H:g} s (rtol {rtol:g}, atol {atol:g}): {tp:.2f} s wall ({cp:.2f} s CPU); "
+              f"slipsim on the same {H:g} s: real rates {t_real_h:.3f} s -> {tp / t_real_h:.0f}x faster "
+              f"(CPU {cp / c_real_h:.0f}x), continuous {t_cont_h:.3f} s -> {tp / t_cont_h:.0f}x (CPU {cp / c_cont_h:.0f}x)")
         for name, dd in diffs.items():
             print(f"    {name:16s} largest |python-control - slipsim continuous| = {dd['max_abs']:.3g} "
                   f"({dd['max_rel_to_peak']:.2g} of its peak)")

@@ -39,11 +39,14 @@ def _gather(b, B, U, Y, usrc):
 
 @njit(cache=True)
 def _call_out(b, t, B, X, U, P, Y):
+    # borrowed views (diagrams/_views.py): slices would cost two atomic
+    # reference-count updates each, most of the run time
     xo = B[b, XO]
     uo = B[b, UO]
     yo = B[b, YO]
     po = B[b, PO]
-    call_output(B[b, OF], t, X[xo:xo + B[b, NX]], U[uo:uo + B[b, NU]], P[po:po + B[b, NP]], Y[yo:yo + B[b, NY]])
+    call_output(B[b, OF], t, view(X, xo, B[b, NX]), view(U, uo, B[b, NU]), view(P, po, B[b, NP]),
+                view(Y, yo, B[b, NY]))
 
 
 @njit(cache=True)
@@ -51,7 +54,8 @@ def _call_step(b, t, B, X, U, P, OUT):
     xo = B[b, XO]
     uo = B[b, UO]
     po = B[b, PO]
-    call_step(B[b, SF], t, X[xo:xo + B[b, NX]], U[uo:uo + B[b, NU]], P[po:po + B[b, NP]], OUT[xo:xo + B[b, NX]])
+    call_step(B[b, SF], t, view(X, xo, B[b, NX]), view(U, uo, B[b, NU]), view(P, po, B[b, NP]),
+              view(OUT, xo, B[b, NX]))
 
 
 @njit(cache=True)
@@ -95,7 +99,7 @@ def integrate(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
     s = bw.size
     n = xc.size
     if fsal[0] == 0:
-        rhs(t0, xc, K[0], cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+        rhs(t0, xc, row(K, 0), cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
         stats[2] += 1
     fsal[0] = 0
     tau = t0
@@ -121,7 +125,7 @@ def integrate(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usrc,
             ti = tau + c[i] * h
             if last and c[i] == 1.0:
                 ti = t1  # exactly: the FSAL stage may be reused at the next base step
-            rhs(ti, xs, K[i], cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
+            rhs(ti, xs, row(K, i), cidx, cblocks, order, B, X, U, P, Y, DX, usrc)
         stats[2] += s - 1
         # FSAL: the last stage's argument is the new state
         for m in range(n):
@@ -241,15 +245,15 @@ def integrate_ros(t0, t1, xc, hsug, cidx, cblocks, order, B, X, U, P, Y, DX, usr
     n = xc.size
     d = 1.0 / (2.0 + math.sqrt(2.0))
     e32 = 6.0 + math.sqrt(2.0)
-    F0 = RV[0]
-    F1 = RV[1]
-    F2 = RV[2]
-    k1 = RV[3]
-    k2 = RV[4]
-    k3 = RV[5]
-    T = RV[6]
-    yt = RV[7]
-    Fp = RV[8]
+    F0 = row(RV, 0)
+    F1 = row(RV, 1)
+    F2 = row(RV, 2)
+    k1 = row(RV, 3)
+    k2 = row(RV, 4)
+    k3 = row(RV, 5)
+    T = row(RV, 6)
+    yt = row(RV, 7)
+    Fp = row(RV, 8)
     span = t1 - t0
     hs = hsug[1]
     if hs <= 0.0 or hs > span:

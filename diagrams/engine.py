@@ -10,9 +10,18 @@ Semantics (those of a fixed-step multi-rate Simulink model):
   discrete blocks at their hits, held in between (zero-order hold); then every
   discrete block at its hit updates its state ``x ← step(t_k, x, u)``; then all
   continuous states are integrated together as one ODE over ``[t_k, t_k + h]``
-  with the discrete outputs held, by an adaptive embedded Runge-Kutta method
-  (Bogacki-Shampine 3(2) by default, or Dormand-Prince 5(4)) with error control
-  ``atol + rtol |x|`` per component;
+  with the discrete outputs held, by an adaptive integrator with error control
+  ``atol + rtol |x|`` per component (:class:`~diagrams.model.SolverOptions`):
+  by default the L-stable Rosenbrock 2(3) of ode23s with Jacobian reuse (the
+  plant is stiff: its stick mode sits near -3e3 1/s and the bristle rate
+  σ0|ω|/g reaches 1e5-1e7 1/s when sliding at low grasp force), with an
+  explicit Bogacki-Shampine 3(2) fallback for steps that straddle a kink (a
+  limit switching on); explicit Bogacki-Shampine 3(2) or Dormand-Prince 5(4)
+  with automatic stiff switching on request;
+* first-same-as-last across base steps: when no held input of the continuous
+  part changed, the last derivative evaluation of a step starts the next;
+* inside the integration only the outputs that reach a continuous block's
+  derivative are re-evaluated;
 * logged outputs are recorded at ``t_k`` (every ``log_every`` steps) including
   ``t = duration``;
 * a NaN or Inf in any output or state stops the run: :class:`SimulationError`
@@ -23,8 +32,14 @@ functions, so for each *set of kernels* a small module is generated in the
 slipsim cache directory (``$SLIPSIM_CACHE_DIR``, else ``$XDG_CACHE_HOME/slipsim``
 or ``~/.cache/slipsim``): it imports the kernels by their module and function
 name and dispatches on an integer kernel id; the loop itself
-(``_loop_template.py``) follows. numba caches the compiled module next to it, so
-each set of block types compiles once per machine, not once per diagram.
+(``_loop_template.py``) follows. The set is the diagram's kernels at their
+rates and in their continuous forms, so ``continuous=True`` and every diagram
+with the same block types share it; numba caches the compiled module next to
+it, so each set of block types compiles once per machine, not once per diagram.
+The module's name includes a digest of the block modules' source, so editing a
+block recompiles (numba itself does not notice edits of called functions).
+Generated text holds only identifiers (kernels' module and function names,
+checked) and integers produced here, never text from a diagram file.
 """
 
 from __future__ import annotations
@@ -162,6 +177,7 @@ def _dispatch_source(out_refs: list[tuple[str, str]], step_refs: list[tuple[str,
         f"# kernel sources digest {_sources_digest(out_refs + step_refs)}",
         "import numpy as np",
         "from numba import njit",
+        "from diagrams._views import row, view",
     ]
     for i, (m, n) in enumerate(out_refs):
         lines.append(f"from {m} import {n} as _o{i}")

@@ -6,7 +6,7 @@ A diagram is a YAML file (read with a ``yaml.SafeLoader`` subclass, see
     duration: 25.0            # s, simulated time (required)
     base_step: 0.001          # s, optional: default gcd of the rates (<= 1 ms with continuous blocks)
     seed: 1                   # optional, default 0: seeds every block with a 'seed' parameter
-    solver: {rtol: 1.0e-6, atol: 1.0e-9}   # optional: the continuous integrator
+    solver: {method: auto, rtol: 1.0e-5, atol: 1.0e-8}   # optional: the continuous integrator (SolverOptions)
     shared:                   # optional, free-form: a place for YAML anchors
       contact: &contact {mu: 0.47, delta: 0.0018}
     blocks:
