@@ -18,7 +18,10 @@ seed, rates, solver, library versions), figure.png (the diagram's plot panels;
 torques in N*mm) and summary.json (final and peak value of each logged signal).
 
 --continuous runs the continuous idealisation instead (every block dt = 0, the
-system that `diagrams.to_iosys` hands to python-control)."""
+system that `diagrams.to_iosys` hands to python-control).
+
+Exit status: 0 done, 2 bad file or option (one line), 3 the run stopped (a NaN or
+Inf appeared, or the integrator gave up: one line with time, block and signal)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -33,6 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import json
+    import sys
     import time
     from pathlib import Path
 
@@ -49,7 +53,15 @@ def run(args: argparse.Namespace) -> int:
     if changes:
         d = d.replace(**changes)
     out = Path(args.out) if args.out else Path("slipsim-run") / Path(d.source).stem
-    result = diagrams.simulate(d, continuous=args.continuous, progress=not args.quiet)
+    try:
+        result = diagrams.simulate(d, continuous=args.continuous, progress=not args.quiet)
+    except diagrams.SimulationError as exc:
+        # the diagram was valid but the run hit NaN/Inf or the integrator gave up:
+        # one line naming time, block and signal, exit status 3
+        if getattr(args, "debug", False):
+            raise
+        print(f"slipsim run: simulation stopped: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 3
     result.save(out)
     summ = summary(d, result)
     (out / "summary.json").write_text(json.dumps(summ, indent=2))

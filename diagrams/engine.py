@@ -632,6 +632,9 @@ def simulate(
             n: {"type": b.block_type, **{k2: _plain(v) for k2, v in b.param_values.items()}, "dt": b.kernel.dt}
             for n, b in plan.blocks.items()
         },
+        # what the file gave (a preset such as a contact 'object' sets the values
+        # not given; the resolved dict above lists the blocks' defaults for those)
+        "parameters_given": {n: {k: _plain(v) for k, v in s.params.items()} for n, s in diagram.specs.items()},
         "seed": diagram.seed,
         "duration": diagram.duration,
         "base_step": h,

@@ -89,8 +89,10 @@ class DiagramError(ValueError):
     def __init__(self, file: str, line: int | None, fld: str, problem: str) -> None:
         self.file = file
         self.line = line
-        self.field = fld
+        # one line whatever a (mistyped) key contains
+        self.field = " ".join(str(fld).split())
         self.problem = " ".join(str(problem).split())
+        fld = self.field
         where = f"{file}:{line}" if line else f"{file}"
         text = f"{where}: {fld}: {self.problem}" if fld else f"{where}: {self.problem}"
         super().__init__(text)
@@ -773,8 +775,10 @@ class Diagram:
     ) -> "Diagram":
         """A new diagram with one more block and connections (``"a.y -> b.u"``).
 
-        ``block`` is a built :class:`SlipBlock` (its type, ``param_values`` and dt
-        are used) or a spec ``{"type": ..., "params": {...}, "dt": ...}``.
+        ``block`` is a spec ``{"type": ..., "params": {...}, "dt": ...}`` or a
+        built :class:`SlipBlock` (its type, ``param_values`` and dt are used: all
+        its resolved parameters count as given, so for blocks with presets, such
+        as the contact ``object``, pass a spec with only what you set).
         ``remove`` lists existing connections to drop first.
         """
         if not isinstance(name, str) or not _NAME.match(name):

@@ -100,3 +100,20 @@ def test_help_explains_each_command(cmd, words, capsys):
         main([cmd, "--help"])
     assert info.value.code == 0
     assert words in capsys.readouterr().out
+
+
+def test_run_that_blows_up_exits_3_naming_block_and_signal(tmp_path, capsys):
+    p = tmp_path / "nan.yaml"
+    p.write_text(textwrap.dedent(
+        """\
+        duration: 0.1
+        blocks:
+          big: {type: constant, params: {value: 1.0e308}}
+          s: {type: add, params: {k1: 10.0}}
+        connections:
+          - big.y -> s.u1, s.u2
+        """
+    ))
+    assert main(["run", str(p), "-o", str(tmp_path / "o")]) == 3
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "block 's' output 'y' is not finite" in err and "t = 0 s" in err

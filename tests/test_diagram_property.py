@@ -76,7 +76,7 @@ def _assert_ok(text: str) -> None:
     assert isinstance(d, diagrams.Diagram)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_structure_mutations(data):
     base = data.draw(st.sampled_from(BASES))
@@ -110,7 +110,7 @@ def test_structure_mutations(data):
     _assert_ok(text)
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=100, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_text_mutations(data):
     base = data.draw(st.sampled_from(BASES))

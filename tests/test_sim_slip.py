@@ -107,3 +107,12 @@ def test_continuous_idealisation_matches_python_control(slip):
         scale = np.abs(b).max()
         assert scale > 0
         assert np.abs(a - b).max() <= 1e-3 * scale, name
+
+
+def test_pivoting_continuous_keeps_the_mode_latch_discrete():
+    d = diagrams.load("pivoting").replace(duration=0.2)
+    r = diagrams.simulate(d, continuous=True)
+    assert r.meta["kept_discrete"] == ["supervisor"]
+    # python-control cannot mix rates: to_iosys names the block without a continuous form
+    with pytest.raises(diagrams.DiagramError, match="supervisor"):
+        diagrams.to_iosys(d)
