@@ -227,7 +227,12 @@ def registry_kernels() -> tuple[list[tuple[str, str]], list[tuple[str, str]]]:
 
 
 def diagram_kernels(diagram: Diagram) -> tuple[list[tuple[str, str]], list[tuple[str, str]]]:
-    """Sorted (output, step) kernel refs of a diagram's blocks, discrete and continuous."""
+    """Sorted (output, step) kernel refs for a diagram's compiled module.
+
+    The kernels of its blocks, discrete and continuous, plus every registered
+    kernel of the same block modules (so diagrams that differ only in which
+    source blocks they use share one module, and one compile).
+    """
     outs: set[tuple[str, str]] = set()
     steps: set[tuple[str, str]] = set()
     for blocks in (diagram.blocks, diagram.build_blocks(continuous=True, strict=False)):
@@ -235,6 +240,10 @@ def diagram_kernels(diagram: Diagram) -> tuple[list[tuple[str, str]], list[tuple
             outs.add(_kernel_ref(b.kernel.output))
             if b.nstates:
                 steps.add(_kernel_ref(b.kernel.step))
+    modules = {m for m, _ in outs | steps}
+    reg_o, reg_s = registry_kernels()
+    outs |= {r for r in reg_o if r[0] in modules}
+    steps |= {r for r in reg_s if r[0] in modules}
     return sorted(outs), sorted(steps)
 
 
