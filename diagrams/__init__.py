@@ -16,7 +16,9 @@ Diagram
     ``add_block(name, block, connections)``, ``insert(name, block, between=...)``
     each return a new validated Diagram.
 simulate(diagram, *, duration=None, continuous=False, progress=False) -> Result
-    The compiled multi-rate simulator (:mod:`diagrams.engine`).
+    The compiled multi-rate simulator (:mod:`diagrams.engine`); raises
+    :class:`SimulationError` (time, block, signal) on NaN/Inf. The integrator
+    of the continuous part is set by the diagram's ``solver`` (:class:`SolverOptions`).
 Result
     ``.t``, ``result["block.signal"]``, ``.signals``, ``.units``, ``.meta``,
     ``.save(dir)``.
@@ -24,7 +26,9 @@ to_iosys(diagram, *, inputs=(), outputs=None) -> control.InterconnectedSystem
     The continuous idealisation as a python-control interconnection (``.x0``
     holds the initial state in the system's state order).
 shipped(name) -> Path
-    Path of a diagram shipped with slipsim.
+    Path of a diagram shipped with slipsim (``list_shipped()`` names them).
+diagrams.figure.plot_result(diagram, result, path), diagrams.figure.summary(diagram, result)
+    The multi-panel PNG and the final/peak values that ``slipsim run`` writes.
 """
 
 from .engine import Result, SimulationError, simulate

@@ -824,12 +824,12 @@ class Diagram:
         first input and output). Extra ``connections`` wire its other inputs,
         e.g. to inject a test sinusoid at a loop opening::
 
-            d2 = d.insert("inj", {"type": "add"}, between="pi.f_ns -> sum.f_ns",
-                          connections=["probe.y -> inj.u2"]) \
-                  .add_block("probe", {"type": "sine", "params": {"amplitude": 0.1}})
+            d2 = d.add_block("probe", {"type": "sine", "params": {"amplitude": 0.1, "frequency": 2.0}})
+            d2 = d2.insert("inj", {"type": "add"}, between="switch.f_ns -> sum.f_ns",
+                           connections=["probe.y -> inj.u2"])
 
-        (add the source first when the inserted block needs it: each step
-        returns a fully validated diagram.)
+        (the source is added first: every step returns a fully validated
+        diagram, and a block output that drives nothing is allowed.)
         """
         ctx = _Ctx(self._f.file)
         (c,) = parse_connection(ctx, between, None, "between")
