@@ -701,28 +701,42 @@ def gauss_newton_summary(cost: ObserverCost, params: dict[str, float], *, step: 
     w0 = cost.omega_hat(params)
     r = w0 - cost.campaign.omega
     n = r.size
-    J = np.empty((n, len(names)))
-    for i, k in enumerate(names):
+    cols, used, diverged = [], [], []
+    for k in names:
         p = dict(params)
         p[k] = params[k] * math.exp(step)
-        J[:, i] = (cost.omega_hat(p) - w0) / step
-    JTJ = J.T @ J
-    s2 = float(r @ r) / max(n - len(names), 1)
-    try:
-        cov = s2 * np.linalg.inv(JTJ)
-        se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-        corr = cov / np.outer(se, se)
-    except np.linalg.LinAlgError:
-        se = np.full(len(names), np.inf)
-        corr = np.full((len(names), len(names)), np.nan)
-    ev, evec = np.linalg.eigh(JTJ / n)
+        with np.errstate(over="ignore", invalid="ignore"):
+            col = (cost.omega_hat(p) - w0) / step
+        if np.all(np.isfinite(col)) and float(np.max(np.abs(col))) < 1e6:
+            cols.append(col)
+            used.append(k)
+        else:
+            diverged.append(k)  # the observer diverges when this parameter moves by 0.1 %
+    se = {k: float("nan") for k in names}
+    corr = np.full((len(used), len(used)), np.nan)
+    ev = np.full(len(used), np.nan)
+    evec = np.full((len(used), len(used)), np.nan)
+    if used:
+        J = np.column_stack(cols)
+        JTJ = J.T @ J
+        s2 = float(r @ r) / max(n - len(used), 1)
+        try:
+            cov = s2 * np.linalg.inv(JTJ)
+            sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+            corr = cov / np.outer(sd, sd)
+            se.update({k: float(v) for k, v in zip(used, sd)})
+            ev, evec = np.linalg.eigh(JTJ / n)
+            evec = evec.T
+        except np.linalg.LinAlgError:
+            pass
     return {
-        "names": list(names),
-        "relative_std_error": {k: float(v) for k, v in zip(names, se)},
-        "correlation": corr.tolist(),
-        "eigenvalues": ev.tolist(),
-        "eigenvectors": evec.T.tolist(),
-        "condition_number": float(ev[-1] / ev[0]) if ev[0] > 0 else float("inf"),
+        "names": used,
+        "diverged": diverged,
+        "relative_std_error": se,
+        "correlation": np.asarray(corr).tolist(),
+        "eigenvalues": np.asarray(ev).tolist(),
+        "eigenvectors": np.asarray(evec).tolist(),
+        "condition_number": float(ev[-1] / ev[0]) if used and np.all(np.isfinite(ev)) and ev[0] > 0 else float("inf"),
     }
 
 

@@ -29,6 +29,7 @@ def main(argv=None) -> int:
     ap.add_argument("--method", default="trust-constr")
     ap.add_argument("--out", default="bench-identification")
     ap.add_argument("--no-scan", action="store_true")
+    ap.add_argument("--fix", action="append", default=[], help="keep a parameter at its (offset) guess")
     args = ap.parse_args(argv)
 
     from analysis.campaign import save_campaign, synthetic_campaign
@@ -54,9 +55,10 @@ def main(argv=None) -> int:
     t_eval = time.perf_counter() - t1
     print(f"one cost evaluation: {t_eval:.3f} s ({1e6 * t_eval / camp.n_samples:.2f} us per sample)")
     guess = offset_guess(truth, args.offset)
-    res = identify(cost, guess, method=args.method, progress=stderr_progress)
+    free = tuple(k for k in PARAM_NAMES if k not in args.fix)
+    res = identify(cost, guess, free=free, method=args.method, progress=stderr_progress)
     print()
-    print(f"identification ({args.method}): {res.message}")
+    print(f"identification ({args.method}, free: {', '.join(free)}): {res.message}")
     print(f"  time to identify {res.seconds:.1f} s ({res.seconds / 60:.2f} min), {res.n_iterations} iterations, "
           f"{res.n_evals} cost evaluations, {res.eval_seconds / res.n_evals:.3f} s per evaluation")
     print(f"  RMSE of omega_hat: fitted {res.rmse:.5f} rad/s, with the true parameters {rmse_truth:.5f} rad/s, "
@@ -75,13 +77,16 @@ def main(argv=None) -> int:
     if not args.no_scan:
         t2 = time.perf_counter()
         scan = profile_scan(cost, res.params)
+        report["profiles"] = scan
+        (out / "identification.json").write_text(json.dumps(report, indent=1))  # before the next step
         gn = gauss_newton_summary(cost, res.params)
         print(f"\nidentifiability ({time.perf_counter() - t2:.1f} s): cost rise at +-30 % (the smaller side), "
               f"Gauss-Newton relative std. error (i.i.d. residuals: optimistic)")
         for k in PARAM_NAMES:
             flag = "  <- flat (< 1 %): poorly identified by these data" if scan["rise_at_span"][k] < 0.01 else ""
             print(f"  {k:8s} rise {100 * scan['rise_at_span'][k]:9.3f} %   se {100 * gn['relative_std_error'][k]:8.3f} %{flag}")
-        print(f"  Gauss-Newton condition number {gn['condition_number']:.3g}")
+        print(f"  Gauss-Newton condition number {gn['condition_number']:.3g}"
+              + (f"; observer diverges at +0.1 % of: {', '.join(gn['diverged'])}" if gn["diverged"] else ""))
         report["profiles"] = scan
         report["gauss_newton"] = gn
         profile_figure(scan, out / "profiles.png", truth=truth, fitted=res.params)
