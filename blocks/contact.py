@@ -123,6 +123,10 @@ __all__ = [
     "nb_taumax",
     "nb_g",
     "nb_sigma1",
+    "nb_bristle_relax",
+    "nb_cor_direction",
+    "cor_direction",
+    "BRISTLE_RELAX_RATE",
     "nb_cor",
     "nb_cor_inside",
     "nb_in_lv",
@@ -143,6 +147,11 @@ CTILDE_INF = 1e6
 EPS_FT = 1e-12
 #: |tau| (N·m) at or below which the torsional moment counts as zero.
 EPS_TAU = 1e-15
+
+#: Default relaxation rate (1/s) of a bristle deflection beyond its bound g/σ0
+#: (:func:`nb_bristle_relax`): 1/(1 ms), fast against the 500 Hz loop and the
+#: 50 Hz gripper, slow enough for RK4 at the observer's 0.2 ms substep (h r = 0.2).
+BRISTLE_RELAX_RATE = 1000.0
 
 #: Grid: NGRID nodes uniform in u = c~/(1+c~) on [0, C_TAB/(1+C_TAB)].
 NGRID = 2001
@@ -682,6 +691,64 @@ def nb_sigma1(f_n, c_tilde, pc):
 
 
 @njit(cache=True)
+def nb_bristle_relax(z, z_max, rate):
+    """Relaxation of a bristle deflection beyond its bound, −r (z − clip(z, −z_max, z_max)) (rad/s).
+
+    Added to the LuGre rate ż of (1) (plant) and (21) (observer) with
+    ``z_max = g(f_n, c)/σ0``. The paper states that "it always holds that
+    σ0|z| ≤ g(f_n, c)" (§3) and its pivoting mode relies on S = σ0|ẑ|/g
+    saturating at 1 (§3, §5). For LuGre that holds only at constant g: (1)
+    freezes z at ω = 0, so when f_n (hence g) falls with the object at rest
+    σ0|z| stays above g, the rest state with S > 1 is an (unphysical) equilibrium
+    and the object never breaks away. This term lets the excess relax to the bound
+    at ``rate`` (1/s); it is zero whenever |z| ≤ z_max (so (1), (21) are unchanged
+    inside the bound, in particular in steady slip). Continuous in z (kink at
+    |z| = z_max in the slope only).
+
+    Parameters
+    ----------
+    z : float
+        Bristle deflection (rad).
+    z_max : float
+        Its bound g/σ0 (rad), >= 0.
+    rate : float
+        Relaxation rate r (1/s), >= 0 (default ``BRISTLE_RELAX_RATE``); 0 gives
+        the paper's (1), (21).
+    """
+    if z > z_max:
+        return -rate * (z - z_max)
+    if z < -z_max:
+        return -rate * (z + z_max)
+    return 0.0
+
+
+@njit(cache=True)
+def nb_cor_direction(f_n, c_tilde, pc):
+    """Unit-torque direction (d_f, d_τ) of the friction wrench of a rotation about c~.
+
+    The friction wrench of a contact rotating about the CoR at c = c~ρ(f_n) lies on
+    the LS point of c~ (maximum dissipation, (5)–(7)):
+    (f_t, τ) ∝ (−sign(c~) f*(c~) f_tmax, τ*(c~) τ_max). Scaled so that its torque
+    about the CoR, τ − c f_t of (16), is 1::
+
+        d_τ = τ*(c~) τ_max(f_n) / g,   d_f = −sign(c~) f*(c~) f_tmax(f_n) / g
+
+    with g of (18), i.e. d_τ − c d_f = 1 (g > 0 for any f_n: f_n floored at
+    ``FN_FLOOR``). Signs as :func:`nb_cor` (sign(c~) = −sign(f_t) sign(τ));
+    c~ = 0 gives (0, 1) (a couple), |c~| → ∞ gives (∓1/c, ≈ 0) (a force).
+
+    Returns
+    -------
+    (float, float)
+        d_f (1/m), d_τ (-).
+    """
+    f, t = nb_ls(c_tilde, pc)
+    g = nb_g(f_n, c_tilde, pc)
+    sg = 1.0 if c_tilde > 0.0 else (-1.0 if c_tilde < 0.0 else 0.0)
+    return -sg * f * nb_ftmax(f_n, pc) / g, t * nb_taumax(f_n, pc) / g
+
+
+@njit(cache=True)
 def _inv_lnw(lw, pc):
     """|c~| >= 0 with ln σ(c~)^(1/(γ+1)) = lw (inverse table of (14), no iteration)."""
     if lw <= _LN_ZERO:
@@ -989,6 +1056,12 @@ def _v_sigma1(fn, ct, pc, out):
 
 
 @njit(cache=True)
+def _v_cor_direction(fn, ct, pc, df, dt):
+    for i in range(fn.size):
+        df[i], dt[i] = nb_cor_direction(fn[i], ct[i], pc)
+
+
+@njit(cache=True)
 def _v_cor(ft, tau, fn, cmax, pc, out):
     for i in range(ft.size):
         out[i] = nb_cor(ft[i], tau[i], fn[i], 0.0, cmax, pc)
@@ -1163,6 +1236,35 @@ def viscous_coefficient(f_n: Any, c: Any, contact: ContactParams):
     out = np.empty(fn.size)
     _v_sigma1(fn, ct, pc, out)
     return _out(out, shape, len(shape) == 0)
+
+
+def cor_direction(f_n: Any, c_tilde: Any, contact: ContactParams):
+    """Direction (d_f, d_τ) of the friction wrench of a rotation about c~, scaled to d_τ − c d_f = 1.
+
+    The LS point of c~ (maximum dissipation) divided by g (18):
+    d_τ = τ*(c~) τ_max/g, d_f = −sign(c~) f*(c~) f_tmax/g (:func:`nb_cor_direction`).
+    A torque about the CoR T applied along it is the wrench T (d_f, d_τ).
+
+    Parameters
+    ----------
+    f_n : float or array_like
+        Normal force (N), >= 0 (floored at ``FN_FLOOR``).
+    c_tilde : float or array_like
+        Normalised CoR (-), signed.
+    contact : ContactParams
+
+    Returns
+    -------
+    (d_f, d_tau)
+        1/m and -, floats for scalar inputs, else arrays of the broadcast shape.
+    """
+    pc = _pack_cached(_contact(contact))
+    (fn, ct), shape = _broadcast(f_n=_arr("f_n", f_n, nonneg=True), c_tilde=_arr("c_tilde", c_tilde))
+    df = np.empty(fn.size)
+    dt = np.empty(fn.size)
+    _v_cor_direction(fn, ct, pc, df, dt)
+    sc = len(shape) == 0
+    return _out(df, shape, sc), _out(dt, shape, sc)
 
 
 def estimate_cor(f_t: Any, tau: Any, f_n: Any, contact: ContactParams, c_tilde_max: float | None = None):

@@ -4,11 +4,25 @@ The observer is the slider model (1)–(2) driven by the measured friction torqu
 about the CoR, ``y = τ − c f_t`` (20), with the inertia replaced by the gain
 ``l`` (paper §3)::
 
-    dẑ/dt = ω̂ − σ0 ẑ |ω̂| / g(f_n, c)                                   (21)
+    dẑ/dt = ω̂ − σ0 ẑ |ω̂| / g(f_n, c) − r (ẑ − clip(ẑ, ±g/σ0))         (21) + R3
     dω̂/dt = l (y − σ0 ẑ − σ1(f_n, c) ω̂ − σ_z dẑ/dt),   l > 0            (22)
 
 (22) with σ_z·dẑ/dt, as in (2): DESIGN §4 erratum 2 (the paper prints σ_z ẑ).
 g (18) and σ1 (17) come from :mod:`blocks.contact` at the sample's f_n and c~.
+
+Deviation R3 (the relaxation term r). The paper states that "it always holds
+that σ0|z| ≤ g(f_n, c)", hence S ≤ 1 (§3), and its pivoting mode relies on S
+saturating at 1 (§3, §5). (21) keeps ẑ fixed when ω̂ = 0, so when f_n (hence g)
+falls with the object at rest σ0|ẑ| stays above g and S > 1 (seen in pivoting:
+S reached 5 and the observer then returned NaN). As in the plant
+(:mod:`blocks.slider`), a deflection beyond the current bound g/σ0 relaxes to it
+at ``relax_rate`` r (:func:`blocks.contact.nb_bristle_relax`, one definition for
+both); default 1000 1/s (1 ms). Inside the bound, in particular in steady slip,
+(21) is unchanged; ``relax_rate = 0`` is the paper's (21). With the default
+r h = 0.2 per 0.2 ms RK4 substep (RK4's real limit is 2.785), and the stick
+linearisation beyond the bound, s² + (r + l(σ1+σ_z)) s + l(rσ1 + σ0), stays
+inside RK4's region at 500 Hz with 10 substeps over the default envelope
+(worst hλ ≈ −2.6 at 16 N, c~ = 1.5; the construction-time check includes r).
 
 Discretisation. The paper integrates the observer with RK4 ("it was not possible
 to adopt the classical Euler discretization", §4). At a sample of period ``dt``
@@ -68,7 +82,16 @@ from numba import njit
 
 from ._build import build_block, check_dt, params
 from ._contact_params import CONTACT_PARAMS, contact_from, contact_pack
-from .contact import PC_SIGMA0, PC_SIGMA_Z, ContactParams, nb_g, nb_sigma1, pack
+from .contact import (
+    BRISTLE_RELAX_RATE,
+    PC_SIGMA0,
+    PC_SIGMA_Z,
+    ContactParams,
+    nb_bristle_relax,
+    nb_g,
+    nb_sigma1,
+    pack,
+)
 from .core import BlockType, Param, Signal, register
 
 __all__ = [
@@ -89,7 +112,7 @@ __all__ = [
 RK4_REAL_LIMIT = 2.785293563405282
 _SAFE = 2.5  # refinement keeps the ẑ rate times the substep below this
 
-# p = [l, substeps, dt, g_min, max_substeps, 0] + pack(contact)
+# p = [l, substeps, dt, g_min, max_substeps, relax_rate] + pack(contact)
 _OFF = 6
 
 
@@ -98,8 +121,10 @@ class ObserverStepWarning(UserWarning):
 
 
 @njit(cache=True)
-def observer_deriv(zh, wh, y, g, sigma1, sigma0, sigma_z, l):
+def observer_deriv(zh, wh, y, g, sigma1, sigma0, sigma_z, l, r=BRISTLE_RELAX_RATE):
     """Right-hand side of (21)–(22): returns (dẑ/dt, dω̂/dt).
+
+    (21) with the relaxation of ẑ beyond g/σ0 at rate ``r`` (module docstring, R3).
 
     Parameters
     ----------
@@ -113,43 +138,48 @@ def observer_deriv(zh, wh, y, g, sigma1, sigma0, sigma_z, l):
         σ0 (N·m/rad), σ_z (N·m·s/rad).
     l : float
         Observer gain (rad/(N·m·s²)).
+    r : float, optional
+        Relaxation rate (1/s) of ẑ beyond g/σ0; default ``BRISTLE_RELAX_RATE``
+        (1000); 0 is the paper's (21).
     """
-    dz = wh - sigma0 * zh * abs(wh) / g
+    dz = wh - sigma0 * zh * abs(wh) / g + nb_bristle_relax(zh, g / sigma0, r)
     dw = l * (y - sigma0 * zh - sigma1 * wh - sigma_z * dz)
     return dz, dw
 
 
 @njit(cache=True)
-def observer_rk4(zh, wh, y, g, sigma1, sigma0, sigma_z, l, h, substeps):
+def observer_rk4(zh, wh, y, g, sigma1, sigma0, sigma_z, l, h, substeps, r=BRISTLE_RELAX_RATE):
     """Advance (21)–(22) over one sample of length ``h`` (s) by ``substeps`` RK4 steps.
 
     y, g, σ1 are held over the sample (zero-order hold of the sensor sample).
-    Each RK4 step has length ``h / substeps``. Returns (ẑ, ω̂) at the end.
+    Each RK4 step has length ``h / substeps``; ``r`` as :func:`observer_deriv`.
+    Returns (ẑ, ω̂) at the end.
     """
     n = int(substeps)
     if n < 1:
         n = 1
     hs = h / n
     for _ in range(n):
-        k1z, k1w = observer_deriv(zh, wh, y, g, sigma1, sigma0, sigma_z, l)
-        k2z, k2w = observer_deriv(zh + 0.5 * hs * k1z, wh + 0.5 * hs * k1w, y, g, sigma1, sigma0, sigma_z, l)
-        k3z, k3w = observer_deriv(zh + 0.5 * hs * k2z, wh + 0.5 * hs * k2w, y, g, sigma1, sigma0, sigma_z, l)
-        k4z, k4w = observer_deriv(zh + hs * k3z, wh + hs * k3w, y, g, sigma1, sigma0, sigma_z, l)
+        k1z, k1w = observer_deriv(zh, wh, y, g, sigma1, sigma0, sigma_z, l, r)
+        k2z, k2w = observer_deriv(zh + 0.5 * hs * k1z, wh + 0.5 * hs * k1w, y, g, sigma1, sigma0, sigma_z, l, r)
+        k3z, k3w = observer_deriv(zh + 0.5 * hs * k2z, wh + 0.5 * hs * k2w, y, g, sigma1, sigma0, sigma_z, l, r)
+        k4z, k4w = observer_deriv(zh + hs * k3z, wh + hs * k3w, y, g, sigma1, sigma0, sigma_z, l, r)
         zh = zh + hs / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z)
         wh = wh + hs / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
     return zh, wh
 
 
 @njit(cache=True)
-def observer_substeps(wh, g, sigma0, h, substeps, max_substeps):
+def observer_substeps(wh, g, sigma0, h, substeps, max_substeps, r=0.0):
     """RK4 substeps the block uses for a sample: ``substeps``, refined for fast ẑ.
 
-    n = max(substeps, ceil(h σ0 |ω̂| / (2.5 g))), at most ``max_substeps``: keeps
-    the ẑ relaxation rate σ0|ω̂|/g of (21) times the substep below 2.5 (inside
-    RK4's real stability interval, 2.785).
+    n = max(substeps, ceil(h (σ0 |ω̂| / g + r) / 2.5)), at most ``max_substeps``:
+    keeps the ẑ relaxation rate σ0|ω̂|/g of (21), plus the bound relaxation r
+    (R3; the block passes its ``relax_rate``), times the substep below 2.5
+    (inside RK4's real stability interval, 2.785).
     """
     n = int(substeps)
-    rate = sigma0 * abs(wh) / g
+    rate = sigma0 * abs(wh) / g + r
     need = h * rate / _SAFE
     if need > n:
         m = int(math.ceil(need))
@@ -177,8 +207,8 @@ def _output(t, x, u, p, y):
 def _step_d(t, x, u, p, out):
     g, s1, s0, sz = _terms(u, p)
     h = p[2]
-    n = observer_substeps(x[1], g, s0, h, p[1], p[4])
-    zh, wh = observer_rk4(x[0], x[1], u[0], g, s1, s0, sz, p[0], h, n)
+    n = observer_substeps(x[1], g, s0, h, p[1], p[4], p[5])
+    zh, wh = observer_rk4(x[0], x[1], u[0], g, s1, s0, sz, p[0], h, n, p[5])
     out[0] = zh
     out[1] = wh
 
@@ -186,7 +216,7 @@ def _step_d(t, x, u, p, out):
 @njit(cache=True)
 def _deriv_c(t, x, u, p, out):
     g, s1, s0, sz = _terms(u, p)
-    dz, dw = observer_deriv(x[0], x[1], u[0], g, s1, s0, sz, p[0])
+    dz, dw = observer_deriv(x[0], x[1], u[0], g, s1, s0, sz, p[0], p[5])
     out[0] = dz
     out[1] = dw
 
@@ -197,17 +227,19 @@ def rk4_amplification(q):
     return np.abs(1 + q + q**2 / 2 + q**3 / 6 + q**4 / 24)
 
 
-def observer_jacobian(z_hat, omega_hat, g, sigma1, sigma0, sigma_z, l):
+def observer_jacobian(z_hat, omega_hat, g, sigma1, sigma0, sigma_z, l, r=BRISTLE_RELAX_RATE):
     """Jacobian of (21)–(22) in (ẑ, ω̂) (2×2 ndarray).
 
-    With a = σ0|ω̂|/g and b = 1 − σ0 ẑ sign(ω̂)/g (sign(0) = 0, the stick
-    linearisation: a = 0, b = 1)::
+    With a = σ0|ω̂|/g (+ r where |ẑ| > g/σ0, the relaxation of R3) and
+    b = 1 − σ0 ẑ sign(ω̂)/g (sign(0) = 0, the stick linearisation: a = 0, b = 1)::
 
         [[−a,               b               ],
          [l(−σ0 + σ_z a),  −l(σ1 + σ_z b)   ]]
     """
     sgn = float(np.sign(omega_hat))
     a = sigma0 * abs(omega_hat) / g
+    if abs(z_hat) > g / sigma0:
+        a += r
     b = 1.0 - sigma0 * z_hat * sgn / g
     return np.array([[-a, b], [l * (-sigma0 + sigma_z * a), -l * (sigma1 + sigma_z * b)]])
 
@@ -235,13 +267,15 @@ def check_observer_step(
     omega_hat: float = 0.0,
     l: float = 1.0 / 7.4e-4,
     contact: ContactParams | None = None,
+    relax_rate: float = BRISTLE_RELAX_RATE,
 ) -> ObserverStepCheck:
     """Is the observer's RK4 substep stable at this operating point?
 
     Linearises (21)–(22) at (ẑ, ω̂) with g and σ1 at (f_n, c~) and checks the
     eigenvalues λ against RK4's stability region: |R((dt/substeps) λ)| ≤ 1.
     ``omega_hat = 0`` is the stick linearisation s² + l(σ1+σ_z)s + lσ0; a
-    slipping point (|σ0 ẑ| ≈ g, ω̂ ≠ 0) adds the ẑ rate σ0|ω̂|/g.
+    slipping point (|σ0 ẑ| ≈ g, ω̂ ≠ 0) adds the ẑ rate σ0|ω̂|/g; a point beyond
+    the bound (|σ0 ẑ| > g) adds ``relax_rate`` (R3).
 
     Raises
     ------
@@ -260,7 +294,7 @@ def check_observer_step(
     pc = pack(contact)
     g = float(nb_g(float(f_n), float(c_tilde), pc))
     s1 = float(nb_sigma1(float(f_n), float(c_tilde), pc))
-    A = observer_jacobian(z_hat, omega_hat, g, s1, contact.sigma0, contact.sigma_z, l)
+    A = observer_jacobian(z_hat, omega_hat, g, s1, contact.sigma0, contact.sigma_z, l, relax_rate)
     lam = np.linalg.eigvals(A)
     h = dt / int(substeps)
     amp = float(np.max(rk4_amplification(h * lam)))
@@ -274,15 +308,19 @@ def check_observer_step(
     return ObserverStepCheck(amp <= 1.0 + 1e-12, lam, amp, h, need if need >= 1 else n, g, s1)
 
 
-def _stick_envelope_check(dt, substeps, l, contact, f_n_max, c_tilde_max):
-    """Worst stick-linearisation amplification over the force / CoR envelope."""
+def _stick_envelope_check(dt, substeps, l, contact, f_n_max, c_tilde_max, r=0.0):
+    """Worst stick-linearisation amplification over the force / CoR envelope.
+
+    With ẑ beyond its bound (relaxation r, R3) the stick polynomial is
+    s² + (r + l(σ1+σ_z)) s + l(rσ1 + σ0); r = 0 is the paper's.
+    """
     pc = pack(contact)
     h = dt / substeps
     worst = (0.0, 0.0, 0.0, None)
     for fn in np.geomspace(0.2, max(f_n_max, 0.2), 25):
         for ct in np.linspace(0.0, c_tilde_max, 7):
             s1 = float(nb_sigma1(fn, ct, pc))
-            lam = np.roots([1.0, l * (s1 + contact.sigma_z), l * contact.sigma0])
+            lam = np.roots([1.0, r + l * (s1 + contact.sigma_z), l * (r * s1 + contact.sigma0)])
             amp = float(np.max(rk4_amplification(h * lam)))
             if amp > worst[0]:
                 worst = (amp, fn, ct, lam)
@@ -306,6 +344,9 @@ def observer(*, name=None, dt=None, **given):
         Cap of the adaptive refinement for fast slip at small g, default 1000.
     g_min : float
         Floor of g used by the observer (N·m), > 0; default 1e-5.
+    relax_rate : float
+        Relaxation rate r (1/s) of ẑ beyond g/σ0, >= 0; default 1000 (1 ms), as the
+        plant's; 0 is the paper's (21) (module docstring, R3).
     f_n_max, c_tilde_max : float
         Envelope of the construction-time stick stability check (N, -); default
         16 N (exp. 3) and 1.5.
@@ -335,10 +376,10 @@ def observer(*, name=None, dt=None, **given):
     contact = contact_from(v, given)
     pc = contact_pack(v, given)
     p = np.concatenate([[v["l"], float(v["substeps"]), float(dt or 0.0), v["g_min"],
-                         float(v["max_substeps"]), 0.0], pc])
+                         float(v["max_substeps"]), v["relax_rate"]], pc])
     if dt:
         amp, fn, ct, lam = _stick_envelope_check(float(dt), v["substeps"], v["l"], contact,
-                                                 v["f_n_max"], v["c_tilde_max"])
+                                                 v["f_n_max"], v["c_tilde_max"], v["relax_rate"])
         if amp > 1.0 + 1e-12:
             fast = float(np.max(np.abs(lam)))
             need = int(math.ceil(float(dt) * fast / RK4_REAL_LIMIT))
@@ -359,7 +400,7 @@ OBSERVER = register(
     BlockType(
         name="observer",
         factory=observer,
-        summary="sliding-velocity observer (21)-(22) with sigma_z dz/dt, RK4 at 500 Hz",
+        summary="sliding-velocity observer (21)-(22) with sigma_z dz/dt and the bristle bound, RK4 at 500 Hz",
         inputs=(
             Signal("y", "N*m", "measured friction torque about the CoR (20)"),
             Signal("f_n", "N", "measured normal force"),
@@ -380,6 +421,8 @@ OBSERVER = register(
             Param("max_substeps", 1000, "1", "cap of the adaptive RK4 refinement for fast slip", low=1,
                   high=10**7, kind="int"),
             Param("g_min", 1e-5, "N*m", "floor of g in the observer (fingers open)", low=0.0, low_open=True),
+            Param("relax_rate", BRISTLE_RELAX_RATE, "1/s",
+                  "relaxation rate of z_hat beyond g/sigma0 (0: the paper's (21))", low=0.0),
             Param("f_n_max", 16.0, "N", "largest grasp force of the construction-time RK4 check", low=0.2),
             Param("c_tilde_max", 1.5, "1", "largest |c~| of the construction-time RK4 check", low=0.0),
             Param("z0", 0.0, "rad", "initial z_hat"),

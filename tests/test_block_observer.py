@@ -19,6 +19,7 @@ from blocks.observer import (
     rk4_amplification,
 )
 from blocks.slider import slider
+from blocks.slider import slider_terms as _slider_terms
 
 FN = 5.0
 DT = 0.002
@@ -231,7 +232,7 @@ def test_fingers_open_stays_finite():
 
 @pytest.mark.parametrize(
     "bad", [{"l": 0.0}, {"substeps": 0}, {"substeps": 2.5}, {"g_min": 0.0}, {"max_substeps": 5},
-            {"f_n_max": 0.0}, {"mu": 0.0}]
+            {"f_n_max": 0.0}, {"mu": 0.0}, {"relax_rate": -1.0}]
 )
 def test_bad_params(bad):
     (name,) = bad
@@ -244,3 +245,117 @@ def test_check_bad_args():
         check_observer_step(0.0, f_n=1.0)
     with pytest.raises(ValueError, match="substeps"):
         check_observer_step(0.002, 0, f_n=1.0)
+
+
+# --- R3: z_hat beyond its bound g/sigma0 relaxes to it (the grip falls at rest) ---------------------
+
+
+def _falling_grip(t):
+    return 5.0 if t < 0.1 else max(2.0, 5.0 - 10.0 * (t - 0.1))
+
+
+def test_deriv_relaxes_z_hat_beyond_its_bound():
+    g, s0 = 0.004, 16.66
+    zmax = g / s0
+    for zh in (1.5 * zmax, -1.5 * zmax):
+        dz, dw = observer_deriv(zh, 0.0, s0 * zh, g, 0.4, s0, 2.0, 1000.0)
+        assert dz == pytest.approx(-1000.0 * (zh - math.copysign(zmax, zh)), rel=1e-12)
+        assert dw == pytest.approx(1000.0 * (0.0 - 2.0 * dz), rel=1e-12)
+        # r = 0 is the paper's (21): z_hat frozen at omega_hat = 0
+        assert observer_deriv(zh, 0.0, s0 * zh, g, 0.4, s0, 2.0, 1000.0, 0.0) == (0.0, 0.0)
+    # inside the bound the relaxation is inactive
+    assert observer_deriv(0.9 * zmax, 0.01, 0.003, g, 0.4, s0, 2.0, 1000.0) == \
+        observer_deriv(0.9 * zmax, 0.01, 0.003, g, 0.4, s0, 2.0, 1000.0, 0.0)
+
+
+@pytest.mark.parametrize("relax_rate", [1000.0, 0.0])
+def test_grip_falls_under_a_held_load(relax_rate):
+    """A pure torque held at S = 0.55 (y = sigma0 z0, c~ = 0) while f_n falls 5 -> 2 N: with the
+    relaxation S stays at its bound 1 and the observer infers the slide (y - g)/sigma1; the paper's
+    (21) (r = 0) keeps omega_hat = 0 with S = 1.73 (the artefact)."""
+    pc_g = lambda fn: float(max_friction_torque(fn, 0.0, T1))  # noqa: E731
+    z0 = 0.55 * pc_g(5.0) / T1.sigma0
+    y = T1.sigma0 * z0
+    ob = observer(z0=z0, relax_rate=relax_rate)
+    k = ob.kernel
+    x = k.x0.copy()
+    nxt = np.empty(2)
+    ts = np.arange(0, 1.0, DT)
+    S, W = [], []
+    for t in ts:
+        fn = _falling_grip(t)
+        k.step(t, x, np.array([y, fn, 0.0]), k.p, nxt)
+        x = nxt.copy()
+        S.append(T1.sigma0 * abs(x[0]) / pc_g(_falling_grip(t + DT)))
+        W.append(x[1])
+    S, W = np.array(S), np.array(W)
+    assert np.all(np.isfinite(S)) and np.all(np.isfinite(W))
+    if relax_rate == 0.0:
+        assert S[-1] == pytest.approx(0.55 * pc_g(5.0) / pc_g(2.0), rel=1e-9)  # 1.73
+        assert np.all(W == 0.0)
+        return
+    # S as the indicator forms it (z_hat from the inputs up to the previous sample, g at this one):
+    # one sample of g's fall (|dg/dt|/g DT ~ 1.3 %) plus the relaxation lag (~0.6 %) on the ramp
+    assert S.max() <= 1.0 + 0.02  # measured 1.014
+    assert np.all(S[ts > 0.42] <= 1.0 + 1e-6)
+    s1 = float(viscous_coefficient(2.0, 0.0, T1))
+    assert W[-1] == pytest.approx((y - pc_g(2.0)) / s1, rel=1e-6)  # breakaway, forward (y > 0)
+
+
+def test_grip_released_plant_and_observer_break_away_together():
+    """The plant at rest under a load, f_n lowered below the slip force (R3 in both): the observer's
+    S stays <= 1 + the relaxation lag, no NaN, and omega_hat follows the plant's breakaway."""
+    b = slider()
+    kp = b.kernel
+    f_ext, tau_ext = 0.5, 0.002
+    te0 = _slider_terms(np.zeros(4), np.array([f_ext, tau_ext, 5.0]), kp.p)[4]
+    d = np.empty(4)
+
+    def u(t):
+        return np.array([f_ext, tau_ext, _falling_grip(t)])
+
+    def f(t, x):
+        kp.step(t, x, u(t), kp.p, d)
+        return d.copy()
+
+    sol = solve_ivp(f, (0, 1.0), [te0 / T1.sigma0, 0, 0, 0], method="Radau", rtol=1e-9, atol=1e-13,
+                    dense_output=True, max_step=DT)
+    ts = np.arange(0, 1.0, DT)
+    P = []
+    yy = np.empty(8)
+    for t in ts:
+        kp.output(t, sol.sol(t), u(t), kp.p, yy)
+        P.append(yy.copy())
+    P = np.array(P)
+    fn = np.array([_falling_grip(t) for t in ts])
+    ob = observer(z0=te0 / T1.sigma0)
+    k = ob.kernel
+    x = k.x0.copy()
+    nxt = np.empty(2)
+    X = []
+    for i in range(ts.size):
+        X.append(x.copy())
+        k.step(ts[i], x, np.array([P[i, 5], fn[i], P[i, 4]]), k.p, nxt)
+        x = nxt.copy()
+    X = np.array(X)
+    g = np.array([float(max_friction_torque(fn[i], P[i, 4] * float(contact_radius(fn[i], T1)), T1))
+                  for i in range(ts.size)])
+    S = T1.sigma0 * np.abs(X[:, 0]) / g
+    assert np.all(np.isfinite(X))
+    assert S.max() <= 1.0 + 0.02  # lag of one sample plus the relaxation lag on the ramp
+    assert np.all(S[ts > 0.45] <= 1.0 + 1e-6)
+    w = P[:, 2]
+    assert w[-1] > 1e-3  # the plant slides forward
+    assert X[-1, 1] == pytest.approx(w[-1], rel=0.01)
+
+
+def test_relaxation_enters_the_rk4_checks():
+    # refinement counts the relaxation rate (block passes relax_rate)
+    assert observer_substeps(0.0, 0.004, 16.66, DT, 1, 1000, 1e4) == 8
+    assert observer_substeps(0.0, 0.004, 16.66, DT, 1, 1000) == 1
+    # a point beyond the bound adds r to the z_hat rate
+    chk = check_observer_step(DT, 10, f_n=FN, z_hat=1e-3, relax_rate=2e5)
+    assert not chk.stable
+    assert check_observer_step(DT, 10, f_n=FN, z_hat=1e-3).stable
+    with pytest.warns(ObserverStepWarning):
+        observer(relax_rate=1e4)

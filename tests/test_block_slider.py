@@ -1,4 +1,5 @@
-"""Slider plant (1)-(2): stick, LuGre slip steady state, friction bound, wrench identity."""
+"""Slider plant (1)-(2): stick, LuGre slip steady state, friction bound (also when g falls: R3),
+wrench identity and the inertial wrench along the CoR's LS point (R2)."""
 
 import math
 
@@ -8,7 +9,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from blocks.contact import contact_params, estimate_cor, max_friction_torque, viscous_coefficient, \
-    contact_radius, slippage_indicator_static
+    contact_radius, slippage_indicator_static, cor_direction, quasi_static_grasp_force
 from blocks.slider import slider, slider_stiffness, slider_terms
 
 CONTACT = contact_params()  # Table 1 (the slider's defaults)
@@ -118,34 +119,170 @@ def test_friction_bounded_by_g_at_all_times(obj, kind):
     assert ratio.max() > 0.999  # and the bound is reached while sliding
 
 
-def test_friction_bound_when_g_drops_is_restored_by_sliding():
-    """If g falls (f_n drops) faster than z relaxes, sigma0|z| may exceed g briefly; sliding
-    restores the bound at the rate sigma0|omega|/g of (1)."""
-    b = slider()
-
+def test_friction_bound_when_g_drops_while_sliding():
+    """f_n drops (30 N/s) under a load that slides: sigma0|z| follows the falling bound g with the
+    relaxation lag (|dg/dt|/g)/r (R3); the paper's (1) (relax_rate = 0) overshot to 1.148."""
     def u(t):
         fn = 5.0 if t < 0.2 else max(2.0, 5.0 - 30.0 * (t - 0.2))
         return [1.0, 0.004, fn]
 
+    b = slider()
     ratio, slipped, sol = _ratio_along(b, u, 0.6)
     assert slipped
-    assert 1.0 < ratio.max() < 1.25  # a bounded excess during the drop (measured 1.148)
-    assert np.all(ratio[sol.t > 0.4] <= 1.0 + 1e-6)  # restored once the load slides
+    # relaxation lag bound: the largest relative fall rate of g over the drop, divided by r
+    gs = np.array([slider_terms(x, np.array(u(t), float), b.kernel.p)[2] for t, x in zip(sol.t, sol.y.T)])
+    fall = np.max(-np.gradient(gs, sol.t) / gs)
+    assert ratio.max() <= 1.0 + 1.2 * fall / 1000.0  # measured 1.0098 (lag bound 1.012)
+    assert np.all(ratio[sol.t > 0.32] <= 1.0 + 1e-6)  # on the bound 10 relaxation times after the drop
+    old, slipped, _ = _ratio_along(slider(relax_rate=0.0), u, 0.6)
+    assert 1.1 < old.max() < 1.25  # the paper's (1): the excess the relaxation removes (1.148)
 
 
-def test_output_wrench_identity_tau_minus_c_ft_is_y():
-    b = slider(object="small_resin_block")
+def _rest_then_release(relax_rate, load=(0.5, 0.002), t_end=1.0):
+    """At rest (exact equilibrium, sigma0 z = tau_e) under a load at f_n = 5 N (S = 0.55),
+    then f_n ramps at -10 N/s to 2 N (S = 1.69: below the slip force 3.07 N) and is held."""
+    b = slider(relax_rate=relax_rate)
+    k = b.kernel
+    f_ext, tau_ext = load
+
+    def fn(t):
+        return 5.0 if t < 0.1 else max(2.0, 5.0 - 10.0 * (t - 0.1))
+
+    def u(t):
+        return [f_ext, tau_ext, fn(t)]
+
+    te0 = slider_terms(np.zeros(4), np.array(u(0.0)), k.p)[4]
+    ts = np.linspace(0.0, t_end, 2001)
+    sol = simulate(b, u, t_end, x0=[te0 / CONTACT.sigma0, 0.0, 0.0, 0.0], t_eval=ts)
+    assert sol.success
+    terms = [slider_terms(x, np.array(u(t), float), k.p) for t, x in zip(sol.t, sol.y.T)]
+    ratio = np.array([CONTACT.sigma0 * abs(x[0]) / tm[2] for x, tm in zip(sol.y.T, terms)])
+    return sol, ratio, terms
+
+
+def test_grip_released_at_rest_breaks_away_forward():
+    """R3: with the object at rest and f_n lowered below the slip force, the plant breaks away in
+    the direction of the load torque and S = sigma0|z|/g stays at its bound 1."""
+    assert float(quasi_static_grasp_force(0.5, 0.002, CONTACT, s_ref=1.0, c_tilde_max=1.5)) == pytest.approx(
+        3.07, abs=0.01)
+    sol, ratio, terms = _rest_then_release(1000.0)
+    t, w, theta = sol.t, sol.y[1], sol.y[2]
+    tau_e = np.array([tm[4] for tm in terms])
+    assert np.all(tau_e > 0)
+    assert np.all(np.isfinite(sol.y))
+    assert ratio.max() <= 1.0 + 0.01  # during the ramp: lag (|dg/dt|/g)/r ~ 0.006
+    assert np.all(ratio[t > 0.42] <= 1.0 + 1e-6)  # after the ramp + 20 relaxation times
+    # breakaway forward: omega grows with the sign of tau_e, theta advances
+    assert w[-1] > 1e-3 and theta[-1] > 1e-3
+    assert np.all(w[t > 0.3] > 0)
+    # and settles at the LuGre steady slide sigma1 omega = tau_e - g of the final grip
+    ct, c, g, s1, te, *_ = terms[-1]
+    assert s1 * w[-1] == pytest.approx(te - g, rel=1e-3)
+
+
+def test_paper_eq1_keeps_the_unphysical_rest_state():
+    """relax_rate = 0 is the paper's (1): the same release leaves the object at rest with S = 1.7,
+    creeping backwards (the artefact R3 removes)."""
+    sol, ratio, _ = _rest_then_release(0.0)
+    assert ratio[-1] > 1.6
+    assert sol.y[2, -1] < 0 and abs(sol.y[2, -1]) < 1e-5  # a microscopic backward creep, no breakaway
+
+
+@pytest.mark.parametrize("mass", [0.0, 0.3])
+def test_output_wrench_identity_tau_minus_c_ft_is_y(mass):
+    contact = contact_params("small_resin_block")
+    b = slider(object="small_resin_block", mass=mass)
     rng = np.random.default_rng(0)
     for _ in range(200):
         x = np.array([rng.normal(0, 2e-4), rng.normal(0, 0.5), 0.0, 0.0])
         u = np.array([rng.normal(0, 2.0), rng.normal(0, 0.01), rng.uniform(0.2, 16.0)])
         y = outputs(b, x, u)
-        c = y[4] * float(contact_radius(u[2], contact_params("small_resin_block")))
+        c = y[4] * float(contact_radius(u[2], contact))
         assert y[1] - c * y[0] == pytest.approx(y[5], rel=1e-12, abs=1e-15)
-        assert y[0] == u[0]
-        # the inertial couple: tau = tau_ext - J omega_dot
+        # the inertial wrench J_c omega_dot (d_f, d_tau) along the LS point of the CoR (R2)
         ctl, cc, g, s1, te, zd, wd, yy = slider_terms(x, u, b.kernel.p)
-        assert y[1] == pytest.approx(u[1] - 7.4e-4 * wd, rel=1e-12, abs=1e-15)
+        Jc = 7.4e-4 + mass * cc**2
+        df, dtau = cor_direction(u[2], ctl, contact)
+        assert y[0] == pytest.approx(u[0] - Jc * wd * df, rel=1e-12, abs=1e-12)
+        assert y[1] == pytest.approx(u[1] - Jc * wd * dtau, rel=1e-12, abs=1e-15)
+
+
+def test_at_rest_the_sensor_sees_the_load():
+    b = slider(mass=0.3)
+    u = np.array([1.0, 0.002, FN])
+    te = slider_terms(np.zeros(4), u, b.kernel.p)[4]
+    y = outputs(b, [te / CONTACT.sigma0, 0.0, 0.0, 0.0], u)
+    np.testing.assert_allclose(y[:2], u[:2], rtol=1e-12)
+
+
+def test_translation_accelerates_as_a_point_mass():
+    """R2: a pure force (c~ saturated at 100: translation), J ~ 0, mass m: the contact centre
+    (velocity -omega c) accelerates as a point mass, m a = f_ext - f_t, within 1 %. The old
+    pure couple made it as heavy as J/c^2. beta_A small, so that the viscous term (17), which grows
+    as c~^2, does not hide the inertia (dry friction only)."""
+    m, fn = 0.25, 2.0
+    b = slider(J=1e-9, mass=m, c_tilde_max=100.0, beta_a=1e3)
+    w_load = 1.5 * CONTACT.mu * fn  # 1.5x the Coulomb limit
+    u = [w_load, 0.0, fn]
+    ts = np.linspace(0.0, 0.3, 301)
+    sol = simulate(b, lambda t: u, 0.3, t_eval=ts)
+    assert sol.success
+    ct0, c, *_ = slider_terms(sol.y[:, 0], np.array(u), b.kernel.p)
+    assert ct0 == -100.0
+    v = -sol.y[1] * c  # velocity of the contact centre along the load
+    a = np.gradient(v, ts)
+    f_t = np.array([outputs(b, x, u)[0] for x in sol.y.T])
+    sl = slice(5, 295)  # away from the one-sided differences at the ends
+    assert np.all(a[sl] > 0)
+    np.testing.assert_allclose(m * a[sl], (w_load - f_t)[sl], rtol=0.01)
+    # once z sits at g/sigma0 the friction is the Coulomb value mu f_n: a = (W - mu f_n)/m
+    assert f_t[-1] == pytest.approx(CONTACT.mu * fn, rel=0.01)
+    # (measured 1.06 % low at 0.29 s: z still creeps towards its bound, sigma_z zdot)
+    assert a[-10] == pytest.approx((w_load - CONTACT.mu * fn) / m, rel=0.02)
+
+
+def test_rotation_inertia_is_a_pure_couple():
+    """R2: a pure torque (c~ = 0): the inertial wrench is a couple J omega_dot (mass plays no role)."""
+    b = slider(mass=0.5)
+    u = [0.0, 0.01, FN]
+    ts = np.linspace(0.0, 0.05, 51)
+    sol = simulate(b, lambda t: u, 0.05, t_eval=ts)
+    assert sol.y[1, -1] > 5e-3  # sliding, still accelerating
+    assert slider_terms(sol.y[:, -1], np.array(u), b.kernel.p)[6] > 0.01
+    for x in sol.y.T:
+        y = outputs(b, x, u)
+        wd = slider_terms(x, np.array(u), b.kernel.p)[6]
+        assert y[4] == 0.0 and y[0] == 0.0
+        assert y[1] == pytest.approx(0.01 - 7.4e-4 * wd, rel=1e-12, abs=1e-16)
+
+
+@pytest.mark.parametrize("load", [(2.0, 0.012), (3.0, 0.008)])
+def test_sensed_cor_tracks_the_plant_during_a_slip_transient(load):
+    """R2: the CoR estimated from the output wrench (13)-(15) during a fast slip onset (load ramped
+    in 5 ms beyond g) stays close to the plant's c~; the old output (f_ext, tau_ext - J omega_dot)
+    moved it by up to 0.16 / 0.38 (measured new: 0.011 / 0.035)."""
+    b = slider()
+    k = b.kernel
+
+    def u(t):
+        r = min(t / 0.005, 1.0)
+        return [load[0] * r, load[1] * r, FN]
+
+    ts = np.linspace(0.0, 0.5, 1001)
+    sol = simulate(b, u, 0.5, t_eval=ts)
+    new, old, ct = [], [], []
+    for t, x in zip(sol.t, sol.y.T):
+        uu = np.array(u(t), float)
+        tm = slider_terms(x, uu, k.p)
+        new.append(outputs(b, x, uu)[:2])
+        old.append([uu[0], uu[1] - (tm[4] - tm[7])])
+        ct.append(tm[0])
+    new, old, ct = np.array(new), np.array(old), np.array(ct)
+    assert sol.y[1, -1] > 0.005  # it slides
+    err_new = np.abs(estimate_cor(new[:, 0], new[:, 1], FN, CONTACT, c_tilde_max=1.5) - ct).max()
+    err_old = np.abs(estimate_cor(old[:, 0], old[:, 1], FN, CONTACT, c_tilde_max=1.5) - ct).max()
+    assert err_new < 0.05
+    assert err_old > 8 * err_new
 
 
 def _jacobian(k, x, u, side=0.0):
@@ -208,7 +345,7 @@ def test_python_control_response_matches_scipy():
 
 
 @pytest.mark.parametrize(
-    "bad", [{"J": 0.0}, {"c_tilde_max": 0.0}, {"mu": -0.1}, {"gamma": 0.34}, {"zeta": 0.9},
+    "bad", [{"J": 0.0}, {"mass": -0.1}, {"relax_rate": -1.0}, {"c_tilde_max": 0.0}, {"mu": -0.1}, {"gamma": 0.34}, {"zeta": 0.9},
             {"object": "brick"}, {"sigma0": 0.0}, {"beta_a": -1.0}]
 )
 def test_bad_params(bad):

@@ -571,3 +571,46 @@ def test_kernels_propagate_nan_without_table_reads():
     assert math.isnan(C.nb_cor(float("nan"), 1e-3, 1.0, 0.0, 1.5, pc))
     assert math.isnan(C.nb_cor(1.0, float("nan"), 1.0, 0.0, 1.5, pc))
     assert math.isnan(C.nb_g(1.0, float("nan"), pc))
+
+
+# --- direction of the friction wrench of a rotation about c~ (slider's inertial wrench, R2) ---------
+
+
+@pytest.mark.parametrize("obj", [None, "plastic_bottle"])
+def test_cor_direction_unit_torque_about_the_cor_and_on_the_ls(obj):
+    contact = C.contact_params(obj)
+    ct = np.array([0.0, 0.05, -0.3, 0.8, -1.5, 4.0, -100.0, 1e4])
+    for fn in (0.2, 5.0, 16.0):
+        df, dt = C.cor_direction(fn, ct, contact)
+        c = ct * C.contact_radius(fn, contact)
+        np.testing.assert_allclose(dt - c * df, 1.0, rtol=0, atol=1e-12)  # tau - c f_t = 1
+        g = C.max_friction_torque(fn, c, contact)
+        # g (d_f, d_tau) is the LS point of c~ (5), (6): its CoR is c~ again, with the sign rule
+        f, t = C.ls_functions(ct, zeta=contact.zeta)
+        np.testing.assert_allclose(np.abs(g * df), f * C.max_tangential_force(fn, contact), rtol=1e-12)
+        np.testing.assert_allclose(g * dt, t * C.max_torque(fn, contact), rtol=1e-12)
+        back = C.estimate_cor((g * df)[1:6], (g * dt)[1:6], fn, contact)
+        np.testing.assert_allclose(back, ct[1:6], rtol=1e-6)
+    # limits: a rotation about the centre is a couple, a far CoR is a force of torque c f_t = -1
+    df, dt = C.cor_direction(5.0, [0.0, 1e6], contact)
+    assert df[0] == 0.0 and dt[0] == 1.0
+    c_far = 1e6 * float(C.contact_radius(5.0, contact))
+    assert df[1] == pytest.approx(-1.0 / c_far, rel=1e-9) and dt[1] < 1e-9
+    # odd d_f, even d_tau in c~; finite at f_n = 0 (force floor)
+    a, b = C.cor_direction(2.0, [0.7, -0.7], contact)
+    assert a[0] == -a[1] and b[0] == b[1]
+    assert np.all(np.isfinite(C.cor_direction(0.0, [0.0, 0.5, 1e6], contact)))
+    with pytest.raises(ValueError, match="f_n"):
+        C.cor_direction(-1.0, 0.0, contact)
+    with pytest.raises(ValueError, match="c_tilde"):
+        C.cor_direction(1.0, np.nan, contact)
+
+
+def test_bristle_relax_zero_inside_and_linear_beyond():
+    assert C.BRISTLE_RELAX_RATE == 1000.0
+    for z in (0.0, 1e-4, -1e-4, 2e-4, -2e-4):
+        assert C.nb_bristle_relax(z, 2e-4, 1000.0) == 0.0
+    assert C.nb_bristle_relax(3e-4, 2e-4, 1000.0) == pytest.approx(-0.1, rel=1e-12)
+    assert C.nb_bristle_relax(-3e-4, 2e-4, 1000.0) == pytest.approx(0.1, rel=1e-12)
+    assert C.nb_bristle_relax(3e-4, 2e-4, 0.0) == 0.0
+    assert C.nb_bristle_relax(3e-4, 0.0, 10.0) == pytest.approx(-3e-3, rel=1e-12)
