@@ -307,11 +307,14 @@ def _jacobian(k, x, u, side=0.0):
     return J
 
 
-def test_stiffness_matches_numerical_jacobian():
-    b = slider()
+@pytest.mark.parametrize("mass", [0.0, 0.4])
+def test_stiffness_matches_numerical_jacobian(mass):
+    b = slider(mass=mass)
     k = b.kernel
+    # the last two points lie beyond the bound g/sigma0 (relaxation r active, R3)
     for x, u in (([2.4e-4, 0.3, 0, 0], [1.0, 0.006, FN]), ([-3e-4, -2.0, 0, 0], [-1.0, -0.01, 2.0]),
-                 ([1e-4, 0.0, 0, 0], [1.0, 0.002, FN])):
+                 ([1e-4, 0.0, 0, 0], [1.0, 0.002, FN]), ([6e-4, 0.3, 0, 0], [1.0, 0.006, FN]),
+                 ([-6e-4, 0.0, 0, 0], [1.0, 0.002, FN])):
         x = np.array(x, float)
         u = np.array(u, float)
         if x[1] == 0.0:
@@ -321,10 +324,10 @@ def test_stiffness_matches_numerical_jacobian():
             J = _jacobian(k, x, u)
         rate = float(np.max(np.abs(np.linalg.eigvals(J))))
         assert slider_stiffness(x, u, k.p) == pytest.approx(rate, rel=1e-4)
-    # stick at z = 0: fast root ~ (sigma1 + sigma_z)/J
+    # stick at z = 0: fast root ~ (sigma1 + sigma_z)/J_c, J_c = J + m c^2
     ctl, c, g, s1, *_ = slider_terms(np.zeros(4), np.array([1.0, 0.002, FN]), k.p)
     assert slider_stiffness(np.zeros(4), np.array([1.0, 0.002, FN]), k.p) == pytest.approx(
-        (s1 + 2.0) / 7.4e-4, rel=0.01)
+        (s1 + 2.0) / (7.4e-4 + mass * c**2), rel=0.01)
     # slipping: the z relaxation sigma0 |omega| / g dominates
     x = np.array([g / 16.66, 5.0, 0, 0])
     ctl, c, g, s1, *_ = slider_terms(x, np.array([1.0, 0.002, FN]), k.p)
