@@ -121,7 +121,7 @@ def test_map_predictions_in_time(hold):
 
 
 def test_plant_mu_error_moves_the_true_indicator_not_the_margins():
-    u = rb.uncertainty(diagrams.load("slip_avoidance"), f_n=1.0, l_cog=0.002, t=12.0, mu=(0.8, 1.0, 1.2),
+    u = rb.uncertainty(diagrams.load("slip_avoidance"), f_n=1.0, l_cog=0.002, t=12.0, mu=(0.8, 0.85, 1.0, 1.2),
                        beta_a=(1.0,), mass=(1.0,), progress=False)
     by = {r["mu_factor"]: r for r in u["rows"]}
     # the controller regulates its model's S to 0.8; g scales with mu, so the real
@@ -129,6 +129,8 @@ def test_plant_mu_error_moves_the_true_indicator_not_the_margins():
     for fac, r in by.items():
         assert r["S_true"] == pytest.approx(0.8 / fac, rel=0.01)
         assert r["f_n"] == pytest.approx(1.0, rel=1e-6)  # same model, same load: same force
-    # at stick the linear loop does not see the plant's mu
-    assert by[0.8]["pm"] == pytest.approx(by[1.2]["pm"], abs=0.1)
+    # while the object sticks (S_true < 1) the linear loop does not see the plant's
+    # mu; at -20 % (S_true = 1.0) the plant sits at breakaway, so that corner is not
+    # a hold and its margins differ (R3: the bristle bound makes it break away)
+    assert by[0.85]["pm"] == pytest.approx(by[1.2]["pm"], abs=0.1)
     assert u["worst"]["S_true_max"] == pytest.approx(1.0, rel=0.01)
