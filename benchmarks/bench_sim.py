@@ -12,8 +12,10 @@ One process, the same diagram (default: the shipped slip_avoidance), four ways:
 python-control sweeps every subsystem in Python on each right-hand-side call,
 so it is slow: LSODA runs over the whole duration by default (``--horizon`` to
 shorten it), RK45 over ``--rk45-horizon`` (default 5 s). slipsim is timed on
-each horizon too, so every ratio compares equal horizons. Tolerances: both integrators at rtol 1e-6,
-atol 1e-9 (the diagram's solver settings) unless ``--pc-rtol``/``--pc-atol``.
+each horizon too, so every ratio compares equal horizons. Tolerances: both integrators at the diagram's rtol/atol unless
+``--pc-rtol``/``--pc-atol``; python-control with ``max_step`` 0.05 s
+(``--pc-max-step``): without it LSODA's long steps in the hold can step over the
+0.3 s disturbance pushes entirely (seen: its ω then misses a whole push).
 Also printed: the largest difference of f_n, ω and ẑ between python-control and
 slipsim's continuous run, and the compile times (cold: fresh caches in a
 subprocess; warm: loading the cached compiled loop).
@@ -82,6 +84,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3, help="repeats of the slipsim runs (best is reported)")
     ap.add_argument("--pc-rtol", type=float, default=None, help="python-control rtol (default: the diagram's)")
     ap.add_argument("--pc-atol", type=float, default=None, help="python-control atol (default: the diagram's)")
+    ap.add_argument("--pc-max-step", type=float, default=0.05,
+                    help="python-control max_step (s), default 0.05: without it LSODA's long steps in the hold "
+                         "can step over the 0.3 s disturbance pushes (0 = no limit)")
     ap.add_argument("--no-cold", action="store_true", help="skip the cold-compile measurements (subprocesses)")
     ap.add_argument("--json", default=None, help="also write the numbers to this JSON file")
     args = ap.parse_args(argv)
@@ -127,9 +132,11 @@ def main(argv: list[str] | None = None) -> int:
         sys_ = diagrams.to_iosys(dh)
         tt = r_cont_h.t
         t0, c0 = time.perf_counter(), time.process_time()
+        ivp = dict(rtol=rtol, atol=atol)
+        if args.pc_max_step > 0:
+            ivp["max_step"] = args.pc_max_step
         res = control.input_output_response(
-            sys_, tt, 0, X0=sys_.x0, t_eval=tt, solve_ivp_method=method,
-            solve_ivp_kwargs=dict(rtol=rtol, atol=atol),
+            sys_, tt, 0, X0=sys_.x0, t_eval=tt, solve_ivp_method=method, solve_ivp_kwargs=ivp,
         )
         tp, cp = time.perf_counter() - t0, time.process_time() - c0
         diffs = {}
@@ -144,7 +151,8 @@ def main(argv: list[str] | None = None) -> int:
             "ratio_vs_real": tp / t_real_h, "ratio_vs_continuous": tp / t_cont_h,
             "cpu_ratio_vs_real": cp / c_real_h, "cpu_ratio_vs_continuous": cp / c_cont_h, "difference": diffs,
         }
-        print(f"python-control {method:5s} over {H:g} s (rtol {rtol:g}, atol {atol:g}): {tp:.2f} s wall ({cp:.2f} s CPU); "
+        print(f"python-control {method:5s} over {H:g} s (rtol {rtol:g}, atol {atol:g}, max_step {args.pc_max_step:g} s): "
+              f"{tp:.2f} s wall ({cp:.2f} s CPU); "
               f"slipsim on the same {H:g} s: real rates {t_real_h:.3f} s -> {tp / t_real_h:.0f}x faster "
               f"(CPU {cp / c_real_h:.0f}x), continuous {t_cont_h:.3f} s -> {tp / t_cont_h:.0f}x (CPU {cp / c_cont_h:.0f}x)")
         for name, dd in diffs.items():
