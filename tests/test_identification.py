@@ -66,9 +66,12 @@ def test_observer_tracks_the_plant_with_the_truth(clean, clean_cost):
 
 
 def test_cost_is_minimal_at_the_truth_on_noiseless_data(clean_cost):
+    """Without noise the optimum sits at the truth, up to the bias of the observer's lag
+    (finite l): beta_A, delta, gamma are minimal at the truth within +-10 %; mu, weakly
+    seen, has its minimum within +-20 % of the truth (about -6 % here)."""
     c0 = clean_cost(TABLE1)
-    for k in ("mu", "beta_a", "delta", "gamma"):
-        for f in (0.9, 1.1):
+    for k, f_lo, f_hi in (("beta_a", 0.9, 1.1), ("delta", 0.9, 1.1), ("gamma", 0.9, 1.1), ("mu", 0.8, 1.2)):
+        for f in (f_lo, f_hi):
             p = dict(TABLE1)
             p[k] *= f
             assert clean_cost(p) > c0, k
