@@ -22,9 +22,15 @@ defaults), not identified.
 
 Optimisation. The free parameters are optimised in log coordinates
 x_i = ln(P_i / P_i,0) (P_0 = initial guess): relative changes, so β_A ≈ 5e9 and
-γ ≈ 0.25 have comparable steps; bounds are mapped the same way. SLSQP
-(``scipy.optimize.minimize``) gets forward-difference gradients (step 1e-3 in x,
-a 0.1 % relative change) and the cost normalised by its value at the guess.
+γ ≈ 0.25 have comparable steps; bounds are mapped the same way (physical bounds
+intersected with a factor around the guess). The residual Jacobian
+∂(ω̂ − ω)/∂x is taken by forward differences (step 1e-3, one cost evaluation per
+free parameter); it gives the gradient 2Jᵀr/N and, since (32) is a mean of
+squares, the Gauss–Newton Hessian 2JᵀJ/N. The default SQP is
+``scipy.optimize.minimize(method="trust-constr")`` with that Hessian (an SQP
+trust-region method, interior point for the bounds); ``method="SLSQP"`` uses the
+same gradient with SLSQP's quasi-Newton Hessian, which zig-zags along the ridge
+β_A δ⁴ (σ1 of (17)) and needs several times more evaluations.
 
 Identifiability. :func:`profile_scan` evaluates the cost along each parameter
 around the optimum (default ±30 %, the others fixed): a flat profile means the
