@@ -41,14 +41,11 @@ blocks:
       mass: 0.35                     # kg
       l_cog: 0.008                   # m: CoG 8 mm from the grasp axis (gravity torque 14 N*mm)
       supported_until_lift: false    # hanging in the fingers from t = 0
-      # a small twist as pivoting starts ([t0 (s), duration (s), force (N), torque (N*m)]):
-      # the LuGre plant at rest stays stuck even when the grasp force falls
-      # below what holds it (its bristle state is not bounded by g), so the
-      # rotation is started by hand, as an operator tipping the bottle would
-      pulses: [[11.6, 0.3, 0.0, 0.002]]
   slider:                            # the object sliding in the fingers, eqs (1)-(2)
     type: slider
-    params: {<<: *contact, J: 7.4e-4}
+    # J: inertia about the grasp axis (the authors' I_o); mass: what this finger
+    # carries (load mass x share), for the m c^2 of a CoR off the contact centre
+    params: {<<: *contact, J: 7.4e-4, mass: 0.175}
 
   # --- sensing and estimation (500 Hz) -------------------------------------
   sensor:                            # SUNTouch: f_t, tau, f_n with seeded noise
@@ -75,7 +72,11 @@ blocks:
   pivot:                             # pivoting filter: the grasp force decays with tau_p at S = 1
     type: pivot_filter
     dt: 0.002
-    params: {tau_p: 0.5, S_p: 1.1}
+    # tau_p = 2 s (not in the paper; the authors' ROS code used ~0.5 s): with the
+    # Table 2 bottle (small beta_A, so little viscous braking) 0.5 s drops the
+    # force so fast that the bottle swings at ~3.7 rad/s and is caught at the
+    # 80 N force limit; 2 s keeps the swing at ~1.6 rad/s
+    params: {tau_p: 2.0, S_p: 1.1}
   pi:                                # PI on S: static grasp force f_ns
     type: pi_s
     dt: 0.002

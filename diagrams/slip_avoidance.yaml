@@ -43,7 +43,9 @@ blocks:
       pulses: [[14.0, 0.3, 1.5, 0.0], [18.0, 0.3, 0.0, 0.01]]
   slider:                            # the object sliding in the fingers, eqs (1)-(2)
     type: slider
-    params: {<<: *contact, J: 7.4e-4}
+    # J: inertia about the grasp axis (the authors' I_o); mass: what this finger
+    # carries (load mass x share), for the m c^2 of a CoR off the contact centre
+    params: {<<: *contact, J: 7.4e-4, mass: 0.175}
 
   # --- sensing and estimation (500 Hz) -------------------------------------
   sensor:                            # SUNTouch: f_t, tau, f_n with seeded noise

@@ -76,15 +76,16 @@ def test_pivoting_pivots_then_holds():
     on = t[mode > 0.5]
     assert on.size > 0
     assert on.min() == pytest.approx(11.5, abs=0.003)
-    assert on.max() < 13.0  # the supervisor ends pivoting (|c~| > 1)
+    assert on.max() < 15.0  # the supervisor ends pivoting (|c~| > 1)
     theta = r["slider.theta"]
     assert theta[t < 11.5].max() < 0.01  # held before pivoting
     assert theta[-1] > 1.2  # rotated toward the vertical while pivoting
     assert np.ptp(theta[t > 15.0]) < 0.01  # held again afterwards
     assert abs(r["indicator.S"][t > 17.0].mean() - 0.8) < 0.08
-    # while pivoting the grasp force decreases (the pivoting filter releases it)
+    # while pivoting the grasp force decreases at least as fast as exp(-t/tau_p)
+    # (tau_p = 2 s in the file; S <= 1 makes the pivoting filter's rate >= 1/tau_p)
     f = r["finger.f_n"]
-    assert f[np.searchsorted(t, 12.0)] < 0.5 * f[np.searchsorted(t, 11.4)]
+    assert f[np.searchsorted(t, 13.0)] < np.exp(-1.5 / 2.0) * f[np.searchsorted(t, 11.4)]
 
 
 def test_continuous_idealisation_matches_python_control(slip):
