@@ -105,6 +105,19 @@ def test_diagram_carries_the_designed_load(key):
     assert qs == pytest.approx(des.f_n, rel=1e-3)
 
 
+@pytest.mark.parametrize("key", list(CASES))
+def test_diagram_slider_carries_the_finger_share_of_the_mass(key):
+    """The slider's inertia about the CoR is J + mass c^2 with mass = object mass x share
+    (blocks/slider.py, R2) and J the authors' I_o: no translation-equivalent J."""
+    d = E.load_case(CASES[key])
+    load, slider = d.blocks["load"].param_values, d.blocks["slider"].param_values
+    assert slider["mass"] == pytest.approx(load["mass"] * load["share"], rel=2e-4)
+    assert slider["J"] == pytest.approx(7.4e-4)
+    # no disturbance pulse stands in for a missing break-away (exp. 3 pivots unaided)
+    if key == "exp3":
+        assert len(load["pulses"]) == 0
+
+
 # ---------------------------------------------------------------------------
 # the experiments, run once
 # ---------------------------------------------------------------------------

@@ -17,17 +17,26 @@
 #
 # Lift: 10 cm in 2 s (minimum jerk), 1 s -> 3 s. Sensor: SUNTouch at 500 Hz.
 #
-# Common choices (the five paper diagrams, unless stated below). The desk carries the object until
-# the lift starts; its weight then moves onto the fingers with a 1 s
-# minimum-jerk take-over (load.transfer_time): the real desk keeps carrying what
-# the fingers cannot yet hold, while the load block applies the weight on a
-# schedule, so a faster take-over drops the object before the 50 Hz gripper
-# loop can follow. The sensor is noiseless: the paper gives the SUNTouch's
-# accuracy (0.1 N, 2 N*mm), not its noise, and that accuracy read as noise
-# (the sensor block's defaults) exceeds the empty can's whole friction-torque
-# range (tau_max(0.38 N) = 0.25 N*mm), which the paper's hold of the empty can
-# rules out. Controller gains are the paper's (k_p 4, k_i 10, S_a 0.8, C_d 10
-# (s+250)/(s+7)); the rest are the blocks' defaults.
+# Common choices (the five paper diagrams, unless stated below). The desk carries
+# the object until the lift starts; its weight then moves onto the fingers over
+# the 2 s of the lift with a minimum-jerk take-over (load.transfer_time = the
+# lift's duration: the weight appears as the lift starts and is all on the
+# fingers when it ends, where the paper reads its loads). The load block applies
+# the weight on a schedule, whereas the real desk keeps carrying what the
+# fingers cannot yet hold; with the paper's PI (k_i = 10 N/s per unit S, S <= 1)
+# the static force can rise at most k_i (1 - S_a) = 2 N/s, so until it reaches
+# the quasi-static force the C_d term carries the rest and, since it only acts
+# while the object slides, the lift is a train of small stick-slip bursts (see
+# analysis/experiments.py and the issue 5 report). A faster take-over makes
+# more of them: with 1 s the full can slips 0.106 mm during the lift, with 2 s
+# 0.080 mm. The slider's mass is the object's mass x share (the kg this finger
+# carries: inertia about the CoR J + mass c^2, blocks/slider.py R2), J the
+# default 7.4e-4 kg*m^2 (the authors' I_o). The sensor is noiseless: the paper
+# gives the SUNTouch's accuracy (0.1 N, 2 N*mm), not its noise, and that
+# accuracy read as noise (the sensor block's defaults) exceeds the empty can's
+# whole friction-torque range (tau_max(0.38 N) = 0.25 N*mm), which the paper's
+# hold of the empty can rules out. Controller gains are the paper's (k_p 4,
+# k_i 10, S_a 0.8, C_d 10 (s+250)/(s+7)); the rest are the blocks' defaults.
 
 description: paper exp. 1, big resin block grasped above its CoG (Fig. 11)
 duration: 25.0          # s
@@ -52,16 +61,14 @@ blocks:
       l_cog: 0.0                     # m: grasped above the CoG, no torque
       supported_until_lift: true
       t_lift: *lift_start
-      transfer_time: 1.0             # s: desk -> fingers weight take-over (see the note above)
+      transfer_time: 2.0             # s: desk -> fingers weight take-over over the lift (see above)
       # operator pushes [t0 (s), duration (s), force (N), torque (N*m)] from t = 14 s
       pulses: [[14.0, 0.4, 2.0, 0.0], [16.0, 0.3, -1.5, 0.0], [18.0, 0.5, 1.5, 0.002], [20.5, 0.4, 0.0, -0.002]]
   slider:
-    # J: the block translates (no torque), which the slider describes as a rotation
-    # about the saturated CoR c = 1.5 rho(5 N) = 4.06 mm; the equivalent inertia is
-    # m_share c^2 = 6.0e-6 kg*m^2 (design_loads.translation_inertia). The authors'
-    # I_o = 7.4e-4 would make the translating block weigh J / c^2 = 45 kg.
+    # J: the default 7.4e-4 kg*m^2 (the authors' I_o); mass: the kg this finger
+    # carries (object mass x share), so the inertia about the CoR is J + mass c^2
     type: slider
-    params: {<<: *contact, J: 6.0e-6}
+    params: {<<: *contact, mass: 0.36455}   # kg: 0.7291 x 0.5
 
   sensor:
     type: sensor

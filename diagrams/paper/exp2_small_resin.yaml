@@ -19,17 +19,26 @@
 #
 # Lift: 10 cm in 2 s (minimum jerk), 1 s -> 3 s. Sensor: SUNTouch at 500 Hz.
 #
-# Common choices (the five paper diagrams, unless stated below). The desk carries the object until
-# the lift starts; its weight then moves onto the fingers with a 1 s
-# minimum-jerk take-over (load.transfer_time): the real desk keeps carrying what
-# the fingers cannot yet hold, while the load block applies the weight on a
-# schedule, so a faster take-over drops the object before the 50 Hz gripper
-# loop can follow. The sensor is noiseless: the paper gives the SUNTouch's
-# accuracy (0.1 N, 2 N*mm), not its noise, and that accuracy read as noise
-# (the sensor block's defaults) exceeds the empty can's whole friction-torque
-# range (tau_max(0.38 N) = 0.25 N*mm), which the paper's hold of the empty can
-# rules out. Controller gains are the paper's (k_p 4, k_i 10, S_a 0.8, C_d 10
-# (s+250)/(s+7)); the rest are the blocks' defaults.
+# Common choices (the five paper diagrams, unless stated below). The desk carries
+# the object until the lift starts; its weight then moves onto the fingers over
+# the 2 s of the lift with a minimum-jerk take-over (load.transfer_time = the
+# lift's duration: the weight appears as the lift starts and is all on the
+# fingers when it ends, where the paper reads its loads). The load block applies
+# the weight on a schedule, whereas the real desk keeps carrying what the
+# fingers cannot yet hold; with the paper's PI (k_i = 10 N/s per unit S, S <= 1)
+# the static force can rise at most k_i (1 - S_a) = 2 N/s, so until it reaches
+# the quasi-static force the C_d term carries the rest and, since it only acts
+# while the object slides, the lift is a train of small stick-slip bursts (see
+# analysis/experiments.py and the issue 5 report). A faster take-over makes
+# more of them: with 1 s the full can slips 0.106 mm during the lift, with 2 s
+# 0.080 mm. The slider's mass is the object's mass x share (the kg this finger
+# carries: inertia about the CoR J + mass c^2, blocks/slider.py R2), J the
+# default 7.4e-4 kg*m^2 (the authors' I_o). The sensor is noiseless: the paper
+# gives the SUNTouch's accuracy (0.1 N, 2 N*mm), not its noise, and that
+# accuracy read as noise (the sensor block's defaults) exceeds the empty can's
+# whole friction-torque range (tau_max(0.38 N) = 0.25 N*mm), which the paper's
+# hold of the empty can rules out. Controller gains are the paper's (k_p 4,
+# k_i 10, S_a 0.8, C_d 10 (s+250)/(s+7)); the rest are the blocks' defaults.
 
 description: paper exp. 2, small resin block grasped off its CoG (Fig. 13)
 duration: 27.0          # s
@@ -55,12 +64,12 @@ blocks:
       phi0: 1.5707963267948966       # rad: lever horizontal (block lying on the desk)
       supported_until_lift: true
       t_lift: *lift_start
-      transfer_time: 1.0             # s: desk -> fingers weight take-over (see the note above)
+      transfer_time: 2.0             # s: desk -> fingers weight take-over over the lift (see above)
       # operator pushes [t0 (s), duration (s), force (N), torque (N*m)] from t = 17 s
       pulses: [[17.0, 0.4, 0.6, 0.0], [19.0, 0.3, 0.0, 0.002], [21.0, 0.5, 0.5, 0.001], [23.0, 0.4, -0.4, 0.0]]
   slider:
     type: slider
-    params: {<<: *contact, J: 7.4e-4}
+    params: {<<: *contact, mass: 0.12245}   # kg: object mass x share, 0.2449 x 0.5 (J: the default 7.4e-4)
 
   sensor:
     type: sensor

@@ -21,40 +21,51 @@
 # grasp force is 11.3 N, not 16 N (reported as such in the summary).
 #
 # Lift: 10 cm in 2 s from t = 4 s (ends at 6 s, as the paper). Slider inertia
-# J = 7.4e-4 kg*m^2 (the authors' I_o): pivoting is a rotation about the grasp
-# axis.
+# J = 7.4e-4 kg*m^2 (the authors' I_o, the default): pivoting is a rotation about
+# the grasp axis; mass = 0.5124 x 0.5 kg (the share this finger carries).
 #
-# Common choices (the five paper diagrams, unless stated below). The desk carries the object until
-# the lift starts; its weight then moves onto the fingers with a 1 s
-# minimum-jerk take-over (load.transfer_time): the real desk keeps carrying what
-# the fingers cannot yet hold, while the load block applies the weight on a
-# schedule, so a faster take-over drops the object before the 50 Hz gripper
-# loop can follow. The sensor is noiseless: the paper gives the SUNTouch's
-# accuracy (0.1 N, 2 N*mm), not its noise, and that accuracy read as noise
-# (the sensor block's defaults) exceeds the empty can's whole friction-torque
-# range (tau_max(0.38 N) = 0.25 N*mm), which the paper's hold of the empty can
-# rules out. Controller gains are the paper's (k_p 4, k_i 10, S_a 0.8, C_d 10
-# (s+250)/(s+7)); the rest are the blocks' defaults.
+# Common choices (the five paper diagrams, unless stated below). The desk carries
+# the object until the lift starts; its weight then moves onto the fingers over
+# the 2 s of the lift with a minimum-jerk take-over (load.transfer_time = the
+# lift's duration: the weight appears as the lift starts and is all on the
+# fingers when it ends, where the paper reads its loads). The load block applies
+# the weight on a schedule, whereas the real desk keeps carrying what the
+# fingers cannot yet hold; with the paper's PI (k_i = 10 N/s per unit S, S <= 1)
+# the static force can rise at most k_i (1 - S_a) = 2 N/s, so until it reaches
+# the quasi-static force the C_d term carries the rest and, since it only acts
+# while the object slides, the lift is a train of small stick-slip bursts (see
+# analysis/experiments.py and the issue 5 report). A faster take-over makes
+# more of them: with 1 s the full can slips 0.106 mm during the lift, with 2 s
+# 0.080 mm. The slider's mass is the object's mass x share (the kg this finger
+# carries: inertia about the CoR J + mass c^2, blocks/slider.py R2), J the
+# default 7.4e-4 kg*m^2 (the authors' I_o). The sensor is noiseless: the paper
+# gives the SUNTouch's accuracy (0.1 N, 2 N*mm), not its noise, and that
+# accuracy read as noise (the sensor block's defaults) exceeds the empty can's
+# whole friction-torque range (tau_max(0.38 N) = 0.25 N*mm), which the paper's
+# hold of the empty can rules out. Controller gains are the paper's (k_p 4,
+# k_i 10, S_a 0.8, C_d 10 (s+250)/(s+7)); the rest are the blocks' defaults.
 #
-# Start in the fingers (this diagram only; exp. 1-2 use the desk take-over).
-# With the 1 s desk-to-finger take-over the load is the right one at the start
-# but the object turns in the fingers during the lift: while it accelerates, the
-# slider's measured torque tau_ext - J omega_dot (blocks/slider.py) puts the
-# estimated CoR away from the plant's, so the observer misses the slip (issue 5
-# report, R2); the full can swings to the vertical (3.8 mm of slip), the bottle
-# turns 25-40 deg before pivoting. So the object is held from t = 0 at about
-# 1.2x its hold force (finger.f0, pi.f_init) and the controller lowers the grip
-# to the least that holds; the lift (inertial load) follows.
+# Start in the fingers (this diagram only; the others use the desk take-over).
+# With the desk take-over the bottle is not held by the time pivoting starts:
+# its quasi-static force is 11.3 N and the paper's PI raises the static force
+# at most k_i (1 - S_a) = 2 N/s (about 1 N/s at the mean S of 0.9 reached), so
+# for the 5.5 s from the lift to the hold window the C_d term carries the
+# difference in stick-slip bursts (f_ref 7 -> 16 N every ~0.27 s: C_d's pole
+# 1/7 s plus the 50 Hz gripper loop's 0.1 s lag); in the hold window
+# (9.5-11.4 s) S is 0.95 +- 0.03 and the force 13 % below the quasi-static
+# force (transfer 2 s; 1 s: the same, 13 %), and the bottle has turned 8-15 deg
+# before pivoting starts. So the bottle is held from t = 0 at about 1.2x its
+# hold force (finger.f0, pi.f_init) and the controller lowers the grip to the
+# least that holds; the lift (inertial load) follows.
 #
-# Pivoting (this diagram). tau_p = 2 s, S_p = 1.1 (not in the paper). With the
-# authors' 0.5 s (DESIGN 4.6) the force falls so fast (3x faster than e^(-t/tau_p)
-# while S < 1) that the bottle lurches, its inertial couple throws c~ past 1 and
-# pivoting ends at 11.64 s with the bottle still horizontal; the end time grows
-# with tau_p (2 s: 13.9 s, 3 s: 15.0 s; the paper's 16 s would be tau_p ~ 3.8 s).
-# The nudge (0.5 N*mm, 1 s half-sine from 11.5 s) stands in for the vibrations
-# that start a real slip: without it the model's bristle state stays frozen
-# above its bound g/sigma0 as the force falls (issue 5 report, R3) and the
-# bottle never turns (the shipped diagrams/pivoting.yaml also nudges).
+# Pivoting (this diagram). No nudge: since the bristle bound (blocks/slider.py,
+# R3) a release at rest breaks away by itself. tau_p = 2 s, S_p = 1.1 (not in
+# the paper). The authors' 0.5 s (DESIGN 4.6) now pivots too (ends at 12.2 s,
+# bottle 9 deg from the vertical) but the bottle arrives at 3.3 rad/s and the
+# C_d term, whose state kept filtering omega_hat during pivoting, drives the
+# grip to the gripper's 80 N limit when avoidance resumes (2 s: 0.22 rad/s,
+# 39 N; see the issue 5 report). The end time grows with tau_p (0.5 s: 12.2 s,
+# 2 s: 13.9 s, 3 s: 15.0 s; the paper's 16 s would be tau_p ~ 3.8 s).
 
 description: paper exp. 3, plastic bottle grasped far from its CoG, lifted, pivoted (Fig. 15)
 duration: 24.0          # s
@@ -79,11 +90,9 @@ blocks:
       l_cog: 0.005968                # m: tau = 15 N*mm with the lever horizontal
       phi0: 1.5707963267948966       # rad: bottle lying down, lever horizontal
       supported_until_lift: false    # held in the fingers from t = 0 (see the note above)
-      # a gentle nudge as pivoting starts [t0 (s), duration (s), force (N), torque (N*m)]
-      pulses: [[11.5, 1.0, 0.0, 0.0005]]
   slider:
     type: slider
-    params: {<<: *contact, J: 7.4e-4}
+    params: {<<: *contact, mass: 0.2562}   # kg: object mass x share, 0.5124 x 0.5 (J: the default)
 
   sensor:
     type: sensor

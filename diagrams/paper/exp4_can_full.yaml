@@ -14,27 +14,26 @@
 #
 # Lift: 10 cm in 2 s (minimum jerk), 1 s -> 3 s (the paper: lift over at 3 s).
 #
-# Common choices (the five paper diagrams, unless stated below). The desk carries the object until
-# the lift starts; its weight then moves onto the fingers with a 1 s
-# minimum-jerk take-over (load.transfer_time): the real desk keeps carrying what
-# the fingers cannot yet hold, while the load block applies the weight on a
-# schedule, so a faster take-over drops the object before the 50 Hz gripper
-# loop can follow. The sensor is noiseless: the paper gives the SUNTouch's
-# accuracy (0.1 N, 2 N*mm), not its noise, and that accuracy read as noise
-# (the sensor block's defaults) exceeds the empty can's whole friction-torque
-# range (tau_max(0.38 N) = 0.25 N*mm), which the paper's hold of the empty can
-# rules out. Controller gains are the paper's (k_p 4, k_i 10, S_a 0.8, C_d 10
-# (s+250)/(s+7)); the rest are the blocks' defaults.
-#
-# Start in the fingers (this diagram only; exp. 1-2 use the desk take-over).
-# With the 1 s desk-to-finger take-over the load is the right one at the start
-# but the object turns in the fingers during the lift: while it accelerates, the
-# slider's measured torque tau_ext - J omega_dot (blocks/slider.py) puts the
-# estimated CoR away from the plant's, so the observer misses the slip (issue 5
-# report, R2); the full can swings to the vertical (3.8 mm of slip), the bottle
-# turns 25-40 deg before pivoting. So the object is held from t = 0 at about
-# 1.2x its hold force (finger.f0, pi.f_init) and the controller lowers the grip
-# to the least that holds; the lift (inertial load) follows.
+# Common choices (the five paper diagrams, unless stated below). The desk carries
+# the object until the lift starts; its weight then moves onto the fingers over
+# the 2 s of the lift with a minimum-jerk take-over (load.transfer_time = the
+# lift's duration: the weight appears as the lift starts and is all on the
+# fingers when it ends, where the paper reads its loads). The load block applies
+# the weight on a schedule, whereas the real desk keeps carrying what the
+# fingers cannot yet hold; with the paper's PI (k_i = 10 N/s per unit S, S <= 1)
+# the static force can rise at most k_i (1 - S_a) = 2 N/s, so until it reaches
+# the quasi-static force the C_d term carries the rest and, since it only acts
+# while the object slides, the lift is a train of small stick-slip bursts (see
+# analysis/experiments.py and the issue 5 report). A faster take-over makes
+# more of them: with 1 s the full can slips 0.106 mm during the lift, with 2 s
+# 0.080 mm. The slider's mass is the object's mass x share (the kg this finger
+# carries: inertia about the CoR J + mass c^2, blocks/slider.py R2), J the
+# default 7.4e-4 kg*m^2 (the authors' I_o). The sensor is noiseless: the paper
+# gives the SUNTouch's accuracy (0.1 N, 2 N*mm), not its noise, and that
+# accuracy read as noise (the sensor block's defaults) exceeds the empty can's
+# whole friction-torque range (tau_max(0.38 N) = 0.25 N*mm), which the paper's
+# hold of the empty can rules out. Controller gains are the paper's (k_p 4,
+# k_i 10, S_a 0.8, C_d 10 (s+250)/(s+7)); the rest are the blocks' defaults.
 
 description: paper exp. 4, aluminium can, full (Fig. 17)
 duration: 16.0          # s
@@ -58,10 +57,12 @@ blocks:
       mass: 0.8155                   # kg: f_t = 4 N per finger (reported)
       l_cog: 0.0015                  # m: tau = 6 N*mm (reported) with the lever horizontal
       phi0: 1.5707963267948966       # rad
-      supported_until_lift: false    # held in the fingers from t = 0 (see the note above)
+      supported_until_lift: true
+      t_lift: *lift_start
+      transfer_time: 2.0             # s: desk -> fingers weight take-over over the lift (see above)
   slider:
     type: slider
-    params: {<<: *contact, J: 7.4e-4}
+    params: {<<: *contact, mass: 0.40775}   # kg: object mass x share, 0.8155 x 0.5 (J: the default)
 
   sensor:
     type: sensor
@@ -89,7 +90,7 @@ blocks:
   pi:
     type: pi_s
     dt: 0.002
-    params: {k_p: 4.0, k_i: 10.0, S_a: 0.8, f_init: 10.5}   # N: start from the initial grip
+    params: {k_p: 4.0, k_i: 10.0, S_a: 0.8}
   cd:
     type: cd_filter
     dt: 0.002
@@ -111,7 +112,7 @@ blocks:
     params: {k_f: 10.0}
   finger:
     type: finger
-    params: {f0: 10.5}                  # N: initial grip, about 1.2x the hold force
+    params: {f0: 0.03}
 
 connections:
   - lift.a -> load.a_lift
