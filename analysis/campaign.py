@@ -365,49 +365,9 @@ import time as _time  # noqa: E402
 from numba import njit, prange  # noqa: E402
 
 
-def _purge_stale_numba_cache(module_file: str, dep_modules: list[str]) -> None:
-    """Drop this module's numba cache when a kernel it calls from ``blocks`` changed.
+# numba cache: blocks/_numba_cache.py keys it on every compiled source file, so
+# these loops, which inline the block kernels, never run stale kernels.
 
-    numba's ``cache=True`` keys a function's cache on its own source file only:
-    "Cache invalidation fails to recognize changes in functions defined in a
-    different file" (numba documentation, Notes on caching). The batched loops here
-    inline the block kernels, so after an edit of ``blocks/contact.py`` (say) their
-    cached machine code would silently keep the old kernels. This compares a hash
-    of the dependencies' sources with the one stored next to the cache and, if it
-    differs, deletes this module's ``.nbi``/``.nbc`` files before any is loaded.
-    (Skipped when ``NUMBA_CACHE_DIR`` moves the cache elsewhere.)
-    """
-    import hashlib
-    import importlib.util
-
-    import numba
-
-    if getattr(numba.config, "CACHE_DIR", ""):
-        return
-    h = hashlib.sha1()
-    for name in dep_modules:
-        spec = importlib.util.find_spec(name)
-        if spec is not None and spec.origin:
-            h.update(Path(spec.origin).read_bytes())
-    digest = h.hexdigest()
-    cache_dir = Path(module_file).parent / "__pycache__"
-    stem = Path(module_file).stem
-    stamp = cache_dir / f"{stem}.numba-deps"
-    try:
-        if stamp.read_text() == digest:
-            return
-    except OSError:
-        pass
-    try:
-        for f in cache_dir.glob(f"{stem}.*.nb[ic]"):
-            f.unlink(missing_ok=True)
-        cache_dir.mkdir(exist_ok=True)
-        stamp.write_text(digest)
-    except OSError:
-        pass  # read-only install: numba then compiles in memory anyway
-
-
-_purge_stale_numba_cache(__file__, ["blocks.contact", "blocks.slider", "blocks.sensor", "blocks.noise", "blocks.lift"])
 
 from blocks.contact import PACK_SIZE as _PACK_SIZE, nb_ftmax, nb_taumax  # noqa: E402
 from blocks.lift import min_jerk  # noqa: E402

@@ -56,9 +56,8 @@ from blocks.contact import PACK_SIZE, contact_params, pack
 from blocks.cor_estimator import cor_estimator
 from blocks.observer import ObserverStepWarning, observer
 
-from .campaign import PARAM_NAMES, Campaign, _purge_stale_numba_cache
+from .campaign import PARAM_NAMES, Campaign
 
-_purge_stale_numba_cache(__file__, ["blocks.contact", "blocks.cor_estimator", "blocks.observer"])
 
 __all__ = [
     "PARAM_NAMES",

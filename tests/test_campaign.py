@@ -235,25 +235,3 @@ def test_cli_campaign_writes_a_loadable_file(tmp_path):
     assert main(["campaign", "-o", str(out), "--manoeuvres", "0"]) == 2  # one-line error, status 2
 
 
-def test_stale_numba_cache_is_purged_when_a_dependency_changes(tmp_path):
-    """numba keys a cache on the function's own file; the guard hashes the kernels' files."""
-    from analysis.campaign import _purge_stale_numba_cache
-
-    mod = tmp_path / "mymod.py"
-    mod.write_text("")
-    cache = tmp_path / "__pycache__"
-    cache.mkdir()
-    files = [cache / "mymod.f-1.py311.nbi", cache / "mymod.f-1.py311.1.nbc"]
-    for f in files:
-        f.write_bytes(b"x")
-    other = cache / "other.g-1.py311.nbi"
-    other.write_bytes(b"x")
-    _purge_stale_numba_cache(str(mod), ["json"])  # no stamp yet: purged, stamp written
-    assert not any(f.exists() for f in files) and other.exists()
-    for f in files:
-        f.write_bytes(b"x")
-    _purge_stale_numba_cache(str(mod), ["json"])  # same dependencies: kept
-    assert all(f.exists() for f in files)
-    (cache / "mymod.numba-deps").write_text("a different hash")  # a dependency changed
-    _purge_stale_numba_cache(str(mod), ["json"])
-    assert not any(f.exists() for f in files)
