@@ -1,7 +1,6 @@
 """Imports every block module so each registers its type (see ``core.registry``)."""
 
 import importlib
-import importlib.util
 
 # Every module of ``blocks`` that defines block types, in the order of Figure 6's
 # signal flow.
@@ -22,5 +21,4 @@ BLOCK_MODULES = (
 )
 
 for _name in BLOCK_MODULES:
-    if importlib.util.find_spec(f"{__package__}.{_name}") is not None:
-        importlib.import_module(f"{__package__}.{_name}")
+    importlib.import_module(f"{__package__}.{_name}")
