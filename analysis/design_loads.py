@@ -19,15 +19,31 @@ static map at rest, lever horizontal, ``phi0 = π/2``)::
 Inside the limit surface σ does not depend on ``f_n`` (see
 :mod:`blocks.contact`), so a pair (``c~``, one more number) fixes the load:
 
-* exp. 1 (big resin block above its CoG): τ = 0, c~ saturated at 1.5; the lift
-  force f_n = 5 N fixes f_t;
+* exp. 1 (big resin block above its CoG): "almost no gravitational torque", c~
+  saturated at 1.5: a CoG lever of :data:`LEVER_ALMOST_ZERO` = 0.2 mm (τ = 0.68
+  N·mm, a third of the sensor's 2 N·mm accuracy; the virtual CoR at c~ = 3.0,
+  so the estimator saturates at 1.5) and the lift force f_n = 5 N fix f_t;
 * exp. 2 (small resin block off its CoG): c~ = 0.4 and f_n = 5 N fix f_t and τ;
 * exp. 3 (plastic bottle): τ = 15 N·mm (reported) and c~ = 0.3 fix f_t; the grasp
   force then *follows* from (37): about 11.3 N, not the reported 16 N. The three
   reported numbers (τ, c~, f_n) are mutually inconsistent under the paper's own
   model; :func:`bottle_consistency` gives the two other ways of pairing them;
 * exp. 4 (aluminium can): f_t and τ are reported (full 4 N, 6 N·mm; empty
-  0.24 N, ≈ 0); the grasp forces follow from (37).
+  0.24 N, "almost zero": the same 0.2 mm lever, τ = 0.048 N·mm); the grasp
+  forces follow from (37).
+
+Why not τ = 0 exactly for the "almost zero" torques. τ = 0 is the model's
+degenerate point: the CoR is at infinity, saturated at ±1.5, and its side is a
+convention. The slider (:mod:`blocks.slider`) takes the side of the load with
+sign(0) = +1 (c~ = −1.5 for f_t > 0); the CoR estimator
+(:mod:`blocks.cor_estimator`) takes the side of the first loaded *sensed*
+sample, whose torque is the slider's inertial torque −J_c ω̇ d_τ (negative
+while the load grows), and keeps it while saturated. So with τ = 0 the two sit
+on opposite sides for the whole run (y of (20) mirrored, with an error 2τ of
+the inertial torque), and a torque disturbance that lets the estimator cross
+over leaves y jumping by 2·1.5 ρ f_t (exp. 1: an ω̂ spike of 0.42 rad/s while
+the object slides at 0.008 rad/s). A small lever of a definite sign puts both
+on the same side from the first sample on.
 
 All numbers are SI (N, N·m, m, kg). Every contact quantity comes from
 :mod:`blocks.contact` (``ls_functions``, ``quasi_static_grasp_force``,
@@ -57,7 +73,7 @@ __all__ = [
     "design_exp3",
     "design_exp4",
     "bottle_consistency",
-    "translation_inertia",
+    "LEVER_ALMOST_ZERO",
     "all_designs",
 ]
 
@@ -65,6 +81,7 @@ GRAVITY = 9.81  # m/s², as the load block's default
 SHARE = 0.5  # two identical fingers carry the weight
 S_A = 0.8  # paper §5: reference of the slippage indicator
 C_TILDE_MAX = 1.5  # paper §6, exp. 1: saturation of c~
+LEVER_ALMOST_ZERO = 2.0e-4  # m: CoG lever of the "almost no torque" grasps (exp. 1, empty can)
 
 
 @dataclass(frozen=True)
@@ -148,7 +165,9 @@ def _cor(f_t: float, tau: float, f_n: float, contact: C.ContactParams) -> float:
     return abs(float(C.estimate_cor(f_t, tau, f_n, contact, c_tilde_max=C_TILDE_MAX)))
 
 
-def load_for_grasp_force(f_n: float, contact: C.ContactParams, c_tilde: float | None = None) -> tuple[float, float]:
+def load_for_grasp_force(
+    f_n: float, contact: C.ContactParams, c_tilde: float | None = None, lever: float = 0.0
+) -> tuple[float, float]:
     """The load (f_t, τ) whose quasi-static grasp force (37) is ``f_n``.
 
     Parameters
@@ -158,7 +177,10 @@ def load_for_grasp_force(f_n: float, contact: C.ContactParams, c_tilde: float | 
     contact : ContactParams
     c_tilde : float, optional
         Virtual CoR of the load (> 0): τ follows f_t by :func:`torque_for_ctilde`.
-        ``None``: a pure force (τ = 0, c~ saturated at 1.5 by the estimator).
+        ``None``: τ = ``lever`` · f_t.
+    lever : float
+        CoG lever arm (m, >= 0) when ``c_tilde`` is None; 0 = a pure force (c~
+        saturated at 1.5 by the estimator).
 
     Returns
     -------
@@ -167,9 +189,11 @@ def load_for_grasp_force(f_n: float, contact: C.ContactParams, c_tilde: float | 
     """
     if not (f_n > 0.0):
         raise ValueError(f"f_n must be > 0, got {f_n!r}")
+    if not (lever >= 0.0):
+        raise ValueError(f"lever must be >= 0, got {lever!r}")
 
     def tau_of(ft: float) -> float:
-        return 0.0 if c_tilde is None else torque_for_ctilde(ft, c_tilde, contact)
+        return lever * ft if c_tilde is None else torque_for_ctilde(ft, c_tilde, contact)
 
     # The grasp force grows monotonically with the load scale: bracket in log f_t.
     def resid(lft: float) -> float:
@@ -193,10 +217,11 @@ def _make(name, obj, f_t, tau, how) -> LoadDesign:
 
 
 def design_exp1() -> LoadDesign:
-    """Exp. 1, big resin block grasped above its CoG: τ = 0, f_n = 5 N after the lift."""
-    ft, tau = load_for_grasp_force(5.0, _contact("big_resin_block"), c_tilde=None)
+    """Exp. 1, big resin block grasped above its CoG: lever 0.2 mm, f_n = 5 N after the lift."""
+    ft, tau = load_for_grasp_force(5.0, _contact("big_resin_block"), c_tilde=None, lever=LEVER_ALMOST_ZERO)
     return _make("exp1", "big_resin_block", ft, tau,
-                 "tau = 0 (grasped above the CoG, c~ saturates at 1.5); f_t solves f_n_qs(f_t, 0) = 5 N")
+                 "tau = f_t * 0.2 mm (grasped just beside the CoG, c~ saturates at 1.5); "
+                 "f_t solves f_n_qs(f_t, tau) = 5 N")
 
 
 def design_exp2() -> LoadDesign:
@@ -219,7 +244,8 @@ def design_exp4(full: bool) -> LoadDesign:
     """Exp. 4, aluminium can: the paper's f_t and τ (full 4 N, 6 N·mm; empty 0.24 N, 0)."""
     if full:
         return _make("exp4_full", "aluminum_can", 4.0, 0.006, "f_t = 4 N, tau = 6 N*mm (reported)")
-    return _make("exp4_empty", "aluminum_can", 0.24, 0.0, "f_t = 0.24 N, tau = 0 (reported: 'almost zero')")
+    return _make("exp4_empty", "aluminum_can", 0.24, 0.24 * LEVER_ALMOST_ZERO,
+                 "f_t = 0.24 N (reported), tau = f_t * 0.2 mm (reported: 'almost zero')")
 
 
 def bottle_consistency() -> dict:
@@ -251,20 +277,6 @@ def bottle_consistency() -> dict:
     }
 
 
-def translation_inertia(d: LoadDesign, c_tilde_max: float = C_TILDE_MAX) -> float:
-    """Slider inertia J (kg·m²) equivalent to a *translating* load, m_share (c~_max ρ)².
-
-    The slider (1)-(2) describes every motion as a rotation about the CoR. For a
-    pure force the CoR is at infinity, but the estimator (and the slider) saturate
-    it at c = c~_max ρ(f_n); a translation at speed v is then a rotation ω = v / c,
-    whose kinetic energy ½ m v² needs J = m c² (parallel axes, no turn of the body
-    itself). With the object's own rotational inertia instead (7.4e-4 kg·m², the
-    authors' I_o) the translating block would weigh J / c² ≈ 45 kg.
-    """
-    rho = float(C.contact_radius(d.f_n, _contact(d.obj)))
-    return SHARE * d.mass * (c_tilde_max * rho) ** 2
-
-
 def all_designs() -> dict[str, LoadDesign]:
     """Every hold of the four experiments by key."""
     ds = [design_exp1(), design_exp2(), design_exp3(), design_exp4(True), design_exp4(False)]
@@ -274,8 +286,8 @@ def all_designs() -> dict[str, LoadDesign]:
 def _main() -> None:  # pragma: no cover - a printout for the diagram comments
     for d in all_designs().values():
         print(f"{d.name:11s} {d.obj:18s} f_t {d.f_t:.6g} N  tau {d.tau * 1e3:.6g} N*mm  "
-              f"m {d.mass:.6g} kg  l_cog {d.l_cog * 1e3:.6g} mm  f_n {d.f_n:.5g} N  c~ {d.c_tilde:.4g}  "
-              f"J_translation {translation_inertia(d):.3g} kg*m^2")
+              f"m {d.mass:.6g} kg  share {SHARE * d.mass:.6g} kg  l_cog {d.l_cog * 1e3:.6g} mm  "
+              f"f_n {d.f_n:.5g} N  c~ {d.c_tilde:.4g}")
     print({k: round(v, 6) for k, v in bottle_consistency().items()})
 
 

@@ -15,7 +15,10 @@ per hold (a steady window after the lift, before any disturbance)
     (``slider.slip``: translation of the contact centre, from the lift start to
     the end of the hold, and the rotation ``slider.theta``);
 events
-    peak ``|ω̂|`` during the lift and during the disturbances; for the pivoting
+    peak ``|ω̂|``, peak ``S`` and peak grasp force during the lift (to 0.5 s after
+    it), peak ``|ω̂|`` during the disturbances, the fraction of the run (from the
+    lift on) where the CoR estimator and the plant put the CoR on the same side
+    (``cor_side_agreement``); for the pivoting
     experiment the start and end times of the pivoting mode
     (``supervisor.mode``), ``|c~|`` when it ends, the exponential fit of the force
     during pivoting (time constant, R² of ln f_n vs t), the object's rotation
@@ -223,6 +226,15 @@ def _peak(t: np.ndarray, x: np.ndarray, a: float, b: float) -> float:
     return float(np.max(np.abs(x[m]))) if m.any() else math.nan
 
 
+def _side_agreement(t: np.ndarray, r, t0: float) -> float:
+    """Fraction of the samples from ``t0`` on, with a CoR on both sides, where the
+    estimator's c~ (``cor.c_tilde``) and the plant's (``slider.c_tilde``) have the same
+    sign. Opposite signs mirror the observer's y of (20) (see exp1_big_resin.yaml)."""
+    ce, cp = r["cor.c_tilde"], r["slider.c_tilde"]
+    m = (t >= t0) & (ce != 0.0) & (cp != 0.0)
+    return float(np.mean(np.sign(ce[m]) == np.sign(cp[m]))) if m.any() else math.nan
+
+
 def _pivot_stats(case: Case, r) -> dict[str, Any]:
     t = r.t
     mode = r["supervisor.mode"]
@@ -275,6 +287,9 @@ def measure_case(case: Case, r) -> dict[str, Any]:
         out["pivot"] = _pivot_stats(case, r)
     if case.post_hold:
         out["post_hold"] = _hold_stats(case, r, case.post_hold)
+    out["S_peak_lift"] = _peak(t, r["indicator.S"], case.lift[0], case.lift[1] + 0.5)
+    out["f_n_peak_lift"] = _peak(t, r["finger.f_n"], case.lift[0], case.lift[1] + 0.5)
+    out["cor_side_agreement"] = _side_agreement(t, r, case.lift[0])
     out["slip_total"] = float(r["slider.slip"][-1] - r["slider.slip"][0])
     out["slip_max_abs"] = float(np.max(np.abs(r["slider.slip"])))
     out["duration"] = float(t[-1])
@@ -331,7 +346,8 @@ _NOTES = {
     ),
     "exp4_empty.f_n": (
         "model cannot give it: 0.32 N = f_t/mu is the Coulomb limit (S ~ 1); S = 0.8 with c~ saturated at 1.5 "
-        "needs 0.38 N for f_t = 0.24 N"
+        "needs 0.380 N for f_t = 0.24 N and tau = 0, 0.416 N with the 0.2 mm lever of 'almost zero' torque "
+        "(tau = 0.048 N*mm, see exp4_can_empty.yaml)"
     ),
     "exp4.ratio": "follows from the two forces; the paper's §7 quotes 40x and 0.2 N, its §6 8 N / 0.32 N = 25x",
     "exp4_full.f_n": "tau = 6 N*mm, f_t = 4 N give 8.90 N at S = 0.8 (c~ = 0.77)",
@@ -388,7 +404,8 @@ def summary_rows(measures: dict[str, Any], errors: dict[str, str] | None = None)
             add(c.key, "f_n_qs", "N", None, h["f_n_qs"], f"quasi-static force of the load; sim f_n off by "
                 f"{100 * h['qs_rel_err']:+.2f} %")
             add(c.key, "slip", "m", None, h["slip"], "contact-centre translation, lift start to end of hold")
-            add(c.key, "omega_peak_lift", "rad/s", None, m["omega_peak_lift"], "paper: figure only")
+            add(c.key, "omega_peak_lift", "rad/s", None, m["omega_peak_lift"],
+                f"paper: figure only; peak S {m['S_peak_lift']:.3g}, peak f_n {m['f_n_peak_lift']:.3g} N")
             if "omega_peak_dist" in m:
                 add(c.key, "omega_peak_dist", "rad/s", None, m["omega_peak_dist"], "paper: figure only")
             if "pivot" in m and m["pivot"].get("pivoted"):

@@ -29,15 +29,23 @@ CASES = {c.key: c for e in E.EXPERIMENTS for c in e.cases}
 # ---------------------------------------------------------------------------
 
 
-def test_design_exp1_pure_force_gives_5N_with_saturated_cor():
+def test_design_exp1_almost_pure_force_gives_5N_with_saturated_cor():
     d = D.design_exp1()
-    assert d.tau == 0.0 and d.l_cog == 0.0
+    contact = C.contact_params("big_resin_block")
+    assert d.l_cog == D.LEVER_ALMOST_ZERO == pytest.approx(2e-4)
+    assert d.tau == pytest.approx(d.f_t * 2e-4)
     assert d.f_n == pytest.approx(5.0, rel=1e-9)
+    # the lever is small enough for the estimator to saturate (virtual CoR beyond 1.5) ...
     assert d.c_tilde == pytest.approx(1.5)
-    # with tau = 0 and c~ = 1.5 the force is linear in f_t: f_n = 1.5 f_t / (S mu (zeta tau* + 1.5 f*))
+    assert abs(C.estimate_cor(d.f_t, d.tau, 5.0, contact, 100.0)) > 2.5
+    # ... and with c~ = 1.5 the force is linear in the load: tau = 0 gives f_n in
+    # closed form, f_n = 1.5 f_t / (S mu (zeta tau* + 1.5 f*)); the 0.2 mm lever
+    # adds tau to |y| = |tau - c f_t|, so the same 5 N needs less f_t
     f, t = C.ls_functions(1.5)
-    mu = C.contact_params("big_resin_block").mu
-    assert d.f_t == pytest.approx(5.0 * 0.8 * mu * (0.6354 * t + 1.5 * f) / 1.5, rel=1e-6)
+    ft0 = 5.0 * 0.8 * contact.mu * (0.6354 * t + 1.5 * f) / 1.5
+    assert D.load_for_grasp_force(5.0, contact)[0] == pytest.approx(ft0, rel=1e-6)
+    rho = C.contact_radius(5.0, contact)
+    assert d.f_t == pytest.approx(ft0 * 1.5 * rho / (1.5 * rho + 2e-4), rel=1e-6)
 
 
 def test_design_exp2_hits_both_targets():
@@ -72,7 +80,12 @@ def test_bottle_paper_numbers_are_inconsistent_under_the_model():
 def test_design_exp4_can_forces():
     full, empty = D.design_exp4(True), D.design_exp4(False)
     assert full.f_n == pytest.approx(8.9027, abs=1e-3)
-    assert empty.f_n == pytest.approx(0.3803, abs=1e-3)
+    assert empty.tau == pytest.approx(0.24 * 2e-4)  # "almost zero": the 0.2 mm lever
+    assert empty.c_tilde == pytest.approx(1.5)
+    assert empty.f_n == pytest.approx(0.4155, abs=1e-3)
+    # with tau = 0 exactly it would be 0.380 N
+    can = C.contact_params("aluminum_can")
+    assert C.quasi_static_grasp_force(0.24, 0.0, can, 0.8, 1.5) == pytest.approx(0.3803, abs=1e-3)
     # the paper's 0.32 N is the Coulomb limit f_t / mu, i.e. S ~ 1, not 0.8
     assert 0.24 / C.contact_params("aluminum_can").mu == pytest.approx(0.32)
     assert full.f_n / empty.f_n > 15.0
@@ -82,6 +95,8 @@ def test_design_bad_input_named():
     contact = C.contact_params("big_resin_block")
     with pytest.raises(ValueError, match="f_n"):
         D.load_for_grasp_force(-1.0, contact)
+    with pytest.raises(ValueError, match="lever"):
+        D.load_for_grasp_force(5.0, contact, lever=-1e-4)
     with pytest.raises(ValueError, match="c_tilde"):
         D.sigma_of_ctilde(0.0, contact)
     with pytest.raises(ValueError, match="f_t"):
@@ -141,6 +156,25 @@ def test_hold_settles_at_quasi_static_force(runs, key):
     h = m["hold"]
     assert abs(h["S"] - 0.8) < 0.02, h
     assert abs(h["qs_rel_err"]) < 0.03, h
+
+
+@pytest.mark.parametrize("key", list(CASES))
+def test_estimator_and_plant_agree_on_the_cor_side(runs, key):
+    """The CoR estimator's c~ has the plant's sign from the lift on: otherwise y (20)
+    is mirrored and a side change makes an omega_hat artefact (exp1_big_resin.yaml)."""
+    m = runs["measures"].get(key)
+    assert m is not None, runs["errors"].get(key)
+    assert m["cor_side_agreement"] > 0.99, m["cor_side_agreement"]
+
+
+def test_exp1_observer_sees_the_slip_of_the_disturbances(runs):
+    """With the CoR on the same side, omega_hat follows the plant's omega in the pushes
+    (the paper's velocity peaks), no artefact from a side change of the estimator."""
+    r, c = runs["results"]["exp1"], CASES["exp1"]
+    m = (r.t >= c.disturb[0]) & (r.t <= c.disturb[1])
+    w, wh = np.max(np.abs(r["slider.omega"][m])), np.max(np.abs(r["observer.omega_hat"][m]))
+    assert w > 1e-3  # the pushes make it slide
+    assert wh == pytest.approx(w, rel=0.2)
 
 
 def test_exp1_exp2_hold_the_paper_values(runs):

@@ -1,19 +1,35 @@
 # Paper experiment 1 (§6, Figures 10-11): lifting the big resin block.
 #
 # The block rests upright on the desk and is grasped ABOVE its centre of gravity,
-# so the fingers carry its weight but (almost) no gravitational torque: the CoR
+# so the fingers carry its weight but almost no gravitational torque: the CoR
 # estimator's c~ saturates at its limit 1.5 (paper: "we saturated the normalized
 # CoR to an upper limit of 1.5"). The lift starts at t = 1 s; the controller
 # raises the grasp force to about 5 N; S settles at S_a = 0.8. From t = 14 s an
 # operator pushes the block by hand (force and torque pulses).
 #
 # How the load was chosen (analysis/design_loads.py, design_exp1): the paper gives
-# no mass. With tau = 0 and c~ = 1.5 the quasi-static grasp force of eq. (37) is
-# linear in f_t; f_t = 3.5762 N per finger gives f_n = 5.000 N (the paper's value)
-# with Table 2's mu = 0.85. Two fingers share the weight: m = 2 f_t / g = 0.7291 kg.
+# no mass. "Almost no" torque: the CoG 0.2 mm beside the grasp axis
+# (design_loads.LEVER_ALMOST_ZERO; tau = 0.68 N*mm, a third of the sensor's
+# accuracy; virtual CoR at c~ = 3.0, so the estimator saturates at 1.5). Then
+# f_t = 3.4084 N per finger gives the quasi-static grasp force (37) f_n = 5.000 N
+# (the paper's value) with Table 2's mu = 0.85. Two fingers share the weight:
+# m = 2 f_t / g = 0.6949 kg.
+# Why not tau = 0 exactly: at tau = 0 the side of the saturated CoR is a
+# convention, and the slider (side of the load, sign(0) = +1: c~ = -1.5) and the
+# CoR estimator (side of the first loaded sensed sample, whose torque is the
+# slider's inertial torque, negative while the load grows; kept while saturated)
+# then sit on opposite sides for the whole run: the observer gets y of (20)
+# mirrored, with twice the inertial torque as error, and the -2 N*mm twist that
+# let the estimator cross over made y jump by 2 x 1.5 rho f_t, an omega_hat spike
+# of 0.42 rad/s (S 0 -> 1.2) while the block slid at 0.008 rad/s. With the
+# 0.2 mm lever both take the load's side from the first sample.
 # Disturbances (not quantified in the paper): half-sine pushes of 0.3-0.5 s,
 # forces up to 2 N (about half the load) and torques up to 2 N*mm, chosen so
-# the observer sees clear slip peaks without the block being torn out.
+# the observer sees clear slip peaks without the block being torn out. The
+# twists add to the load's torque: one against it (net torque through zero)
+# makes the saturated CoR jump to the other side in the slider (c~ = +-1.5, a
+# step of 3 rho f_ext in the torque about the CoR) while the estimator keeps its
+# side, the same artefact as above.
 #
 # Lift: 10 cm in 2 s (minimum jerk), 1 s -> 3 s. Sensor: SUNTouch at 500 Hz.
 #
@@ -57,18 +73,18 @@ blocks:
   load:
     type: load
     params:
-      mass: 0.7291                   # kg: f_t = 3.5762 N per finger -> f_n = 5 N (see above)
-      l_cog: 0.0                     # m: grasped above the CoG, no torque
+      mass: 0.6949                   # kg: f_t = 3.4084 N per finger -> f_n = 5 N (see above)
+      l_cog: 0.0002                  # m: grasped 0.2 mm beside the CoG, "almost no" torque (see above)
       supported_until_lift: true
       t_lift: *lift_start
       transfer_time: 2.0             # s: desk -> fingers weight take-over over the lift (see above)
       # operator pushes [t0 (s), duration (s), force (N), torque (N*m)] from t = 14 s
-      pulses: [[14.0, 0.4, 2.0, 0.0], [16.0, 0.3, -1.5, 0.0], [18.0, 0.5, 1.5, 0.002], [20.5, 0.4, 0.0, -0.002]]
+      pulses: [[14.0, 0.4, 2.0, 0.0], [16.0, 0.3, -1.5, 0.0], [18.0, 0.5, 1.5, 0.002], [20.5, 0.4, 0.0, 0.002]]
   slider:
     # J: the default 7.4e-4 kg*m^2 (the authors' I_o); mass: the kg this finger
     # carries (object mass x share), so the inertia about the CoR is J + mass c^2
     type: slider
-    params: {<<: *contact, mass: 0.36455}   # kg: 0.7291 x 0.5
+    params: {<<: *contact, mass: 0.34744}   # kg: 0.6949 x 0.5
 
   sensor:
     type: sensor

@@ -6,9 +6,16 @@
 #
 # How the load was chosen (analysis/design_loads.py, design_exp4): the paper's
 # loads are used as given. f_t = 0.24 N per finger: m = 2 f_t / g = 0.04893 kg;
-# tau = 0 (l_cog = 0), so c~ saturates at 1.5. The model's quasi-static grasp
-# force (37) at S = 0.8 is then 0.380 N. The paper's 0.32 N cannot come out of
-# its own model at S = 0.8: 0.32 N = f_t / mu is the Coulomb limit (S ~ 1).
+# "almost zero" torque: the CoG 0.2 mm beside the grasp axis (as exp. 1,
+# design_loads.LEVER_ALMOST_ZERO; tau = 0.048 N*mm, virtual CoR c~ = 1.68), so
+# c~ saturates at 1.5. The model's quasi-static grasp force (37) at S = 0.8 is
+# then 0.416 N (0.380 N with tau = 0). The paper's 0.32 N cannot come out of its
+# own model at S = 0.8: 0.32 N = f_t / mu is the Coulomb limit (S ~ 1).
+# Why not tau = 0 exactly: see exp1_big_resin.yaml (the slider and the CoR
+# estimator then take opposite sides of the saturated CoR); with tau = 0 S
+# reached 1.39-2.0 during the lift (slip bursts at f_n < 0.1 N, where the
+# slider's inertial wrench is comparable to the load, pulled the estimator's c~
+# inside 1.5 on the wrong side), with the lever 1.04.
 #
 # Lift: 10 cm in 2 s (minimum jerk), 1 s -> 3 s.
 #
@@ -53,7 +60,7 @@ blocks:
     type: load
     params:
       mass: 0.04893                  # kg: f_t = 0.24 N per finger (reported)
-      l_cog: 0.0                     # m: torque "almost zero" (reported)
+      l_cog: 0.0002                  # m: torque "almost zero" (reported): 0.2 mm (see above)
       supported_until_lift: true
       t_lift: *lift_start
       transfer_time: 2.0             # s: desk -> fingers weight take-over over the lift (see above)
