@@ -15,8 +15,8 @@ per hold (a steady window after the lift, before any disturbance)
     (``slider.slip``: translation of the contact centre, from the lift start to
     the end of the hold, and the rotation ``slider.theta``);
 events
-    peak ``|ω̂|``, peak ``S`` and peak grasp force during the lift (to 0.5 s after
-    it), peak ``|ω̂|`` during the disturbances, the fraction of the run (from the
+    peak ``|ω̂|``, peak ``S`` and peak grasp force during the lift (to
+    :data:`LIFT_SETTLE` = 1.5 s after it), peak ``|ω̂|`` during the disturbances, the fraction of the run (from the
     lift on) where the CoR estimator and the plant put the CoR on the same side
     (``cor_side_agreement``); for the pivoting
     experiment the start and end times of the pivoting mode
@@ -60,6 +60,7 @@ __all__ = [
 
 S_A = 0.8  # paper §5
 C_TILDE_MAX = 1.5  # paper §6
+LIFT_SETTLE = 1.5  # s after the lift counted as "at the lift" (the static force catches up)
 
 
 def paper_dir() -> Path:
@@ -279,7 +280,10 @@ def measure_case(case: Case, r) -> dict[str, Any]:
     out: dict[str, Any] = {"hold": _hold_stats(case, r, case.hold)}
     t = r.t
     w = r["observer.omega_hat"]
-    out["omega_peak_lift"] = _peak(t, w, case.lift[0], case.lift[1] + 0.5)
+    # the lift and the 1.5 s after it, while the PI (at most k_i (1 - S_a) = 2 N/s)
+    # catches up with the quasi-static force: the stick-slip bursts are in there
+    lift_end = case.lift[1] + LIFT_SETTLE
+    out["omega_peak_lift"] = _peak(t, w, case.lift[0], lift_end)
     if case.disturb:
         out["omega_peak_dist"] = _peak(t, w, *case.disturb)
         out["f_n_peak_dist"] = _peak(t, r["finger.f_n"], *case.disturb)
@@ -287,8 +291,8 @@ def measure_case(case: Case, r) -> dict[str, Any]:
         out["pivot"] = _pivot_stats(case, r)
     if case.post_hold:
         out["post_hold"] = _hold_stats(case, r, case.post_hold)
-    out["S_peak_lift"] = _peak(t, r["indicator.S"], case.lift[0], case.lift[1] + 0.5)
-    out["f_n_peak_lift"] = _peak(t, r["finger.f_n"], case.lift[0], case.lift[1] + 0.5)
+    out["S_peak_lift"] = _peak(t, r["indicator.S"], case.lift[0], lift_end)
+    out["f_n_peak_lift"] = _peak(t, r["finger.f_n"], case.lift[0], lift_end)
     out["cor_side_agreement"] = _side_agreement(t, r, case.lift[0])
     out["slip_total"] = float(r["slider.slip"][-1] - r["slider.slip"][0])
     out["slip_max_abs"] = float(np.max(np.abs(r["slider.slip"])))
