@@ -503,43 +503,13 @@ class LinearDiagram:
         """
         used_out = {s for s, _ in self.connections}
         used_in = {d for _, d in self.connections}
-        # nodes: ("x", blk, i), ("u", blk, name), ("y", blk, name)
-        succ: dict[tuple, set] = {}
-        def edge(a, b):
-            succ.setdefault(a, set()).add(b)
-        for b in self.blocks.values():
-            A = b.A - (np.eye(b.nx) if b.dt > 0 else 0.0)  # discrete: the self-loop is not a coupling
-            for i in range(b.nx):
-                for j in range(b.nx):
-                    if i != j and A[i, j] != 0:
-                        edge(("x", b.name, j), ("x", b.name, i))
-                for m, s in enumerate(b.inputs):
-                    if b.B[i, m] != 0:
-                        edge(("u", b.name, s), ("x", b.name, i))
-                for k, s in enumerate(b.outputs):
-                    if b.C[k, i] != 0:
-                        edge(("x", b.name, i), ("y", b.name, s))
-            for k, so in enumerate(b.outputs):
-                for m, si in enumerate(b.inputs):
-                    if b.D[k, m] != 0:
-                        edge(("u", b.name, si), ("y", b.name, so))
-        for s, d in self.connections:
-            edge(("y",) + s, ("u",) + d)
+        succ = self._graph()
         pred: dict[tuple, set] = {}
         for a, bs in succ.items():
             for c in bs:
                 pred.setdefault(c, set()).add(a)
-        def closure(starts, graph):
-            seen, stack = set(starts), list(starts)
-            while stack:
-                n = stack.pop()
-                for m in graph.get(n, ()):
-                    if m not in seen:
-                        seen.add(m)
-                        stack.append(m)
-            return seen
-        reached = closure([("u",) + d for d in used_in], succ)
-        seen = closure([("y",) + s for s in used_out], pred)
+        reached = self._closure([("u",) + d for d in used_in], succ)
+        seen = self._closure([("y",) + s for s in used_out], pred)
         for name, b in list(self.blocks.items()):
             keep = [i for i in range(b.nx) if ("x", name, i) in reached and ("x", name, i) in seen]
             if len(keep) == b.nx:
