@@ -1170,34 +1170,29 @@ def ls_functions(c_tilde: Any, k: float | None = None, zeta: float | None = None
     return _out(f, c.shape, sc), _out(t, c.shape, sc)
 
 
-def contact_radius(f_n: Any, contact: ContactParams):
-    """Contact radius ρ = δ f_n^γ (m); f_n in N, >= 0 (floored at ``FN_FLOOR``)."""
+def _map_f_n(kernel, f_n: Any, contact: ContactParams):
+    """Apply a vectorised kernel of the normal force (checked >= 0) elementwise."""
     pc = _pack_cached(_contact(contact))
     fn = _arr("f_n", f_n, nonneg=True)
     flat = np.ascontiguousarray(fn).ravel()
     out = np.empty(flat.size)
-    _v_radius(flat, pc, out)
+    kernel(flat, pc, out)
     return _out(out, fn.shape, fn.ndim == 0)
+
+
+def contact_radius(f_n: Any, contact: ContactParams):
+    """Contact radius ρ = δ f_n^γ (m); f_n in N, >= 0 (floored at ``FN_FLOOR``)."""
+    return _map_f_n(_v_radius, f_n, contact)
 
 
 def max_tangential_force(f_n: Any, contact: ContactParams):
     """f_tmax = μ f_n (3) (N); f_n >= 0 (floored at ``FN_FLOOR``)."""
-    pc = _pack_cached(_contact(contact))
-    fn = _arr("f_n", f_n, nonneg=True)
-    flat = np.ascontiguousarray(fn).ravel()
-    out = np.empty(flat.size)
-    _v_ftmax(flat, pc, out)
-    return _out(out, fn.shape, fn.ndim == 0)
+    return _map_f_n(_v_ftmax, f_n, contact)
 
 
 def max_torque(f_n: Any, contact: ContactParams):
     """τ_max = μ ζ δ f_n^(γ+1) (4) (N·m); f_n >= 0 (floored at ``FN_FLOOR``)."""
-    pc = _pack_cached(_contact(contact))
-    fn = _arr("f_n", f_n, nonneg=True)
-    flat = np.ascontiguousarray(fn).ravel()
-    out = np.empty(flat.size)
-    _v_taumax(flat, pc, out)
-    return _out(out, fn.shape, fn.ndim == 0)
+    return _map_f_n(_v_taumax, f_n, contact)
 
 
 def _c_to_ctilde(fn_flat: np.ndarray, c_flat: np.ndarray, pc: np.ndarray) -> np.ndarray:
