@@ -355,7 +355,7 @@ _NOTES = {
     ),
     "exp4.ratio": "follows from the two forces; the paper's §7 quotes 40x and 0.2 N, its §6 8 N / 0.32 N = 25x",
     "exp4_full.f_n": "tau = 6 N*mm, f_t = 4 N give 8.90 N at S = 0.8 (c~ = 0.77)",
-    "exp3.t_pivot_end": "depends on tau_p, S_p of the pivoting filter and the slider inertia J (not in the paper)",
+    "exp3.t_pivot_end": "tau_p (not in the paper) was chosen to give the paper's 16 s; depends also on S_p and the slider inertia",
 }
 
 

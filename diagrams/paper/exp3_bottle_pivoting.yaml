@@ -59,8 +59,10 @@
 # least that holds; the lift (inertial load) follows.
 #
 # Pivoting (this diagram). No nudge: since the bristle bound (blocks/slider.py,
-# R3) a release at rest breaks away by itself. tau_p = 2 s, S_p = 1.1 (not in
-# the paper). The authors' 0.5 s (DESIGN 4.6) now pivots too (ends at 12.2 s,
+# R3) a release at rest breaks away by itself. tau_p and S_p are not in the
+# paper; S_p = 1.1, and tau_p = 3.8 s is chosen to reproduce what the paper does
+# report, the end of pivoting at t ~ 16 s (this run: 15.9 s; the bottle swings
+# at up to 1.0 rad/s and the catch peaks at 23 N). The authors' 0.5 s (DESIGN 4.6) now pivots too (ends at 12.2 s,
 # bottle 9 deg from the vertical) but the bottle arrives at 3.3 rad/s and the
 # C_d term, whose state kept filtering omega_hat during pivoting, drives the
 # grip to the gripper's 80 N limit when avoidance resumes (2 s: 0.22 rad/s,
@@ -118,7 +120,7 @@ blocks:
   pivot:
     type: pivot_filter
     dt: 0.002
-    params: {tau_p: 2.0, S_p: 1.1}   # s: see the note above
+    params: {tau_p: 3.8, S_p: 1.1}   # s: chosen for the paper's 16 s end, see the note above
   pi:
     type: pi_s
     dt: 0.002
