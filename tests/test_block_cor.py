@@ -107,3 +107,140 @@ def test_bad_params(bad):
     (name,) = bad
     with pytest.raises(ValueError, match=name):
         cor_estimator(**bad)
+
+
+# --- torque dead band (tau_deadband): noise-robust side of the CoR ---------------------
+
+STD_F, STD_TAU = 0.1 / 3, 0.002 / 3  # the sensor block's default noise (blocks/sensor.py)
+B5 = 5 * STD_TAU  # the band the docstring recommends for that noise
+
+
+def _run(b, f_t, tau, f_n):
+    """Step the discrete estimator through sample arrays; (c~, c, y) per sample."""
+    k = b.kernel
+    x = k.x0.copy()
+    nxt, y = np.empty(1), np.empty(3)
+    res = np.empty((len(f_t), 3))
+    for i in range(len(f_t)):
+        u = np.array([f_t[i], tau[i], f_n[i]])
+        k.output(0.0, x, u, k.p, y)
+        res[i] = y
+        k.step(0.0, x, u, k.p, nxt)
+        x[:] = nxt
+    return res
+
+
+def _noisy(f_t, tau, f_n, n, seed=7):
+    """The sensor's seeded default noise (blocks.noise, as the sensor block draws it)."""
+    from blocks.noise import gauss
+
+    e = np.array([[gauss(float(seed), float(k), j) for j in range(3)] for k in range(n)])
+    return f_t + STD_F * e[:, 0], tau + STD_TAU * e[:, 1], f_n + STD_F * e[:, 2]
+
+
+def _old_outputs(f_t, tau, f_n, c_prev, p):
+    """The estimator before the dead band (commit e5c26d7), as the reference."""
+    from blocks.contact import nb_cor, nb_radius
+
+    pc = p[2:]
+    ct = nb_cor(f_t, tau, f_n, c_prev, p[0], pc)
+    if abs(ct) >= p[0] and c_prev != 0.0 and (ct > 0.0) != (c_prev > 0.0):
+        ct = -ct
+    c = ct * nb_radius(f_n, pc)
+    return ct, c, tau - c * f_t
+
+
+@pytest.mark.parametrize("obj, f_t, f_n", [("big_resin_block", 3.4084, 5.0),  # exp. 1
+                                           ("aluminum_can", 0.24, 0.42)])     # exp. 4, empty
+def test_deadband_keeps_side_under_default_noise(obj, f_t, f_n):
+    """A load 0.2 mm off its CoG (the paper's 'almost no torque'), 10 s of the sensor's
+    default noise at 500 Hz: without a band c~ changes side and y jumps by about
+    2|c~| rho f_t; with 5 sigma_tau the side changes only where that jump is below g (18),
+    never for exp. 1's load, and y moves by the noise."""
+    n = 5000
+    ft, tau, fn = _noisy(f_t, 0.0002 * f_t, f_n, n)
+    from blocks.contact import nb_g, pack
+
+    T = contact_params(obj)
+    rho = float(contact_radius(f_n, T))
+    old = _run(cor_estimator(object=obj, tau_deadband=0.0), ft, tau, fn)
+    new = _run(cor_estimator(object=obj, tau_deadband=B5), ft, tau, fn)
+    assert np.sum(np.diff(np.sign(old[:, 0])) != 0) >= 2  # the problem: side flips
+    # with the band a flip is left only where it moves y by 2|c f_t| <= g (18)
+    c = new[:, 1]
+    pc = pack(T)
+    g = np.array([nb_g(fn[i], new[i, 0], pc) for i in range(n)])
+    flips = np.nonzero(np.diff(np.sign(new[:, 0])) != 0)[0] + 1
+    assert np.all((2 * np.abs(c * ft) <= g)[flips] | (np.abs(tau) > B5)[flips])
+    if obj == "big_resin_block":  # exp. 1: S ~ 0.8 near translation, every flip matters
+        assert flips.size == 0  # the side of the first sample, kept for 10 s
+    else:  # the empty can: the flips left are harmless and far fewer
+        assert flips.size < 0.8 * np.sum(np.diff(np.sign(old[:, 0])) != 0)
+    # |c~| is (13)-(15) of the measured wrench in both: only the side is held
+    np.testing.assert_array_equal(np.abs(new[:, 0]), np.abs(old[:, 0]))
+    # y between samples: with the band it moves by the noise only (4.5 sigma of a
+    # difference of two samples of tau - c f_t); a flip of the saturated CoR puts
+    # 2 c~max rho f_t into one sample (big block: 28 N*mm, 40 g at 5 N)
+    dy_new = np.max(np.abs(np.diff(new[:, 2])))
+    assert dy_new < 2 * 4.5 * (STD_TAU + 1.5 * rho * STD_F)
+    jump = 2 * 1.5 * rho * f_t
+    if jump > 5 * dy_new:  # the big block (the can's jump, 1 N*mm, hides in the noise)
+        assert np.max(np.abs(np.diff(old[:, 2]))) > 0.9 * jump
+
+
+def test_deadband_hysteresis_by_hand():
+    """Schmitt trigger on tau: the side changes only when |tau| > b with the other sign."""
+    b = 0.002
+    est = cor_estimator(object="big_resin_block", tau_deadband=b)
+    taus = np.array([0.0005, -0.0015, 0.001, -0.0019, -0.0021, 0.0015, -0.001, 0.0025, 0.0, -0.002])
+    ft = np.full(len(taus), 3.4)
+    fn = np.full(len(taus), 5.0)
+    res = _run(est, ft, taus, fn)
+    rule = -np.sign(ft) * np.sign(taus)  # the paper's sign rule (13)
+    # first sample: sign rule; then held until -0.0021 (unsaturated at 3.4 N, 5 N), held, +0.0025
+    expect = np.array([rule[0]] * 4 + [rule[4]] * 3 + [rule[7]] * 3)
+    np.testing.assert_array_equal(np.sign(res[:, 0]), expect)
+    T = contact_params("big_resin_block")
+    mag = np.abs([float(estimate_cor(3.4, t, 5.0, T, c_tilde_max=1.5)) for t in taus])
+    np.testing.assert_allclose(np.abs(res[:, 0]), mag, rtol=0, atol=0)
+    rho = float(contact_radius(5.0, T))
+    np.testing.assert_allclose(res[:, 2], taus - res[:, 0] * rho * ft, rtol=1e-13, atol=1e-16)
+    # from no load (c~_prev = 0) the side is free: the sign rule, even inside the band
+    assert np.sign(out(est, 3.4, -0.001, 5.0, c_prev=0.0)[0]) == 1.0
+    # a genuine reversal (pivot through the vertical): the side follows once |tau| > b
+    sweep = np.linspace(0.01, -0.01, 201)
+    r = _run(est, np.full(201, 3.4), sweep, np.full(201, 5.0))
+    switch = np.nonzero(np.sign(r[:, 0]) != np.sign(r[0, 0]))[0]
+    assert sweep[switch[0]] < -b and sweep[switch[0] - 1] >= -b
+    assert np.all(np.diff(switch) == 1)  # switched once, stays
+
+
+def test_deadband_zero_is_the_previous_algorithm_exactly():
+    """Band 0 (and the default) gives bit-identical outputs and states to the estimator
+    before the band, on random wrench sequences with sign changes and near-zero torques."""
+    rng = np.random.default_rng(11)
+    n = 3000
+    scale = rng.choice([1e-6, 1e-4, 1e-3, 1e-2], size=n)
+    ft = rng.normal(0.5, 1.5, n) * rng.choice([1.0, 1e-13], size=n, p=[0.97, 0.03])
+    tau = rng.normal(0.0, 1.0, n) * scale * rng.choice([1.0, 0.0], size=n, p=[0.95, 0.05])
+    fn = rng.uniform(0.2, 20.0, n)
+    for kw in ({}, {"tau_deadband": 0.0}, {"c_tilde_max": 100.0, "tau_deadband": 0.0}):
+        b = cor_estimator(object="small_resin_block", **kw)
+        got = _run(b, ft, tau, fn)
+        ref = np.empty_like(got)
+        c_prev = 0.0
+        for i in range(n):
+            ref[i] = _old_outputs(ft[i], tau[i], fn[i], c_prev, b.kernel.p)
+            c_prev = ref[i, 0]
+        np.testing.assert_array_equal(got, ref)
+        # the band changes the outputs of these sequences (so the comparison can fail)
+        other = _run(cor_estimator(object="small_resin_block", tau_deadband=0.002, **{
+            k: v for k, v in kw.items() if k != "tau_deadband"}), ft, tau, fn)
+        assert not np.array_equal(other, ref)
+    assert cor_estimator().param_values["tau_deadband"] == 0.0
+
+
+@pytest.mark.parametrize("bad", [-1e-4, float("nan"), float("inf"), "0.002", True])
+def test_bad_deadband(bad):
+    with pytest.raises(ValueError, match="tau_deadband"):
+        cor_estimator(tau_deadband=bad)
