@@ -22,7 +22,13 @@ def test_grasp_command_prints_table_and_paper_forces(capsys):
     assert "0.36012/c~" in out  # τ* asymptote b of the paper's shape
     can = C.contact_params("aluminum_can")
     full = C.quasi_static_grasp_force(4.0, 6e-3, can, c_tilde_max=1.5)
-    empty = C.quasi_static_grasp_force(0.24, 0.0, can, c_tilde_max=1.5)
+    # the command prints the loads the paper's diagrams use (analysis.design_loads):
+    # the empty can's "almost zero" torque is a 0.2 mm CoG lever there
+    from analysis.design_loads import design_exp4
+
+    d_empty = design_exp4(False)
+    assert d_empty.f_t == 0.24 and 0.0 < d_empty.tau < 1e-4
+    empty = C.quasi_static_grasp_force(d_empty.f_t, d_empty.tau, can, c_tilde_max=1.5)
     lines = [line.split() for line in out.splitlines() if "aluminum_can" in line]
     assert [line[2] for line in lines] == ["full", "empty"]
     assert float(lines[0][6]) == pytest.approx(full, abs=1e-3) and lines[0][7] == "8"
