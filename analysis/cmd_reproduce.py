@@ -32,7 +32,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also write each run's logged signals (CSV, NPZ, meta) under DIR/<case>/")
     parser.add_argument("--sensor-noise", action="store_true",
                         help="run with the sensor block's default noise (std = accuracy/3: 0.033 N, 0.67 N*mm) "
-                             "instead of the diagrams' noiseless sensor")
+                             "instead of the diagrams' noiseless sensor, and the CoR estimator's tau_deadband "
+                             "at 5 std_tau")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines (the table is still printed)")
 
 
@@ -58,6 +59,9 @@ def run(args: argparse.Namespace) -> int:
 
         sensor = registry()["sensor"]
         params = {f"sensor.{n}": sensor.param(n).default for n in ("std_f_t", "std_tau", "std_f_n")}
+        # a noisy torque near 0 would flip the CoR's side (blocks/cor_estimator.py):
+        # hold it within 5 sigma_tau
+        params["cor.tau_deadband"] = 5.0 * params["sensor.std_tau"]
     run_out = E.run_all(progress=progress, params=params)
     results, measures, errors = run_out["results"], run_out["measures"], run_out["errors"]
     if args.save_signals:
@@ -69,7 +73,8 @@ def run(args: argparse.Namespace) -> int:
 
         figs = plot_all(results, out, measures)
     paths = E.write_summary(out, measures, run_out["timing"], errors,
-                            note="sensor noise: the sensor block's defaults" if args.sensor_noise else "")
+                            note=("sensor noise: the sensor block's defaults, CoR side held within 5 sigma_tau"
+                                  if args.sensor_noise else ""))
     wall = time.perf_counter() - t0
     if not args.quiet:
         for num, p in sorted(figs.items()):
