@@ -159,21 +159,27 @@ def _supervisor_output(t, x, u, p, y):
 
 @njit(cache=True)
 def _supervisor_step(t, x, u, p, out):
-    dt, t_pivot, c_end, t_min = p[0], p[1], p[2], p[3]
+    dt, t_pivot, c_end, t_min, t_confirm = p[0], p[1], p[2], p[3], p[4]
     eps = 1e-6 * dt  # sample times accumulate rounding
     t_next = t + dt
     out[0] = x[0]
     out[1] = x[1]
     out[2] = x[2]
+    out[3] = x[3]
     if x[0] < 0.5:
         if x[2] < 0.0 and t_pivot >= 0.0 and t_next >= t_pivot - eps:
             out[0] = 1.0
             out[1] = t_next
     else:
         c = u[0] if u[0] >= 0.0 else -u[0]
-        if c > c_end and t - x[1] >= t_min - eps:
-            out[0] = 0.0
-            out[2] = t_next
+        if c > c_end:
+            t_above = x[3] if x[3] >= 0.0 else t  # first sample of this run above c_end
+            out[3] = t_above
+            if t - x[1] >= t_min - eps and t - t_above >= t_confirm - eps:
+                out[0] = 0.0
+                out[2] = t_next
+        else:
+            out[3] = -1.0
 
 
 def supervisor(*, name: str | None = None, dt: float = _DT, **given: Any) -> SlipBlock:
@@ -182,8 +188,8 @@ def supervisor(*, name: str | None = None, dt: float = _DT, **given: Any) -> Sli
     Discrete latch (Figure 6b's switch positions; paper §5 and exp. 3). At each
     sample ``t_k`` it reads c̃ and sets the mode of the next sample: pivoting from the
     first sample ``t >= t_pivot``; avoidance again from the sample after the first
-    ``t_k`` with ``|c̃(t_k)| > c_end`` and ``t_k − t_start >= t_min``. One pivoting
-    manoeuvre per run.
+    ``t_k`` with ``|c̃| > c_end`` over ``[t_k − t_confirm, t_k]`` and
+    ``t_k − t_start >= t_min``. One pivoting manoeuvre per run.
 
     Parameters
     ----------
@@ -197,6 +203,11 @@ def supervisor(*, name: str | None = None, dt: float = _DT, **given: Any) -> Sli
         default 0.1 s: 50 samples, long enough to ignore a c̃ spike as the object
         starts to slide (the estimator divides small forces when the release
         begins), short against a pivoting manoeuvre (4.5 s in exp. 3).
+    t_confirm : float
+        How long |c̃| must stay above ``c_end`` before pivoting ends (s), >= 0.
+        Default 0: the paper's rule, "as soon as c̃ > 1". With a noisy sensor a
+        single sample can cross the threshold long before the object's CoR does;
+        a few tens of ms (e.g. 0.05 s) reject such samples.
     name : str, optional
         Block name.
     dt : float
@@ -208,15 +219,16 @@ def supervisor(*, name: str | None = None, dt: float = _DT, **given: Any) -> Sli
         Input ``c_tilde`` (1, signed normalised CoR); outputs ``mode`` (1: 0 or 1)
         and ``t_end`` (s; first sample back in avoidance, -1 before); states
         ``latched_mode``, ``t_start`` (s, first pivoting sample, -1 before),
-        ``t_ended`` (= t_end). No direct feedthrough.
+        ``t_ended`` (= t_end), ``t_above`` (s, first sample of the current run of
+        |c̃| > c_end, -1 when below). No direct feedthrough.
     """
     v = params(SUPERVISOR, given)
     dt = check_dt(dt, SUPERVISOR)
     if dt == 0:
         raise ValueError("supervisor: parameter 'dt' must be > 0 (the mode latch is discrete)")
     starts_now = v["t_pivot"] == 0.0
-    x0 = [1.0, 0.0, -1.0] if starts_now else [0.0, -1.0, -1.0]
-    p = [dt, v["t_pivot"], v["c_end"], v["t_min"]]
+    x0 = [1.0, 0.0, -1.0, -1.0] if starts_now else [0.0, -1.0, -1.0, -1.0]
+    p = [dt, v["t_pivot"], v["c_end"], v["t_min"], v["t_confirm"]]
     return build_block(
         SUPERVISOR, name=name, dt=dt, p=p, x0=x0, output=_supervisor_output, step=_supervisor_step,
         feedthrough=None, param_values=v,
@@ -237,11 +249,14 @@ SUPERVISOR = register(
             Signal("latched_mode", "1", "latched mode"),
             Signal("t_start", "s", "first pivoting sample, -1 before"),
             Signal("t_ended", "s", "first sample back in avoidance, -1 before"),
+            Signal("t_above", "s", "first sample of the current run of |c_tilde| > c_end, -1 below"),
         ),
         params=(
             Param("t_pivot", -1.0, "s", "pivoting start time; negative = never"),
             Param("c_end", 1.0, "1", "|c_tilde| threshold ending the pivoting (paper: 1)", low=0.0, low_open=True),
             Param("t_min", 0.1, "s", "minimum pivoting duration before c_tilde may end it", low=0.0),
+            Param("t_confirm", 0.0, "s", "|c_tilde| must stay above c_end this long to end pivoting "
+                  "(0 = the paper's immediate rule)", low=0.0),
         ),
         default_dt=_DT,
         feedthrough=(),

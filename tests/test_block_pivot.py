@@ -118,6 +118,28 @@ def test_supervisor_t_min_and_sign_and_never():
     assert (Y[:, 0] == 0).all() and (Y[:, 1] == -1).all()
 
 
+def test_supervisor_t_confirm_rejects_single_samples_above_the_threshold():
+    n = 2000  # 4 s
+    t = np.arange(n) * DT
+    c = np.full(n, 0.6)
+    k1, k2, k3 = 750, 1000, 1500  # samples at t = 1.5, 2.0, 3.0 s
+    c[k1] = 1.4  # one noisy sample above c_end, after t_min
+    c[k2:k2 + 10] = -1.2  # 20 ms above: still shorter than t_confirm
+    c[k3:] = 1.1  # the CoR really moves out from t = 3 s
+    paper = run(supervisor(t_pivot=1.0), c[:, None])[0][:, 0]
+    # the paper's rule (t_confirm = 0) ends at the single sample
+    assert t[int(np.argmax((paper == 0) & (t > 1.0)))] == pytest.approx(t[k1] + DT)
+    Y, X = run(supervisor(t_pivot=1.0, t_confirm=0.05), c[:, None])
+    mode = Y[:, 0]
+    assert (mode[(t >= 1.0) & (t < 3.0)] == 1).all()  # neither burst ends it
+    k_end = int(np.argmax((mode == 0) & (t > 1.0)))
+    # above from t = 3.0; ends at the first sample 0.05 s later, effective one sample on
+    assert t[k_end] == pytest.approx(t[k3] + 0.05 + DT)
+    assert Y[-1, 1] == pytest.approx(t[k3] + 0.05 + DT)
+    with pytest.raises(ValueError, match="t_confirm"):
+        supervisor(t_confirm=-0.01)
+
+
 def test_slipblocks_equal_kernels():
     n = 300
     t = np.arange(n) * DT
