@@ -1201,6 +1201,16 @@ def _c_to_ctilde(fn_flat: np.ndarray, c_flat: np.ndarray, pc: np.ndarray) -> np.
     return c_flat / rho
 
 
+def _map_f_n_c(kernel, f_n: Any, c: Any, contact: ContactParams):
+    """Apply a vectorised kernel of (f_n, c~) to broadcast f_n (>= 0) and c (m)."""
+    pc = _pack_cached(_contact(contact))
+    (fn, cc), shape = _broadcast(f_n=_arr("f_n", f_n, nonneg=True), c=_arr("c", c))
+    ct = _c_to_ctilde(fn, cc, pc)
+    out = np.empty(fn.size)
+    kernel(fn, ct, pc, out)
+    return _out(out, shape, len(shape) == 0)
+
+
 def max_friction_torque(f_n: Any, c: Any, contact: ContactParams):
     """Maximum friction torque about the CoR, g(f_n, c) of (18) (N·m).
 
@@ -1212,12 +1222,7 @@ def max_friction_torque(f_n: Any, c: Any, contact: ContactParams):
         CoR position (m), signed; c~ = c/ρ(f_n).
     contact : ContactParams
     """
-    pc = _pack_cached(_contact(contact))
-    (fn, cc), shape = _broadcast(f_n=_arr("f_n", f_n, nonneg=True), c=_arr("c", c))
-    ct = _c_to_ctilde(fn, cc, pc)
-    out = np.empty(fn.size)
-    _v_g(fn, ct, pc, out)
-    return _out(out, shape, len(shape) == 0)
+    return _map_f_n_c(_v_g, f_n, c, contact)
 
 
 def viscous_coefficient(f_n: Any, c: Any, contact: ContactParams):
@@ -1225,12 +1230,7 @@ def viscous_coefficient(f_n: Any, c: Any, contact: ContactParams):
 
     Parameters as :func:`max_friction_torque` (``c`` in metres).
     """
-    pc = _pack_cached(_contact(contact))
-    (fn, cc), shape = _broadcast(f_n=_arr("f_n", f_n, nonneg=True), c=_arr("c", c))
-    ct = _c_to_ctilde(fn, cc, pc)
-    out = np.empty(fn.size)
-    _v_sigma1(fn, ct, pc, out)
-    return _out(out, shape, len(shape) == 0)
+    return _map_f_n_c(_v_sigma1, f_n, c, contact)
 
 
 def cor_direction(f_n: Any, c_tilde: Any, contact: ContactParams):
