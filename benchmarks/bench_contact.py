@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from blocks import contact as C
+from slipsim.blocks.paper import contact as C
 
 
 def _best(fn, repeat: int = 3) -> float:

@@ -32,9 +32,9 @@ def main(argv=None) -> int:
     ap.add_argument("--fix", action="append", default=[], help="keep a parameter at its (offset) guess")
     args = ap.parse_args(argv)
 
-    from analysis.campaign import save_campaign, synthetic_campaign
-    from analysis.fig_identification import figure5, profile_figure
-    from analysis.identification import (
+    from slipsim.analysis.paper.campaign import save_campaign, synthetic_campaign
+    from slipsim.analysis.paper.fig_identification import figure5, profile_figure
+    from slipsim.analysis.paper.identification import (
         PARAM_NAMES, ObserverCost, gauss_newton_summary, identify, offset_guess, profile_scan, stderr_progress,
     )
 

@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import control
 
-    import diagrams
+    from slipsim import diagrams
 
     report: dict = {}
     print(f"slipsim simulator benchmark: {args.diagram}")

@@ -17,11 +17,11 @@ import warnings
 
 import numpy as np
 
-import diagrams
-from analysis import operating_point as opm
-from analysis import robustness as rb
-from analysis.linearize import linearize_diagram
-from analysis.loops import analyze_loop
+from slipsim import diagrams
+from slipsim.analysis.linear import operating_point as opm
+from slipsim.analysis.linear import robustness as rb
+from slipsim.analysis.linear.linearize import linearize_diagram
+from slipsim.analysis.linear.loops import analyze_loop
 
 
 def main(argv: list[str]) -> int:

@@ -4,10 +4,10 @@
 ``blocks.registry()`` lists every block type by name.
 """
 
-from ._numba_cache import configure as _configure_numba_cache
+from slipsim.blocks._numba_cache import configure as _configure_numba_cache
 
 _configure_numba_cache()  # before any kernel compiles
 
-from .core import BlockType, Kernel, Param, Signal, SlipBlock, registry  # noqa: E402
+from slipsim.blocks.core import BlockType, Kernel, Param, Signal, SlipBlock, registry  # noqa: E402
 
 __all__ = ["BlockType", "Kernel", "Param", "Signal", "SlipBlock", "registry"]

@@ -6,7 +6,7 @@ parameter vector ``p`` its kernels read, wrap the kernels in a
 :class:`~blocks.core.Kernel`, and hand that to :class:`~blocks.core.SlipBlock`.
 This module does the first and the last two, so a factory is short::
 
-    from ._build import build_block, check_dt, params
+    from slipsim.blocks._build import build_block, check_dt, params
 
     def my_block(*, name=None, dt=MY_TYPE.default_dt, **given):
         v = params(MY_TYPE, given)                  # checked, defaults filled in
@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .core import BlockType, Kernel, SlipBlock, resolve_params
+from slipsim.blocks.core import BlockType, Kernel, SlipBlock, resolve_params
 
 __all__ = ["build_block", "check_dt", "params"]
 

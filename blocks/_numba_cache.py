@@ -16,7 +16,7 @@ import os
 import sys
 from pathlib import Path
 
-_PACKAGES = ("blocks", "diagrams", "analysis")
+_PACKAGES = ("blocks", "diagrams", "analysis", "slipsim")
 
 
 def _digest(root: Path) -> str:

@@ -5,19 +5,21 @@ import importlib
 # Every module of ``blocks`` that defines block types, in the order of Figure 6's
 # signal flow.
 BLOCK_MODULES = (
-    "lift",
-    "load",
-    "slider",
-    "sensor",
-    "cor_estimator",
-    "observer",
-    "indicator",
-    "pi",
-    "lti",
-    "static",
-    "pivot",
-    "gripper",
-    "sources",
+    # the paper's model (Figure 6)
+    "paper.lift",
+    "paper.load",
+    "paper.slider",
+    "paper.sensor",
+    "paper.cor_estimator",
+    "paper.observer",
+    "paper.indicator",
+    "paper.pi",
+    "paper.static",
+    "paper.pivot",
+    "paper.gripper",
+    # the generic library
+    "library.lti",
+    "library.sources",
 )
 
 for _name in BLOCK_MODULES:

@@ -268,6 +268,6 @@ def register(block_type: BlockType) -> BlockType:
 
 def registry() -> dict[str, BlockType]:
     """Every block type by name (imports the block modules on first use)."""
-    from . import catalog  # noqa: F401  (imports every block module, which register)
+    from slipsim.blocks import catalog  # noqa: F401  (imports every block module, which register)
 
     return dict(sorted(_REGISTRY.items()))

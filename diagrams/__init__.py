@@ -31,9 +31,9 @@ diagrams.figure.plot_result(diagram, result, path), diagrams.figure.summary(diag
     The multi-panel PNG and the final/peak values that ``slipsim run`` writes.
 """
 
-from .engine import Result, SimulationError, simulate
-from .iosys import to_iosys
-from .model import BlockSpec, Connection, Diagram, DiagramError, Panel, SolverOptions, list_shipped, load, shipped, validate
+from slipsim.diagrams.engine import Result, SimulationError, simulate
+from slipsim.diagrams.iosys import to_iosys
+from slipsim.diagrams.model import BlockSpec, Connection, Diagram, DiagramError, Panel, SolverOptions, list_shipped, load, shipped, validate
 
 __all__ = [
     "load",

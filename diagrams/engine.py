@@ -59,7 +59,7 @@ from typing import Any
 
 import numpy as np
 
-from .model import Diagram, _order_groups
+from slipsim.diagrams.model import Diagram, _order_groups
 
 __all__ = ["simulate", "Result", "SimulationError", "cache_dir", "TABLEAUS"]
 
@@ -203,7 +203,7 @@ def registry_kernels() -> tuple[list[tuple[str, str]], list[tuple[str, str]]]:
     default parameters at its default rate and at dt = 0 (types that refuse one
     of the two are skipped for it). Sorted, so the set is the same in every
     process."""
-    from blocks.core import registry
+    from slipsim.blocks.core import registry
 
     reg = registry()
     key = tuple(reg)

@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from .engine import Result
-from .model import Diagram, Panel
+from slipsim.diagrams.engine import Result
+from slipsim.diagrams.model import Diagram, Panel
 
 __all__ = ["plot_result", "summary", "display_unit"]
 

@@ -15,7 +15,7 @@ from typing import Iterable
 import control
 import numpy as np
 
-from .model import Diagram, DiagramError, _SIG
+from slipsim.diagrams.model import Diagram, DiagramError, _SIG
 
 __all__ = ["to_iosys"]
 

@@ -38,9 +38,9 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-from blocks.core import BlockType, SlipBlock, registry
+from slipsim.blocks.core import BlockType, SlipBlock, registry
 
-from ._yaml import LineDict, LineList, YamlError, parse
+from slipsim.diagrams._yaml import LineDict, LineList, YamlError, parse
 
 __all__ = [
     "DiagramError",

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from analysis.cli import main
+from slipsim.cli import main
 
 
 def test_analyze_writes_margins_and_figures(tmp_path, capsys):

@@ -6,8 +6,8 @@ import control
 import numpy as np
 import pytest
 
-import blocks
-from analysis.linearize import LinearDiagram, base_step, block_jacobians, linearize_block
+from slipsim import blocks
+from slipsim.analysis.linear.linearize import LinearDiagram, base_step, block_jacobians, linearize_block
 
 
 def _plant(a=1.0, b=2.0):
@@ -83,7 +83,7 @@ def test_exact_gain_margin_matches_monodromy_edge():
     Phi_out, _ = ld.monodromy(gains={("samp", "a"): hi * 1.01})
     assert np.max(np.abs(np.linalg.eigvals(Phi_in))) < 1 < np.max(np.abs(np.linalg.eigvals(Phi_out)))
     # and it is the Nyquist-plot gain margin of the lifted loop
-    from analysis.loops import margins
+    from slipsim.analysis.linear.loops import margins
 
     L = ld.sampled_loop("ctrl.u -> samp.a")
     assert hi == pytest.approx(margins(L)["gm"], rel=1e-3)
@@ -130,6 +130,6 @@ def test_bad_input_is_named():
     with pytest.raises(ValueError, match="kink"):
         block_jacobians(_plant(), [0], [0], kink="both")
     with pytest.raises(ValueError, match="multiple"):
-        from analysis.linearize import _ratio
+        from slipsim.analysis.linear.linearize import _ratio
         _ratio(0.003, 0.002)
     assert base_step([0.002, 0.02, 0.001]) == pytest.approx(0.001)

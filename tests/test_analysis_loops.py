@@ -7,11 +7,11 @@ import control
 import numpy as np
 import pytest
 
-import diagrams
-from analysis import operating_point as opm
-from analysis.linearize import block_jacobians, linearize_diagram
-from analysis.loops import analyze_loop, margins, resolve_opening
-from analysis.robustness import types_of
+from slipsim import diagrams
+from slipsim.analysis.linear import operating_point as opm
+from slipsim.analysis.linear.linearize import block_jacobians, linearize_diagram
+from slipsim.analysis.linear.loops import analyze_loop, margins, resolve_opening
+from slipsim.analysis.linear.robustness import types_of
 
 warnings.simplefilter("ignore")
 

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-import diagrams
-from analysis import operating_point as opm
-from blocks.contact import quasi_static_grasp_force
+from slipsim import diagrams
+from slipsim.analysis.linear import operating_point as opm
+from slipsim.blocks.paper.contact import quasi_static_grasp_force
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +33,7 @@ def test_hold_is_the_quasi_static_grasp(diagram, obj, f_n):
 
 
 def test_nonlinear_run_started_at_the_hold_stays_there(diagram):
-    from analysis.robustness import start_at_hold
+    from slipsim.analysis.linear.robustness import start_at_hold
 
     d, op = opm.hold_point(diagram, f_n=1.0, l_cog=0.002, t=12.0)
     r = diagrams.simulate(start_at_hold(d, op), duration=0.5)

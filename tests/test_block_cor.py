@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from blocks.contact import contact_params, contact_radius, estimate_cor
-from blocks.cor_estimator import cor_estimator
-from blocks.slider import slider
+from slipsim.blocks.paper.contact import contact_params, contact_radius, estimate_cor
+from slipsim.blocks.paper.cor_estimator import cor_estimator
+from slipsim.blocks.paper.slider import slider
 
 FN = 5.0
 T1 = contact_params()
@@ -74,7 +74,7 @@ def test_holds_last_value_when_unloaded():
 def test_recovers_the_plant_friction_torque():
     """Noiseless sensor on the slider at equilibrium (omega_dot = 0: stick, or steady slip):
     the estimator's c~ is the plant's and its y the plant's friction torque about the CoR."""
-    from blocks.slider import slider_terms
+    from slipsim.blocks.paper.slider import slider_terms
 
     pl = slider(object="small_resin_block")
     est = cor_estimator(object="small_resin_block")
@@ -132,7 +132,7 @@ def _run(b, f_t, tau, f_n):
 
 def _noisy(f_t, tau, f_n, n, seed=7):
     """The sensor's seeded default noise (blocks.noise, as the sensor block draws it)."""
-    from blocks.noise import gauss
+    from slipsim.blocks.library.noise import gauss
 
     e = np.array([[gauss(float(seed), float(k), j) for j in range(3)] for k in range(n)])
     return f_t + STD_F * e[:, 0], tau + STD_TAU * e[:, 1], f_n + STD_F * e[:, 2]
@@ -140,7 +140,7 @@ def _noisy(f_t, tau, f_n, n, seed=7):
 
 def _old_outputs(f_t, tau, f_n, c_prev, p):
     """The estimator before the dead band (commit e5c26d7), as the reference."""
-    from blocks.contact import nb_cor, nb_radius
+    from slipsim.blocks.paper.contact import nb_cor, nb_radius
 
     pc = p[2:]
     ct = nb_cor(f_t, tau, f_n, c_prev, p[0], pc)
@@ -159,7 +159,7 @@ def test_deadband_keeps_side_under_default_noise(obj, f_t, f_n):
     never for exp. 1's load, and y moves by the noise."""
     n = 5000
     ft, tau, fn = _noisy(f_t, 0.0002 * f_t, f_n, n)
-    from blocks.contact import nb_g, pack
+    from slipsim.blocks.paper.contact import nb_g, pack
 
     T = contact_params(obj)
     rho = float(contact_radius(f_n, T))

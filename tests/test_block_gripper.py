@@ -4,8 +4,8 @@ import control
 import numpy as np
 import pytest
 
-from blocks import registry
-from blocks.gripper import K2, finger, gripper_controller
+from slipsim.blocks import registry
+from slipsim.blocks.paper.gripper import K2, finger, gripper_controller
 
 T_CMD = 0.02  # 50 Hz
 H = 0.001  # finger integration step
@@ -182,10 +182,10 @@ def test_bad_parameters(factory, kw, word):
 def test_controller_chain_interconnects_in_python_control():
     """pi_s, cd_filter, pivot_filter, mode_switch, grasp_sum, gripper_controller, finger
     (continuous forms) wired with control.interconnect, S, mode and ω̂ as inputs."""
-    from blocks.lti import cd_filter
-    from blocks.pi import pi_s
-    from blocks.pivot import pivot_filter
-    from blocks.static import grasp_sum, mode_switch
+    from slipsim.blocks.library.lti import cd_filter
+    from slipsim.blocks.paper.pi import pi_s
+    from slipsim.blocks.paper.pivot import pivot_filter
+    from slipsim.blocks.paper.static import grasp_sum, mode_switch
 
     blks = [pi_s(dt=0, name="pi", f_init=2.0), cd_filter(dt=0, name="cd"), pivot_filter(dt=0, name="pf"),
             mode_switch(dt=0, name="sw"), grasp_sum(dt=0, name="sum"), gripper_controller(dt=0, name="gc"),

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from blocks.contact import contact_params, contact_radius, estimate_cor, max_friction_torque, \
+from slipsim.blocks.paper.contact import contact_params, contact_radius, estimate_cor, max_friction_torque, \
     slippage_indicator_static
-from blocks.indicator import slip_indicator
+from slipsim.blocks.paper.indicator import slip_indicator
 
 T1 = contact_params()
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from blocks.lift import lift, min_jerk
+from slipsim.blocks.paper.lift import lift, min_jerk
 
 
 def _run(b, t):

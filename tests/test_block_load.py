@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from blocks.load import load
+from slipsim.blocks.paper.load import load
 
 
 def out(b, t, a=0.0, theta=0.0):

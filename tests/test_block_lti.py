@@ -4,8 +4,8 @@ import control
 import numpy as np
 import pytest
 
-from blocks import registry
-from blocks.lti import cd_filter, cd_transfer_function, lti_block
+from slipsim.blocks import registry
+from slipsim.blocks.library.lti import cd_filter, cd_transfer_function, lti_block
 
 K, Z, P = 10.0, 250.0, 7.0
 T = 0.002  # 500 Hz

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from blocks.contact import contact_params, max_friction_torque, viscous_coefficient, contact_radius
-from blocks.observer import (
+from slipsim.blocks.paper.contact import contact_params, max_friction_torque, viscous_coefficient, contact_radius
+from slipsim.blocks.paper.observer import (
     ObserverStepWarning,
     check_observer_step,
     observer,
@@ -18,8 +18,8 @@ from blocks.observer import (
     observer_substeps,
     rk4_amplification,
 )
-from blocks.slider import slider
-from blocks.slider import slider_terms as _slider_terms
+from slipsim.blocks.paper.slider import slider
+from slipsim.blocks.paper.slider import slider_terms as _slider_terms
 
 FN = 5.0
 DT = 0.002

@@ -4,8 +4,8 @@ import control
 import numpy as np
 import pytest
 
-from blocks import registry
-from blocks.pi import pi_s
+from slipsim.blocks import registry
+from slipsim.blocks.paper.pi import pi_s
 
 DT = 0.002
 

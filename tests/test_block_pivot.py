@@ -4,10 +4,10 @@ import control
 import numpy as np
 import pytest
 
-from blocks import registry
-from blocks.pi import pi_s
-from blocks.pivot import pivot_filter, supervisor
-from blocks.static import grasp_sum, mode_switch
+from slipsim.blocks import registry
+from slipsim.blocks.paper.pi import pi_s
+from slipsim.blocks.paper.pivot import pivot_filter, supervisor
+from slipsim.blocks.paper.static import grasp_sum, mode_switch
 
 DT = 0.002
 

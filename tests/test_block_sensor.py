@@ -6,7 +6,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from blocks.sensor import sensor
+from slipsim.blocks.paper.sensor import sensor
 
 N = 20000
 

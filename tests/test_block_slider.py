@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from blocks.contact import contact_params, estimate_cor, max_friction_torque, viscous_coefficient, \
+from slipsim.blocks.paper.contact import contact_params, estimate_cor, max_friction_torque, viscous_coefficient, \
     contact_radius, slippage_indicator_static, cor_direction, quasi_static_grasp_force
-from blocks.slider import slider, slider_stiffness, slider_terms
+from slipsim.blocks.paper.slider import slider, slider_stiffness, slider_terms
 
 CONTACT = contact_params()  # Table 1 (the slider's defaults)
 FN = 5.0
@@ -364,6 +364,6 @@ def test_dt_must_be_zero():
 
 def test_object_preset_and_override():
     b = slider(object="plastic_bottle", mu=0.5)
-    from blocks.contact import PC_BETA_A, PC_MU
+    from slipsim.blocks.paper.contact import PC_BETA_A, PC_MU
     p = b.kernel.p[4:]
     assert p[PC_MU] == 0.5 and p[PC_BETA_A] == 1.963e7

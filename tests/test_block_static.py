@@ -4,8 +4,8 @@ import control
 import numpy as np
 import pytest
 
-from blocks import registry
-from blocks.static import abs_block, grasp_sum, mode_switch
+from slipsim.blocks import registry
+from slipsim.blocks.paper.static import abs_block, grasp_sum, mode_switch
 
 
 def kernel_out(block, u, t=0.0):

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from analysis.campaign import Campaign, load_campaign, save_campaign
+from slipsim.analysis.paper.campaign import Campaign, load_campaign, save_campaign
 
 HEADER = "t [s],manoeuvre,f_n [N],f_t [N],tau [N*m],omega [rad/s]"
 
@@ -117,7 +117,7 @@ def test_time_may_restart_between_manoeuvres(tmp_path):
 # Synthetic campaign (the paper's bench simulated with the slider and sensor blocks)
 # ---------------------------------------------------------------------------
 
-from analysis.campaign import PARAM_NAMES, design_campaign, synthetic_campaign  # noqa: E402
+from slipsim.analysis.paper.campaign import PARAM_NAMES, design_campaign, synthetic_campaign  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -169,7 +169,7 @@ def test_manoeuvres_rest_slide_and_stop(pair):
 
 def test_sliding_balances_friction_at_peak(pair):
     """Near the end of the ramp the plant slides at the steady state of (1)-(2)."""
-    from blocks.contact import contact_params, nb_cor, nb_g, nb_radius, nb_sigma1, pack
+    from slipsim.blocks.paper.contact import contact_params, nb_cor, nb_g, nb_radius, nb_sigma1, pack
 
     _, c = pair
     pc = pack(contact_params())
@@ -226,7 +226,7 @@ def test_design_and_generator_reject_bad_input():
 
 
 def test_cli_campaign_writes_a_loadable_file(tmp_path):
-    from analysis.cli import main
+    from slipsim.cli import main
 
     out = tmp_path / "c.csv"
     assert main(["campaign", "-o", str(out), "--manoeuvres", "3", "--seed", "2"]) == 0

@@ -9,7 +9,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from analysis.cli import main
+from slipsim.cli import main
 
 SMALL = textwrap.dedent(
     """\

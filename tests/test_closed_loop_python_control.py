@@ -25,8 +25,8 @@ import control as ct
 import numpy as np
 import pytest
 
-from blocks import registry
-from blocks.contact import contact_params, quasi_static_grasp_force
+from slipsim.blocks import registry
+from slipsim.blocks.paper.contact import contact_params, quasi_static_grasp_force
 
 
 def build_loop(contact=None, mass=0.2, l_cog=0.005):

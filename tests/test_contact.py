@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import integrate
 
-from blocks import contact as C
+from slipsim.blocks.paper import contact as C
 
 K_CASES = (2.0, 4.0, 50.0)  # Hertzian, paper's ζ ≈ 0.6354, near-uniform
 C_CASES = (0.0, 0.1, 0.5, 1.0, 1.5, 3.0, 10.0, 100.0)

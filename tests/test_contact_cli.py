@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from analysis import cli
-from blocks import contact as C
+from slipsim import cli
+from slipsim.blocks.paper import contact as C
 
 
 def _rows(out: str) -> dict[str, list[str]]:
@@ -24,7 +24,7 @@ def test_grasp_command_prints_table_and_paper_forces(capsys):
     full = C.quasi_static_grasp_force(4.0, 6e-3, can, c_tilde_max=1.5)
     # the command prints the loads the paper's diagrams use (analysis.design_loads):
     # the empty can's "almost zero" torque is a 0.2 mm CoG lever there
-    from analysis.design_loads import design_exp4
+    from slipsim.analysis.paper.design_loads import design_exp4
 
     d_empty = design_exp4(False)
     assert d_empty.f_t == 0.24 and 0.0 < d_empty.tau < 1e-4

@@ -7,8 +7,8 @@ import textwrap
 
 import pytest
 
-import diagrams
-from diagrams import DiagramError
+from slipsim import diagrams
+from slipsim.diagrams import DiagramError
 
 # A valid diagram of source blocks only (independent of the Figure-6 blocks).
 GOOD = textwrap.dedent(

@@ -16,8 +16,8 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import diagrams
-from diagrams import DiagramError
+from slipsim import diagrams
+from slipsim.diagrams import DiagramError
 
 from test_diagram_errors import GOOD
 

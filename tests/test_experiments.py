@@ -17,9 +17,9 @@ import math
 import numpy as np
 import pytest
 
-from analysis import design_loads as D
-from analysis import experiments as E
-from blocks import contact as C
+from slipsim.analysis.paper import design_loads as D
+from slipsim.analysis.paper import experiments as E
+from slipsim.blocks.paper import contact as C
 
 CASES = {c.key: c for e in E.EXPERIMENTS for c in e.cases}
 
@@ -249,7 +249,7 @@ def test_summary_rows_and_files(runs, tmp_path):
 def test_cor_estimator_keeps_side_of_saturated_cor():
     """Near pure translation the CoR's side must not follow the sign of a tiny torque
     (found running exp. 1 and the empty can: see blocks/cor_estimator.py)."""
-    from blocks.cor_estimator import cor_estimator
+    from slipsim.blocks.paper.cor_estimator import cor_estimator
 
     k = cor_estimator(object="aluminum_can", c_tilde_max=1.5).kernel
     x = k.x0.copy()

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
-from analysis.campaign import Campaign, synthetic_campaign
-from analysis.identification import (
+from slipsim.analysis.paper.campaign import Campaign, synthetic_campaign
+from slipsim.analysis.paper.identification import (
     PARAM_NAMES, PHYSICAL_BOUNDS, TABLE1, ObserverCost, gauss_newton_summary, identify, initial_guess,
     offset_guess, profile_scan,
 )
@@ -34,8 +34,8 @@ def noisy40():
 
 def test_replay_is_the_blocks_stepped_one_by_one(clean, clean_cost):
     """The batched cost runs exactly the CoR estimator and observer block kernels."""
-    from blocks.cor_estimator import cor_estimator
-    from blocks.observer import observer
+    from slipsim.blocks.paper.cor_estimator import cor_estimator
+    from slipsim.blocks.paper.observer import observer
 
     cor = cor_estimator(dt=0.002).kernel
     obs = observer(dt=0.002).kernel
@@ -173,8 +173,8 @@ def test_bad_input_is_named():
 
 
 def test_cli_identify_writes_yaml_json_and_figures(tmp_path):
-    from analysis.cli import main
-    from blocks.observer import observer
+    from slipsim.cli import main
+    from slipsim.blocks.paper.observer import observer
 
     data = tmp_path / "c.csv"
     assert main(["campaign", "-o", str(data), "--manoeuvres", "8", "--seed", "3"]) == 0

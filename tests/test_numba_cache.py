@@ -2,7 +2,7 @@
 
 import os
 
-from blocks import _numba_cache
+from slipsim.blocks import _numba_cache
 
 
 def _tree(tmp_path, kernel: str, figure: str):

@@ -6,9 +6,9 @@ import warnings
 import control as ct
 import pytest
 
-from analysis import cli
-from blocks import registry
-from blocks.core import SlipBlock
+from slipsim import cli
+from slipsim.blocks import registry
+from slipsim.blocks.core import SlipBlock
 
 REG = registry()
 NAMES = sorted(REG)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from analysis.cli import main
+from slipsim.cli import main
 
 
 def test_reproduce_writes_figures_and_summary(tmp_path, capsys):

@@ -10,8 +10,8 @@ import control
 import numpy as np
 import pytest
 
-import diagrams
-from diagrams import SimulationError
+from slipsim import diagrams
+from slipsim.diagrams import SimulationError
 
 
 def _d(text: str) -> diagrams.Diagram:
@@ -260,7 +260,7 @@ def test_with_params_replace_and_insert():
 
 
 def test_insert_accepts_a_built_block():
-    from blocks.sources import lag
+    from slipsim.blocks.library.sources import lag
 
     d = _d(LAGS).insert("extra", lag(name="extra", tau=0.05), between="stp.y -> integ.u")
     r = diagrams.simulate(d)

@@ -6,7 +6,7 @@ import control
 import numpy as np
 import pytest
 
-import diagrams
+from slipsim import diagrams
 
 
 @pytest.fixture(scope="module")

@@ -8,8 +8,8 @@ import control
 import numpy as np
 import pytest
 
-import blocks
-from blocks import sources
+from slipsim import blocks
+from slipsim.blocks.library import sources
 
 
 def _out(block, t, x=None, u=None):

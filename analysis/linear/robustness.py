@@ -1,0 +1,621 @@
+"""Robustness of the slip controller's gains: envelopes, stability maps, uncertainty,
+the rates' cost, and checks of the linear predictions against nonlinear runs.
+
+Everything here builds on one hold (:mod:`analysis.operating_point`) and its
+linearisation (:mod:`analysis.linearize`):
+
+* :func:`envelope` -- margins at holds from 0.2 N to 16 N of grasp force (the load's
+  mass chosen for each force) for the Table 2 objects;
+* :func:`gain_map` -- closed-loop stability and margins over a (k_p, k_i) grid. The
+  loop is linearised **once**; the PI block's linear model is affine in (k_p, k_i)
+  (checked at a fourth point), so the grid is a batch of PI matrices substituted
+  into the lifted loop and handled by batched numpy (monodromy eigenvalues for
+  stability, frequency responses for margins);
+* :func:`cd_map` -- the same over the C_d parameters (k_cd, z_cd, p_cd), each point
+  a rebuilt ``cd_filter`` (its discretisation depends on them), with both slopes
+  of |.| at the hold (35);
+* :func:`uncertainty` -- the plant (the real object) off the controller's model:
+  μ ± 20 %, β_A x/÷ 2, mass ± 20 %: worst-case margins, and the true S at the hold;
+* :func:`rate_comparison` -- sampled-data vs continuous margins and the delay the
+  difference corresponds to, next to the delays the rates explain;
+* :func:`start_at_hold`, :func:`sinusoid_check` -- nonlinear multi-rate runs that
+  start at the hold, with a small sinusoid injected at the loop opening, to check
+  the sampled-data L(jω) in gain and phase.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from slipsim.analysis.linear.linearize import LinearBlock, LinearDiagram, linearize_block, linearize_diagram
+from slipsim.analysis.linear.loops import OPENINGS, analyze_loop, margins, resolve_opening
+from slipsim.analysis.linear import operating_point as opm
+
+__all__ = [
+    "Progress",
+    "batched_loop_margins",
+    "gain_map",
+    "cd_map",
+    "envelope",
+    "uncertainty",
+    "rate_comparison",
+    "start_at_hold",
+    "sinusoid_check",
+    "types_of",
+    "TABLE2_OBJECTS",
+]
+
+TABLE2_OBJECTS = ("big_resin_block", "small_resin_block", "plastic_bottle", "aluminum_can")
+
+
+def types_of(diagram: Any) -> dict[str, str]:
+    """Block name -> block type."""
+    return {n: s.type for n, s in diagram.specs.items()}
+
+
+class Progress:
+    """A one-line progress bar on stderr (``enabled=False``: silent)."""
+
+    def __init__(self, total: int, label: str = "", enabled: bool = True) -> None:
+        self.total, self.label, self.enabled = max(int(total), 1), label, enabled
+        self.t0 = time.perf_counter()
+        self.done = 0
+
+    def update(self, n: int = 1) -> None:
+        self.done += n
+        if not self.enabled:
+            return
+        f = min(self.done / self.total, 1.0)
+        bar = "#" * int(30 * f)
+        el = time.perf_counter() - self.t0
+        sys.stderr.write(f"\r{self.label} [{bar:30s}] {self.done}/{self.total} {el:5.1f} s")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+# --------------------------------------------------------------------------- #
+# batched margins
+# --------------------------------------------------------------------------- #
+def batched_loop_margins(A, B, C, D, T: float, w: np.ndarray) -> dict[str, np.ndarray]:
+    """Margins of a batch of discrete SISO loops ``L_k`` (matrices with a leading
+    batch axis; ``L = C (zI - A)^-1 B + D``, ``z = e^{jωT}``).
+
+    Returns arrays ``pm`` (deg, at the first gain crossover), ``w_c`` (rad/s),
+    ``gm`` (factor; from every phase crossover of -180 deg including the Nyquist
+    frequency, the smallest increase), ``Ms``, and the frequency response ``L``.
+    """
+    A = np.asarray(A); B = np.asarray(B); C = np.asarray(C); D = np.asarray(D)
+    m, n = A.shape[0], A.shape[-1]
+    w = np.asarray(w, dtype=float)
+    wn = np.concatenate([w, [math.pi / T]])
+    z = np.exp(1j * wn * T)
+    Lf = np.empty((m, wn.size), dtype=complex)
+    eye = np.eye(n)
+    for j0 in range(0, wn.size, 64):
+        zz = z[j0:j0 + 64]
+        M = zz[None, :, None, None] * eye - A[:, None]
+        X = np.linalg.solve(M, np.broadcast_to(B[:, None], (m, zz.size) + B.shape[1:]))
+        Cb = np.broadcast_to(C.reshape(-1, 1, n), (m, 1, n))
+        Db = np.broadcast_to(D.reshape(-1, 1), (m, 1))
+        Lf[:, j0:j0 + zz.size] = (Cb[:, None] @ X)[..., 0, 0] + Db
+    L = Lf[:, :-1]
+    Lny = Lf[:, -1]
+    mag = np.abs(L)
+    ph = np.unwrap(np.angle(L), axis=1)
+    out: dict[str, np.ndarray] = {}
+    # first gain crossover (|L| falls through 1)
+    cross = (mag[:, :-1] >= 1.0) & (mag[:, 1:] < 1.0)
+    has = cross.any(axis=1)
+    i = np.argmax(cross, axis=1)
+    r = np.arange(m)
+    lm0, lm1 = np.log(np.maximum(mag[r, i], 1e-300)), np.log(np.maximum(mag[r, i + 1], 1e-300))
+    f = np.where(has, lm0 / np.where(lm0 - lm1 == 0, 1, lm0 - lm1), 0.0)
+    lw = np.log(w)
+    wc = np.exp(lw[i] + f * (lw[i + 1] - lw[i]))
+    phc = ph[r, i] + f * (ph[r, i + 1] - ph[r, i])
+    pm = np.degrees(np.mod(phc + math.pi, 2 * math.pi))
+    pm = np.where(pm > 180.0, pm - 360.0, pm)
+    out["pm"] = np.where(has, pm, np.where(mag[:, -1] > 1.0, np.nan, np.inf))  # nan: |L| > 1 to Nyquist
+    out["w_c"] = np.where(has, wc, np.nan)
+    # phase crossovers of any odd multiple of -180 deg
+    k = np.floor((ph - math.pi) / (2 * math.pi))
+    pc = k[:, 1:] != k[:, :-1]
+    magc = np.where(pc, np.sqrt(mag[:, 1:] * mag[:, :-1]), 0.0)
+    ny = (Lny.real < 0) & (np.abs(Lny.imag) <= 1e-9 * np.abs(Lny) + 1e-15)
+    magc_max = np.maximum(magc.max(axis=1), np.where(ny, np.abs(Lny), 0.0))
+    with np.errstate(divide="ignore"):
+        out["gm"] = np.where(magc_max > 0, 1.0 / np.where(magc_max > 0, magc_max, 1.0), np.inf)
+    out["Ms"] = np.max(1.0 / np.abs(1.0 + L), axis=1)
+    out["L"] = L
+    return out
+
+
+# --------------------------------------------------------------------------- #
+# (k_p, k_i) map
+# --------------------------------------------------------------------------- #
+def _first(diagram: Any, btype: str) -> str:
+    for n, t in types_of(diagram).items():
+        if t == btype:
+            return n
+    raise ValueError(f"the diagram has no '{btype}' block")
+
+
+def _relinearize(diagram: Any, op: Any, name: str, values: Mapping[str, Any], kinks: str = "regularized") -> LinearBlock:
+    """One block rebuilt with new parameter values and linearised at ``op``."""
+    b = diagram.blocks[name]
+    bt = diagram.block_types[name]
+    given = dict(diagram.effective_params[name])
+    given.update(values)
+    nb = bt.factory(name=name, dt=b.kernel.dt, **given)
+    x = op.x[name]
+    if nb.nstates != len(x):
+        raise ValueError(f"block '{name}' changed its number of states with {dict(values)}")
+    return linearize_block(nb, x, op.u[name], op.t, name=name, kinks=kinks)
+
+
+def _stack(blocks: Sequence[LinearBlock]) -> LinearBlock:
+    b0 = blocks[0]
+    return LinearBlock(b0.name, b0.type, b0.dt, np.stack([b.A for b in blocks]), np.stack([b.B for b in blocks]),
+                       np.stack([b.C for b in blocks]), np.stack([b.D for b in blocks]), b0.inputs, b0.outputs,
+                       b0.states, b0.x0, b0.u0, b0.y0)
+
+
+def _affine_pi(diagram, op, name, kp0, ki0):
+    """(base, d/dk_p, d/dk_i) of the PI block's linear matrices, checked affine."""
+    L00 = _relinearize(diagram, op, name, {"k_p": kp0, "k_i": ki0})
+    L10 = _relinearize(diagram, op, name, {"k_p": kp0 + 1.0, "k_i": ki0})
+    L01 = _relinearize(diagram, op, name, {"k_p": kp0, "k_i": ki0 + 1.0})
+    L22 = _relinearize(diagram, op, name, {"k_p": 2.0 * kp0 + 3.0, "k_i": 2.0 * ki0 + 5.0})
+    d = {}
+    for m in "ABCD":
+        M0, Mp, Mi = getattr(L00, m), getattr(L10, m) - getattr(L00, m), getattr(L01, m) - getattr(L00, m)
+        pred = M0 + (kp0 + 3.0) * Mp + (ki0 + 5.0) * Mi
+        if not np.allclose(pred, getattr(L22, m), rtol=1e-6, atol=1e-9):
+            return None
+        d[m] = (M0, Mp, Mi)
+    return L00, d
+
+
+def gain_map(
+    diagram: Any,
+    op: Any,
+    kp: Sequence[float],
+    ki: Sequence[float],
+    *,
+    opening: str = "f_ref",
+    ld: LinearDiagram | None = None,
+    progress: bool = True,
+    chunk: int = 100,
+    n_freq: int = 240,
+) -> dict[str, Any]:
+    """Closed-loop stability and margins over a (k_p, k_i) grid.
+
+    Parameters
+    ----------
+    diagram, op : Diagram, OperatingPoint
+        The hold (the operating point does not depend on k_p, k_i: e = 0 and the
+        integrator holds the force).
+    kp, ki : sequences
+        Grid values of the PI gains (N per unit S, N/s per unit S).
+    opening : str
+        Loop opening for the margins (default the grasp-force reference into the
+        50 Hz gripper, where the lifted loop transfer is exact).
+
+    Returns
+    -------
+    dict
+        ``kp``, ``ki`` (1-D), and 2-D arrays ``[i_kp, j_ki]``: ``radius`` (spectral
+        radius of the closed-loop monodromy; < 1 stable), ``stable``, ``pm`` (deg),
+        ``gm`` (factor), ``w_c`` (rad/s), ``Ms``; ``seconds`` (wall time),
+        ``points``, ``paper`` (the diagram's own gains).
+    """
+    t0 = time.perf_counter()
+    kp = np.asarray(kp, dtype=float)
+    ki = np.asarray(ki, dtype=float)
+    if kp.ndim != 1 or ki.ndim != 1 or kp.size == 0 or ki.size == 0:
+        raise ValueError("kp and ki must be non-empty 1-D sequences")
+    if np.any(kp < 0) or np.any(ki < 0):
+        raise ValueError("kp and ki must be >= 0")
+    name = _first(diagram, "pi_s")
+    pv = diagram.blocks[name].param_values
+    kp0, ki0 = float(pv["k_p"]), float(pv["k_i"])
+    if ld is None:
+        ld = linearize_diagram(diagram, op)
+    types = types_of(diagram)
+    opening_s = resolve_opening(ld, types, opening) if opening in OPENINGS else opening
+    KP, KI = np.meshgrid(kp, ki, indexing="ij")
+    pts = np.column_stack([KP.ravel(), KI.ravel()])
+    aff = _affine_pi(diagram, op, name, kp0, ki0)
+    base = ld.blocks[name]
+    res = {k: np.empty(len(pts)) for k in ("radius", "pm", "gm", "w_c", "Ms")}
+    bar = Progress(len(pts), "sweep (k_p, k_i)", progress)
+    w = None
+    for s in range(0, len(pts), chunk):
+        P = pts[s:s + chunk]
+        if aff is not None:
+            L00, d = aff
+            mats = {m: d[m][0][None] + (P[:, 0] - kp0)[:, None, None] * d[m][1][None]
+                    + (P[:, 1] - ki0)[:, None, None] * d[m][2][None] for m in "ABCD"}
+            blk = LinearBlock(name, base.type, base.dt, mats["A"], mats["B"], mats["C"], mats["D"],
+                              base.inputs, base.outputs, L00.states)
+        else:  # not affine (e.g. a saturated PI): rebuild every point
+            blk = _stack([_relinearize(diagram, op, name, {"k_p": a, "k_i": b}) for a, b in P])
+        over = {name: blk}
+        Phi, _ = ld.monodromy(override=over, batch=(len(P),))
+        res["radius"][s:s + len(P)] = np.max(np.abs(np.linalg.eigvals(Phi)), axis=1)
+        A, B, C, D, T = ld.sampled_loop(opening_s, override=over, batch=(len(P),), raw=True)
+        if w is None:
+            w = np.logspace(-2, math.log10(0.999 * math.pi / T), n_freq)
+        bm = batched_loop_margins(A, B, C, D, T, w)
+        for k in ("pm", "gm", "w_c", "Ms"):
+            res[k][s:s + len(P)] = bm[k]
+        bar.update(len(P))
+    bar.close()
+    shape = (kp.size, ki.size)
+    out = {k: v.reshape(shape) for k, v in res.items()}
+    out["stable"] = out["radius"] < 1.0
+    out.update(kp=kp, ki=ki, opening=opening_s, paper=(kp0, ki0), points=len(pts),
+               seconds=time.perf_counter() - t0, affine=aff is not None, period=T)
+    return out
+
+
+# --------------------------------------------------------------------------- #
+# C_d map
+# --------------------------------------------------------------------------- #
+def cd_map(
+    diagram: Any,
+    op: Any,
+    k_cd: Sequence[float],
+    z_cd: Sequence[float],
+    p_cd: Sequence[float],
+    *,
+    opening: str = "omega_hat",
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Stability and margins over the C_d parameters (36), both slopes of |.| (35).
+
+    Margins are those of the loop C_d closes (opened at ω̂ into C_d by default);
+    at a hold that loop has no gain crossover, so its gain margin (how far k_cd
+    could grow) is the informative number.
+
+    At a hold ω̂ = 0 sits on the kink of |C_d ω̂|: the map is computed with slope
+    +1 and with slope -1 and a point counts as stable only if both are
+    (``stable``); margins are the worse of the two. Grid axes ``[i_k, j_z, l_p]``;
+    points with ``z_cd <= p_cd`` (not the paper's lag network) are NaN.
+    """
+    t0 = time.perf_counter()
+    k_cd, z_cd, p_cd = (np.asarray(v, dtype=float) for v in (k_cd, z_cd, p_cd))
+    for nm, v in (("k_cd", k_cd), ("z_cd", z_cd), ("p_cd", p_cd)):
+        if v.ndim != 1 or v.size == 0 or np.any(v <= 0):
+            raise ValueError(f"{nm} must be a non-empty 1-D sequence of positive values")
+    name = _first(diagram, "cd_filter")
+    types = types_of(diagram)
+    lds = {k: linearize_diagram(diagram, op, kinks=k) for k in ("plus", "minus")}
+    opening_s = resolve_opening(lds["plus"], types, opening) if opening in OPENINGS else opening
+    shape = (k_cd.size, z_cd.size, p_cd.size)
+    radius = np.full(shape, np.nan)
+    pm = np.full(shape, np.nan)
+    gm = np.full(shape, np.nan)
+    idx = [(i, j, l) for i in range(shape[0]) for j in range(shape[1]) for l in range(shape[2])
+           if z_cd[j] > p_cd[l]]
+    bar = Progress(len(idx), "sweep C_d", progress)
+    blocks = []
+    for i, j, l in idx:
+        blocks.append(_relinearize(diagram, op, name, {"k_cd": k_cd[i], "z_cd": z_cd[j], "p_cd": p_cd[l]}))
+        bar.update()
+    bar.close()
+    if idx:
+        blk = _stack(blocks)
+        r_all, pm_all, gm_all = [], [], []
+        for k, ld in lds.items():
+            Phi, _ = ld.monodromy(override={name: blk}, batch=(len(idx),))
+            r_all.append(np.max(np.abs(np.linalg.eigvals(Phi)), axis=1))
+            A, B, C, D, T = ld.sampled_loop(opening_s, override={name: blk}, batch=(len(idx),), raw=True)
+            bm = batched_loop_margins(A, B, C, D, T, np.logspace(-2, math.log10(0.999 * math.pi / T), 240))
+            pm_all.append(bm["pm"]); gm_all.append(bm["gm"])
+        r = np.max(r_all, axis=0); p = np.min(pm_all, axis=0); g = np.min(gm_all, axis=0)
+        for n, (i, j, l) in enumerate(idx):
+            radius[i, j, l], pm[i, j, l], gm[i, j, l] = r[n], p[n], g[n]
+    pv = diagram.blocks[name].param_values
+    return {"k_cd": k_cd, "z_cd": z_cd, "p_cd": p_cd, "radius": radius, "stable": radius < 1.0, "pm": pm,
+            "gm": gm, "paper": (pv["k_cd"], pv["z_cd"], pv["p_cd"]), "points": len(idx),
+            "seconds": time.perf_counter() - t0, "opening": opening_s}
+
+
+# --------------------------------------------------------------------------- #
+# envelope, uncertainty, rates
+# --------------------------------------------------------------------------- #
+def _loops_at(d, op, openings, kinds=("sampled", "continuous")):
+    types = types_of(d)
+    out = {}
+    ld = linearize_diagram(d, op) if "sampled" in kinds or "d2d" in kinds else None
+    ldc = linearize_diagram(d, op, continuous=True) if "continuous" in kinds else None
+    for o in openings:
+        for k in kinds:
+            r = analyze_loop(ldc if k == "continuous" else ld, o, types=types, kind=k)
+            out[(o, k)] = r
+    return out, ld, ldc
+
+
+def envelope(
+    diagram: Any,
+    forces: Sequence[float] = (0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 16.0),
+    objects: Sequence[str | None] = TABLE2_OBJECTS,
+    *,
+    l_cog: float | None = None,
+    t: float | None = None,
+    openings: Sequence[str] = ("f_ref",),
+    progress: bool = True,
+) -> list[dict[str, Any]]:
+    """Margins at holds across the force envelope and the objects.
+
+    For each object and target grasp force the load's mass is solved so that the
+    hold needs that force; rows carry the margins of the sampled-data and the
+    continuous loops at each opening, plus the exact sampled-data gain margin and
+    the static loop sensitivity ``dS/df_n`` at the hold.
+    """
+    rows = []
+    bar = Progress(len(forces) * len(objects), "envelope", progress)
+    for obj in objects:
+        for fn in forces:
+            d, op = opm.hold_point(diagram, obj=obj, f_n=fn, l_cog=l_cog, t=t)
+            loops, ld, _ = _loops_at(d, op, openings)
+            row = {"object": obj or "diagram", "f_n": float(op.info["f_n"]), "mass": op.info["mass"],
+                   "c_tilde": _get(op, d, "cor_estimator", "c_tilde"), "dS_dfn": _dS_dfn(d, op)}
+            for (o, k), r in loops.items():
+                m = r.margins
+                for key in ("gm", "gm_db", "pm", "w_c", "delay_margin", "disk_alpha", "Ms", "stable"):
+                    row[f"{o}.{k}.{key}"] = m[key]
+            o = resolve_opening(ld, types_of(d), openings[0]) if openings[0] in OPENINGS else openings[0]
+            row["gm_exact"] = ld.gain_margin_exact(o)[1]
+            rows.append(row)
+            bar.update()
+    bar.close()
+    return rows
+
+
+def _get(op, d, btype, sig):
+    try:
+        return op[f"{_first(d, btype)}.{sig}"]
+    except (KeyError, ValueError):
+        return float("nan")
+
+
+def _dS_dfn(d, op) -> float:
+    """Static sensitivity dS/df_n (1/N) of the indicator (37) at the hold (its f_n input)."""
+    try:
+        name = _first(d, "slip_indicator")
+    except ValueError:
+        return float("nan")
+    b = d.blocks[name]
+    lb = linearize_block(b, op.x[name], op.u[name], op.t)
+    return float(lb.D[0, b.input_labels.index("f_n")])
+
+
+def uncertainty(
+    diagram: Any,
+    *,
+    obj: str | None = None,
+    f_n: float = 5.0,
+    l_cog: float | None = None,
+    t: float | None = None,
+    mu: Sequence[float] = (0.8, 1.0, 1.2),
+    beta_a: Sequence[float] = (0.5, 1.0, 2.0),
+    mass: Sequence[float] = (0.8, 1.0, 1.2),
+    opening: str = "f_ref",
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Margins when the real object differs from the controller's model.
+
+    The controller (CoR estimator, observer, indicator) keeps the nominal contact
+    of ``obj``; the plant (``slider``) gets μ and β_A scaled by the factors given,
+    and the load's mass is scaled (nominal mass: the one whose hold needs
+    ``f_n``). Each corner gets its own hold. Returns the rows, the worst case of
+    each margin, and the true slippage indicator at each hold (S_true >= 1: the
+    real object slips although the controller sees S = S̄_a).
+    """
+    from slipsim.blocks.paper.contact import slippage_indicator_static
+
+    d0, op0 = opm.hold_point(diagram, obj=obj, f_n=f_n, l_cog=l_cog, t=t)
+    c0 = opm.contact_of(d0)
+    m0 = op0.info["mass"]
+    slider = _first(d0, "slider")
+    load = _first(d0, "load")
+    cmax = d0.blocks[slider].param_values.get("c_tilde_max")
+    rows = []
+    combos = [(a, b, c) for a in mu for b in beta_a for c in mass]
+    bar = Progress(len(combos), "uncertainty", progress)
+    for a, b, c in combos:
+        ch = {f"{slider}.mu": c0.mu * a, f"{slider}.beta_a": c0.beta_a * b, f"{load}.mass": m0 * c}
+        d, op = opm.hold_point(d0, params=ch, t=op0.t)
+        loops, ld, _ = _loops_at(d, op, [opening], kinds=("sampled",))
+        r = loops[(opening, "sampled")]
+        f_t, tau = opm.load_at_rest(d, op.t)
+        true_c = opm.contact_of(d)
+        s_true = float(slippage_indicator_static(f_t, tau, op.info["f_n"], true_c, cmax))
+        rows.append({"mu_factor": a, "beta_a_factor": b, "mass_factor": c, "f_n": op.info["f_n"],
+                     "S_true": s_true, **{k: r.margins[k] for k in ("gm_db", "pm", "w_c", "delay_margin",
+                                                                    "disk_alpha", "Ms", "stable")}})
+        bar.update()
+    bar.close()
+    worst = {
+        "pm": min(r["pm"] for r in rows),
+        "gm_db": min(r["gm_db"] for r in rows),
+        "delay_margin": min(r["delay_margin"] for r in rows),
+        "disk_alpha": min(r["disk_alpha"] for r in rows),
+        "Ms": max(r["Ms"] for r in rows),
+        "all_stable": all(r["stable"] for r in rows),
+        "S_true_max": max(r["S_true"] for r in rows),
+    }
+    return {"rows": rows, "worst": worst, "nominal_mass": m0, "object": obj or "diagram", "f_n": f_n}
+
+
+def _has(d, btype) -> bool:
+    return btype in types_of(d).values()
+
+
+def rate_comparison(diagram: Any, op: Any, openings: Sequence[str] = ("f_ref", "S")) -> dict[str, Any]:
+    """Sampled-data vs continuous margins, and the delay the rates explain.
+
+    The phase lost at crossover ``Δφ = PM_cont - PM_sampled`` corresponds to a
+    delay ``Δφ / w_c``. The rates explain, per sample-and-hold stage on the loop,
+    half a sample (ZOH): the 50 Hz gripper command (10 ms) and each 500 Hz stage
+    (1 ms), plus the one-sample computational delays of chained discrete blocks.
+    Both are reported (the sampled gripper's inner force loop also changes its
+    pole, which offsets part of the ZOH lag; see ``inner_loop``).
+    """
+    types = types_of(diagram)
+    ld = linearize_diagram(diagram, op)
+    ldc = linearize_diagram(diagram, op, continuous=True)
+    out: dict[str, Any] = {"openings": {}}
+    dts = sorted({float(s.dt if s.dt is not None else diagram.block_types[n].default_dt)
+                  for n, s in diagram.specs.items()} - {0.0})
+    for o in openings:
+        rs = analyze_loop(ld, o, types=types)
+        if "note" in rs.info:  # a fast opening: the exact loop there is the harmonic one
+            rs = analyze_loop(ld, o, types=types, kind="harmonic")
+        rc = analyze_loop(ldc, o, types=types, kind="continuous")
+        rd = analyze_loop(ld, o, types=types, kind="d2d")
+        dpm = rc.margins["pm"] - rs.margins["pm"]
+        wc = rs.margins["w_c"]
+        out["openings"][o] = {
+            "sampled_kind": rs.kind,
+            "sampled": {k: rs.margins[k] for k in ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")},
+            "d2d": {k: rd.margins[k] for k in ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")},
+            "continuous": {k: rc.margins[k] for k in ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")},
+            "phase_lost_deg": dpm,
+            "equivalent_delay_s": math.radians(dpm) / wc if wc and np.isfinite(wc) else math.nan,
+            "gm_exact": ld.gain_margin_exact(rs.opening)[1],
+        }
+    # the delays the rates explain at the f_ref loop
+    try:
+        g = _first(diagram, "gripper_controller")
+        Tg = diagram.blocks[g].kernel.dt
+        kf = diagram.blocks[g].param_values["k_f"]
+    except (ValueError, KeyError):
+        Tg, kf = 0.0, float("nan")
+    try:  # the tactile rate: the sensor's sample time
+        fast = float(diagram.blocks[_first(diagram, "sensor")].kernel.dt)
+    except ValueError:
+        fast = min([d for d in dts if d > 0], default=0.0)
+    out["zoh_delays_s"] = {"gripper_50Hz_half_sample": Tg / 2, "tactile_500Hz_half_sample": fast / 2}
+    # the gripper's inner loop dx/dt = k_f (x_ref - x) sampled at Tg: pole 1 - k_f Tg
+    # (forward Euler through the ZOH integrator) instead of exp(-k_f Tg)
+    if Tg and np.isfinite(kf):
+        out["inner_loop"] = {"k_f": kf, "T": Tg, "discrete_pole": 1 - kf * Tg,
+                             "continuous_pole_sampled": math.exp(-kf * Tg)}
+    return out
+
+
+# --------------------------------------------------------------------------- #
+# nonlinear checks
+# --------------------------------------------------------------------------- #
+#: How a block type's initial state is set from an operating point: state -> param.
+_INIT_PARAMS = {
+    "slider": {"z": "z0", "omega": "omega0"},
+    "observer": {"z_hat": "z0", "omega_hat": "omega0"},
+    "pi_s": {"x_i": "f_init"},
+    "lag": {"x": "x_init"},
+    "pivot_filter": {"f": "f_init"},
+}
+
+
+def start_at_hold(d: Any, op: Any, *, no_lift: bool = True) -> Any:
+    """The diagram with every block starting at the hold ``op`` (as far as block
+    parameters allow: slider/observer states, PI integrator, lags, finger force),
+    the object hanging from t = 0 and (``no_lift``) the lift moved past the end."""
+    ch: dict[str, Any] = {}
+    types = types_of(d)
+    for n, t in types.items():
+        b = d.blocks[n]
+        for s, p in _INIT_PARAMS.get(t, {}).items():
+            if s in b.state_labels:
+                ch[f"{n}.{p}"] = float(op.x[n][b.state_labels.index(s)])
+        if t == "finger":
+            ch[f"{n}.f0"] = float(op.y[n][b.output_labels.index("f_n")])
+        if t == "load":
+            ch[f"{n}.supported_until_lift"] = False
+            ch[f"{n}.pulses"] = []
+        if t == "lift" and no_lift:
+            ch[f"{n}.t_start"] = 1e6
+    return d.with_params(ch)
+
+
+def _fourier(t: np.ndarray, x: np.ndarray, w: float) -> complex:
+    return complex(np.sum(x * np.exp(-1j * w * t)) * 2.0 / t.size)
+
+
+def sinusoid_check(
+    d: Any,
+    op: Any,
+    freqs_rad_s: Iterable[float],
+    *,
+    opening: str = "f_ref",
+    amplitude: float | None = None,
+    settle: float = 4.0,
+    periods: int = 2,
+    L: Any = None,
+) -> list[dict[str, Any]]:
+    """Measure L(jω) in the nonlinear multi-rate simulation and compare.
+
+    A ``sine`` is added (``add`` block ``inj``) on the opened connection
+    ``src.out -> dst.in``; the run starts at the hold. After ``settle`` seconds,
+    over ``periods`` whole periods, the signals at the destination's sample hits
+    (``w`` = what ``dst`` reads = ``inj.y``, ``v`` = ``src.out``) are correlated
+    with ``e^{-jωt}``; the measured loop transfer is ``-V/W`` (the sign convention
+    of :mod:`analysis.loops`). Compared with the sampled-data loop: its
+    fundamental-harmonic response (:meth:`~analysis.linearize.LinearDiagram.harmonic_response`,
+    equal to the lifted ``L(e^{jωT})`` at the 50 Hz gripper's input), or ``L`` if given.
+
+    Returns rows: ``w`` (rad/s), measured and predicted gain and phase (deg), the
+    gain error (relative) and the phase error (deg).
+    """
+    import slipsim.diagrams as dg
+
+    types = types_of(d)
+    ld = linearize_diagram(d, op)
+    o = resolve_opening(ld, types, opening) if opening in OPENINGS else opening
+    src, dst = (s.strip() for s in o.split("->"))
+    # the destination reads the loop at its own rate: sample there; predict with
+    # the fundamental-harmonic response (= the lifted L at a slow-rate opening)
+    T = float(ld.blocks[dst.split(".")[0]].dt) or float(ld.sampled_loop(o).dt)
+    if amplitude is None:
+        amplitude = 0.02 * max(abs(op[src]), 0.05)
+    base = start_at_hold(d, op)
+    rows = []
+    for w in freqs_rad_s:
+        w = float(w)
+        per = 2 * math.pi / w
+        n_per = max(periods, int(math.ceil(1.0 / per)))  # at least ~1 s of data
+        dur = settle + n_per * per
+        dd = base.add_block("probe", {"type": "sine", "params": {"amplitude": amplitude, "frequency": w / (2 * math.pi),
+                                                                 "start": 0.5}})
+        dd = dd.insert("inj", {"type": "add"}, between=o, connections=["probe.y -> inj.u2"])
+        dd = dd.replace(duration=dur, log=[src, "inj.y"])
+        r = dg.simulate(dd)
+        t = r.t
+        # samples at the destination's hits (period T), over whole periods after settle
+        hits = np.round(t / T, 9) == np.round(np.round(t / T), 9)
+        sel = hits & (t >= dur - n_per * per - 1e-9) & (t < dur - 1e-9)
+        # trim to a whole number of periods on the hit grid
+        ts = t[sel]
+        v = r[src][sel] - op[src]
+        wv = r["inj.y"][sel] - op[src]
+        V, W = _fourier(ts, v, w), _fourier(ts, wv, w)
+        meas = -V / W
+        pred = complex(L(np.exp(1j * w * L.dt))) if L is not None else complex(ld.harmonic_response(o, np.array([w]))[0][0])
+        rows.append({"w": w, "gain_meas": abs(meas), "gain_pred": abs(pred),
+                     "phase_meas": math.degrees(np.angle(meas)), "phase_pred": math.degrees(np.angle(pred)),
+                     "gain_err": abs(meas) / abs(pred) - 1.0,
+                     "phase_err": (math.degrees(np.angle(meas / pred)) + 180.0) % 360.0 - 180.0,
+                     "amplitude": amplitude, "duration": dur})
+    return rows

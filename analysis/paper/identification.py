@@ -1,0 +1,750 @@
+"""Identification of the observer's contact parameters from sliding campaigns, (32)-(33).
+
+The paper (§4) fits the parameters P = (μ, β_A, σ0, σ_z, δ, γ) (its list prints
+"σ1" where Table 1 has σ0) by minimising the mean squared error between the
+sliding velocity estimated by the RK4-discretised observer (21)-(22) and the
+ground truth, over all samples of all manoeuvres::
+
+    min_P  (1/N) Σ_k (ω̂_k − ω_k)²                                     (32)
+    s.t.   [ẑ_k, ω̂_k] = f_d(ẑ_{k-1}, ω̂_{k-1}, y_{k-1}; P)            (33)
+
+with SQP under bounds (0 < γ < 1/3 and physical ones).
+
+How the cost is computed. Each manoeuvre is replayed through the very blocks of
+the control scheme (Figure 6), sample by sample, with their own numba kernels:
+the CoR estimator (``blocks.cor_estimator``: c~ by (13)-(15) and
+y = τ − c f_t (20), recomputed with the *candidate* parameters since μ, δ, γ
+enter the LS normalisation) feeds the observer (``blocks.observer``: RK4 with its
+substeps and refinement, the block's ``step`` kernel). Both are reset at the start
+of every manoeuvre, as on the bench. Manoeuvres run in parallel (numba ``prange``).
+The observer gain ``l`` and ``substeps`` are fixed inputs (observer block
+defaults), not identified.
+
+Optimisation. The free parameters are optimised in log coordinates
+x_i = ln(P_i / P_i,0) (P_0 = initial guess): relative changes, so β_A ≈ 5e9 and
+γ ≈ 0.25 have comparable steps; bounds are mapped the same way (physical bounds
+intersected with a factor around the guess). The residual Jacobian
+∂(ω̂ − ω)/∂x is taken by forward differences (step 1e-3, one cost evaluation per
+free parameter); it gives the gradient 2Jᵀr/N and, since (32) is a mean of
+squares, the Gauss–Newton Hessian 2JᵀJ/N. The default SQP is
+``scipy.optimize.minimize(method="trust-constr")`` with that Hessian (an SQP
+trust-region method, interior point for the bounds); ``method="SLSQP"`` uses the
+same gradient with SLSQP's quasi-Newton Hessian, which zig-zags along the ridge
+β_A δ⁴ (σ1 of (17)) and needs several times more evaluations.
+
+Identifiability. :func:`profile_scan` evaluates the cost along each parameter
+around the optimum (default ±30 %, the others fixed): a flat profile means the
+data do not determine that parameter. :func:`gauss_newton_summary` gives the
+Gauss–Newton curvature in log coordinates (J^T J of the ω̂ residuals), its
+eigen-directions and the implied relative standard errors (optimistic: residuals
+of an observer are correlated in time).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+import warnings
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+from numba import njit, prange
+
+from slipsim.blocks.paper.contact import PACK_SIZE, contact_params, pack
+from slipsim.blocks.paper.cor_estimator import cor_estimator
+from slipsim.blocks.paper.observer import ObserverStepWarning, observer
+
+from slipsim.analysis.paper.campaign import PARAM_NAMES, Campaign
+
+
+__all__ = [
+    "PARAM_NAMES",
+    "UNITS",
+    "TABLE1",
+    "PHYSICAL_BOUNDS",
+    "ObserverCost",
+    "IdentificationResult",
+    "identify",
+    "initial_guess",
+    "offset_guess",
+    "profile_scan",
+    "gauss_newton_summary",
+]
+
+#: SI units of the identified parameters.
+UNITS = {
+    "mu": "1",
+    "beta_a": "N*s/m^3",
+    "sigma0": "N*m/rad",
+    "sigma_z": "N*m*s/rad",
+    "delta": "m/N^gamma",
+    "gamma": "1",
+}
+
+#: Table 1 of the paper (cardboard slider).
+TABLE1 = {"mu": 0.47, "beta_a": 4.9e9, "sigma0": 16.66, "sigma_z": 2.0, "delta": 0.0018, "gamma": 0.254}
+
+#: Physical bounds (inclusive, strictly inside the blocks' admissible ranges):
+#: 0 < γ < 1/3 (paper §4, [24]); μ of soft pads 0.05..3; a contact radius δ f_n^γ of
+#: 10 µm .. 5 cm at 1 N; stiffness, damping and viscous coefficients over many decades.
+PHYSICAL_BOUNDS = {
+    "mu": (0.05, 3.0),
+    "beta_a": (1e3, 1e14),
+    "sigma0": (1e-3, 1e5),
+    "sigma_z": (1e-6, 1e3),
+    "delta": (1e-5, 0.05),
+    "gamma": (1e-3, 1.0 / 3.0 - 1e-3),
+}
+
+_COR = cor_estimator().kernel
+_COR_OUT = _COR.output
+_COR_STEP = _COR.step
+
+
+def _obs_kernel():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ObserverStepWarning)
+        return observer().kernel
+
+
+_OBS = _obs_kernel()
+_OBS_OUT = _OBS.output
+_OBS_STEP = _OBS.step
+
+
+@njit(parallel=True, cache=True)
+def _replay(f_t, tau, f_n, starts, p_cor, p_obs, out_wh, out_ct):
+    """Run CoR estimator + observer kernels over every manoeuvre (reset per manoeuvre).
+
+    Writes ω̂_k (the observer's output at sample k, from the inputs up to k-1, as
+    (33)) and c~_k. Discrete-block semantics of ``blocks.core``: outputs at the hit,
+    then the state update.
+    """
+    m = starts.size - 1
+    for j in prange(m):
+        xc = np.zeros(1)
+        xc_n = np.zeros(1)
+        xo = np.zeros(2)
+        xo_n = np.zeros(2)
+        u = np.zeros(3)
+        yc = np.zeros(3)
+        uo = np.zeros(3)
+        yo = np.zeros(2)
+        for k in range(starts[j], starts[j + 1]):
+            u[0] = f_t[k]
+            u[1] = tau[k]
+            u[2] = f_n[k]
+            _COR_OUT(0.0, xc, u, p_cor, yc)
+            uo[0] = yc[2]
+            uo[1] = f_n[k]
+            uo[2] = yc[0]
+            _OBS_OUT(0.0, xo, uo, p_obs, yo)
+            out_wh[k] = yo[1]
+            out_ct[k] = yc[0]
+            _OBS_STEP(0.0, xo, uo, p_obs, xo_n)
+            _COR_STEP(0.0, xc, u, p_cor, xc_n)
+            xo[0] = xo_n[0]
+            xo[1] = xo_n[1]
+            xc[0] = xc_n[0]
+
+
+def _mse(w: np.ndarray, omega: np.ndarray) -> float:
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverging candidate: penalised below
+        e = w - omega
+        v = float(np.mean(e * e))
+    return min(v, 1e6) if math.isfinite(v) else 1e6
+
+
+def _sample_period(c: Campaign) -> float:
+    """The campaign's (uniform) sample period; the observer block runs at a fixed rate."""
+    inner = np.ones(c.n_samples - 1, dtype=bool)
+    inner[c.starts[1:-1] - 1] = False
+    dts = np.diff(c.t)[inner]
+    if dts.size == 0:
+        raise ValueError(f"{c.source}: every manoeuvre has a single sample; nothing to identify")
+    h = float(np.median(dts))
+    if np.max(np.abs(dts - h)) > 0.05 * h:
+        raise ValueError(
+            f"{c.source}: the sample period varies from {dts.min():g} to {dts.max():g} s; the observer "
+            f"runs at a fixed rate, resample the data to a uniform period (within 5 %)"
+        )
+    return h
+
+
+def _check_params(params: dict[str, float], where: str = "parameters") -> dict[str, float]:
+    out = {}
+    for k in PARAM_NAMES:
+        if k not in params:
+            raise ValueError(f"{where}: missing parameter '{k}'")
+        v = params[k]
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
+            raise ValueError(f"{where}: parameter '{k}' must be a finite number, got {v!r}")
+        lo, hi = PHYSICAL_BOUNDS[k]
+        if not lo <= float(v) <= hi:
+            raise ValueError(f"{where}: parameter '{k}' = {v!r} is outside its bounds [{lo:g}, {hi:g}] {UNITS[k]}")
+        out[k] = float(v)
+    unknown = [k for k in params if k not in PARAM_NAMES]
+    if unknown:
+        raise ValueError(f"{where}: unknown parameter(s) {', '.join(unknown)} (known: {', '.join(PARAM_NAMES)})")
+    return out
+
+
+class ObserverCost:
+    """The cost (32) of a campaign as a function of the contact parameters.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        Uniformly sampled data (the observer block runs at a fixed rate).
+    l : float, optional
+        Observer gain (rad/(N·m·s²)); default the observer block's (1/J = 1/7.4e-4).
+    substeps : int, optional
+        Observer RK4 substeps per sample; default the block's (10).
+    c_tilde_max : float, optional
+        CoR saturation of the estimator; default the CoR estimator block's (1.5).
+    zeta : float, optional
+        Pressure factor ζ (not identified); default Table 1's 0.6354.
+
+    Attributes
+    ----------
+    n_evals : int
+        Cost evaluations so far; ``eval_seconds`` their total wall time.
+    """
+
+    def __init__(self, campaign: Campaign, *, l: float | None = None, substeps: int | None = None,
+                 c_tilde_max: float | None = None, zeta: float | None = None) -> None:
+        self.campaign = campaign
+        self.dt = _sample_period(campaign)
+        okw: dict[str, Any] = {}
+        if l is not None:
+            okw["l"] = l
+        if substeps is not None:
+            okw["substeps"] = substeps
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ObserverStepWarning)
+            obs = observer(dt=self.dt, **okw)
+        ckw = {} if c_tilde_max is None else {"c_tilde_max": c_tilde_max}
+        cor = cor_estimator(dt=self.dt, **ckw)
+        self.l = float(obs.param_values["l"])
+        self.substeps = int(obs.param_values["substeps"])
+        self.c_tilde_max = float(cor.param_values["c_tilde_max"])
+        self.zeta = float(contact_params().zeta if zeta is None else zeta)
+        # the blocks' parameter vectors end with pack(contact) (blocks.contact.pack)
+        self._p_obs = obs.kernel.p.copy()
+        self._p_cor = cor.kernel.p.copy()
+        self._f_t = np.ascontiguousarray(campaign.f_t, dtype=np.float64)
+        self._tau = np.ascontiguousarray(campaign.tau, dtype=np.float64)
+        self._f_n = np.ascontiguousarray(campaign.f_n, dtype=np.float64)
+        self._omega = np.ascontiguousarray(campaign.omega, dtype=np.float64)
+        self._starts = np.ascontiguousarray(campaign.starts, dtype=np.int64)
+        self.n_evals = 0
+        self.eval_seconds = 0.0
+
+    def _set(self, params: dict[str, float]) -> None:
+        pc = pack(contact_params(zeta=self.zeta, **{k: float(params[k]) for k in PARAM_NAMES}))
+        self._p_obs[self._p_obs.size - PACK_SIZE:] = pc
+        self._p_cor[self._p_cor.size - PACK_SIZE:] = pc
+
+    def simulate(self, params: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """(ω̂, c~) at every sample for the parameters ``params`` (dict of :data:`PARAM_NAMES`)."""
+        self._set(params)
+        wh = np.empty(self._omega.size)
+        ct = np.empty(self._omega.size)
+        t0 = time.perf_counter()
+        _replay(self._f_t, self._tau, self._f_n, self._starts, self._p_cor, self._p_obs, wh, ct)
+        self.eval_seconds += time.perf_counter() - t0
+        self.n_evals += 1
+        return wh, ct
+
+    def omega_hat(self, params: dict[str, float]) -> np.ndarray:
+        """ω̂ (rad/s) at every sample."""
+        return self.simulate(params)[0]
+
+    def __call__(self, params: dict[str, float]) -> float:
+        """Cost (32): mean squared ω̂ − ω ((rad/s)²); a large finite value if ω̂ diverges."""
+        return _mse(self.omega_hat(params), self._omega)
+
+    def rmse(self, params: dict[str, float]) -> float:
+        """√(32) (rad/s)."""
+        return math.sqrt(self(params))
+
+
+# ---------------------------------------------------------------------------
+# Initial guess
+# ---------------------------------------------------------------------------
+
+
+def _fit_line(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    A = np.column_stack([np.ones_like(x), x])
+    (b0, b1), *_ = np.linalg.lstsq(A, y, rcond=None)
+    return float(b0), float(b1)
+
+
+def initial_guess(campaign: Campaign, *, c_tilde_max: float = 1.5, zeta: float | None = None,
+                  cost_options: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Rough parameters from two single manoeuvres (the paper's initial guess, §4).
+
+    In the regime of Table 1 the viscous friction dominates while sliding, so the
+    slopes of the sliding lines are well determined and their intercepts (the dry
+    friction, ~1 % of the signal) are not. The rules:
+
+    * Sliding line of a manoeuvre: the load ramp before the peak of |ω|, samples
+      with |ω| between 50 % and 90 % of the peak (bristles settled, z = g/σ0),
+      least squares signal = a + b |ω|.
+    * Among the manoeuvres with f_n in the upper half (the stick phase stands out
+      of the sensor noise), the *rotational* one has the largest median |τ|/|f_t|
+      while sliding (c~ ≈ 0), the *translational* one the smallest (c~ saturated
+      at ``c_tilde_max``).
+    * γ: one manoeuvre has one f_n, so γ is not seen; the middle of (0, 1/3), 1/6.
+    * Contact radius from the ratio of the slopes (17): rotational
+      d|τ|/d|ω| = (π/2) ρ_r⁴ β_A, translational d|f_t|/d|ω| = σ1(c~m)/c =
+      π ρ_t³ β_A (c~m² + 1/2)/c~m, with ρ_r/ρ_t = (f_n,r/f_n,t)^γ: ρ_t, then
+      δ = ρ_t / f_n,t^γ and β_A from the rotational slope.
+    * σ0, σ_z: stick phase of the rotational manoeuvre (ramp up to |ω| = 10 % of
+      its peak, |τ| above 3 noise levels and below the line's intercept):
+      |τ| = σ0 |θ| + (σ_z + σ1)|ω|, θ = ∫ω dt (LuGre presliding, z ≈ θ). When
+      the spring term explains < 10 % of the torque (the damper dominates, as with
+      Table 1's σ_z), σ_z from |τ| ≈ (σ_z + σ1)|ω| and σ0 = σ_z / 0.1 s (an
+      assumed presliding time constant). Last resort: σ0 = τ/θ where |τ| first
+      reaches half the intercept, σ_z = σ0 × 0.1 s.
+    * μ: the dry friction level, from the cost (32) of these two manoeuvres alone
+      along μ (log grid 0.05..3, the others as above): one-dimensional, cheap.
+
+    Returns
+    -------
+    dict
+        ``params`` (dict of :data:`PARAM_NAMES`, clipped into
+        :data:`PHYSICAL_BOUNDS`), ``rotational``/``translational`` (manoeuvre
+        indices) and ``notes`` (how each value was obtained).
+
+    Raises
+    ------
+    ValueError
+        No manoeuvre slides clearly.
+    """
+    zeta = float(contact_params().zeta if zeta is None else zeta)
+    c = campaign
+    ratios = np.full(c.n_manoeuvres, np.nan)
+    fns = np.zeros(c.n_manoeuvres)
+
+    def ramp(j):
+        s = slice(c.starts[j], c.starts[j + 1])
+        w = np.abs(c.omega[s])
+        k = int(np.argmax(w))
+        idx = np.arange(w.size)
+        sl = (w > 0.5 * w[k]) & (w < 0.9 * w[k]) & (idx < k)
+        return s, w, sl, k
+
+    for j in range(c.n_manoeuvres):
+        s, w, sl, k = ramp(j)
+        if w.size < 20 or w[k] <= 0 or sl.sum() < 10:
+            continue
+        ratios[j] = np.median(np.abs(c.tau[s][sl]) / np.maximum(np.abs(c.f_t[s][sl]), 1e-12))
+        fns[j] = np.median(c.f_n[s])
+    ok = np.flatnonzero(np.isfinite(ratios))
+    if ok.size == 0:
+        raise ValueError(f"{c.source}: no manoeuvre slides clearly (|omega| never well above 0); cannot guess")
+    strong = ok[fns[ok] >= np.median(fns[ok])]
+    j_tr = int(strong[np.argmin(ratios[strong])])
+    j_rot = int(strong[np.argmax(ratios[strong])])
+    notes = {}
+    gamma = 1.0 / 6.0
+    notes["gamma"] = "middle of (0, 1/3): a single manoeuvre has a single f_n"
+
+    def line(j, signal):
+        s, w, sl, k = ramp(j)
+        A = np.column_stack([np.ones(sl.sum()), w[sl]])
+        coef, *_ = np.linalg.lstsq(A, np.abs(signal[s][sl]), rcond=None)
+        return float(coef[0]), float(coef[1]), float(np.median(c.f_n[s]))
+
+    a_t, b_t, fn_r = line(j_rot, c.tau)
+    _, b_f, fn_t = line(j_tr, c.f_t)
+    cm = c_tilde_max
+    rho_t = (b_t / b_f) * 2.0 * (cm * cm + 0.5) / cm / (fn_r / fn_t) ** (4 * gamma)
+    delta = rho_t / fn_t**gamma
+    rho_r = delta * fn_r**gamma
+    sigma1 = max(b_t, 1e-12)
+    beta_a = 2.0 * sigma1 / (math.pi * rho_r**4)
+    notes["delta"] = (f"manoeuvres {j_rot} (rotational, f_n = {fn_r:.3g} N) and {j_tr} (translational, "
+                      f"f_n = {fn_t:.3g} N): ratio of the sliding slopes {b_t:.4g} N*m*s/rad, {b_f:.4g} N*s/rad "
+                      f"gives rho = {rho_t:.4g} m")
+    notes["beta_a"] = f"manoeuvre {j_rot}: slope d|tau|/d|omega| = (pi/2) rho^4 beta_A"
+    # stick phase of the rotational manoeuvre
+    s, w, sl, k = ramp(j_rot)
+    t = c.t[s] - c.t[s][0]
+    om = c.omega[s]
+    tq = c.tau[s]
+    theta = np.concatenate([[0.0], np.cumsum(0.5 * (om[1:] + om[:-1]) * np.diff(t))])
+    onset = int(np.argmax(w > 0.1 * w[k]))  # the slider leaves the presliding regime
+    n_rest = max(5, int(np.sum(np.abs(om[: max(onset, 1)]) < 1e-12)))
+    noise = float(np.std(tq[:n_rest])) if n_rest < tq.size else 0.0
+    a_ref = max(a_t, 6 * noise, 1e-9)
+    stick = np.arange(onset)
+    stick = stick[(np.abs(tq[stick]) > 3 * noise + 1e-12) & (np.abs(tq[stick]) < a_ref)]
+    sigma0 = sigma_z = float("nan")
+    if stick.size >= 5:
+        A = np.column_stack([np.abs(theta[stick]), np.abs(om[stick])])
+        coef, *_ = np.linalg.lstsq(A, np.abs(tq[stick]), rcond=None)
+        s0, sz = float(coef[0]), float(coef[1]) - sigma1
+        share = s0 * np.abs(theta[stick]).sum() / max(np.abs(tq[stick]).sum(), 1e-300)
+        if s0 > 0 and sz > 0 and share > 0.1:
+            sigma0, sigma_z = s0, sz
+            notes["sigma0"] = (f"manoeuvre {j_rot}: stick phase |tau| = sigma0 |theta| + (sigma_z + sigma1) |omega| "
+                               f"({stick.size} samples)")
+            notes["sigma_z"] = notes["sigma0"]
+        else:
+            # the damper carries the presliding torque (the spring term is < 10 %):
+            # σ_z from |τ| ≈ (σ_z + σ1)|ω|, σ0 from an assumed 0.1 s presliding time constant
+            sz = float(np.median(np.abs(tq[stick]) / np.maximum(np.abs(om[stick]), 1e-12))) - sigma1
+            if sz > 0:
+                sigma_z = sz
+                sigma0 = sz / 0.1
+                notes["sigma_z"] = (f"manoeuvre {j_rot}: stick phase |tau| = (sigma_z + sigma1) |omega| "
+                                    f"({stick.size} samples; the spring term is not resolved)")
+                notes["sigma0"] = "sigma_z / 0.1 s (assumed presliding time constant (sigma_z + sigma1)/sigma0)"
+    raw = {"mu": 0.5, "beta_a": beta_a, "sigma0": sigma0, "sigma_z": sigma_z, "delta": delta, "gamma": gamma}
+    params = {}
+    for k2, v in raw.items():
+        lo, hi = PHYSICAL_BOUNDS[k2]
+        params[k2] = float(min(max(v, lo), hi)) if math.isfinite(v) else float(math.sqrt(lo * hi))
+    # μ along the two-manoeuvre cost
+    pair = c.subset(sorted({j_rot, j_tr}))
+    pc = ObserverCost(pair, c_tilde_max=c_tilde_max, zeta=zeta, **(cost_options or {}))
+    grid = np.geomspace(PHYSICAL_BOUNDS["mu"][0], PHYSICAL_BOUNDS["mu"][1], 25)
+    vals = [pc({**params, "mu": float(m)}) for m in grid]
+    params["mu"] = float(grid[int(np.argmin(vals))])
+    notes["mu"] = f"manoeuvres {j_rot}, {j_tr}: minimum of their cost (32) along mu (25-point log grid)"
+    return {"params": params, "rotational": j_rot, "translational": j_tr, "notes": notes}
+
+
+def offset_guess(truth: dict[str, float], offset: float = 0.3) -> dict[str, float]:
+    """The truth moved by ``offset`` (relative) on every parameter, alternating signs.
+
+    μ, σ0, δ go up by the offset, β_A, σ_z, γ down (γ up would leave (0, 1/3) for
+    offsets above 0.31), so every parameter starts at least ``offset`` off.
+    """
+    if not (0.0 <= offset < 1.0):
+        raise ValueError(f"offset_guess: parameter 'offset' must be in [0, 1), got {offset!r}")
+    signs = {"mu": 1, "beta_a": -1, "sigma0": 1, "sigma_z": -1, "delta": 1, "gamma": -1}
+    out = {}
+    for k in PARAM_NAMES:
+        if k not in truth:
+            raise ValueError(f"offset_guess: the truth has no parameter '{k}'")
+        v = truth[k] * (1.0 + signs[k] * offset)
+        lo, hi = PHYSICAL_BOUNDS[k]
+        out[k] = min(max(v, lo), hi)
+    return out
+
+
+# ---------------------------------------------------------------------------
+# SQP
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class IdentificationResult:
+    """Outcome of :func:`identify`."""
+
+    params: dict[str, float]
+    guess: dict[str, float]
+    cost: float  # (rad/s)^2
+    rmse: float  # rad/s
+    cost_guess: float
+    n_evals: int
+    n_iterations: int
+    seconds: float
+    eval_seconds: float
+    success: bool
+    message: str
+    free: tuple[str, ...]
+    bounds: dict[str, tuple[float, float]]
+    history: list[dict[str, float]] = field(default_factory=list)
+
+    @property
+    def at_bound(self) -> list[str]:
+        """Free parameters that ended within 1 % of a bound (the data did not hold them)."""
+        out = []
+        for k in self.free:
+            lo, hi = self.bounds[k]
+            v = self.params[k]
+            if v <= lo * 1.01 or v >= hi / 1.01:
+                out.append(k)
+        return out
+
+
+def identify(
+    cost: ObserverCost,
+    guess: dict[str, float],
+    *,
+    free: tuple[str, ...] = PARAM_NAMES,
+    bounds: dict[str, tuple[float, float]] | None = None,
+    bound_factor: float = 10.0,
+    method: str = "trust-constr",
+    maxiter: int = 100,
+    ftol: float = 1e-10,
+    gtol: float = 1e-6,
+    xtol: float = 1e-4,
+    fd_step: float = 1e-3,
+    progress: Callable[[str], None] | None = None,
+) -> IdentificationResult:
+    """Minimise (32) by SQP from ``guess`` (``scipy.optimize.minimize``).
+
+    Parameters
+    ----------
+    cost : ObserverCost
+    guess : dict
+        Initial parameters (all of :data:`PARAM_NAMES`); the fixed ones stay there.
+    free : tuple of str
+        Parameters to identify (default all six).
+    bounds : dict, optional
+        Per-parameter (low, high); default :data:`PHYSICAL_BOUNDS` intersected
+        with [guess / bound_factor, guess · bound_factor] (a guess from one
+        manoeuvre is within a factor of a few; the paper bounds the space "to
+        facilitate convergence").
+    method : str
+        ``"trust-constr"`` (default: SQP trust region with the Gauss–Newton
+        Hessian 2JᵀJ/N of the residuals, interior point for the bounds) or
+        ``"SLSQP"`` (SQP with a quasi-Newton Hessian; zig-zags on the β_A–δ ridge).
+    maxiter : int
+        Iteration limit.
+    ftol : float
+        SLSQP's tolerance on the (normalised) cost.
+    gtol, xtol : float
+        trust-constr's tolerances on the gradient norm and the step (log coordinates).
+    fd_step : float
+        Forward-difference step in log coordinates (residual Jacobian: one cost
+        evaluation per free parameter).
+    progress : callable, optional
+        Called with one line per iteration (iteration, cost, RMSE, evaluations,
+        elapsed); e.g. ``lambda s: print(s, file=sys.stderr)``.
+    """
+    from scipy.optimize import Bounds, minimize
+
+    guess = _check_params(guess, "guess")
+    free = tuple(free)
+    bad = [k for k in free if k not in PARAM_NAMES]
+    if bad or not free:
+        raise ValueError(f"identify: parameter 'free' must name some of {PARAM_NAMES}, got {free}")
+    if method not in ("SLSQP", "trust-constr"):
+        raise ValueError(f"identify: parameter 'method' must be 'SLSQP' or 'trust-constr', got {method!r}")
+    if not bound_factor > 1.0:
+        raise ValueError(f"identify: parameter 'bound_factor' must be > 1, got {bound_factor!r}")
+    bnd = {}
+    for k in PARAM_NAMES:
+        lo, hi = PHYSICAL_BOUNDS[k]
+        lo, hi = max(lo, guess[k] / bound_factor), min(hi, guess[k] * bound_factor)
+        if bounds and k in bounds:
+            lo, hi = float(bounds[k][0]), float(bounds[k][1])
+            if not (0 < lo <= guess[k] <= hi):
+                raise ValueError(f"identify: bounds of '{k}' [{lo:g}, {hi:g}] must be > 0 and contain the guess {guess[k]:g}")
+        bnd[k] = (lo, hi)
+    scale = np.array([guess[k] for k in free])
+    lb = np.log(np.array([bnd[k][0] for k in free]) / scale)
+    ub = np.log(np.array([bnd[k][1] for k in free]) / scale)
+
+    def to_params(x):
+        p = dict(guess)
+        for k, s, xi in zip(free, scale, x):
+            p[k] = float(s * math.exp(xi))
+        return p
+
+    t0 = time.perf_counter()
+    n0, e0 = cost.n_evals, cost.eval_seconds
+    omega = cost.campaign.omega
+    n_samp = omega.size
+    w_guess = cost.omega_hat(guess)
+    c_guess = _mse(w_guess, omega)
+    norm = c_guess if c_guess > 0 else 1.0
+    cache: dict[bytes, Any] = {}
+    history: list[dict[str, float]] = []
+
+    def residual(x):
+        """ω̂ − ω at x (cached: fun, jac and hess are asked at the same points)."""
+        key = x.tobytes()
+        if key not in cache:
+            if len(cache) > 64:
+                cache.clear()
+            w = cost.omega_hat(to_params(x))
+            ok = np.all(np.isfinite(w)) and float(np.max(np.abs(w))) < 1e3  # rad/s: diverged otherwise
+            cache[key] = w - omega if ok else None
+        return cache[key]
+
+    def f(x):
+        x = np.clip(np.asarray(x, dtype=float), lb, ub)
+        r = residual(x)
+        return min(float(r @ r) / n_samp, 1e6) / norm if r is not None else 1e6 / norm
+
+    jac_cache: dict[bytes, Any] = {}
+
+    def jacobian(x):
+        """Residual Jacobian ∂(ω̂ − ω)/∂x by forward differences (one cost evaluation per column)."""
+        x = np.clip(np.asarray(x, dtype=float), lb, ub)
+        key = x.tobytes()
+        if key in jac_cache:
+            return jac_cache[key]
+        r0 = residual(x)
+        if r0 is None:
+            return None, None
+        J = np.empty((n_samp, x.size))
+        for i in range(x.size):
+            xp = x.copy()
+            step = fd_step if xp[i] + fd_step <= ub[i] else -fd_step
+            xp[i] += step
+            rp = residual(xp)
+            J[:, i] = 0.0 if rp is None else (rp - r0) / step
+        jac_cache.clear()
+        jac_cache[key] = (r0, J)
+        return r0, J
+
+    def grad(x):
+        r0, J = jacobian(x)
+        if r0 is None:
+            return np.zeros(len(free))
+        return 2.0 * (J.T @ r0) / (n_samp * norm)
+
+    def hess(x, *args):
+        # Gauss-Newton: the cost is a mean of squares, so 2 JᵀJ/N is its Hessian up to
+        # the residual curvature; it makes the SQP steps Newton-like on the ridges
+        # (β_A δ⁴ in σ1 (17)) where a quasi-Newton update zig-zags.
+        r0, J = jacobian(x)
+        if r0 is None:
+            return np.eye(len(free))
+        return 2.0 * (J.T @ J) / (n_samp * norm)
+
+    it = [0]
+
+    def callback(xk, *args):
+        it[0] += 1
+        fk = f(xk) * norm
+        row = {"iteration": it[0], "cost": fk, "rmse": math.sqrt(fk), "evals": cost.n_evals - n0,
+               "elapsed": time.perf_counter() - t0}
+        row.update(to_params(np.clip(xk, lb, ub)))
+        history.append(row)
+        if progress:
+            ps = " ".join(f"{k}={row[k]:.4g}" for k in free)
+            progress(f"iter {it[0]:3d}  cost {fk:.6e} (rad/s)^2  rmse {math.sqrt(fk):.5f} rad/s  "
+                     f"evals {row['evals']:4d}  {row['elapsed']:7.1f} s  {ps}")
+
+    if progress:
+        progress(f"start ({method}): cost {c_guess:.6e} (rad/s)^2  rmse {math.sqrt(c_guess):.5f} rad/s  "
+                 f"({cost.campaign.n_manoeuvres} manoeuvres, {cost.campaign.n_samples} samples)")
+    x0 = np.zeros(len(free))
+    cache[x0.tobytes()] = w_guess - omega
+    if method == "SLSQP":
+        res = minimize(f, x0, jac=grad, method="SLSQP", bounds=Bounds(lb, ub), callback=callback,
+                       options={"maxiter": maxiter, "ftol": ftol})
+    else:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "delta_grad == 0.0" notes of trust-constr
+            res = minimize(f, x0, jac=grad, hess=hess, method="trust-constr", bounds=Bounds(lb, ub, keep_feasible=True),
+                           callback=lambda xk, state: callback(xk),
+                           options={"maxiter": maxiter, "gtol": gtol, "xtol": xtol,
+                                    "initial_tr_radius": 0.3, "initial_barrier_parameter": 1e-3})
+    x_best = np.clip(res.x, lb, ub)
+    # the best point seen (a line search or barrier step may end elsewhere)
+    for row in history:
+        if row["cost"] < f(x_best) * norm:
+            x_best = np.array([math.log(row[k] / sc) for k, sc in zip(free, scale)])
+    best = to_params(x_best)
+    c_best = f(x_best) * norm
+    return IdentificationResult(
+        params=best, guess=guess, cost=c_best, rmse=math.sqrt(c_best), cost_guess=c_guess,
+        n_evals=cost.n_evals - n0, n_iterations=int(getattr(res, "nit", it[0])),
+        seconds=time.perf_counter() - t0, eval_seconds=cost.eval_seconds - e0, success=bool(res.success),
+        message=str(res.message), free=free, bounds=bnd, history=history,
+    )
+
+
+# ---------------------------------------------------------------------------
+# Identifiability
+# ---------------------------------------------------------------------------
+
+
+def profile_scan(cost: ObserverCost, params: dict[str, float], *, span: float = 0.3, points: int = 13,
+                 names: tuple[str, ...] = PARAM_NAMES) -> dict[str, Any]:
+    """1-D cost profiles: each parameter scaled by factors in [1 − span, 1 + span], others fixed.
+
+    Returns ``{"factors": [...], "cost0": c, "profiles": {name: [cost, ...]},
+    "rise_at_span": {name: (cost(1±span) − c)/c, the smaller side}}``. A rise
+    near zero at ±30 % means the data do not determine that parameter.
+    γ is clipped below 1/3.
+    """
+    if not (0.0 < span < 1.0):
+        raise ValueError(f"profile_scan: parameter 'span' must be in (0, 1), got {span!r}")
+    if points < 3:
+        raise ValueError(f"profile_scan: parameter 'points' must be >= 3, got {points!r}")
+    params = _check_params(params, "profile_scan")
+    factors = np.linspace(1.0 - span, 1.0 + span, points)
+    c0 = cost(params)
+    prof: dict[str, list[float]] = {}
+    rise: dict[str, float] = {}
+    for k in names:
+        vals = []
+        for fct in factors:
+            p = dict(params)
+            lo, hi = PHYSICAL_BOUNDS[k]
+            p[k] = min(max(params[k] * fct, lo), hi)
+            vals.append(c0 if fct == 1.0 else cost(p))
+        prof[k] = vals
+        rise[k] = float(min(vals[0], vals[-1]) - c0) / c0 if c0 > 0 else float("nan")
+    return {"factors": factors.tolist(), "cost0": c0, "profiles": prof, "rise_at_span": rise, "span": span}
+
+
+def gauss_newton_summary(cost: ObserverCost, params: dict[str, float], *, step: float = 1e-3,
+                         names: tuple[str, ...] = PARAM_NAMES) -> dict[str, Any]:
+    """Local identifiability from the residual Jacobian in log coordinates.
+
+    J_ik = ∂ω̂_i/∂ln P_k (forward differences); H = JᵀJ/N. Returns the relative
+    standard errors sqrt(s² (JᵀJ)⁻¹) with s² the residual variance (an i.i.d.
+    residual assumption, hence optimistic), the correlation matrix, and H's
+    eigenvalues and eigenvectors (a small eigenvalue is a parameter combination
+    the data barely see, e.g. μ·δ vs μ/δ).
+    """
+    params = _check_params(params, "gauss_newton_summary")
+    w0 = cost.omega_hat(params)
+    r = w0 - cost.campaign.omega
+    n = r.size
+    cols, used, diverged = [], [], []
+    for k in names:
+        p = dict(params)
+        p[k] = params[k] * math.exp(step)
+        with np.errstate(over="ignore", invalid="ignore"):
+            col = (cost.omega_hat(p) - w0) / step
+        if np.all(np.isfinite(col)) and float(np.max(np.abs(col))) < 1e6:
+            cols.append(col)
+            used.append(k)
+        else:
+            diverged.append(k)  # the observer diverges when this parameter moves by 0.1 %
+    se = {k: float("nan") for k in names}
+    corr = np.full((len(used), len(used)), np.nan)
+    ev = np.full(len(used), np.nan)
+    evec = np.full((len(used), len(used)), np.nan)
+    if used:
+        J = np.column_stack(cols)
+        JTJ = J.T @ J
+        s2 = float(r @ r) / max(n - len(used), 1)
+        try:
+            cov = s2 * np.linalg.inv(JTJ)
+            sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+            corr = cov / np.outer(sd, sd)
+            se.update({k: float(v) for k, v in zip(used, sd)})
+            ev, evec = np.linalg.eigh(JTJ / n)
+            evec = evec.T
+        except np.linalg.LinAlgError:
+            pass
+    return {
+        "names": used,
+        "diverged": diverged,
+        "relative_std_error": se,
+        "correlation": np.asarray(corr).tolist(),
+        "eigenvalues": np.asarray(ev).tolist(),
+        "eigenvectors": np.asarray(evec).tolist(),
+        "condition_number": float(ev[-1] / ev[0]) if used and np.all(np.isfinite(ev)) and ev[0] > 0 else float("inf"),
+    }
+
+
+def stderr_progress(line: str) -> None:
+    """Progress printer for :func:`identify` (stderr, flushed)."""
+    print(line, file=sys.stderr, flush=True)

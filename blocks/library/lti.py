@@ -1,0 +1,281 @@
+"""Linear time-invariant blocks: a generic state-space kernel and the C_d filter (36).
+
+One pair of kernels, :func:`lti_output` / :func:`lti_step`, runs every LTI block::
+
+    y = C x + D u
+    continuous (dt = 0):  dx/dt = A x + B u
+    discrete   (dt > 0):  x[k+1] = A x[k] + B u[k]
+
+with ``A, B, C, D`` packed in the parameter vector ``p`` by :func:`pack_ss`
+(layout ``[nx, nu, ny, A (row-major), B, C, D]``). A discrete block carries the
+*sampled* matrices: the factory discretises the continuous model once with
+python-control's ``sample_system``, so the simulator and python-control run the
+same numbers.
+
+Block types
+-----------
+``cd_filter``
+    The dynamic contribution's filter C_d = k_cd (s + z_cd)/(s + p_cd), eq. (36):
+    input ``omega_hat`` (rad/s), output ``f_cd`` (N, signed; the absolute value
+    (35) is applied downstream, see :mod:`blocks.static`).
+
+:func:`lti_block` wraps any python-control LTI system the same way (not a
+registered type: its signals depend on the system it wraps).
+
+Every LTI block also carries its python-control model: ``block.lti`` (continuous
+for dt = 0, sampled for dt > 0) and ``block.lti_continuous`` (the continuous
+idealisation), for ``bode_plot``/``stability_margins``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import control
+import numpy as np
+from numba import njit
+
+from slipsim.blocks._build import build_block, check_dt, params
+from slipsim.blocks.core import BlockType, Param, Signal, SlipBlock, register
+
+__all__ = ["lti_output", "lti_step", "pack_ss", "sample", "lti_block", "cd_filter", "cd_transfer_function", "CD_FILTER"]
+
+#: Discretisation methods offered (python-control ``sample_system`` names).
+METHODS = ("matched", "tustin", "zoh", "foh")
+
+_HEAD = 3  # p[0:3] = nx, nu, ny
+
+
+@njit(cache=True)
+def lti_output(t, x, u, p, y):
+    """``y = C x + D u`` from the packed parameter vector ``p`` (see :func:`pack_ss`)."""
+    nx = int(p[0])
+    nu = int(p[1])
+    ny = int(p[2])
+    ic = _HEAD + nx * nx + nx * nu
+    idd = ic + ny * nx
+    for i in range(ny):
+        s = 0.0
+        for j in range(nx):
+            s += p[ic + i * nx + j] * x[j]
+        for j in range(nu):
+            s += p[idd + i * nu + j] * u[j]
+        y[i] = s
+
+
+@njit(cache=True)
+def lti_step(t, x, u, p, out):
+    """``out = A x + B u``: dx/dt of a continuous block, x[k+1] of a discrete one."""
+    nx = int(p[0])
+    nu = int(p[1])
+    ia = _HEAD
+    ib = ia + nx * nx
+    for i in range(nx):
+        s = 0.0
+        for j in range(nx):
+            s += p[ia + i * nx + j] * x[j]
+        for j in range(nu):
+            s += p[ib + i * nu + j] * u[j]
+        out[i] = s
+
+
+def pack_ss(sys: control.StateSpace) -> np.ndarray:
+    """The kernels' parameter vector ``[nx, nu, ny, A, B, C, D]`` (row-major)."""
+    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (sys.A, sys.B, sys.C, sys.D))
+    nx, nu, ny = sys.nstates, sys.ninputs, sys.noutputs
+    parts = [np.array([nx, nu, ny], dtype=float)]
+    for m, shape in ((A, (nx, nx)), (B, (nx, nu)), (C, (ny, nx)), (D, (ny, nu))):
+        parts.append(np.asarray(m, dtype=float).reshape(shape).ravel() if m.size else np.zeros(0))
+    return np.ascontiguousarray(np.concatenate(parts))
+
+
+def sample(sys_c: Any, dt: float, method: str) -> control.StateSpace:
+    """State-space model of ``sys_c`` at sample time ``dt`` (0 = keep continuous).
+
+    ``method`` is one of :data:`METHODS`; ``'matched'`` (pole-zero matching, DC
+    gain kept) works on SISO systems only.
+    """
+    if method not in METHODS:
+        raise ValueError(f"parameter 'method' must be one of {', '.join(METHODS)}, got {method!r}")
+    if dt == 0:
+        return control.ss(sys_c)
+    if method == "matched":
+        if sys_c.ninputs != 1 or sys_c.noutputs != 1:
+            raise ValueError("parameter 'method': 'matched' needs a SISO system")
+        return control.ss(control.sample_system(control.tf(sys_c), dt, method="matched"))
+    return control.ss(control.sample_system(control.ss(sys_c), dt, method=method))
+
+
+def _feedthrough(D: np.ndarray, inputs: list[str], outputs: list[str]) -> dict[str, tuple[str, ...]]:
+    D = np.atleast_2d(D)
+    return {o: tuple(inputs[j] for j in range(len(inputs)) if D[i, j] != 0.0) for i, o in enumerate(outputs)}
+
+
+# ---------------------------------------------------------------------------
+# generic LTI block
+# ---------------------------------------------------------------------------
+
+
+def lti_block(
+    sys: Any,
+    *,
+    name: str | None = None,
+    dt: float = 0.0,
+    method: str = "matched",
+    inputs: list[str] | None = None,
+    outputs: list[str] | None = None,
+) -> SlipBlock:
+    """Wrap a continuous python-control LTI system as a slipsim block.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Continuous-time model (``sys.dt`` must be 0).
+    name : str, optional
+        Block name.
+    dt : float
+        Sample time (s): 0 keeps it continuous, > 0 samples it with ``method``.
+    method : str
+        One of :data:`METHODS` (python-control ``sample_system``).
+    inputs, outputs : list of str, optional
+        Signal names; default ``u0, u1, ...`` and ``y0, y1, ...``.
+
+    Returns
+    -------
+    SlipBlock
+        With ``.lti`` (the model at ``dt``) and ``.lti_continuous``.
+    """
+    dt = check_dt(dt, "lti")
+    if sys.dt is not None and sys.dt is not False and sys.dt != 0:
+        raise ValueError(f"lti: parameter 'sys' must be continuous-time (dt = 0), got dt = {sys.dt}")
+    sys_c = control.ss(sys)
+    sys_d = sample(sys_c, dt, method)
+    inputs = list(inputs) if inputs is not None else [f"u{i}" for i in range(sys_c.ninputs)]
+    outputs = list(outputs) if outputs is not None else [f"y{i}" for i in range(sys_c.noutputs)]
+    if len(inputs) != sys_c.ninputs or len(outputs) != sys_c.noutputs:
+        raise ValueError("lti: parameters 'inputs'/'outputs' must name every input/output of 'sys'")
+    states = [f"x{i}" for i in range(sys_d.nstates)]
+    btype = BlockType(
+        name="lti",
+        factory=lti_block,
+        summary="generic LTI system",
+        inputs=tuple(Signal(s, "1") for s in inputs),
+        outputs=tuple(Signal(s, "1") for s in outputs),
+        states=tuple(Signal(s, "1") for s in states),
+        params=(),
+        default_dt=0.0,
+        feedthrough=tuple(outputs),
+    )
+    block = build_block(
+        btype, name=name, dt=dt, p=pack_ss(sys_d), x0=np.zeros(sys_d.nstates),
+        output=lti_output, step=lti_step,
+        feedthrough=_feedthrough(sys_d.D, inputs, outputs),
+        param_values={"method": method},
+    )
+    block.lti = sys_d
+    block.lti_continuous = sys_c
+    return block
+
+
+# ---------------------------------------------------------------------------
+# C_d filter (36)
+# ---------------------------------------------------------------------------
+
+
+def cd_transfer_function(k_cd: float, z_cd: float, p_cd: float) -> control.TransferFunction:
+    """C_d(s) = k_cd (s + z_cd)/(s + p_cd), eq. (36) (N·s/rad)."""
+    return control.tf([k_cd, k_cd * z_cd], [1.0, p_cd])
+
+
+def cd_filter(*, name: str | None = None, dt: float = 0.002, **given: Any) -> SlipBlock:
+    """Filter C_d of the dynamic grasp-force contribution, eq. (36).
+
+    ``f_cd = C_d(s) ω̂`` with ``C_d = k_cd (s + z_cd)/(s + p_cd)``; the grasp force's
+    dynamic part is ``f_nd = |f_cd|`` (35), taken downstream (the ``mode_switch``
+    applies it, so ``f_cd`` stays signed here and the filter stays linear for
+    analysis). With ``z_cd > p_cd`` C_d is a lag network (DESIGN §4.5): DC gain
+    ``k_cd z_cd/p_cd`` (357.1 N·s/rad with the paper's values), high-frequency
+    gain ``k_cd`` (10 N·s/rad), which limits the noise the 500 Hz ω̂ feeds into
+    the grasp force.
+
+    Continuous realisation: ``dx/dt = −p_cd x + ω̂``, ``f_cd = k_cd (z_cd − p_cd) x
+    + k_cd ω̂`` (state ``x_cd`` in rad). For dt > 0 that model is sampled with
+    python-control's ``sample_system(…, method)``.
+
+    Parameters
+    ----------
+    k_cd : float
+        High-frequency gain (N·s/rad), > 0. Paper: 10.
+    z_cd : float
+        Zero (rad/s), > p_cd. Paper: 250.
+    p_cd : float
+        Pole (rad/s), > 0. Paper: 7.
+    method : {'matched', 'tustin', 'zoh', 'foh'}
+        Discretisation for dt > 0. Default ``'matched'`` (pole-zero matching with
+        the DC gain kept): it keeps the designer's pole and zero exactly and, at
+        500 Hz, matches |C_d(jω)| within 0.02 % up to 50 Hz, with a phase lead
+        growing linearly to 1.46° at 50 Hz (an 81 µs advance); its complex error
+        |H_d − C_d|/|C_d| is 1 % at 20 Hz, 2.6 % at 50 Hz. ``'tustin'`` errs by
+        1.3 % in magnitude and 0.9° (lead) at 50 Hz, frequency warping (complex
+        error 1 % at 31.6 Hz, 2.0 % at 50 Hz); ``'zoh'`` (exact at the samples for
+        a piecewise-constant ω̂, but half a sample of lag on the strictly proper
+        part) by 16 % and 7° (lag). None of these keeps the complex error below 1 %
+        up to 50 Hz at 500 Hz; 'matched' is the one that keeps the magnitude there.
+        Measured in ``tests/test_block_lti.py``.
+    name : str, optional
+        Block name.
+    dt : float
+        Sample time (s); default 0.002 (the 500 Hz tactile rate, paper §6);
+        0 gives the continuous C_d.
+
+    Returns
+    -------
+    SlipBlock
+        Input ``omega_hat`` (rad/s), output ``f_cd`` (N, direct feedthrough), state
+        ``x_cd``. ``.lti`` is the python-control model at ``dt``,
+        ``.lti_continuous`` the continuous C_d as a StateSpace.
+
+    Raises
+    ------
+    ValueError
+        A parameter outside its range, ``z_cd <= p_cd``, an unknown ``method``.
+    """
+    v = params(CD_FILTER, given)
+    dt = check_dt(dt, CD_FILTER)
+    if not v["z_cd"] > v["p_cd"]:
+        raise ValueError(
+            f"cd_filter: parameter 'z_cd' = {v['z_cd']:g} must exceed 'p_cd' = {v['p_cd']:g} "
+            "(eq. (36) needs z_cd > p_cd > 0 to lower the high-frequency gain)"
+        )
+    k, z, pc = v["k_cd"], v["z_cd"], v["p_cd"]
+    sys_c = control.ss([[-pc]], [[1.0]], [[k * (z - pc)]], [[k]])
+    sys_d = sample(sys_c, dt, v["method"])
+    block = build_block(
+        CD_FILTER, name=name, dt=dt, p=pack_ss(sys_d), x0=[0.0],
+        output=lti_output, step=lti_step,
+        feedthrough={"f_cd": ("omega_hat",)}, param_values=v,
+    )
+    block.lti = control.ss(sys_d, inputs=["omega_hat"], outputs=["f_cd"], states=["x_cd"])
+    block.lti_continuous = control.ss(sys_c, inputs=["omega_hat"], outputs=["f_cd"], states=["x_cd"])
+    return block
+
+
+CD_FILTER = register(
+    BlockType(
+        name="cd_filter",
+        factory=cd_filter,
+        summary="C_d = k_cd (s + z_cd)/(s + p_cd) on the estimated slip velocity, eq. (36)",
+        inputs=(Signal("omega_hat", "rad/s", "estimated sliding velocity about the CoR"),),
+        outputs=(Signal("f_cd", "N", "C_d ω̂, signed (f_nd = |f_cd|, eq. (35))"),),
+        states=(Signal("x_cd", "rad", "filter state (for dt > 0, the sampled realisation's state)"),),
+        params=(
+            Param("k_cd", 10.0, "N*s/rad", "high-frequency gain, eq. (36)", low=0.0, low_open=True),
+            Param("z_cd", 250.0, "rad/s", "zero, eq. (36); must exceed p_cd", low=0.0, low_open=True),
+            Param("p_cd", 7.0, "rad/s", "pole, eq. (36)", low=0.0, low_open=True),
+            Param("method", "matched", "-", "discretisation for dt > 0 (python-control sample_system)",
+                  kind="choice", choices=METHODS),
+        ),
+        default_dt=0.002,
+        feedthrough=("f_cd",),
+    )
+)

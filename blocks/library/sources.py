@@ -1,0 +1,354 @@
+"""Signal sources and small utility blocks: constant, step, sine, add, integrator, lag.
+
+These are the generic building blocks of a test diagram: a set-point, a step
+input, a test sinusoid injected at a loop opening (``add`` placed on a
+connection, ``sine`` on its second input), an integrator and a first-order lag.
+None of them is in the paper; they follow the block contract of
+:mod:`blocks.core` like every Figure-6 block.
+
+Signals (all dimensionless here: a source takes the unit of whatever it feeds)
+
+================  =======================  =========================================
+type              inputs -> outputs        equation
+================  =======================  =========================================
+``constant``      – -> ``y``               y = value
+``step``          – -> ``y``               y = initial (t < t_step), final (t >= t_step)
+``sine``          – -> ``y``               y = offset + A sin(2π f (t − t0) + φ)
+                                           for t >= t0, y = offset before t0
+``add``           ``u1``, ``u2`` -> ``y``  y = k1 u1 + k2 u2 (direct feedthrough)
+``integrator``    ``u`` -> ``y``           dx/dt = k u (dt = 0), x⁺ = x + dt k u
+                                           (dt > 0, forward Euler); y = x
+``lag``           ``u`` -> ``y``           τ dx/dt = k u − x (dt = 0);
+                                           x⁺ = a x + (1 − a) k u, a = exp(−dt/τ)
+                                           (dt > 0, exact ZOH); y = x
+================  =======================  =========================================
+
+Every type's default rate is continuous (``dt = 0``): the simulator evaluates it at
+every base step and inside the continuous integration. Give ``dt > 0`` to sample
+a source and hold it (a discrete source).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from slipsim.blocks._build import build_block, check_dt, params
+from slipsim.blocks.core import BlockType, Param, Signal, register
+
+__all__ = ["constant", "step", "sine", "add", "integrator", "lag"]
+
+_Y = (Signal("y", "1", "output, in the unit of the signal it drives"),)
+
+# ---------------------------------------------------------------------------
+# constant
+# ---------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _constant_output(t, x, u, p, y):
+    y[0] = p[0]
+
+
+def constant(*, name=None, dt=0.0, **given):
+    """A constant signal ``y = value``.
+
+    Parameters
+    ----------
+    value : float
+        The output (unit of the signal it drives). Default 0.
+    dt : float
+        Sample time (s); 0 = continuous (default).
+    """
+    v = params(CONSTANT, given)
+    return build_block(
+        CONSTANT, name=name, dt=dt, p=[v["value"]], x0=[],
+        output=_constant_output, step=None, feedthrough=None, param_values=v,
+    )
+
+
+CONSTANT = register(
+    BlockType(
+        name="constant",
+        factory=constant,
+        summary="constant signal y = value",
+        inputs=(),
+        outputs=_Y,
+        states=(),
+        params=(Param("value", 0.0, "1", "output value"),),
+        default_dt=0.0,
+    )
+)
+
+# ---------------------------------------------------------------------------
+# step
+# ---------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _step_output(t, x, u, p, y):
+    # p = [t_step, initial, final]
+    y[0] = p[2] if t >= p[0] else p[1]
+
+
+def step(*, name=None, dt=0.0, **given):
+    """A step ``y = initial`` for ``t < t_step``, ``y = final`` from ``t_step`` on.
+
+    Parameters
+    ----------
+    t_step : float
+        Step time (s), >= 0. Default 1.
+    initial, final : float
+        Output before and after the step. Defaults 0 and 1.
+    dt : float
+        Sample time (s); 0 = continuous (default).
+    """
+    v = params(STEP, given)
+    return build_block(
+        STEP, name=name, dt=dt, p=[v["t_step"], v["initial"], v["final"]], x0=[],
+        output=_step_output, step=None, feedthrough=None, param_values=v,
+    )
+
+
+STEP = register(
+    BlockType(
+        name="step",
+        factory=step,
+        summary="step from 'initial' to 'final' at t_step",
+        inputs=(),
+        outputs=_Y,
+        states=(),
+        params=(
+            Param("t_step", 1.0, "s", "step time", low=0.0),
+            Param("initial", 0.0, "1", "output before t_step"),
+            Param("final", 1.0, "1", "output from t_step on"),
+        ),
+        default_dt=0.0,
+    )
+)
+
+# ---------------------------------------------------------------------------
+# sine
+# ---------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _sine_output(t, x, u, p, y):
+    # p = [amplitude, frequency (Hz), phase (rad), offset, start (s)]
+    if t < p[4]:
+        y[0] = p[3]
+    else:
+        y[0] = p[3] + p[0] * math.sin(2.0 * math.pi * p[1] * (t - p[4]) + p[2])
+
+
+def sine(*, name=None, dt=0.0, **given):
+    """A sinusoid ``y = offset + amplitude sin(2π frequency (t − start) + phase)``.
+
+    Before ``start`` the output is ``offset``. Used to inject test signals at a
+    loop opening (through an ``add`` block placed on a connection).
+
+    Parameters
+    ----------
+    amplitude : float
+        Peak amplitude (unit of the driven signal), >= 0. Default 1.
+    frequency : float
+        Frequency (Hz), >= 0. Default 1.
+    phase : float
+        Phase at ``t = start`` (rad). Default 0.
+    offset : float
+        Constant added (unit of the driven signal). Default 0.
+    start : float
+        Start time (s), >= 0. Default 0.
+    dt : float
+        Sample time (s); 0 = continuous (default).
+    """
+    v = params(SINE, given)
+    p = [v["amplitude"], v["frequency"], v["phase"], v["offset"], v["start"]]
+    return build_block(
+        SINE, name=name, dt=dt, p=p, x0=[],
+        output=_sine_output, step=None, feedthrough=None, param_values=v,
+    )
+
+
+SINE = register(
+    BlockType(
+        name="sine",
+        factory=sine,
+        summary="sinusoid offset + amplitude sin(2π f (t - start) + phase) from t = start",
+        inputs=(),
+        outputs=_Y,
+        states=(),
+        params=(
+            Param("amplitude", 1.0, "1", "peak amplitude", low=0.0),
+            Param("frequency", 1.0, "Hz", "frequency", low=0.0),
+            Param("phase", 0.0, "rad", "phase at t = start"),
+            Param("offset", 0.0, "1", "constant offset"),
+            Param("start", 0.0, "s", "start time (output = offset before)", low=0.0),
+        ),
+        default_dt=0.0,
+    )
+)
+
+# ---------------------------------------------------------------------------
+# add
+# ---------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _add_output(t, x, u, p, y):
+    y[0] = p[0] * u[0] + p[1] * u[1]
+
+
+def add(*, name=None, dt=0.0, **given):
+    """Weighted sum ``y = k1 u1 + k2 u2`` (direct feedthrough from both inputs).
+
+    Placed on a connection (``Diagram.insert``) it injects ``u2`` at a loop
+    opening; ``k2 = -1`` makes it a subtraction.
+
+    Parameters
+    ----------
+    k1, k2 : float
+        Weights of ``u1`` and ``u2``. Defaults 1.
+    dt : float
+        Sample time (s); 0 = continuous (default).
+    """
+    v = params(ADD, given)
+    return build_block(
+        ADD, name=name, dt=dt, p=[v["k1"], v["k2"]], x0=[],
+        output=_add_output, step=None, feedthrough={"y": ("u1", "u2")}, param_values=v,
+    )
+
+
+ADD = register(
+    BlockType(
+        name="add",
+        factory=add,
+        summary="weighted sum y = k1 u1 + k2 u2",
+        inputs=(Signal("u1", "1", "first input"), Signal("u2", "1", "second input")),
+        outputs=_Y,
+        states=(),
+        params=(
+            Param("k1", 1.0, "1", "weight of u1"),
+            Param("k2", 1.0, "1", "weight of u2"),
+        ),
+        default_dt=0.0,
+        feedthrough=("y",),
+    )
+)
+
+# ---------------------------------------------------------------------------
+# integrator
+# ---------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _state_output(t, x, u, p, y):
+    y[0] = x[0]
+
+
+@njit(cache=True)
+def _integrator_step(t, x, u, p, out):
+    # p = [k, dt]; dt == 0: out = dx/dt, dt > 0: forward Euler x[k+1]
+    if p[1] == 0.0:
+        out[0] = p[0] * u[0]
+    else:
+        out[0] = x[0] + p[1] * p[0] * u[0]
+
+
+def integrator(*, name=None, dt=0.0, **given):
+    """Integrator ``dx/dt = k u``, ``y = x`` (no direct feedthrough).
+
+    Continuous (``dt = 0``) or forward Euler ``x⁺ = x + dt k u`` (``dt > 0``).
+
+    Parameters
+    ----------
+    k : float
+        Gain (1/s). Default 1.
+    x_init : float
+        Initial state. Default 0.
+    dt : float
+        Sample time (s); 0 = continuous (default).
+    """
+    v = params(INTEGRATOR, given)
+    dtv = check_dt(dt, INTEGRATOR)
+    return build_block(
+        INTEGRATOR, name=name, dt=dtv, p=[v["k"], dtv], x0=[v["x_init"]],
+        output=_state_output, step=_integrator_step, feedthrough=None, param_values=v,
+    )
+
+
+INTEGRATOR = register(
+    BlockType(
+        name="integrator",
+        factory=integrator,
+        summary="integrator dx/dt = k u, y = x",
+        inputs=(Signal("u", "1", "input"),),
+        outputs=(Signal("y", "1", "integral of k u"),),
+        states=(Signal("x", "1", "integral of k u"),),
+        params=(
+            Param("k", 1.0, "1/s", "gain"),
+            Param("x_init", 0.0, "1", "initial state"),
+        ),
+        default_dt=0.0,
+    )
+)
+
+# ---------------------------------------------------------------------------
+# lag
+# ---------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _lag_step(t, x, u, p, out):
+    # p = [k, tau, dt, a = exp(-dt/tau)]
+    if p[2] == 0.0:
+        out[0] = (p[0] * u[0] - x[0]) / p[1]
+    else:
+        out[0] = p[3] * x[0] + (1.0 - p[3]) * p[0] * u[0]
+
+
+def lag(*, name=None, dt=0.0, **given):
+    """First-order lag ``tau dx/dt = k u − x``, ``y = x`` (transfer k / (tau s + 1)).
+
+    Discrete (``dt > 0``): the exact zero-order-hold discretisation
+    ``x⁺ = a x + (1 − a) k u`` with ``a = exp(−dt/tau)``, so its step response
+    equals the continuous one at the sample instants.
+
+    Parameters
+    ----------
+    k : float
+        DC gain. Default 1.
+    tau : float
+        Time constant (s), > 0. Default 0.1.
+    x_init : float
+        Initial state. Default 0.
+    dt : float
+        Sample time (s); 0 = continuous (default).
+    """
+    v = params(LAG, given)
+    dtv = check_dt(dt, LAG)
+    a = math.exp(-dtv / v["tau"]) if dtv > 0 else 0.0
+    return build_block(
+        LAG, name=name, dt=dtv, p=[v["k"], v["tau"], dtv, a], x0=[v["x_init"]],
+        output=_state_output, step=_lag_step, feedthrough=None, param_values=v,
+    )
+
+
+LAG = register(
+    BlockType(
+        name="lag",
+        factory=lag,
+        summary="first-order lag k / (tau s + 1)",
+        inputs=(Signal("u", "1", "input"),),
+        outputs=(Signal("y", "1", "lagged input"),),
+        states=(Signal("x", "1", "lag state"),),
+        params=(
+            Param("k", 1.0, "1", "DC gain"),
+            Param("tau", 0.1, "s", "time constant", low=0.0, low_open=True),
+            Param("x_init", 0.0, "1", "initial state"),
+        ),
+        default_dt=0.0,
+    )
+)
+

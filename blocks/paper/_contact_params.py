@@ -1,0 +1,73 @@
+"""The contact parameter set every contact-dependent block accepts.
+
+The slider, CoR estimator, observer and slippage indicator all need the same
+fingertip/object contact (:class:`blocks.contact.ContactParams`). They take it as
+the same keyword parameters, so a YAML diagram can write the set once with an
+anchor and reuse it (``contact: &contact {mu: 0.85, ...}`` then ``<<: *contact``)::
+
+    object   one of cardboard (Table 1), big_resin_block, small_resin_block,
+             plastic_bottle, aluminum_can (Table 2: that object's μ, β_A)
+    mu, beta_a, sigma0, sigma_z, delta, gamma, zeta
+             explicit values override the object's
+
+Defaults are Table 1 (the cardboard slider the paper identified its model on),
+taken from :class:`~blocks.contact.ContactParams` itself so there is one source.
+Only parameters the user actually gives override the named object; a default
+never does.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from slipsim.blocks.paper.contact import OBJECTS, PACK_SIZE, ContactParams, contact_params, pack
+from slipsim.blocks.core import Param
+
+__all__ = ["CONTACT_PARAMS", "CONTACT_NAMES", "contact_from", "contact_pack", "PACK_SIZE"]
+
+_T1 = ContactParams()
+
+#: Names of the contact parameters (without ``object``), in ContactParams order.
+CONTACT_NAMES = ("mu", "beta_a", "sigma0", "sigma_z", "delta", "gamma", "zeta")
+
+CONTACT_PARAMS: tuple[Param, ...] = (
+    Param("object", "cardboard", "-", "contact preset: cardboard = Table 1; the Table 2 objects set mu, beta_a",
+          kind="choice", choices=("cardboard",) + tuple(OBJECTS)),
+    Param("mu", _T1.mu, "1", "Coulomb friction coefficient (3)", low=0.0, low_open=True),
+    Param("beta_a", _T1.beta_a, "N*s/m^3", "viscous friction coefficient beta_A (17) (Table 1 prints N*s/m)",
+          low=0.0),
+    Param("sigma0", _T1.sigma0, "N*m/rad", "micro-asperity stiffness sigma_0 (1), (2)", low=0.0, low_open=True),
+    Param("sigma_z", _T1.sigma_z, "N*m*s/rad", "micro-asperity damping sigma_z (2)", low=0.0),
+    Param("delta", _T1.delta, "m/N^gamma", "contact radius rho = delta f_n^gamma", low=0.0, low_open=True),
+    Param("gamma", _T1.gamma, "1", "contact radius exponent", low=0.0, high=1.0 / 3.0, low_open=True,
+          high_open=True),
+    Param("zeta", _T1.zeta, "1", "pressure-distribution factor of (4) (3pi/16 Hertz .. 2/3 uniform)",
+          low=3.0 * math.pi / 16.0, high=2.0 / 3.0),
+)
+
+
+def contact_from(values: Mapping[str, Any], given: Mapping[str, Any]) -> ContactParams:
+    """The :class:`ContactParams` of checked block parameters.
+
+    Parameters
+    ----------
+    values : mapping
+        Checked parameters of the block (defaults filled in), with ``object`` and
+        the names of :data:`CONTACT_NAMES`.
+    given : mapping
+        What the user passed; only these contact names override the object.
+    """
+    obj = values["object"]
+    overrides = {k: values[k] for k in CONTACT_NAMES if k in given}
+    return contact_params(None if obj == "cardboard" else obj, **overrides)
+
+
+def contact_pack(values: Mapping[str, Any], given: Mapping[str, Any]) -> np.ndarray:
+    """``pack(contact_from(values, given))``: the vector the ``nb_*`` kernels read."""
+    pc = pack(contact_from(values, given))
+    assert pc.size == PACK_SIZE
+    return pc

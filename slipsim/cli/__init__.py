@@ -1,0 +1,81 @@
+"""The ``slipsim`` command line.
+
+Each subcommand lives in its own module ``slipsim.cli.cmd_<name>`` exposing ``HELP``
+(one line), ``DESCRIPTION`` (the ``--help`` text), ``add_arguments(parser)`` and
+``run(args) -> int``. Modules keep heavy imports inside ``run`` so that
+``slipsim --help`` stays quick. User errors (bad files, bad parameters) are
+``ValueError``/``OSError``: they print one line and exit with status 2; ``--debug``
+shows the traceback instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# Order is the order shown by --help.
+COMMANDS = (
+    "reproduce",
+    "run",
+    "validate",
+    "blocks",
+    "analyze",
+    "sweep",
+    "campaign",
+    "identify",
+    "bench",
+    "grasp",
+)
+
+
+def _load(name: str):
+    try:
+        return importlib.import_module(f"slipsim.cli.cmd_{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name == f"slipsim.cli.cmd_{name}":
+            return None  # command not built yet
+        raise
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="slipsim",
+        description=(
+            "Model-based robotic slip control (Costanzo, De Maria, Natale, Appl. Sci. 2023): "
+            "simulate, reproduce and analyse the slip controller of the paper's Figure 6."
+        ),
+    )
+    parser.add_argument("--debug", action="store_true", help="show Python tracebacks for errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        mod = _load(name)
+        if mod is None:
+            continue
+        p = sub.add_parser(name, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP))
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "_run", None):
+        parser.print_help()
+        return 0
+    try:
+        return int(args._run(args) or 0)
+    except KeyboardInterrupt:
+        print("slipsim: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, OSError) as exc:
+        if args.debug:
+            raise
+        msg = " ".join(str(exc).split())
+        print(f"slipsim {args.command}: error: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,84 @@
+"""``slipsim reproduce``: the paper's four experiments, figures and summary table.
+
+Runs the diagrams of ``diagrams/paper/`` (experiments 1-4 of the paper's §6),
+writes ``fig11.png``, ``fig13.png``, ``fig15.png``, ``fig17.png`` (the paper's
+figures, simulated), ``summary.json`` and ``summary.md`` (paper value, simulated
+value and relative difference per experiment and quantity) into the output
+folder, and prints the Markdown table. See :mod:`analysis.experiments`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+HELP = "reproduce the paper's four experiments: figures 11, 13, 15, 17 and a summary table"
+DESCRIPTION = """\
+Simulate the paper's four experiments (big resin block, small resin block,
+plastic bottle with pivoting, aluminium can full and empty) from the diagrams in
+diagrams/paper/, draw the paper's Figures 11, 13, 15 and 17 from the simulated
+signals, and write summary.json and summary.md: for each experiment and quantity
+(steady grasp force, S, c~, peak estimated sliding velocity, pivoting times, can
+force ratio, quasi-static force, slip) the paper's value, the simulated value and
+the relative difference. The Markdown table is printed at the end."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("-o", "--output", default="slipsim-out", metavar="DIR",
+                        help="output folder (default: slipsim-out)")
+    parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    parser.add_argument("--save-signals", action="store_true",
+                        help="also write each run's logged signals (CSV, NPZ, meta) under DIR/<case>/")
+    parser.add_argument("--sensor-noise", action="store_true",
+                        help="run with the sensor block's default noise (std = accuracy/3: 0.033 N, 0.67 N*mm) "
+                             "instead of the diagrams' noiseless sensor, and the CoR estimator's tau_deadband "
+                             "at 5 std_tau")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines (the table is still printed)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from slipsim.analysis.paper import experiments as E
+
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+
+    def progress(msg: str) -> None:
+        if not args.quiet:
+            print(f"  {msg}", file=sys.stderr, flush=True)
+
+    if not args.quiet:
+        print("slipsim reproduce: running the paper's experiments (first run compiles the kernels)",
+              file=sys.stderr, flush=True)
+    params = None
+    if args.sensor_noise:
+        from slipsim.blocks.core import registry
+
+        sensor = registry()["sensor"]
+        params = {f"sensor.{n}": sensor.param(n).default for n in ("std_f_t", "std_tau", "std_f_n")}
+        # a noisy torque near 0 would flip the CoR's side (blocks/cor_estimator.py):
+        # hold it within 5 sigma_tau
+        params["cor.tau_deadband"] = 5.0 * params["sensor.std_tau"]
+    run_out = E.run_all(progress=progress, params=params)
+    results, measures, errors = run_out["results"], run_out["measures"], run_out["errors"]
+    if args.save_signals:
+        for key, r in results.items():
+            r.save(out / key)
+    figs = {}
+    if not args.no_figures:
+        from slipsim.analysis.paper.fig_paper import plot_all
+
+        figs = plot_all(results, out, measures)
+    paths = E.write_summary(out, measures, run_out["timing"], errors,
+                            note=("sensor noise: the sensor block's defaults, CoR side held within 5 sigma_tau"
+                                  if args.sensor_noise else ""))
+    wall = time.perf_counter() - t0
+    if not args.quiet:
+        for num, p in sorted(figs.items()):
+            print(f"  wrote {p} (paper Figure {num})", file=sys.stderr)
+        print(f"  wrote {paths['json']} and {paths['md']}; {wall:.1f} s in all", file=sys.stderr)
+    print(E.markdown_table(E.summary_rows(measures, errors)))
+    return 1 if errors else 0

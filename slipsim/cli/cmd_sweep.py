@@ -1,0 +1,86 @@
+"""``slipsim sweep``: stability and margin maps over (k_p, k_i) and the C_d parameters."""
+
+from __future__ import annotations
+
+import argparse
+
+from slipsim.cli.cmd_analyze import add_op_arguments, operating_point_from_args
+
+HELP = "stability/margin maps over (k_p, k_i) and the C_d parameters (PNG + JSON)"
+DESCRIPTION = """\
+Linearise FILE once at its hold and map the sampled-data closed loop over a grid of
+PI gains (k_p, k_i) (the PI's linear model is substituted in the lifted loop, so
+thousands of points take seconds): stability (spectral radius of the multi-rate
+closed loop over one 50 Hz period), phase and gain margins at the opening, with the
+file's gains marked. --cd adds maps over the C_d filter (k_cd, z_cd, p_cd) of
+eq. (36), stable only if stable for both slopes of |.| (35) at the hold.
+Ranges are a:b:n (n points, linear) or a:b:n:log."""
+
+
+def _range(text: str):
+    import numpy as np
+
+    parts = text.split(":")
+    if len(parts) not in (3, 4):
+        raise ValueError(f"range must be a:b:n or a:b:n:log, got {text!r}")
+    try:
+        a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise ValueError(f"range must be a:b:n with numbers, got {text!r}") from None
+    if n < 1 or b < a:
+        raise ValueError(f"range {text!r}: need n >= 1 and b >= a")
+    if len(parts) == 4:
+        if parts[3] != "log" or a <= 0:
+            raise ValueError(f"range {text!r}: the 4th field must be 'log' with a > 0")
+        return np.geomspace(a, b, n)
+    return np.linspace(a, b, n)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_op_arguments(parser)
+    parser.add_argument("--kp", default="0.25:40:50", help="k_p grid a:b:n (default 0.25:40:50)")
+    parser.add_argument("--ki", default="0.5:200:50", help="k_i grid a:b:n (default 0.5:200:50)")
+    parser.add_argument("--open", default="f_ref", help="opening for the margins (default f_ref)")
+    parser.add_argument("--cd", action="store_true", help="also map the C_d parameters")
+    parser.add_argument("--kcd", default="1:100:15:log", help="k_cd grid (default 1:100:15:log)")
+    parser.add_argument("--zcd", default="20:2500:15:log", help="z_cd grid (default 20:2500:15:log)")
+    parser.add_argument("--pcd", default="3.5:14:3:log", help="p_cd grid (default 3.5:14:3:log: 3.5, 7, 14)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import warnings
+    from pathlib import Path
+
+    import numpy as np
+
+    from slipsim.analysis.linear import fig_analysis as fa
+    from slipsim.cli.cmd_analyze import _clean
+    from slipsim.analysis.linear.robustness import cd_map, gain_map
+
+    warnings.simplefilter("ignore")
+    kp, ki = _range(args.kp), _range(args.ki)
+    d, op = operating_point_from_args(args)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    m = gain_map(d, op, kp, ki, opening=args.open, progress=not args.no_progress)
+    from slipsim.cli.cmd_analyze import _fn
+
+    f_star = _fn(op)
+    fa.map_figure(m, out / "map_kp_ki.png",
+                  title=f"{Path(args.file).stem}: (k_p, k_i) map at the hold f_n = {f_star:.3g} N, "
+                        f"opening {m['opening']} ({m['points']} points, {m['seconds']:.1f} s)")
+    data = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in m.items()}
+    data["f_n"] = f_star
+    (out / "map_kp_ki.json").write_text(json.dumps(_clean(data)))
+    print(f"(k_p, k_i) map: {m['points']} points in {m['seconds']:.2f} s; stable {int(m['stable'].sum())}; "
+          f"diagram's gains {m['paper']}")
+    if args.cd:
+        c = cd_map(d, op, _range(args.kcd), _range(args.zcd), _range(args.pcd), progress=not args.no_progress)
+        fa.cd_map_figure(c, out / "map_cd.png")
+        cdata = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in c.items()}
+        (out / "map_cd.json").write_text(json.dumps(_clean(cdata)))
+        print(f"C_d map: {c['points']} points in {c['seconds']:.2f} s; stable {int(np.nansum(c['stable']))}")
+    print(f"wrote {out}/map_kp_ki.png/json" + (" and map_cd.png/json" if args.cd else ""))
+    return 0
