@@ -42,6 +42,16 @@ def test_columns_any_order_extra_ignored_and_scaled_units(tmp_path):
     np.testing.assert_allclose(c.t, [0.0, 0.002])
 
 
+@pytest.mark.parametrize("delim", [",", ";", "\t"])
+def test_other_spellings_and_delimiters(tmp_path, delim):
+    head = delim.join(["time [s]", "trial", "fn [N]", "ft [N]", "torque [N*m]", "w [rad/s]"])
+    rows = [delim.join(r) for r in (("0", "3", "2", "0.1", "0.001", "0"), ("0.002", "3", "2", "0.2", "0.002", "0.5"))]
+    c = load_campaign(_write(tmp_path, head + "\n" + "\n".join(rows) + "\n"))
+    np.testing.assert_allclose(c.omega, [0.0, 0.5])
+    np.testing.assert_allclose(c.tau, [0.001, 0.002])
+    assert c.n_manoeuvres == 1 and c.manoeuvre[0] == 3
+
+
 def test_round_trip(tmp_path):
     rng = np.random.default_rng(1)
     n = 50
@@ -94,6 +104,13 @@ BAD = {
     "non contiguous": (HEADER + "\n0,0,1,0,0,0\n1,1,1,0,0,0\n2,0,1,0,0,0\n", r":4: manoeuvre 0 is not contiguous"),
     "fractional id": (HEADER + "\n0,0.5,1,0,0,0\n", "must be an integer id"),
     "negative f_n": (HEADER + "\n0,0,-1,0,0,0\n", "'f_n' must be >= 0"),
+    "2-D force": ("t [s],manoeuvre,f_n [N],f_x [N],f_y [N],tau [N*m],omega [rad/s]\n0,0,1,0,0,0,0\n",
+                  "no column f_t but f_x, f_y: give the signed tangential force"),
+    "names the aliases": ("t [s],manoeuvre,f_n [N],f_t [N],tau [N*m],speed [rad/s]\n0,0,1,0,0,0\n",
+                          "also accepted: omega: w, omega_z"),
+    "space delimited": ("t_[s] manoeuvre f_n_[N]\n0 0 1\n", "delimiter must be a comma, semicolon or tab"),
+    "decimal comma": ("t [s];manoeuvre;f_n [N];f_t [N];tau [N*m];omega [rad/s]\n0;0;1;0,5;0;0\n",
+                      "the decimal mark must be a point"),
 }
 
 
@@ -117,13 +134,18 @@ def test_time_may_restart_between_manoeuvres(tmp_path):
 # Synthetic campaign (the paper's bench simulated with the slider and sensor blocks)
 # ---------------------------------------------------------------------------
 
-from slipsim.analysis.paper.campaign import PARAM_NAMES, design_campaign, synthetic_campaign  # noqa: E402
+from slipsim.analysis.paper.campaign import (  # noqa: E402
+    KINDS, PARAM_NAMES, SENSOR_RANGE_F_T, SENSOR_RANGE_TAU, design_campaign, parse_kinds, synthetic_campaign,
+)
+
+# the paper's ramps at its Table 1 contact, as the unlimited bench (the physics checks below)
+RAMPS = dict(kinds="ramp", twist_fraction=0.0, f_n_range=(0.5, 5.0), sensor_range=False)
 
 
 @pytest.fixture(scope="module")
 def pair():
-    """The same 12 manoeuvres with and without sensor noise."""
-    return synthetic_campaign(12, seed=4), synthetic_campaign(12, seed=4, noise=False)
+    """The same 12 ramp manoeuvres with and without sensor noise."""
+    return synthetic_campaign(12, seed=4, **RAMPS), synthetic_campaign(12, seed=4, noise=False, **RAMPS)
 
 
 def test_synthetic_layout_and_truth(pair):
@@ -152,7 +174,7 @@ def test_ground_truth_is_noiseless_and_sensor_noise_has_block_std(pair):
 
 def test_manoeuvres_rest_slide_and_stop(pair):
     _, c = pair
-    d = design_campaign(12, 4)
+    d = design_campaign(12, 4, kinds="ramp", twist_fraction=0.0, f_n_range=(0.5, 5.0))
     for j in range(12):
         w = c.omega[c.starts[j]:c.starts[j + 1]]
         assert np.all(w[:25] == 0.0)  # at rest before the pre-twist (0.05 s) and the ramp (0.1 s)
@@ -193,8 +215,8 @@ def test_seeds_reproduce_and_differ():
 
 def test_plant_step_converged():
     """The ground truth does not depend on the plant's RK4 step bound (h * rate <= hrate)."""
-    a = synthetic_campaign(5, seed=3, noise=False, hrate=1.0)
-    b = synthetic_campaign(5, seed=3, noise=False, hrate=0.25)
+    a = synthetic_campaign(6, seed=3, noise=False, hrate=1.0)
+    b = synthetic_campaign(6, seed=3, noise=False, hrate=0.25)
     e = a.omega - b.omega
     assert np.sqrt(np.mean(e * e)) < 1e-3
     assert np.abs(e).max() < 0.03 * np.abs(b.omega).max()
@@ -235,3 +257,91 @@ def test_cli_campaign_writes_a_loadable_file(tmp_path):
     assert main(["campaign", "-o", str(out), "--manoeuvres", "0"]) == 2  # one-line error, status 2
 
 
+
+
+# ---------------------------------------------------------------------------
+# A bench a real sensor could record: its range, the manoeuvres that carry sigma0, sigma_z
+# ---------------------------------------------------------------------------
+
+# a contact with Table 2's viscous scale (beta_A 1e7..1e9 rather than Table 1's 4.9e9)
+SOFT = dict(mu=0.6, beta_a=3e8, sigma0=8.0, sigma_z=0.3, delta=0.0022, gamma=0.2)
+
+
+@pytest.fixture(scope="module")
+def mixed():
+    """Every kind, pure twists included, noiseless, at a Table-2-like contact."""
+    return synthetic_campaign(15, seed=6, noise=False, truth=SOFT, kinds="ramp=1,reversal=1,breakaway=1",
+                              twist_fraction=0.3)
+
+
+@pytest.mark.parametrize("truth", [None, SOFT])
+def test_loads_stay_in_the_sensor_range(truth):
+    """With the range limit the friction wrench stays inside the sensor's range; Table 1's
+    beta_A without it needs tens to hundreds of N at the same sliding velocities."""
+    lim = synthetic_campaign(8, seed=2, noise=False, truth=truth)
+    assert lim.meta["max_abs_f_t"] <= SENSOR_RANGE_F_T and lim.meta["max_abs_tau"] <= SENSOR_RANGE_TAU
+    assert np.abs(lim.omega).max() > 0.01  # still slides
+    if truth is None:
+        free = synthetic_campaign(8, seed=2, noise=False, sensor_range=False)
+        assert free.meta["max_abs_f_t"] > 3 * SENSOR_RANGE_F_T
+        assert lim.meta["range_limited"] >= 1
+
+
+def test_kinds_mix_and_parse():
+    d = design_campaign(300, 1, kinds="ramp=0.5,reversal=0.25,breakaway=0.25", twist_fraction=0.2)
+    counts = {k: int(np.sum(d.kind == v)) for k, v in KINDS.items()}
+    assert 120 < counts["ramp"] < 180 and 50 < counts["reversal"] < 100 and 50 < counts["breakaway"] < 100
+    assert 0.12 < np.mean(d.alpha == np.pi / 2) < 0.3
+    assert parse_kinds("ramp,reversal") == {"ramp": 0.5, "reversal": 0.5}
+    for bad, msg in (("skid=1", "unknown manoeuvre kind"), ("ramp=x", "NAME=FRACTION"), ("ramp=0", "positive sum")):
+        with pytest.raises(ValueError, match=msg):
+            parse_kinds(bad)
+
+
+def test_reversals_slide_both_ways_and_breakaway_sticks_first(mixed):
+    """Reversals: omega takes both signs twice (two periods) with slow peaks; breakaway: at
+    rest (presliding only) through the 90 % preload, then sliding after the step."""
+    d = design_campaign(15, 6, kinds="ramp=1,reversal=1,breakaway=1", twist_fraction=0.3)
+    assert set(d.kind) == {0, 1, 2}
+    for j in range(15):
+        w = mixed.omega[mixed.starts[j]:mixed.starts[j + 1]]
+        peak = np.abs(w).max()
+        if d.kind[j] == KINDS["reversal"]:
+            s = np.sign(w[np.abs(w) > 0.3 * peak])
+            assert np.sum(np.diff(s) != 0) >= 3  # +, -, +, - at least
+            assert peak < 0.5
+        elif d.kind[j] == KINDS["breakaway"]:
+            k_pre = int((0.1 + 0.25) / 0.002)  # well inside the 0.3 s preload ramp
+            assert np.abs(w[:k_pre]).max() < 0.05 * peak
+            assert peak > 0.005
+
+
+def test_pure_twists_have_the_cor_at_the_centre(mixed):
+    """alpha = 90 deg: pure torque, f_t ~ 0, the CoR estimator puts c~ at 0 while sliding."""
+    from slipsim.blocks.paper.contact import contact_params, nb_cor, pack
+
+    d = design_campaign(15, 6, kinds="ramp=1,reversal=1,breakaway=1", twist_fraction=0.3)
+    pc = pack(contact_params(**SOFT))
+    twists = np.flatnonzero(d.alpha == np.pi / 2)
+    assert twists.size >= 2
+    for j in twists:
+        s = slice(mixed.starts[j], mixed.starts[j + 1])
+        k = int(np.argmax(np.abs(mixed.omega[s])))
+        ct = nb_cor(mixed.f_t[s][k], mixed.tau[s][k], mixed.f_n[s][k], 0.0, 1.5, pc)
+        assert abs(ct) < 0.05
+
+
+def test_cli_campaign_takes_the_truth(tmp_path):
+    from slipsim.cli import main
+
+    tf = tmp_path / "truth.yaml"
+    tf.write_text("mu: 0.8\nbeta_a: 2.0e8\ngamma: 0.3\n")
+    out = tmp_path / "c.csv"
+    assert main(["campaign", "-o", str(out), "--manoeuvres", "2", "--truth", str(tf), "--sigma0", "20",
+                 "--kinds", "breakaway=1"]) == 0
+    tr = load_campaign(out).truth()
+    assert tr["mu"] == 0.8 and tr["beta_a"] == 2e8 and tr["gamma"] == 0.3 and tr["sigma0"] == 20.0
+    assert tr["delta"] == 0.0018  # the rest from Table 1
+    tf.write_text("nu: 1\n")
+    assert main(["campaign", "-o", str(out), "--manoeuvres", "2", "--truth", str(tf)]) == 2
+    assert main(["campaign", "-o", str(out), "--manoeuvres", "2", "--kinds", "skid=1"]) == 2

@@ -17,9 +17,13 @@ from slipsim.analysis.paper.identification import (
 )
 
 
+# the paper's ramps at Table 1, unlimited bench (the campaign these checks were made on)
+RAMPS = dict(kinds="ramp", twist_fraction=0.0, f_n_range=(0.5, 5.0), sensor_range=False)
+
+
 @pytest.fixture(scope="module")
 def clean():
-    return synthetic_campaign(20, seed=5, noise=False)
+    return synthetic_campaign(20, seed=5, noise=False, **RAMPS)
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +33,7 @@ def clean_cost(clean):
 
 @pytest.fixture(scope="module")
 def noisy40():
-    return synthetic_campaign(40, seed=9)
+    return synthetic_campaign(40, seed=9, **RAMPS)
 
 
 def test_replay_is_the_blocks_stepped_one_by_one(clean, clean_cost):
@@ -153,14 +157,14 @@ def test_initial_guess_from_single_manoeuvres(noisy40):
 
 
 def test_bad_input_is_named():
-    c = synthetic_campaign(2, seed=1, noise=False)
+    c = synthetic_campaign(2, seed=1, noise=False, **RAMPS)
     cost = ObserverCost(c)
     bad = dict(TABLE1, gamma=0.4)
     with pytest.raises(ValueError, match="'gamma'"):
         identify(cost, bad)
     with pytest.raises(ValueError, match="'free'"):
         identify(cost, TABLE1, free=("nu",))
-    with pytest.raises(ValueError, match="'method'"):
+    with pytest.raises(ValueError, match="'method' must be one of least_squares"):
         identify(cost, TABLE1, method="BFGS")
     with pytest.raises(ValueError, match="missing parameter 'mu'"):
         identify(cost, {k: v for k, v in TABLE1.items() if k != "mu"})
@@ -196,3 +200,66 @@ def test_cli_identify_writes_yaml_json_and_figures(tmp_path):
     (tmp_path / "nt.csv").write_text("\n".join(lines) + "\n")
     assert main(["identify", str(tmp_path / "nt.csv"), "-o", str(out), "--guess-offset", "0.3"]) == 2
     assert main(["identify", str(data), "-o", str(out), "--fix", "nu"]) == 2
+
+
+# ---------------------------------------------------------------------------
+# The solver: bounded least squares, converged by the gradient; conventions of real data
+# ---------------------------------------------------------------------------
+
+
+def test_least_squares_states_convergence_and_beats_the_sqp(clean):
+    """least_squares stops on the gradient or the cost change (not on the step alone),
+    states the gradient norm, and reaches at least the cost trust-constr reaches."""
+    cost = ObserverCost(clean.subset(range(8)))
+    guess = offset_guess(TABLE1, 0.2)
+    free = ("beta_a", "delta", "gamma")
+    res = identify(cost, guess, free=free, maxiter=30)
+    assert res.status in (1, 2, 4), res.message
+    assert "gradient" in res.message and math.isfinite(res.grad_norm)
+    assert res.history and all(math.isfinite(h["grad_norm"]) for h in res.history)
+    sqp = identify(cost, guess, free=free, method="trust-constr", maxiter=30)
+    assert res.cost <= sqp.cost * 1.01
+    assert res.cost < 0.2 * res.cost_guess
+    # bounds hold
+    for k in free:
+        lo, hi = res.bounds[k]
+        assert lo <= res.params[k] <= hi
+
+
+def test_profiles_through_the_optimum_report_a_lower_point(clean_cost):
+    """Off the optimum, a profile point below the centre is returned for a restart."""
+    off = dict(TABLE1, gamma=TABLE1["gamma"] * 0.8)
+    scan = profile_scan(clean_cost, off, points=5, names=("gamma",))
+    assert scan["lower"] is not None and scan["lower"]["name"] == "gamma"
+    assert scan["lower"]["value"] > off["gamma"]
+    at = profile_scan(clean_cost, TABLE1, points=3, names=("gamma",))
+    assert at["lower"] is None
+
+
+@pytest.mark.parametrize("flip", [False, True])
+def test_reversed_omega_is_warned(clean, flip):
+    from slipsim.analysis.paper.identification import check_conventions
+
+    c = clean.subset(range(6))
+    if flip:
+        c = Campaign(t=c.t, manoeuvre=c.manoeuvre, f_n=c.f_n, f_t=c.f_t, tau=c.tau, omega=-c.omega,
+                     starts=c.starts, source="flipped.csv")
+    warn = check_conventions(ObserverCost(c), TABLE1)
+    assert bool([w for w in warn if "reversed" in w]) == flip
+    assert not [w for w in warn if "at rest" in w]
+
+
+def test_manoeuvre_not_at_rest_is_warned(clean):
+    from slipsim.analysis.paper.identification import check_conventions
+
+    c = clean.subset(range(4))
+    # drop the first 0.4 s of manoeuvre 1: it now starts mid-slide
+    j = 1
+    k0 = c.starts[j] + int(np.argmax(np.abs(c.omega[c.starts[j]:c.starts[j + 1]])))
+    keep = np.ones(c.n_samples, dtype=bool)
+    keep[c.starts[j]:k0] = False
+    sub = Campaign(t=c.t[keep], manoeuvre=c.manoeuvre[keep], f_n=c.f_n[keep], f_t=c.f_t[keep], tau=c.tau[keep],
+                   omega=c.omega[keep], starts=np.concatenate([[0], np.flatnonzero(np.diff(c.manoeuvre[keep])) + 1,
+                                                               [keep.sum()]]).astype(np.int64))
+    warn = check_conventions(ObserverCost(sub), TABLE1)
+    assert any("do not start at rest" in w and "index 1" in w for w in warn)

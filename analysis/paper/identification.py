@@ -67,10 +67,12 @@ __all__ = [
     "ObserverCost",
     "IdentificationResult",
     "identify",
+    "METHODS",
     "initial_guess",
     "offset_guess",
     "profile_scan",
     "gauss_newton_summary",
+    "check_conventions",
 ]
 
 #: SI units of the identified parameters.
@@ -115,11 +117,11 @@ _OBS_STEP = _OBS.step
 
 
 @njit(parallel=True, cache=True)
-def _replay(f_t, tau, f_n, starts, p_cor, p_obs, out_wh, out_ct):
+def _replay(f_t, tau, f_n, starts, p_cor, p_obs, out_wh, out_ct, out_y):
     """Run CoR estimator + observer kernels over every manoeuvre (reset per manoeuvre).
 
     Writes ω̂_k (the observer's output at sample k, from the inputs up to k-1, as
-    (33)) and c~_k. Discrete-block semantics of ``blocks.core``: outputs at the hit,
+    (33)), c~_k and y_k (20). Discrete-block semantics of ``blocks.core``: outputs at the hit,
     then the state update.
     """
     m = starts.size - 1
@@ -143,6 +145,7 @@ def _replay(f_t, tau, f_n, starts, p_cor, p_obs, out_wh, out_ct):
             _OBS_OUT(0.0, xo, uo, p_obs, yo)
             out_wh[k] = yo[1]
             out_ct[k] = yc[0]
+            out_y[k] = yc[2]
             _OBS_STEP(0.0, xo, uo, p_obs, xo_n)
             _COR_STEP(0.0, xc, u, p_cor, xc_n)
             xo[0] = xo_n[0]
@@ -214,7 +217,8 @@ class ObserverCost:
     """
 
     def __init__(self, campaign: Campaign, *, l: float | None = None, substeps: int | None = None,
-                 c_tilde_max: float | None = None, zeta: float | None = None) -> None:
+                 c_tilde_max: float | None = None, zeta: float | None = None,
+                 relax_rate: float | None = None, tau_deadband: float | None = None) -> None:
         self.campaign = campaign
         self.dt = _sample_period(campaign)
         okw: dict[str, Any] = {}
@@ -222,10 +226,14 @@ class ObserverCost:
             okw["l"] = l
         if substeps is not None:
             okw["substeps"] = substeps
+        if relax_rate is not None:
+            okw["relax_rate"] = relax_rate
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ObserverStepWarning)
             obs = observer(dt=self.dt, **okw)
-        ckw = {} if c_tilde_max is None else {"c_tilde_max": c_tilde_max}
+        ckw: dict[str, Any] = {} if c_tilde_max is None else {"c_tilde_max": c_tilde_max}
+        if tau_deadband is not None:
+            ckw["tau_deadband"] = tau_deadband
         cor = cor_estimator(dt=self.dt, **ckw)
         self.l = float(obs.param_values["l"])
         self.substeps = int(obs.param_values["substeps"])
@@ -247,16 +255,18 @@ class ObserverCost:
         self._p_obs[self._p_obs.size - PACK_SIZE:] = pc
         self._p_cor[self._p_cor.size - PACK_SIZE:] = pc
 
-    def simulate(self, params: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
-        """(ω̂, c~) at every sample for the parameters ``params`` (dict of :data:`PARAM_NAMES`)."""
+    def simulate(self, params: dict[str, float], with_y: bool = False):
+        """(ω̂, c~) at every sample for the parameters ``params`` (dict of :data:`PARAM_NAMES`);
+        with ``with_y`` also y = τ − c f_t (20) (N·m)."""
         self._set(params)
         wh = np.empty(self._omega.size)
         ct = np.empty(self._omega.size)
+        yy = np.empty(self._omega.size)
         t0 = time.perf_counter()
-        _replay(self._f_t, self._tau, self._f_n, self._starts, self._p_cor, self._p_obs, wh, ct)
+        _replay(self._f_t, self._tau, self._f_n, self._starts, self._p_cor, self._p_obs, wh, ct, yy)
         self.eval_seconds += time.perf_counter() - t0
         self.n_evals += 1
-        return wh, ct
+        return (wh, ct, yy) if with_y else (wh, ct)
 
     def omega_hat(self, params: dict[str, float]) -> np.ndarray:
         """ω̂ (rad/s) at every sample."""
@@ -461,6 +471,8 @@ class IdentificationResult:
     free: tuple[str, ...]
     bounds: dict[str, tuple[float, float]]
     history: list[dict[str, float]] = field(default_factory=list)
+    grad_norm: float = float("nan")  # max |∂(32)/∂ ln P| / (32) at the end (least_squares)
+    status: int = 0  # least_squares' status (1: gradient, 2: cost change, 3: step, 0: limit)
 
     @property
     def at_bound(self) -> list[str]:
@@ -481,7 +493,7 @@ def identify(
     free: tuple[str, ...] = PARAM_NAMES,
     bounds: dict[str, tuple[float, float]] | None = None,
     bound_factor: float = 10.0,
-    method: str = "trust-constr",
+    method: str = "least_squares",
     maxiter: int = 100,
     ftol: float = 1e-10,
     gtol: float = 1e-6,
@@ -489,7 +501,7 @@ def identify(
     fd_step: float = 1e-3,
     progress: Callable[[str], None] | None = None,
 ) -> IdentificationResult:
-    """Minimise (32) by SQP from ``guess`` (``scipy.optimize.minimize``).
+    """Minimise (32) from ``guess`` under bounds.
 
     Parameters
     ----------
@@ -504,31 +516,38 @@ def identify(
         manoeuvre is within a factor of a few; the paper bounds the space "to
         facilitate convergence").
     method : str
-        ``"trust-constr"`` (default: SQP trust region with the Gauss–Newton
-        Hessian 2JᵀJ/N of the residuals, interior point for the bounds) or
-        ``"SLSQP"`` (SQP with a quasi-Newton Hessian; zig-zags on the β_A–δ ridge).
+        ``"least_squares"`` (default): (32) is a mean of squares, so
+        ``scipy.optimize.least_squares`` (trust-region reflective, bounds,
+        ``x_scale="jac"``) on the residuals (ω̂ − ω)/√N, Jacobian by forward
+        differences; it stops on the scaled gradient norm (``gtol``) or on the
+        relative cost change (``ftol``), and the result states the gradient norm.
+        ``"trust-constr"`` (SQP trust region with the Gauss–Newton Hessian 2JᵀJ/N)
+        and ``"SLSQP"`` (SQP with a quasi-Newton Hessian; zig-zags on the β_A–δ
+        ridge) are the paper's SQP, kept for comparison.
     maxiter : int
-        Iteration limit.
+        Iteration limit (least_squares: Jacobian evaluations).
     ftol : float
-        SLSQP's tolerance on the (normalised) cost.
-    gtol, xtol : float
-        trust-constr's tolerances on the gradient norm and the step (log coordinates).
+        Tolerance on the relative cost change (least_squares, SLSQP).
+    gtol : float
+        Tolerance on the gradient norm (least_squares: its scaled first-order
+        optimality relative to the cost; trust-constr: the Lagrangian gradient).
+    xtol : float
+        Tolerance on the step (log coordinates); least_squares uses it only as a
+        last resort, 1e-3 of it.
     fd_step : float
         Forward-difference step in log coordinates (residual Jacobian: one cost
         evaluation per free parameter).
     progress : callable, optional
         Called with one line per iteration (iteration, cost, RMSE, evaluations,
-        elapsed); e.g. ``lambda s: print(s, file=sys.stderr)``.
+        elapsed, gradient norm); e.g. ``lambda s: print(s, file=sys.stderr)``.
     """
-    from scipy.optimize import Bounds, minimize
-
     guess = _check_params(guess, "guess")
     free = tuple(free)
     bad = [k for k in free if k not in PARAM_NAMES]
     if bad or not free:
         raise ValueError(f"identify: parameter 'free' must name some of {PARAM_NAMES}, got {free}")
-    if method not in ("SLSQP", "trust-constr"):
-        raise ValueError(f"identify: parameter 'method' must be 'SLSQP' or 'trust-constr', got {method!r}")
+    if method not in METHODS:
+        raise ValueError(f"identify: parameter 'method' must be one of {', '.join(METHODS)}, got {method!r}")
     if not bound_factor > 1.0:
         raise ValueError(f"identify: parameter 'bound_factor' must be > 1, got {bound_factor!r}")
     bnd = {}
@@ -540,6 +559,127 @@ def identify(
             if not (0 < lo <= guess[k] <= hi):
                 raise ValueError(f"identify: bounds of '{k}' [{lo:g}, {hi:g}] must be > 0 and contain the guess {guess[k]:g}")
         bnd[k] = (lo, hi)
+    if method == "least_squares":
+        return _identify_lsq(cost, guess, free, bnd, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
+                             fd_step=fd_step, progress=progress)
+    return _identify_sqp(cost, guess, free, bnd, method=method, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
+                         fd_step=fd_step, progress=progress)
+
+
+#: Solvers of :func:`identify`.
+METHODS = ("least_squares", "trust-constr", "SLSQP")
+
+
+class _LogMap:
+    """Free parameters <-> x = ln(P / P_guess) (relative steps: β_A ~ 1e8 and γ ~ 0.2 alike)."""
+
+    def __init__(self, guess, free, bnd):
+        self.guess, self.free = guess, free
+        self.scale = np.array([guess[k] for k in free])
+        self.lb = np.log(np.array([bnd[k][0] for k in free]) / self.scale)
+        self.ub = np.log(np.array([bnd[k][1] for k in free]) / self.scale)
+
+    def params(self, x):
+        p = dict(self.guess)
+        for k, s, xi in zip(self.free, self.scale, np.clip(x, self.lb, self.ub)):
+            p[k] = float(s * math.exp(xi))
+        return p
+
+    def x(self, params):
+        return np.array([math.log(params[k] / s) for k, s in zip(self.free, self.scale)])
+
+
+def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step, progress):
+    """(32) by ``scipy.optimize.least_squares`` (TRF, bounds, Jacobian scaling)."""
+    from scipy.optimize import least_squares
+
+    mp = _LogMap(guess, free, bnd)
+    t0 = time.perf_counter()
+    n0, e0 = cost.n_evals, cost.eval_seconds
+    omega = cost.campaign.omega
+    n_samp = omega.size
+    w0 = cost.omega_hat(guess)
+    c_guess = _mse(w0, omega)
+    # residuals scaled so that the guess's cost is 1: gtol and ftol are relative to it
+    norm = c_guess if c_guess > 0 else 1.0
+    sq = math.sqrt(n_samp * norm)
+    history: list[dict[str, float]] = []
+    best = {"cost": math.inf, "x": np.zeros(len(free))}
+    it = [0]
+
+    def raw(x):
+        w = cost.omega_hat(mp.params(x))
+        with np.errstate(over="ignore", invalid="ignore"):
+            ok = bool(np.all(np.isfinite(w))) and float(np.max(np.abs(w))) < 1e3  # rad/s: diverged otherwise
+        # a diverging candidate: a large, smooth-enough residual pushes the trust region back
+        return (w - omega) / sq if ok else np.full(n_samp, 1e3 / sq)
+
+    last: dict[str, Any] = {}
+
+    def fun(x):
+        r = raw(x)
+        c = float(r @ r) * norm
+        if c < best["cost"]:
+            best.update(cost=c, x=np.array(x, dtype=float))
+        last.update(x=np.array(x, dtype=float), r=r)
+        return r
+
+    def jac(x, *args):
+        # least_squares asks the Jacobian at the point whose residuals it just had
+        r0 = last["r"] if "x" in last and np.array_equal(last["x"], x) else fun(x)
+        it[0] += 1
+        c0 = float(r0 @ r0) * norm
+        J = np.empty((n_samp, x.size))
+        for i in range(x.size):
+            xp = np.array(x, dtype=float)
+            step = fd_step if xp[i] + fd_step <= mp.ub[i] else -fd_step
+            xp[i] += step
+            J[:, i] = (raw(xp) - r0) / step
+        grad = 2.0 * norm * (J.T @ r0)  # gradient of (32) in log coordinates
+        row = {"iteration": it[0], "cost": c0, "rmse": math.sqrt(c0), "evals": cost.n_evals - n0,
+               "elapsed": time.perf_counter() - t0, "grad_norm": float(np.max(np.abs(grad))) / max(c0, 1e-300)}
+        row.update(mp.params(x))
+        history.append(row)
+        if progress:
+            ps = " ".join(f"{k}={row[k]:.4g}" for k in free)
+            progress(f"iter {it[0]:3d}  cost {c0:.6e} (rad/s)^2  rmse {math.sqrt(c0):.5f} rad/s  "
+                     f"|grad|/cost {row['grad_norm']:.1e}  evals {row['evals']:4d}  {row['elapsed']:6.1f} s  {ps}")
+        return J
+
+    x0 = np.zeros(len(free))
+    if progress:
+        progress(f"start (least_squares, trf): cost {c_guess:.6e} (rad/s)^2  rmse {math.sqrt(c_guess):.5f} rad/s  "
+                 f"({cost.campaign.n_manoeuvres} manoeuvres, {cost.campaign.n_samples} samples, "
+                 f"{len(free)} free: {', '.join(free)})")
+    # gtol of least_squares is the scaled gradient norm relative to the cost; ftol the relative
+    # cost change: both say the criterion itself is flat, not only that the steps got small
+    res = least_squares(fun, x0, jac=jac, bounds=(mp.lb, mp.ub), method="trf", x_scale="jac",
+                        ftol=max(ftol, 1e-15), gtol=gtol, xtol=xtol * 1e-3, max_nfev=max(5, 4 * maxiter))
+    x_best = res.x if float(res.fun @ res.fun) * norm <= best["cost"] else best["x"]
+    params = mp.params(x_best)
+    c_best = _mse(cost.omega_hat(params), omega)
+    # res.grad = Jᵀr of (1/2) Σ r², r scaled by 1/√(N norm): the gradient of (32) is 2 norm res.grad
+    grad_norm = float(np.max(np.abs(2.0 * norm * res.grad))) / max(c_best, 1e-300)
+    reason = {0: "iteration limit", 1: "gradient norm below gtol", 2: "relative cost change below ftol",
+              3: "step below xtol", 4: "cost change and step both small"}.get(res.status, res.message)
+    message = f"{reason}; scaled optimality {res.optimality:.2e}, max |gradient|/cost {grad_norm:.2e} (log coordinates)"
+    if progress:
+        progress(f"least_squares: {message}")
+    out = IdentificationResult(
+        params=params, guess=guess, cost=c_best, rmse=math.sqrt(c_best), cost_guess=c_guess,
+        n_evals=cost.n_evals - n0, n_iterations=it[0], seconds=time.perf_counter() - t0,
+        eval_seconds=cost.eval_seconds - e0, success=bool(res.status > 0), message=message, free=free, bounds=bnd,
+        history=history,
+    )
+    out.grad_norm = grad_norm
+    out.status = int(res.status)
+    return out
+
+
+def _identify_sqp(cost, guess, free, bnd, *, method, maxiter, ftol, gtol, xtol, fd_step, progress):
+    """(32) by the paper's SQP (``scipy.optimize.minimize``: trust-constr or SLSQP)."""
+    from scipy.optimize import Bounds, minimize
+
     scale = np.array([guess[k] for k in free])
     lb = np.log(np.array([bnd[k][0] for k in free]) / scale)
     ub = np.log(np.array([bnd[k][1] for k in free]) / scale)
@@ -658,17 +798,61 @@ def identify(
 
 
 # ---------------------------------------------------------------------------
+# Conventions of real data
+# ---------------------------------------------------------------------------
+
+
+def check_conventions(cost: ObserverCost, params: dict[str, float]) -> list[str]:
+    """Warnings about a campaign's conventions (empty list: nothing suspicious).
+
+    * Sign of ω relative to τ: while sliding the friction torque about the CoR
+      y = τ − c f_t (20), with c from (13)-(15) at ``params``, has the sign of ω
+      (y = g sign(ω) + σ1 ω in steady slip, (1)-(2)). If most sliding samples
+      (|ω| above 20 % of its manoeuvre's peak) have opposite signs, ω (or τ) is
+      reversed: the observer can then only fit ω̂ ≈ 0 (μ at its bound).
+    * Each manoeuvre must start at rest: the observer starts every manoeuvre at
+      ẑ = ω̂ = 0; a first |ω| above 10 % of the campaign's peak is reported.
+    """
+    c = cost.campaign
+    _, _, y = cost.simulate(params, with_y=True)
+    out: list[str] = []
+    w = c.omega
+    peak = np.maximum.reduceat(np.abs(w), c.starts[:-1])
+    thr = 0.2 * np.repeat(peak, np.diff(c.starts))
+    sliding = (np.abs(w) > thr) & (np.abs(w) > 1e-6)
+    if sliding.sum() >= 10:
+        agree = float(np.mean(np.sign(y[sliding]) == np.sign(w[sliding])))
+        if agree < 0.5:
+            out.append(
+                f"{c.source}: omega looks reversed relative to tau: y = tau - c f_t (20) has the sign of omega in "
+                f"only {100 * agree:.0f} % of the sliding samples (expected most: friction about the CoR has the "
+                f"sign of the sliding velocity); flip the sign of omega (README, 'Real sliding data')")
+    first = np.abs(w[c.starts[:-1]])
+    moving = np.flatnonzero(first > 0.1 * max(float(np.abs(w).max()), 1e-12))
+    if moving.size:
+        out.append(f"{c.source}: {moving.size} manoeuvre(s) do not start at rest (first: manoeuvre index "
+                   f"{int(moving[0])}, |omega| = {first[moving[0]]:.3g} rad/s); the observer starts each at "
+                   f"z_hat = omega_hat = 0")
+    return out
+
+
+# ---------------------------------------------------------------------------
 # Identifiability
 # ---------------------------------------------------------------------------
 
 
 def profile_scan(cost: ObserverCost, params: dict[str, float], *, span: float = 0.3, points: int = 13,
                  names: tuple[str, ...] = PARAM_NAMES) -> dict[str, Any]:
-    """1-D cost profiles: each parameter scaled by factors in [1 − span, 1 + span], others fixed.
+    """1-D cost profiles through ``params``: each parameter scaled by factors in [1 − span, 1 + span].
+
+    The others stay at ``params`` (at the optimum: the profiles go through it; a
+    point below the optimum means the fit had not reached the minimum along that
+    parameter, and is returned as ``lower`` for a restart).
 
     Returns ``{"factors": [...], "cost0": c, "profiles": {name: [cost, ...]},
-    "rise_at_span": {name: (cost(1±span) − c)/c, the smaller side}}``. A rise
-    near zero at ±30 % means the data do not determine that parameter.
+    "rise_at_span": {name: (cost(1±span) − c)/c, the smaller side},
+    "lower": None or {"name", "value", "cost"} (the lowest point below c by > 1e-4 c)}``.
+    A rise near zero at ±30 % means the data do not determine that parameter.
     γ is clipped below 1/3.
     """
     if not (0.0 < span < 1.0):
@@ -680,16 +864,21 @@ def profile_scan(cost: ObserverCost, params: dict[str, float], *, span: float = 
     c0 = cost(params)
     prof: dict[str, list[float]] = {}
     rise: dict[str, float] = {}
+    lower = None
     for k in names:
         vals = []
         for fct in factors:
             p = dict(params)
             lo, hi = PHYSICAL_BOUNDS[k]
             p[k] = min(max(params[k] * fct, lo), hi)
-            vals.append(c0 if fct == 1.0 else cost(p))
+            v = c0 if fct == 1.0 else cost(p)
+            vals.append(v)
+            if v < c0 * (1.0 - 1e-4) and (lower is None or v < lower["cost"]):
+                lower = {"name": k, "value": p[k], "cost": v}
         prof[k] = vals
         rise[k] = float(min(vals[0], vals[-1]) - c0) / c0 if c0 > 0 else float("nan")
-    return {"factors": factors.tolist(), "cost0": c0, "profiles": prof, "rise_at_span": rise, "span": span}
+    return {"factors": factors.tolist(), "cost0": c0, "profiles": prof, "rise_at_span": rise, "span": span,
+            "lower": lower}
 
 
 def gauss_newton_summary(cost: ObserverCost, params: dict[str, float], *, step: float = 1e-3,

@@ -8,14 +8,24 @@ import sys
 HELP = "simulate a sliding-manoeuvre campaign (slider plant + sensor noise) and write it as CSV"
 DESCRIPTION = """\
 Stand-in for the paper's data collection (Section 4, Figure 4): a robot presses a
-slider against the fingertip at a constant normal force and pushes it with a load
-ramp (force/torque mix from pure translation to pure rotation) past the limit
-surface, so it slides at increasing velocity, then releases it. Each manoeuvre is
-simulated with the slider plant block (Table 1 contact, J of the slider block),
-sampled at 500 Hz by the tactile sensor block (seeded noise on f_t, tau, f_n);
-the ground-truth omega is the plant's, noiseless. The CSV (columns t [s],
-manoeuvre, f_n [N], f_t [N], tau [N*m], omega [rad/s]) carries the true parameters
-as '# truth.<name> = value' lines; 'slipsim identify' reads it."""
+slider against the fingertip at a constant normal force and loads it along a fixed
+force/torque mix (near-translation to pure twist). Manoeuvre kinds (--kinds):
+'ramp' (load rising past the limit surface to a peak sliding velocity, then
+released: the paper's manoeuvres), 'reversal' (slow sliding back and forth: the
+bristles reverse, carrying sigma0 and sigma_z) and 'breakaway' (a step from 90 %
+to just above the breakaway load). Peak loads stay within 80 % of the tactile
+sensor's range (|f_t| <= 10 N, |tau| <= 50 N*mm) unless --no-range. Each
+manoeuvre is simulated with the slider plant block, sampled at 500 Hz by the
+tactile sensor block (seeded noise on f_t, tau, f_n); the ground-truth omega is
+the plant's, noiseless. The truth is Table 1 unless given by --truth FILE (YAML
+with any of mu, beta_a, sigma0, sigma_z, delta, gamma, e.g. the params.yaml of
+'slipsim identify') and/or --mu ... --gamma. The CSV (columns t [s], manoeuvre,
+f_n [N], f_t [N], tau [N*m], omega [rad/s]) carries the truth as
+'# truth.<name> = value' lines; 'slipsim identify' reads it."""
+
+_PARAMS = ("mu", "beta_a", "sigma0", "sigma_z", "delta", "gamma")
+_UNITS = {"mu": "1", "beta_a": "N*s/m^3", "sigma0": "N*m/rad", "sigma_z": "N*m*s/rad", "delta": "m/N^gamma",
+          "gamma": "1"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -23,25 +33,66 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--manoeuvres", type=int, default=1342, help="number of manoeuvres (default 1342, as the paper)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the manoeuvre design and the sensor noise (default 0)")
     parser.add_argument("--no-noise", action="store_true", help="noiseless sensor")
-    parser.add_argument("--f-n-range", type=float, nargs=2, default=(0.5, 5.0), metavar=("LO", "HI"),
-                        help="normal force range in N (log-uniform; default 0.5 5)")
+    parser.add_argument("--truth", metavar="FILE", default=None,
+                        help="YAML file with the true contact parameters (any of mu, beta_a, sigma0, sigma_z, delta, gamma)")
+    for k in _PARAMS:
+        parser.add_argument(f"--{k.replace('_', '-')}", dest=f"truth_{k}", type=float, default=None,
+                            help=f"true {k} [{_UNITS[k]}] (overrides --truth; default Table 1)")
+    parser.add_argument("--kinds", default="ramp=0.6,reversal=0.2,breakaway=0.2", metavar="MIX",
+                        help="manoeuvre mix, fractions of ramp, reversal, breakaway (default ramp=0.6,reversal=0.2,breakaway=0.2)")
+    parser.add_argument("--twist-fraction", type=float, default=0.15,
+                        help="fraction of pure twists (alpha = 90 deg, c~ = 0; default 0.15)")
+    parser.add_argument("--f-n-range", type=float, nargs=2, default=(1.0, 8.0), metavar=("LO", "HI"),
+                        help="normal force range in N (log-uniform; default 1 8)")
     parser.add_argument("--omega-range", type=float, nargs=2, default=(0.05, 0.8), metavar=("LO", "HI"),
-                        help="peak sliding velocity, rising over the campaign, rad/s (default 0.05 0.8)")
+                        help="peak sliding velocity of the ramps, rising over the campaign, rad/s (default 0.05 0.8)")
+    parser.add_argument("--no-range", action="store_true",
+                        help="do not limit the loads to the sensor's range (forces no fingertip sensor measures)")
+
+
+def read_truth(args: argparse.Namespace) -> dict:
+    """The truth from --truth FILE and the per-parameter options (one-line errors)."""
+    import yaml
+
+    truth: dict = {}
+    if args.truth:
+        with open(args.truth, encoding="utf-8") as fh:
+            data = yaml.safe_load(fh)
+        if not isinstance(data, dict):
+            raise ValueError(f"{args.truth}: expected a mapping of parameter names to numbers")
+        for k, v in data.items():
+            if k not in _PARAMS:
+                raise ValueError(f"{args.truth}: unknown parameter '{k}' (known: {', '.join(_PARAMS)})")
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ValueError(f"{args.truth}: parameter '{k}' must be a number, got {v!r}")
+            truth[k] = float(v)
+    for k in _PARAMS:
+        v = getattr(args, f"truth_{k}")
+        if v is not None:
+            truth[k] = v
+    return truth
 
 
 def run(args: argparse.Namespace) -> int:
     import time
 
-    from slipsim.analysis.paper.campaign import save_campaign, synthetic_campaign
+    from slipsim.analysis.paper.campaign import synthetic_campaign
+    from slipsim.analysis.paper.campaign_io import save_campaign
 
     t0 = time.perf_counter()
-    c = synthetic_campaign(args.manoeuvres, args.seed, noise=not args.no_noise,
-                           f_n_range=tuple(args.f_n_range), omega_range=tuple(args.omega_range))
+    truth = read_truth(args)
+    print(f"simulating {args.manoeuvres} manoeuvres ...", file=sys.stderr, flush=True)
+    c = synthetic_campaign(args.manoeuvres, args.seed, truth=truth, noise=not args.no_noise,
+                           f_n_range=tuple(args.f_n_range), omega_range=tuple(args.omega_range), kinds=args.kinds,
+                           twist_fraction=args.twist_fraction, sensor_range=not args.no_range)
     save_campaign(c, args.out, comments=[
         "slipsim synthetic sliding campaign (paper section 4 bench): slider plant + sensor block",
         f"{c.n_manoeuvres} manoeuvres, {c.n_samples} samples at 500 Hz; truth.* are the plant's parameters",
     ])
-    print(f"wrote {args.out}: {c.n_manoeuvres} manoeuvres, {c.n_samples} samples, "
-          f"|omega| up to {abs(c.omega).max():.3g} rad/s (simulated in {c.meta['sim_seconds']:.1f} s, "
-          f"total {time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+    m = c.meta
+    print(f"wrote {args.out}: {c.n_manoeuvres} manoeuvres ({int(m['n_ramp'])} ramps, {int(m['n_reversal'])} reversals, "
+          f"{int(m['n_breakaway'])} breakaway steps), {c.n_samples} samples; |omega| up to {abs(c.omega).max():.3g} rad/s, "
+          f"|f_t| up to {m['max_abs_f_t']:.3g} N, |tau| up to {1e3 * m['max_abs_tau']:.3g} N*mm"
+          + ("" if args.no_range else f" ({int(m['range_limited'])} manoeuvres slowed to stay in the sensor range)")
+          + f"; simulated in {m['sim_seconds']:.1f} s, total {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     return 0

@@ -8,17 +8,21 @@ HELP = "identify mu, beta_a, sigma0, sigma_z, delta, gamma from a sliding campai
 DESCRIPTION = """\
 Fit the parameters of the sliding-velocity observer (paper Section 4, eqs. 32-33) to
 a campaign CSV (columns t [s], manoeuvre, f_n [N], f_t [N], tau [N*m],
-omega [rad/s]; see 'slipsim campaign'). Every manoeuvre is replayed through the CoR
-estimator and the RK4 observer blocks, reset at its start; the cost is the mean
-squared error of omega_hat. SQP (scipy trust-constr with a Gauss-Newton Hessian, or
-SLSQP) under bounds (0 < gamma < 1/3, physical ranges, and a factor around the
-guess), in log coordinates. The initial guess comes from single manoeuvres (see
-analysis.identification.initial_guess) or, with --guess-offset, from the file's
-true parameters moved by that fraction (synthetic campaigns only). Progress goes to
-stderr. Writes to DIR: params.yaml (the six block parameters, usable in a diagram's
-contact set), identification.json (fit, RMSE, truth and errors if known, timings,
-history, identifiability), figure5.png (omega, omega_hat and error with two zooms)
-and profiles.png (cost along each parameter, +-30 %)."""
+omega [rad/s]; format and conventions in the README, 'Real sliding data'). Every
+manoeuvre is replayed through the CoR estimator and the RK4 observer blocks, reset
+at its start; the cost is the mean squared error of omega_hat. The default solver
+is scipy's least_squares (trust-region reflective, bounds 0 < gamma < 1/3, physical
+ranges and a factor around the guess, Jacobian scaling, log coordinates); it stops
+on the gradient norm or the relative cost change and says which. The cost
+profiles (+-30 % along each parameter) go through the optimum; a profile point
+below it restarts the fit from there (--restarts). The initial guess comes from
+single manoeuvres (analysis.paper.identification.initial_guess) or, with
+--guess-offset, from the file's true parameters moved by that fraction (synthetic
+campaigns only). Warnings (omega's sign looks reversed, a manoeuvre not starting
+at rest) and progress go to stderr. Writes to DIR: params.yaml (the six block
+parameters, usable in a diagram's contact set), identification.json (fit, RMSE,
+truth and errors if known, timings, history, identifiability), figure5.png and
+profiles.png."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,14 +30,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--out", default="slipsim-identify", metavar="DIR", help="output directory (default slipsim-identify)")
     parser.add_argument("--guess-offset", type=float, default=None, metavar="F",
                         help="start from the file's truth moved by F on every parameter (e.g. 0.3)")
-    parser.add_argument("--method", choices=("trust-constr", "SLSQP"), default="trust-constr", help="SQP method (default trust-constr)")
+    parser.add_argument("--method", choices=("least_squares", "trust-constr", "SLSQP"), default="least_squares",
+                        help="solver (default least_squares; trust-constr and SLSQP are the paper's SQP)")
+    parser.add_argument("--restarts", type=int, default=2,
+                        help="refits from a profile point below the optimum, at most (default 2)")
     parser.add_argument("--maxiter", type=int, default=100, help="iteration limit (default 100)")
     parser.add_argument("--bound-factor", type=float, default=10.0,
                         help="bounds: guess divided/multiplied by this, within the physical bounds (default 10)")
     parser.add_argument("--fix", action="append", default=[], metavar="NAME",
                         help="keep a parameter at its guess (repeatable), e.g. --fix sigma0")
     parser.add_argument("--no-scan", action="store_true", help="skip the +-30 %% cost profiles")
-    parser.add_argument("--l", type=float, default=None, help="observer gain l (default: the observer block's, 1/J)")
+    parser.add_argument("--l", type=float, default=None,
+                        help="observer gain l in rad/(N*m*s^2) of the fit (default: the observer block's, 1/J); a "
+                             "larger l lags less, so the minimum of (32) sits closer to the plant's parameters")
     parser.add_argument("--substeps", type=int, default=None, help="observer RK4 substeps (default: the block's, 10)")
     parser.add_argument("--c-tilde-max", type=float, default=None, help="CoR saturation (default: the CoR estimator's, 1.5)")
 
@@ -51,46 +60,96 @@ def _yaml_text(params: dict, source: str, rmse: float, n_samples: int, n_man: in
     return "\n".join(lines) + "\n"
 
 
+def _lowest_free_point(scan: dict, params: dict, free: tuple) -> dict | None:
+    """The lowest profile point of a free parameter below the optimum (by > 1e-4 of it), or None."""
+    from slipsim.analysis.paper.identification import PHYSICAL_BOUNDS
+
+    best = None
+    for k in free:
+        for f, v in zip(scan["factors"], scan["profiles"][k]):
+            if v < scan["cost0"] * (1.0 - 1e-4) and (best is None or v < best["cost"]):
+                lo, hi = PHYSICAL_BOUNDS[k]  # as profile_scan clips
+                best = {"name": k, "value": min(max(params[k] * f, lo), hi), "cost": v}
+    return best
+
+
 def run(args: argparse.Namespace) -> int:
     import json
     import math
     import time
     from pathlib import Path
 
-    from slipsim.analysis.paper.campaign import load_campaign
+    from slipsim.analysis.paper.campaign_io import load_campaign
     from slipsim.analysis.paper.fig_identification import figure5, profile_figure
     from slipsim.analysis.paper.identification import (
-        PARAM_NAMES, ObserverCost, gauss_newton_summary, identify, initial_guess, offset_guess,
-        profile_scan, stderr_progress,
+        PARAM_NAMES, ObserverCost, check_conventions, gauss_newton_summary, identify, initial_guess,
+        offset_guess, profile_scan, stderr_progress,
     )
 
     t_all = time.perf_counter()
+
+    def say(msg: str) -> None:
+        stderr_progress(f"[{time.perf_counter() - t_all:6.1f} s] {msg}")
+
+    say(f"reading {args.file} ...")
     campaign = load_campaign(args.file)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     bad = [k for k in args.fix if k not in PARAM_NAMES]
     if bad:
         raise ValueError(f"--fix: unknown parameter(s) {', '.join(bad)} (known: {', '.join(PARAM_NAMES)})")
+    if args.restarts < 0:
+        raise ValueError(f"--restarts must be >= 0, got {args.restarts}")
     cost = ObserverCost(campaign, l=args.l, substeps=args.substeps, c_tilde_max=args.c_tilde_max)
     truth = campaign.truth()
     truth = {k: truth[k] for k in PARAM_NAMES} if truth and all(k in truth for k in PARAM_NAMES) else None
+    say(f"{campaign.n_manoeuvres} manoeuvres, {campaign.n_samples} samples, dt = {cost.dt:g} s, "
+        f"l = {cost.l:.6g}, substeps = {cost.substeps}; initial guess ...")
     if args.guess_offset is not None:
         if truth is None:
             raise ValueError(f"{args.file}: --guess-offset needs the true parameters ('# truth.<name> = value' lines)")
         guess = offset_guess(truth, args.guess_offset)
         guess_info = {"rule": f"truth moved by {args.guess_offset:+.0%} (mu, sigma0, delta up; beta_a, sigma_z, gamma down)"}
     else:
-        ig = initial_guess(campaign, c_tilde_max=cost.c_tilde_max)
+        ig = initial_guess(campaign, c_tilde_max=cost.c_tilde_max,
+                           cost_options={"l": args.l, "substeps": args.substeps})
         guess = ig["params"]
         guess_info = {"rule": "single manoeuvres", "rotational": ig["rotational"],
                       "translational": ig["translational"], "notes": ig["notes"]}
-    stderr_progress(f"identify: {campaign.n_manoeuvres} manoeuvres, {campaign.n_samples} samples, "
-                    f"dt = {cost.dt:g} s, l = {cost.l:.6g}, substeps = {cost.substeps}")
+    warn = check_conventions(cost, guess)
+    for w in warn:
+        say(f"WARNING: {w}")
     free = tuple(k for k in PARAM_NAMES if k not in args.fix)
     res = identify(cost, guess, free=free, method=args.method, maxiter=args.maxiter,
-                   bound_factor=args.bound_factor, progress=stderr_progress)
-    stderr_progress(f"done: {res.message} ({res.n_iterations} iterations, {res.n_evals} cost evaluations, "
-                    f"{res.seconds:.1f} s; {res.eval_seconds / max(res.n_evals, 1):.3f} s per evaluation)")
+                   bound_factor=args.bound_factor, progress=say)
+    say(f"fit: {res.message} ({res.n_iterations} iterations, {res.n_evals} cost evaluations, {res.seconds:.1f} s; "
+        f"{res.eval_seconds / max(res.n_evals, 1):.3f} s per evaluation)")
+    scan = None
+    restarts = []
+    if not args.no_scan:
+        for attempt in range(args.restarts + 1):
+            say(f"cost profiles +-30 % through the optimum ({len(PARAM_NAMES)} x 4 evaluations) ...")
+            scan = profile_scan(cost, res.params, points=5)
+            lower = _lowest_free_point(scan, res.params, free)
+            if lower is None or attempt == args.restarts:
+                break
+            say(f"profile of {lower['name']} falls below the optimum ({lower['cost']:.6e} < {scan['cost0']:.6e}); "
+                f"refit from there")
+            start = dict(res.params, **{lower["name"]: lower["value"]})
+            res2 = identify(cost, start, free=free, method=args.method, maxiter=args.maxiter,
+                            bounds=res.bounds | {lower["name"]: (min(res.bounds[lower["name"]][0], lower["value"]),
+                                                                 max(res.bounds[lower["name"]][1], lower["value"]))},
+                            progress=say)
+            restarts.append({"from": lower, "cost": res2.cost, "message": res2.message})
+            if res2.cost < res.cost:
+                res2.guess, res2.cost_guess = res.guess, res.cost_guess
+                res2.n_evals += res.n_evals
+                res2.seconds += res.seconds
+                res2.eval_seconds += res.eval_seconds
+                res2.history = res.history + res2.history
+                res = res2
+    say("Gauss-Newton (Fisher) summary ...")
+    gn = gauss_newton_summary(cost, res.params, names=free)
     omega_hat = cost.omega_hat(res.params)
     report = {
         "file": str(args.file),
@@ -102,6 +161,7 @@ def run(args: argparse.Namespace) -> int:
         "free": list(res.free),
         "guess": res.guess,
         "guess_rule": guess_info,
+        "warnings": warn,
         "bounds": {k: list(v) for k, v in res.bounds.items()},
         "fitted": res.params,
         "rmse": res.rmse,
@@ -110,40 +170,49 @@ def run(args: argparse.Namespace) -> int:
         "at_bound": res.at_bound,
         "success": res.success,
         "message": res.message,
+        "grad_norm": res.grad_norm,
         "iterations": res.n_iterations,
         "cost_evaluations": res.n_evals,
+        "restarts": restarts,
         "seconds": res.seconds,
         "seconds_per_evaluation": res.eval_seconds / max(res.n_evals, 1),
         "history": res.history,
+        "gauss_newton": gn,
     }
     if truth:
         report["truth"] = truth
         report["rmse_truth"] = cost.rmse(truth)
         report["relative_error"] = {k: res.params[k] / truth[k] - 1.0 for k in PARAM_NAMES}
-    if not args.no_scan:
-        stderr_progress("identifiability: cost profiles +-30 % around the fit ...")
-        scan = profile_scan(cost, res.params)
-        gn = gauss_newton_summary(cost, res.params)
+    if scan is not None:
         report["profiles"] = scan
-        report["gauss_newton"] = gn
         report["flat_parameters"] = [k for k, v in scan["rise_at_span"].items() if v < 0.01]
         profile_figure(scan, out / "profiles.png", truth=truth, fitted=res.params)
     (out / "params.yaml").write_text(_yaml_text(res.params, Path(args.file).name, res.rmse, campaign.n_samples,
                                                 campaign.n_manoeuvres), encoding="utf-8")
-    (out / "identification.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
+    say("writing figures ...")
     figure5(campaign, omega_hat, out / "figure5.png", rmse=res.rmse)
+    report["total_seconds"] = time.perf_counter() - t_all
+    (out / "identification.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
     # the summary on stdout
     print(f"RMSE of omega_hat: {res.rmse:.5f} rad/s (guess {math.sqrt(res.cost_guess):.5f}"
           + (f", truth {report['rmse_truth']:.5f}" if truth else "") + "; paper 0.0222)")
+    print(f"stopped: {res.message}")
+    se = gn["relative_std_error"]
     for k in PARAM_NAMES:
         line = f"  {k:8s} {res.params[k]:12.6g}"
+        if k in se and math.isfinite(se[k]):
+            line += f"  (Fisher s.e. {100 * se[k]:6.2f} %)"
         if truth:
             line += f"   truth {truth[k]:12.6g}   error {100 * report['relative_error'][k]:+7.2f} %"
+        if k in args.fix:
+            line += "   (fixed)"
         if "flat_parameters" in report and k in report["flat_parameters"]:
             line += "   (flat: < 1 % cost rise at +-30 %, poorly identified by these data)"
         if k in res.at_bound:
             line += "   (at its bound)"
         print(line)
-    print(f"{res.n_evals} cost evaluations, {res.seconds:.1f} s of optimisation, total {time.perf_counter() - t_all:.1f} s; "
+    for w in warn:
+        print(f"WARNING: {w}")
+    print(f"{res.n_evals} cost evaluations, {res.seconds:.1f} s of optimisation, total {report['total_seconds']:.1f} s; "
           f"wrote {out}/params.yaml, identification.json, figure5.png" + ("" if args.no_scan else ", profiles.png"))
     return 0
