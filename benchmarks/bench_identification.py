@@ -1,7 +1,10 @@
 """Benchmark: identification on a full 1342-manoeuvre synthetic campaign (paper §4).
 
-Generates the campaign (slider plant + sensor noise, Table 1 truth), starts the
-SQP from a guess 30 % off on every parameter, and prints the fitted parameters
+Generates the campaign (slider plant + sensor noise; Table 1 truth unless
+``--truth mu=0.6,beta_a=3e8,...``; the bench's default manoeuvre mix within the
+sensor range), starts the fit (``--method``, default least_squares; ``--l``,
+``--prefilter`` as ``slipsim identify``) from a guess 30 % off on every parameter,
+and prints the fitted parameters
 next to the truth, the RMSE of ω̂ next to the paper's 0.0222 rad/s and the RMSE
 with the true parameters (the floor set by the noise and by the observer's lag),
 the time to identify, the number of cost evaluations and the time per evaluation,
@@ -26,7 +29,10 @@ def main(argv=None) -> int:
     ap.add_argument("--manoeuvres", type=int, default=1342)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--offset", type=float, default=0.3)
-    ap.add_argument("--method", default="trust-constr")
+    ap.add_argument("--method", default="least_squares")
+    ap.add_argument("--truth", default="", help="e.g. mu=0.6,beta_a=3e8 (the rest Table 1)")
+    ap.add_argument("--l", type=float, default=None, help="observer gain of the fit (default the block's)")
+    ap.add_argument("--prefilter", type=float, default=0.0, help="zero-phase low-pass in Hz (0: none)")
     ap.add_argument("--out", default="bench-identification")
     ap.add_argument("--no-scan", action="store_true")
     ap.add_argument("--fix", action="append", default=[], help="keep a parameter at its (offset) guess")
@@ -35,20 +41,23 @@ def main(argv=None) -> int:
     from slipsim.analysis.paper.campaign import save_campaign, synthetic_campaign
     from slipsim.analysis.paper.fig_identification import figure5, profile_figure
     from slipsim.analysis.paper.identification import (
-        PARAM_NAMES, ObserverCost, gauss_newton_summary, identify, offset_guess, profile_scan, stderr_progress,
+        PARAM_NAMES, ObserverCost, gauss_newton_summary, identify, offset_guess, prefilter, profile_scan,
+        stderr_progress,
     )
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    camp = synthetic_campaign(args.manoeuvres, args.seed)
+    truth_kw = {k: float(v) for k, v in (kv.split("=") for kv in args.truth.split(",") if kv)}
+    camp = synthetic_campaign(args.manoeuvres, args.seed, truth=truth_kw)
     t_gen = time.perf_counter() - t0
     print(f"campaign: {camp.n_manoeuvres} manoeuvres, {camp.n_samples} samples, generated in {t_gen:.1f} s "
           f"(plant simulation {camp.meta['sim_seconds']:.1f} s, {camp.meta['plant_substeps'] / camp.n_samples:.1f} "
           f"RK4 substeps per sample)")
     save_campaign(camp, out / "campaign.csv")
     truth = {k: camp.meta[f"truth.{k}"] for k in PARAM_NAMES}
-    cost = ObserverCost(camp)
+    fit_data = prefilter(camp, args.prefilter) if args.prefilter else camp
+    cost = ObserverCost(fit_data, l=args.l, relax_rate=max(args.l, 1000.0) if args.l else None)
     cost(truth)  # compile outside the timings
     t1 = time.perf_counter()
     rmse_truth = cost.rmse(truth)
@@ -90,7 +99,7 @@ def main(argv=None) -> int:
         report["profiles"] = scan
         report["gauss_newton"] = gn
         profile_figure(scan, out / "profiles.png", truth=truth, fitted=res.params)
-    figure5(camp, cost.omega_hat(res.params), out / "figure5.png", rmse=res.rmse)
+    figure5(fit_data, cost.omega_hat(res.params), out / "figure5.png", rmse=res.rmse)
     (out / "identification.json").write_text(json.dumps(report, indent=1))
     print(f"\nwrote {out}/identification.json, figure5.png, profiles.png, campaign.csv")
     return 0

@@ -206,12 +206,16 @@ def design_campaign(
         raise ValueError(f"design_campaign: parameter 'twist_fraction' must be in [0, 1], got {twist_fraction!r}")
     mix = parse_kinds(DEFAULT_KINDS if kinds is None else kinds)
     rng = np.random.default_rng(seed)
+    # the paper's ramps first, in the draw order of the ramp-only bench (same seed, same ramps)
     f_n = np.exp(rng.uniform(math.log(f_n_range[0]), math.log(f_n_range[1]), n))
     alpha = np.radians(rng.uniform(a_lo, a_hi, n))
-    alpha[rng.uniform(size=n) < twist_fraction] = 0.5 * math.pi
     ramp = np.linspace(0.0, 1.0, n) if n > 1 else np.zeros(1)
     omega_peak = (omega_range[0] + (omega_range[1] - omega_range[0]) * ramp) * rng.uniform(0.8, 1.2, n)
+    sign_f = rng.choice([-1.0, 1.0], n)
+    sign_tau = rng.choice([-1.0, 1.0], n)
     t_ramp = rng.uniform(t_ramp_range[0], t_ramp_range[1], n)
+    # then the twists and the manoeuvres that carry sigma0, sigma_z
+    alpha[rng.uniform(size=n) < twist_fraction] = 0.5 * math.pi
     names = list(mix)
     kind = np.array([KINDS[names[i]] for i in rng.choice(len(names), size=n, p=[mix[k] for k in names])],
                     dtype=np.int64)
@@ -221,15 +225,8 @@ def design_campaign(
     t_ramp[rev] = 2.0 * rng.uniform(0.5, 1.0, rev.sum())
     brk = kind == _BREAKAWAY
     t_ramp[brk] = 0.3 + T_STEP + rng.uniform(0.3, 0.5, brk.sum())
-    return CampaignDesign(
-        f_n=f_n,
-        alpha=alpha,
-        sign_f=rng.choice([-1.0, 1.0], n),
-        sign_tau=rng.choice([-1.0, 1.0], n),
-        omega_peak=omega_peak,
-        t_ramp=t_ramp,
-        kind=kind,
-    )
+    return CampaignDesign(f_n=f_n, alpha=alpha, sign_f=sign_f, sign_tau=sign_tau, omega_peak=omega_peak,
+                          t_ramp=t_ramp, kind=kind)
 
 
 def _check_int(v: Any, name: str, low: int) -> int:

@@ -16,9 +16,23 @@ the CoR estimator (``blocks.cor_estimator``: c~ by (13)-(15) and
 y = τ − c f_t (20), recomputed with the *candidate* parameters since μ, δ, γ
 enter the LS normalisation) feeds the observer (``blocks.observer``: RK4 with its
 substeps and refinement, the block's ``step`` kernel). Both are reset at the start
-of every manoeuvre, as on the bench. Manoeuvres run in parallel (numba ``prange``).
-The observer gain ``l`` and ``substeps`` are fixed inputs (observer block
-defaults), not identified.
+of every manoeuvre, as on the bench. Manoeuvres run in parallel (numba ``prange``);
+the estimator's outputs are kept while only β_A, σ0, σ_z change. The observer gain
+``l``, ``substeps`` and ``relax_rate`` are options of the fit (default: the observer
+block's), not identified.
+
+The gain l and the minimum of (32). The observer lags the plant by about
+ω̇/(l σ1) while sliding (its error decays at l σ1), so at the block's l = 1/J the
+minimum of (32) is not at the plant's parameters: the fit trades σ0, σ_z, β_A
+against the lag and ends with a cost below the truth's. A larger l moves the
+minimum onto the truth (l = 3e4 with a Table-2-like contact), at a price: beyond
+the bristle bound (S = σ0|ẑ|/g > 1, when g drops with noise on f_n or c~) the
+σ_z dẑ/dt term of (22) feeds ω̂ back at l (σ_z (S − 1) − σ1), which the bound's
+relaxation (rate r) must outrun, so r must grow with l (r = l), and RK4 then
+needs ≈ h r / 2.5 substeps (the block's refinement). Contacts with σ_z ≫ σ1 (Table
+1's σ_z = 2) diverge at any l much above 1/J. Sensor noise biases the minimum too
+(errors in the inputs of a nonlinear map): :func:`prefilter` low-passes f_t, τ,
+f_n and ω alike, forward and backward (no lag), before the fit.
 
 Optimisation. The free parameters are optimised in log coordinates
 x_i = ln(P_i / P_i,0) (P_0 = initial guess): relative changes, so β_A ≈ 5e9 and
@@ -73,6 +87,7 @@ __all__ = [
     "profile_scan",
     "gauss_newton_summary",
     "check_conventions",
+    "prefilter",
 ]
 
 #: SI units of the identified parameters.
@@ -117,40 +132,50 @@ _OBS_STEP = _OBS.step
 
 
 @njit(parallel=True, cache=True)
-def _replay(f_t, tau, f_n, starts, p_cor, p_obs, out_wh, out_ct, out_y):
-    """Run CoR estimator + observer kernels over every manoeuvre (reset per manoeuvre).
+def _replay_cor(f_t, tau, f_n, starts, p_cor, out_ct, out_y):
+    """The CoR estimator kernel over every manoeuvre (reset per manoeuvre): c~_k and y_k (20).
 
-    Writes ω̂_k (the observer's output at sample k, from the inputs up to k-1, as
-    (33)), c~_k and y_k (20). Discrete-block semantics of ``blocks.core``: outputs at the hit,
-    then the state update.
+    Its outputs depend on the contact parameters only through μ, δ, γ (the LS
+    normalisation of (13)-(15) and ρ of (20)), so :class:`ObserverCost` keeps them
+    while only β_A, σ0, σ_z change (a Jacobian column, a profile).
     """
     m = starts.size - 1
     for j in prange(m):
         xc = np.zeros(1)
         xc_n = np.zeros(1)
-        xo = np.zeros(2)
-        xo_n = np.zeros(2)
         u = np.zeros(3)
         yc = np.zeros(3)
-        uo = np.zeros(3)
-        yo = np.zeros(2)
         for k in range(starts[j], starts[j + 1]):
             u[0] = f_t[k]
             u[1] = tau[k]
             u[2] = f_n[k]
             _COR_OUT(0.0, xc, u, p_cor, yc)
-            uo[0] = yc[2]
-            uo[1] = f_n[k]
-            uo[2] = yc[0]
-            _OBS_OUT(0.0, xo, uo, p_obs, yo)
-            out_wh[k] = yo[1]
             out_ct[k] = yc[0]
             out_y[k] = yc[2]
-            _OBS_STEP(0.0, xo, uo, p_obs, xo_n)
             _COR_STEP(0.0, xc, u, p_cor, xc_n)
+            xc[0] = xc_n[0]
+
+
+@njit(parallel=True, cache=True)
+def _replay_obs(y, f_n, c_tilde, starts, p_obs, out_wh):
+    """The observer kernel over every manoeuvre (reset per manoeuvre), fed by the CoR estimator's
+    (y, c~) and f_n: ω̂_k, the output at sample k from the inputs up to k-1, as (33).
+    Discrete-block semantics of ``blocks.core``: outputs at the hit, then the state update."""
+    m = starts.size - 1
+    for j in prange(m):
+        xo = np.zeros(2)
+        xo_n = np.zeros(2)
+        uo = np.zeros(3)
+        yo = np.zeros(2)
+        for k in range(starts[j], starts[j + 1]):
+            uo[0] = y[k]
+            uo[1] = f_n[k]
+            uo[2] = c_tilde[k]
+            _OBS_OUT(0.0, xo, uo, p_obs, yo)
+            out_wh[k] = yo[1]
+            _OBS_STEP(0.0, xo, uo, p_obs, xo_n)
             xo[0] = xo_n[0]
             xo[1] = xo_n[1]
-            xc[0] = xc_n[0]
 
 
 def _mse(w: np.ndarray, omega: np.ndarray) -> float:
@@ -209,6 +234,11 @@ class ObserverCost:
         CoR saturation of the estimator; default the CoR estimator block's (1.5).
     zeta : float, optional
         Pressure factor ζ (not identified); default Table 1's 0.6354.
+    relax_rate : float, optional
+        Observer's bristle-bound relaxation rate r (1/s); default the block's (1000).
+        With a large l use r ≈ l (module docstring).
+    tau_deadband : float, optional
+        CoR estimator's torque dead band (N·m); default the block's (0, the paper's).
 
     Attributes
     ----------
@@ -237,6 +267,7 @@ class ObserverCost:
         cor = cor_estimator(dt=self.dt, **ckw)
         self.l = float(obs.param_values["l"])
         self.substeps = int(obs.param_values["substeps"])
+        self.relax_rate = float(obs.param_values["relax_rate"])
         self.c_tilde_max = float(cor.param_values["c_tilde_max"])
         self.zeta = float(contact_params().zeta if zeta is None else zeta)
         # the blocks' parameter vectors end with pack(contact) (blocks.contact.pack)
@@ -249,6 +280,8 @@ class ObserverCost:
         self._starts = np.ascontiguousarray(campaign.starts, dtype=np.int64)
         self.n_evals = 0
         self.eval_seconds = 0.0
+        self._cor_key: tuple | None = None  # (μ, δ, γ) of the cached CoR estimator outputs
+        self._cor_out: tuple[np.ndarray, np.ndarray] | None = None
 
     def _set(self, params: dict[str, float]) -> None:
         pc = pack(contact_params(zeta=self.zeta, **{k: float(params[k]) for k in PARAM_NAMES}))
@@ -259,14 +292,19 @@ class ObserverCost:
         """(ω̂, c~) at every sample for the parameters ``params`` (dict of :data:`PARAM_NAMES`);
         with ``with_y`` also y = τ − c f_t (20) (N·m)."""
         self._set(params)
-        wh = np.empty(self._omega.size)
-        ct = np.empty(self._omega.size)
-        yy = np.empty(self._omega.size)
         t0 = time.perf_counter()
-        _replay(self._f_t, self._tau, self._f_n, self._starts, self._p_cor, self._p_obs, wh, ct, yy)
+        key = (float(params["mu"]), float(params["delta"]), float(params["gamma"]))
+        if self._cor_key != key:
+            ct = np.empty(self._omega.size)
+            yy = np.empty(self._omega.size)
+            _replay_cor(self._f_t, self._tau, self._f_n, self._starts, self._p_cor, ct, yy)
+            self._cor_key, self._cor_out = key, (ct, yy)
+        ct, yy = self._cor_out
+        wh = np.empty(self._omega.size)
+        _replay_obs(yy, self._f_n, ct, self._starts, self._p_obs, wh)
         self.eval_seconds += time.perf_counter() - t0
         self.n_evals += 1
-        return (wh, ct, yy) if with_y else (wh, ct)
+        return (wh, ct.copy(), yy.copy()) if with_y else (wh, ct.copy())
 
     def omega_hat(self, params: dict[str, float]) -> np.ndarray:
         """ω̂ (rad/s) at every sample."""
@@ -566,6 +604,13 @@ def identify(
                          fd_step=fd_step, progress=progress)
 
 
+#: A fit is converged when the gradient of (32) in log coordinates, relative to the cost,
+#: is below this: a 1 % change of any parameter then changes the cost by < 1e-5 of it.
+GRAD_CONVERGED = 1e-3
+
+#: Parameters the CoR estimator's outputs depend on (the LS normalisation, ρ).
+_COR_PARAMS = ("mu", "delta", "gamma")
+
 #: Solvers of :func:`identify`.
 METHODS = ("least_squares", "trust-constr", "SLSQP")
 
@@ -630,7 +675,8 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
         it[0] += 1
         c0 = float(r0 @ r0) * norm
         J = np.empty((n_samp, x.size))
-        for i in range(x.size):
+        # columns of β_A, σ0, σ_z first: they reuse the CoR estimator's outputs of x
+        for i in sorted(range(x.size), key=lambda i: free[i] in _COR_PARAMS):
             xp = np.array(x, dtype=float)
             step = fd_step if xp[i] + fd_step <= mp.ub[i] else -fd_step
             xp[i] += step
@@ -662,13 +708,16 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
     grad_norm = float(np.max(np.abs(2.0 * norm * res.grad))) / max(c_best, 1e-300)
     reason = {0: "iteration limit", 1: "gradient norm below gtol", 2: "relative cost change below ftol",
               3: "step below xtol", 4: "cost change and step both small"}.get(res.status, res.message)
-    message = f"{reason}; scaled optimality {res.optimality:.2e}, max |gradient|/cost {grad_norm:.2e} (log coordinates)"
+    converged = res.status in (1, 2, 4) or grad_norm < GRAD_CONVERGED
+    message = (f"{reason}; max |gradient|/cost {grad_norm:.2e} per unit of ln P "
+               f"({'converged' if converged else 'NOT converged'}: threshold {GRAD_CONVERGED:g}), "
+               f"scaled optimality {res.optimality:.2e}")
     if progress:
         progress(f"least_squares: {message}")
     out = IdentificationResult(
         params=params, guess=guess, cost=c_best, rmse=math.sqrt(c_best), cost_guess=c_guess,
         n_evals=cost.n_evals - n0, n_iterations=it[0], seconds=time.perf_counter() - t0,
-        eval_seconds=cost.eval_seconds - e0, success=bool(res.status > 0), message=message, free=free, bounds=bnd,
+        eval_seconds=cost.eval_seconds - e0, success=bool(converged), message=message, free=free, bounds=bnd,
         history=history,
     )
     out.grad_norm = grad_norm
@@ -795,6 +844,36 @@ def _identify_sqp(cost, guess, free, bnd, *, method, maxiter, ftol, gtol, xtol, 
         seconds=time.perf_counter() - t0, eval_seconds=cost.eval_seconds - e0, success=bool(res.success),
         message=str(res.message), free=free, bounds=bnd, history=history,
     )
+
+
+def prefilter(campaign: Campaign, cutoff_hz: float, order: int = 2) -> Campaign:
+    """The campaign with f_t, τ, f_n and ω low-passed forward and backward (zero phase).
+
+    A Butterworth low-pass of ``order`` at ``cutoff_hz`` (Hz) run by
+    ``scipy.signal.filtfilt`` on each manoeuvre separately (each starts at rest: the
+    padding is its first/last value). The same filter on the ground truth ω keeps
+    the comparison (32) fair; zero phase adds no lag. Removes most of the sensor
+    noise (white up to 250 Hz at 500 Hz), which otherwise biases the minimum of (32).
+    """
+    from scipy.signal import butter, filtfilt
+
+    dt = _sample_period(campaign)
+    nyq = 0.5 / dt
+    if not (isinstance(cutoff_hz, (int, float)) and 0.0 < cutoff_hz < nyq):
+        raise ValueError(f"prefilter: parameter 'cutoff_hz' must be in (0, {nyq:g}) Hz (below Nyquist), got {cutoff_hz!r}")
+    b, a = butter(int(order), cutoff_hz / nyq)
+    out = {}
+    for k in ("f_t", "tau", "f_n", "omega"):
+        v = np.array(getattr(campaign, k), dtype=float)
+        for j in range(campaign.n_manoeuvres):
+            s = slice(campaign.starts[j], campaign.starts[j + 1])
+            if v[s].size > 3 * max(a.size, b.size):
+                v[s] = filtfilt(b, a, v[s], padtype="constant")
+        out[k] = v
+    out["f_n"] = np.maximum(out["f_n"], 0.0)
+    meta = dict(campaign.meta, prefilter_hz=float(cutoff_hz))
+    return Campaign(t=campaign.t, manoeuvre=campaign.manoeuvre, starts=campaign.starts, meta=meta,
+                    source=campaign.source, **out)
 
 
 # ---------------------------------------------------------------------------

@@ -63,6 +63,11 @@ def read_truth(args: argparse.Namespace) -> dict:
         for k, v in data.items():
             if k not in _PARAMS:
                 raise ValueError(f"{args.truth}: unknown parameter '{k}' (known: {', '.join(_PARAMS)})")
+            if isinstance(v, str):  # YAML 1.1 reads 2.0e8 (no sign in the exponent) as a string
+                try:
+                    v = float(v)
+                except ValueError:
+                    pass
             if isinstance(v, bool) or not isinstance(v, (int, float)):
                 raise ValueError(f"{args.truth}: parameter '{k}' must be a number, got {v!r}")
             truth[k] = float(v)

@@ -43,6 +43,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--l", type=float, default=None,
                         help="observer gain l in rad/(N*m*s^2) of the fit (default: the observer block's, 1/J); a "
                              "larger l lags less, so the minimum of (32) sits closer to the plant's parameters")
+    parser.add_argument("--relax-rate", type=float, default=None,
+                        help="observer bristle-bound relaxation rate r in 1/s (default: the block's 1000, or l if --l is "
+                             "given: r must outrun the sigma_z feedback beyond the bound, which grows with l)")
+    parser.add_argument("--prefilter", type=float, default=0.0, metavar="HZ",
+                        help="zero-phase low-pass of f_t, tau, f_n and omega before the fit (Hz; 0 = none, the default; "
+                             "20 removes most sensor noise, which otherwise biases the fit)")
     parser.add_argument("--substeps", type=int, default=None, help="observer RK4 substeps (default: the block's, 10)")
     parser.add_argument("--c-tilde-max", type=float, default=None, help="CoR saturation (default: the CoR estimator's, 1.5)")
 
@@ -83,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     from slipsim.analysis.paper.fig_identification import figure5, profile_figure
     from slipsim.analysis.paper.identification import (
         PARAM_NAMES, ObserverCost, check_conventions, gauss_newton_summary, identify, initial_guess,
-        offset_guess, profile_scan, stderr_progress,
+        offset_guess, prefilter, profile_scan, stderr_progress,
     )
 
     t_all = time.perf_counter()
@@ -100,7 +106,11 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--fix: unknown parameter(s) {', '.join(bad)} (known: {', '.join(PARAM_NAMES)})")
     if args.restarts < 0:
         raise ValueError(f"--restarts must be >= 0, got {args.restarts}")
-    cost = ObserverCost(campaign, l=args.l, substeps=args.substeps, c_tilde_max=args.c_tilde_max)
+    if args.prefilter:
+        say(f"zero-phase low-pass at {args.prefilter:g} Hz ...")
+        campaign = prefilter(campaign, args.prefilter)
+    relax = args.relax_rate if args.relax_rate is not None else (max(args.l, 1000.0) if args.l else None)
+    cost = ObserverCost(campaign, l=args.l, substeps=args.substeps, c_tilde_max=args.c_tilde_max, relax_rate=relax)
     truth = campaign.truth()
     truth = {k: truth[k] for k in PARAM_NAMES} if truth and all(k in truth for k in PARAM_NAMES) else None
     say(f"{campaign.n_manoeuvres} manoeuvres, {campaign.n_samples} samples, dt = {cost.dt:g} s, "
@@ -112,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
         guess_info = {"rule": f"truth moved by {args.guess_offset:+.0%} (mu, sigma0, delta up; beta_a, sigma_z, gamma down)"}
     else:
         ig = initial_guess(campaign, c_tilde_max=cost.c_tilde_max,
-                           cost_options={"l": args.l, "substeps": args.substeps})
+                           cost_options={"l": args.l, "substeps": args.substeps, "relax_rate": relax})
         guess = ig["params"]
         guess_info = {"rule": "single manoeuvres", "rotational": ig["rotational"],
                       "translational": ig["translational"], "notes": ig["notes"]}
@@ -156,7 +166,9 @@ def run(args: argparse.Namespace) -> int:
         "n_manoeuvres": campaign.n_manoeuvres,
         "n_samples": campaign.n_samples,
         "dt": cost.dt,
-        "observer": {"l": cost.l, "substeps": cost.substeps, "c_tilde_max": cost.c_tilde_max, "zeta": cost.zeta},
+        "observer": {"l": cost.l, "substeps": cost.substeps, "relax_rate": cost.relax_rate,
+                     "c_tilde_max": cost.c_tilde_max, "zeta": cost.zeta},
+        "prefilter_hz": args.prefilter,
         "method": args.method,
         "free": list(res.free),
         "guess": res.guess,
