@@ -20,6 +20,7 @@ BLOCK_MODULES = (
     # the generic library
     "library.lti",
     "library.sources",
+    "library.recorded",
 )
 
 for _name in BLOCK_MODULES:

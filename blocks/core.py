@@ -64,6 +64,9 @@ class Signal:
     doc: str = ""
 
 
+_NON_NUMERIC = ("text", "path", "names", "object")
+
+
 @dataclass(frozen=True)
 class Param:
     """A block parameter: default, SI unit, meaning and admissible range.
@@ -90,6 +93,8 @@ class Param:
     def range_text(self) -> str:
         if self.kind == "choice":
             return "{" + ", ".join(self.choices) + "}"
+        if self.kind in _NON_NUMERIC:
+            return self.kind
         lo = "(" if self.low_open else "["
         hi = ")" if self.high_open else "]"
         return f"{lo}{self.low:g}, {self.high:g}{hi}"
@@ -111,6 +116,21 @@ class Param:
             if isinstance(value, str) and value in self.choices:
                 return value
             raise ValueError(f"{where} must be one of {', '.join(self.choices)}, got {value!r}")
+        if self.kind in ("text", "path"):
+            if not isinstance(value, str):
+                raise ValueError(f"{where} must be a string, got {type(value).__name__}")
+            return value
+        if self.kind == "names":
+            items = value.split(",") if isinstance(value, str) else value
+            if not isinstance(items, (list, tuple)) or not all(isinstance(s, str) for s in items):
+                raise ValueError(f"{where} must be a list of names, got {type(value).__name__}")
+            names = tuple(s.strip() for s in items if s.strip())
+            for s in names:
+                if not s.isidentifier():
+                    raise ValueError(f"{where}: {s[:40]!r} is not a name (letters, digits, _)")
+            return names
+        if self.kind == "object":
+            return value
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
             raise ValueError(f"{where} must be a number ({self.unit}), got {value!r}")
         v = float(value)

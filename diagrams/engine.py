@@ -55,7 +55,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -520,6 +520,7 @@ def simulate(
     duration: float | None = None,
     continuous: bool = False,
     progress: bool = False,
+    inputs: Mapping[str, Any] | None = None,
 ) -> Result:
     """Run a diagram in time.
 
@@ -537,6 +538,10 @@ def simulate(
         mode latch) keeps its rate (``meta["kept_discrete"]`` names them).
     progress : bool
         Show a progress bar on stderr when the run lasts more than ~2 s.
+    inputs : mapping, optional
+        Samples played into block inputs, ``{"block.input": (t, y)}`` (see
+        :func:`slipsim.diagrams.inputs.with_inputs`): each replaces that input's
+        driver by a ``recorded`` block at the rate of the block it feeds.
 
     Returns
     -------
@@ -550,6 +555,10 @@ def simulate(
     """
     if duration is not None:
         diagram = diagram.replace(duration=duration)
+    if inputs:
+        from slipsim.diagrams.inputs import with_inputs
+
+        diagram = with_inputs(diagram, inputs)
     t_build = time.perf_counter()
     plan = build_plan(diagram, continuous=continuous)
     mod = dispatch_module(plan.out_refs, plan.step_refs)

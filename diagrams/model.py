@@ -530,6 +530,7 @@ class Diagram:
             self.block_types[name] = reg[s.type]
         self.effective_params = self._effective_params()
         self.blocks: dict[str, SlipBlock] = self.build_blocks(continuous=False)
+        self._check_time_spans()
 
         # rates and the base step
         dts = {n: b.kernel.dt for n, b in self.blocks.items()}
@@ -616,6 +617,21 @@ class Diagram:
             for s in pan.signals:
                 self._resolve_signals(s, pan.line, f"plots[{i}].signals", single=True)
 
+    def _check_time_spans(self) -> None:
+        # a block defined only on [first, last] s (a recording) must cover the run
+        f = self._f
+        for n, b in self.blocks.items():
+            span = getattr(b, "time_span", None)
+            if span is None:
+                continue
+            first, last = span
+            if first > 1e-9 or f.duration > last + 1e-9:
+                raise self._err(
+                    f.specs[n].line, f"blocks.{n}",
+                    f"its data cover t = {first:.6g} .. {last:.6g} s but the run needs 0 .. {f.duration:.6g} s "
+                    f"(shorten 'duration' or give a longer recording)",
+                )
+
     def _resolve_signals(self, item: str, line: int, fld: str, single: bool = False) -> list[str]:
         if "." not in item and not single:
             if item not in self.blocks:
@@ -656,7 +672,8 @@ class Diagram:
                         pre = f"{bt.name}: parameter '{pname}' "
                         msg = msg[len(pre):] if msg.startswith(pre) else msg
                         raise self._err(s.param_lines.get(pname, s.line), f"blocks.{name}.params.{pname}", msg) from None
-                elif p.default is None and p.kind not in ("table",):
+                    given[pname] = _relative_to_diagram(given[pname], p.kind, f.file)
+                elif p.default is None and p.kind not in ("table", "object"):
                     raise self._err(s.line, f"blocks.{name}.params.{pname}", f"missing required parameter of {bt.name} ({p.doc}, {p.unit})")
             if "seed" in known and "seed" not in s.params:
                 given["seed"] = known["seed"].check(f.seed + k, bt.name)
@@ -1004,6 +1021,14 @@ def _compress(order: list[tuple[str, int]]) -> list[tuple[str, tuple[int, ...]]]
         else:
             calls.append((n, [j]))
     return [(n, tuple(js)) for n, js in calls]
+
+
+def _relative_to_diagram(value: Any, kind: str, file: str) -> Any:
+    """A relative ``path`` parameter is relative to the diagram file that names it."""
+    if kind != "path" or not value or os.path.isabs(value):
+        return value
+    base = Path(file).parent if file and Path(file).is_file() else None
+    return str(base / value) if base is not None else value
 
 
 def _plain(v: Any) -> Any:

@@ -1,0 +1,591 @@
+"""Recorded time series: read, check and hold signals logged elsewhere.
+
+A :class:`Recording` is what a log of a real gripper holds once read: strictly
+increasing time stamps ``t`` (s) and one column per signal, with names and SI
+units. The readers here turn files into recordings and refuse bad logs with one
+line that names the file and the place (line of a CSV, row of an NPZ, topic and
+message index of a bag):
+
+- :func:`read_table`: CSV/TSV/whitespace text with a header line, or NPZ;
+- :func:`read_bag`: ROS 1 bags and ROS 2 bag folders through the pure-Python
+  ``rosbags`` package (``geometry_msgs/WrenchStamped`` or a plain
+  ``std_msgs/Float64MultiArray`` layout, optional ground-truth velocity topic).
+
+The checks every recording passes (:meth:`Recording.checked`): finite numbers,
+strictly increasing stamps, no gap longer than ``max_gap`` (default: five times
+the median sample period), at least two samples.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+__all__ = [
+    "Recording", "RecordingError", "read_table", "read_bag", "as_recording", "plausible_wrench", "to_si",
+    "TORQUE_UNITS", "FORCE_UNITS",
+]
+
+#: Unit spellings accepted in headers and options, with their factor to SI.
+FORCE_UNITS = {"N": 1.0, "mN": 1e-3, "kN": 1e3}
+TORQUE_UNITS = {"N*m": 1.0, "Nm": 1.0, "N.m": 1.0, "N·m": 1.0, "N*mm": 1e-3, "Nmm": 1e-3, "N.mm": 1e-3, "N·mm": 1e-3, "mN*m": 1e-3}
+_OTHER_UNITS = {"s": 1.0, "ms": 1e-3, "rad/s": 1.0, "deg/s": math.pi / 180.0, "m": 1.0, "mm": 1e-3, "rad": 1.0, "1": 1.0, "-": 1.0}
+_SI = {**{u: "N" for u in FORCE_UNITS}, **{u: "N*m" for u in TORQUE_UNITS}, "s": "s", "ms": "s", "rad/s": "rad/s",
+       "deg/s": "rad/s", "m": "m", "mm": "m", "rad": "rad", "1": "1", "-": "1"}
+_FACTORS = {**FORCE_UNITS, **TORQUE_UNITS, **_OTHER_UNITS}
+
+_HEADER_UNIT = re.compile(r"^\s*([A-Za-z_][A-Za-z_0-9]*)\s*(?:[\[(]\s*([^\])]*?)\s*[\])])?\s*$")
+
+
+class RecordingError(ValueError):
+    """A recorded log that cannot be used; the message is one line naming the place."""
+
+
+def _one_line(text: str, limit: int = 300) -> str:
+    s = " ".join(str(text).split())
+    return s if len(s) <= limit else s[: limit - 3] + "..."
+
+
+def to_si(unit: str, *, where: str) -> tuple[float, str]:
+    """Factor and SI unit of a unit spelling (``N*mm`` -> (1e-3, ``N*m``))."""
+    u = unit.strip().replace(" ", "")
+    if u in _FACTORS:
+        return _FACTORS[u], _SI[u]
+    known = ", ".join(sorted(_FACTORS))
+    raise RecordingError(f"{where}: unknown unit {unit!r} (known: {known})")
+
+
+@dataclass(frozen=True, eq=False)
+class Recording:
+    """A recorded multichannel signal.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Time stamps (s), strictly increasing.
+    values : ndarray, shape (n, m)
+        One column per signal, in SI units.
+    names : tuple of str
+        Signal names (identifiers), one per column.
+    units : tuple of str
+        SI unit of each column (``"1"`` when unknown).
+    source : str
+        Where it came from (file name), used in every error message.
+    places : callable, optional
+        Maps a sample index to a human place (``"line 12"``, ``"message 3"``).
+    """
+
+    t: np.ndarray
+    values: np.ndarray
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    source: str = "<array>"
+    places: Any = field(default=None, repr=False)
+
+    # -- construction ------------------------------------------------------------
+    @classmethod
+    def from_arrays(cls, t: Any, columns: Mapping[str, Any], *, units: Mapping[str, str] | None = None,
+                    source: str = "<array>") -> "Recording":
+        """A recording from a time vector and named columns (each of the same length)."""
+        if not isinstance(columns, Mapping) or not columns:
+            raise RecordingError(f"{source}: expected named columns (a mapping name -> array)")
+        tv = np.asarray(t, dtype=float).reshape(-1)
+        cols = []
+        for n, v in columns.items():
+            a = np.asarray(v, dtype=float).reshape(-1)
+            if a.size != tv.size:
+                raise RecordingError(f"{source}: column '{n}' has {a.size} samples for {tv.size} time stamps")
+            cols.append(a)
+        units = dict(units or {})
+        return cls(tv, np.column_stack(cols), tuple(columns), tuple(units.get(n, "1") for n in columns), source)
+
+    # -- queries -------------------------------------------------------------------
+    def __len__(self) -> int:
+        return int(self.t.size)
+
+    def __repr__(self) -> str:
+        span = f"{self.t[0]:g}..{self.t[-1]:g} s" if self.t.size else "empty"
+        return f"Recording({self.source}, {self.t.size} samples, {span}, signals {list(self.names)})"
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.names
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.names:
+            raise KeyError(f"{self.source}: no signal '{name}' (signals: {', '.join(self.names)})")
+        return self.values[:, self.names.index(name)]
+
+    @property
+    def period(self) -> float:
+        """Median sample period (s)."""
+        return float(np.median(np.diff(self.t))) if self.t.size > 1 else math.nan
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0]) if self.t.size else 0.0
+
+    def place(self, i: int) -> str:
+        return self.places(i) if self.places is not None else f"sample {i}"
+
+    def select(self, names: Sequence[str]) -> "Recording":
+        """The same recording with only ``names`` (in that order)."""
+        for n in names:
+            if n not in self.names:
+                raise RecordingError(f"{self.source}: no signal '{n}' (signals: {', '.join(self.names)})")
+        idx = [self.names.index(n) for n in names]
+        return Recording(self.t, self.values[:, idx], tuple(names), tuple(self.units[i] for i in idx),
+                         self.source, self.places)
+
+    def shifted(self, offset: float) -> "Recording":
+        """Time stamps minus ``offset`` (s): ``shifted(rec.t[0])`` starts at 0."""
+        return Recording(self.t - offset, self.values, self.names, self.units, self.source, self.places)
+
+    # -- checks --------------------------------------------------------------------
+    def checked(self, *, max_gap: float | None = None) -> "Recording":
+        """This recording, or :class:`RecordingError` naming the first bad place.
+
+        ``max_gap`` (s): the longest allowed interval between two stamps; default
+        five times the median period. ``math.inf`` allows any gap.
+        """
+        src, t, v = self.source, self.t, self.values
+        if t.ndim != 1 or v.ndim != 2 or v.shape[0] != t.size:
+            raise RecordingError(f"{src}: time and values disagree in length ({t.shape} vs {v.shape})")
+        if t.size < 2:
+            raise RecordingError(f"{src}: needs at least two samples, got {t.size}")
+        for n in self.names:
+            if not isinstance(n, str) or not re.match(r"^[A-Za-z_][A-Za-z_0-9]*$", n):
+                raise RecordingError(f"{src}: signal name {n!r} is not an identifier")
+        bad = ~np.isfinite(t)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise RecordingError(f"{src}: {self.place(i)}: time stamp is {t[i]!r}")
+        bad = ~np.isfinite(v)
+        if bad.any():
+            i, j = (int(a[0]) for a in np.nonzero(bad))
+            raise RecordingError(f"{src}: {self.place(i)}: '{self.names[j]}' is {v[i, j]!r} (t = {t[i]:.6g} s)")
+        dt = np.diff(t)
+        if (dt <= 0).any():
+            i = int(np.argmax(dt <= 0)) + 1
+            what = "repeats" if dt[i - 1] == 0 else "goes back from"
+            raise RecordingError(
+                f"{src}: {self.place(i)}: time stamps not increasing: t = {t[i]:.9g} s {what} {t[i - 1]:.9g} s"
+            )
+        limit = 5.0 * float(np.median(dt)) if max_gap is None else float(max_gap)
+        if dt.max() > limit:
+            i = int(np.argmax(dt)) + 1
+            raise RecordingError(
+                f"{src}: {self.place(i)}: gap of {dt[i - 1]:.6g} s after t = {t[i - 1]:.9g} s "
+                f"(median period {np.median(dt):.3g} s; allowed {limit:.3g} s: set max_gap to accept it)"
+            )
+        return self
+
+
+# ---------------------------------------------------------------------------
+# tables: CSV/TSV and NPZ
+# ---------------------------------------------------------------------------
+
+_TIME_NAMES = ("t", "time", "stamp", "timestamp", "t_s")
+
+
+def _parse_header(cells: list[str], where: str) -> tuple[list[str], list[str]]:
+    names, units = [], []
+    for c in cells:
+        m = _HEADER_UNIT.match(c)
+        if not m:
+            raise RecordingError(f"{where}: header cell {c.strip()!r} is not 'name' or 'name [unit]'")
+        names.append(m.group(1))
+        units.append(m.group(2) or "")
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        raise RecordingError(f"{where}: header names {sorted(dup)} more than once")
+    return names, units
+
+
+def _sniff(line: str) -> str | None:
+    for d in (",", ";", "\t"):
+        if d in line:
+            return d
+    return None  # whitespace
+
+
+def _read_text(path: Path) -> tuple[list[str], list[str], np.ndarray, Any]:
+    src = str(path)
+    with open(path, "rb") as fh:
+        head_lines = []
+        for _ in range(200):
+            raw = fh.readline()
+            if not raw:
+                break
+            head_lines.append(raw)
+            if raw.strip() and not raw.lstrip().startswith(b"#"):
+                break
+    header_no = len(head_lines)
+    if not head_lines or not head_lines[-1].strip() or head_lines[-1].lstrip().startswith(b"#"):
+        raise RecordingError(f"{src}: no header line (expected names such as 't,f_t,tau,f_n')")
+    try:
+        header = head_lines[-1].decode("utf-8").strip()
+    except UnicodeDecodeError:
+        raise RecordingError(f"{src}:{header_no}: header is not UTF-8 text") from None
+    delim = _sniff(header)
+    cells = header.split(delim) if delim else header.split()
+    names, units = _parse_header(cells, f"{src}:{header_no}")
+    try:
+        data = np.loadtxt(path, delimiter=delim, skiprows=header_no, comments="#", ndmin=2, dtype=float, encoding="utf-8")
+    except ValueError as exc:
+        m = re.search(r"row (\d+)", str(exc))
+        place = f"{src}:{header_no + int(m.group(1))}" if m else src
+        raise RecordingError(f"{place}: {_one_line(exc)}") from None
+    except UnicodeDecodeError:
+        raise RecordingError(f"{src}: not UTF-8 text after line {header_no}") from None
+    if data.size == 0:
+        raise RecordingError(f"{src}: no data rows after the header (line {header_no})")
+    if data.shape[1] != len(names):
+        raise RecordingError(f"{src}:{header_no}: {len(names)} header names for {data.shape[1]} columns of data")
+
+    def place(i: int, _start=header_no) -> str:
+        # exact line of data row i (comment or blank lines may sit between rows)
+        return f"line {_data_line(path, _start, i)}"
+
+    return names, units, data, place
+
+
+def _data_line(path: Path, header_no: int, i: int) -> int:
+    with open(path, "rb") as fh:
+        for _ in range(header_no):
+            fh.readline()
+        line, k = header_no, -1
+        for raw in fh:
+            line += 1
+            s = raw.strip()
+            if s and not s.startswith(b"#"):
+                k += 1
+                if k == i:
+                    return line
+    return line
+
+
+def _read_npz(path: Path) -> tuple[list[str], list[str], np.ndarray, Any]:
+    src = str(path)
+    try:
+        z = np.load(path, allow_pickle=False)
+    except Exception as exc:  # zip/format errors of every kind: one line
+        raise RecordingError(f"{src}: not a readable NPZ file ({type(exc).__name__}: {_one_line(exc, 120)})") from None
+    with z:
+        keys = list(z.files)
+        cols, names = [], []
+        for k in keys:
+            a = z[k]
+            if a.dtype.kind not in "fiu" or a.ndim != 1:
+                continue  # metadata arrays (e.g. unit strings) are skipped
+            names.append(k)
+            cols.append(a.astype(float))
+        units = [""] * len(names)
+        if "units" in keys and z["units"].dtype.kind == "U":
+            ulist = [str(u) for u in z["units"]]
+            if len(ulist) == len(names):
+                units = ulist
+    if not names:
+        raise RecordingError(f"{src}: no 1-D numeric arrays (expected one per signal, e.g. t, f_t, tau, f_n)")
+    sizes = {len(c) for c in cols}
+    if len(sizes) != 1:
+        raise RecordingError(f"{src}: arrays of different lengths ({dict(zip(names, map(len, cols)))})")
+    return names, units, np.column_stack(cols), lambda i: f"row {i}"
+
+
+def read_table(path: str | os.PathLike, *, time: str | None = None, columns: Sequence[str] | None = None,
+               units: Mapping[str, str] | None = None, max_gap: float | None = None,
+               rename: Mapping[str, str] | None = None) -> Recording:
+    """Read a CSV/TSV/whitespace table (``.csv``, ``.tsv``, ``.txt``) or an ``.npz``.
+
+    Parameters
+    ----------
+    path : path
+        The file. Text files have one header line of names, optionally with units
+        (``t [s], f_t [N], tau [N*mm], f_n [N]``), ``#`` comment lines allowed; the
+        delimiter (``,`` ``;`` tab or spaces) is taken from the header. NPZ files
+        hold one 1-D array per signal.
+    time : str, optional
+        Name of the time column (s, or the unit in its header); default the first
+        of ``t``, ``time``, ``stamp``, ``timestamp``.
+    columns : sequence of str, optional
+        Signals to keep (default: every column but time), in this order.
+    units : mapping, optional
+        Unit of a column when the file does not say (``{"tau": "N*mm"}``); values are
+        converted to SI. A unit in the header and a different one here is an error.
+    max_gap : float, optional
+        See :meth:`Recording.checked`.
+    rename : mapping, optional
+        File column name -> signal name (alternative spellings, e.g. ``{"Fn": "f_n"}``).
+
+    Raises
+    ------
+    RecordingError
+        One line naming the file and line/row: unreadable file, bad header, a
+        non-number, NaN, non-increasing stamps, a gap, an unknown unit or column.
+    """
+    p = Path(path)
+    src = str(p)
+    if not p.exists():
+        raise RecordingError(f"{src}: no such file")
+    if not p.is_file():
+        raise RecordingError(f"{src}: not a regular file")
+    reader = _read_npz if p.suffix.lower() == ".npz" else _read_text
+    names, file_units, data, place = reader(p)
+    if rename:
+        names = [rename.get(n, n) for n in names]
+    tname = time or next((n for n in _TIME_NAMES if n in names), None)
+    if tname is None or tname not in names:
+        raise RecordingError(f"{src}: no time column {time or ' / '.join(_TIME_NAMES)!r} (columns: {', '.join(names)})")
+    keep = list(columns) if columns is not None else [n for n in names if n != tname]
+    for c in keep:
+        if c not in names:
+            raise RecordingError(f"{src}: no column '{c}' (columns: {', '.join(names)})")
+    given = dict(units or {})
+    for c in given:
+        if c not in names:
+            raise RecordingError(f"{src}: unit given for '{c}', which is not a column (columns: {', '.join(names)})")
+
+    def column(name: str) -> tuple[np.ndarray, str]:
+        i = names.index(name)
+        fu, gu = file_units[i], given.get(name)
+        if fu and gu and to_si(fu, where=src) != to_si(gu, where=src):
+            raise RecordingError(f"{src}: column '{name}' is in {fu} by its header but {gu} was given")
+        u = gu or fu
+        if not u:
+            return data[:, i], "1"
+        factor, si = to_si(u, where=f"{src}: column '{name}'")
+        return data[:, i] * factor, si
+
+    t, _ = column(tname)
+    cols = [column(c) for c in keep]
+    rec = Recording(t, np.column_stack([c for c, _ in cols]) if cols else np.zeros((t.size, 0)),
+                    tuple(keep), tuple(u for _, u in cols), src, place)
+    return rec.checked(max_gap=max_gap)
+
+
+# ---------------------------------------------------------------------------
+# ROS bags
+# ---------------------------------------------------------------------------
+
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def _stamp(msg: Any, t_recv_ns: int, use_header: bool) -> float:
+    h = getattr(msg, "header", None)
+    if use_header and h is not None:
+        s = h.stamp
+        return float(getattr(s, "sec", getattr(s, "secs", 0))) + 1e-9 * float(getattr(s, "nanosec", getattr(s, "nsecs", 0)))
+    return 1e-9 * float(t_recv_ns)
+
+
+def _wrench_row(msg: Any, normal: int, tangential: str) -> tuple[float, float, float]:
+    w = getattr(msg, "wrench", msg)
+    f = (w.force.x, w.force.y, w.force.z)
+    tq = (w.torque.x, w.torque.y, w.torque.z)
+    tang = [f[i] for i in range(3) if i != normal]
+    if tangential == "norm":
+        ft = math.hypot(tang[0], tang[1])
+    else:
+        ft = f[_AXES[tangential]]
+    return ft, tq[normal], abs(f[normal])
+
+
+def _open_bag(path: Path):
+    try:
+        from rosbags.highlevel import AnyReader
+        from rosbags.typesys import Stores, get_typestore
+    except ImportError as exc:  # declared dependency: say so plainly if it is missing
+        raise RecordingError(f"{path}: reading bags needs the 'rosbags' package ({exc})") from None
+    return AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+
+
+def read_bag(
+    path: str | os.PathLike,
+    *,
+    wrench_topic: str | None = None,
+    array_topic: str | None = None,
+    layout: Sequence[str] = ("f_t", "tau", "f_n"),
+    omega_topic: str | None = None,
+    normal_axis: str = "z",
+    tangential: str = "norm",
+    header_stamps: bool = True,
+    units: Mapping[str, str] | None = None,
+    max_gap: float | None = None,
+    progress: Any = None,
+) -> Recording:
+    """Read a tactile wrench stream from a ROS 1 bag or a ROS 2 bag folder.
+
+    Exactly one of ``wrench_topic`` (``geometry_msgs/WrenchStamped`` or
+    ``geometry_msgs/Wrench``) and ``array_topic`` (``std_msgs/Float64MultiArray``
+    whose ``data`` holds the signals named by ``layout``, e.g. ``f_t, tau, f_n``)
+    gives the signals ``f_t`` (N), ``tau`` (N·m), ``f_n`` (N).
+
+    Parameters
+    ----------
+    normal_axis : {"x", "y", "z"}
+        Sensor axis along the grasp normal: ``f_n = |F_n|``, ``tau`` the torque
+        about it (signed, right-handed about the normal pointing into the object).
+    tangential : {"norm", "x", "y", "z"}
+        ``f_t`` as the norm of the tangential force (default; c̃'s side then comes
+        from the torque's sign alone) or one signed axis.
+    omega_topic : str, optional
+        Ground-truth rotational velocity: ``std_msgs/Float64`` (rad/s),
+        ``geometry_msgs/TwistStamped`` or ``Twist`` (angular component about
+        ``normal_axis``); resampled (linear) onto the wrench stamps as ``omega``.
+    header_stamps : bool
+        Use the message header stamps where the type has one (default), else the
+        bag's receive times.
+    units : mapping, optional
+        Units of the array layout's entries when not SI (``{"tau": "N*mm"}``).
+    progress : callable, optional
+        Called as ``progress(done, total)`` while messages are read.
+    """
+    p = Path(path)
+    src = str(p)
+    if not p.exists():
+        raise RecordingError(f"{src}: no such bag")
+    if (wrench_topic is None) == (array_topic is None):
+        raise RecordingError(f"{src}: give exactly one of a wrench topic and an array topic")
+    if normal_axis not in _AXES:
+        raise RecordingError(f"{src}: normal axis must be x, y or z, got {normal_axis!r}")
+    if tangential != "norm" and (tangential not in _AXES or tangential == normal_axis):
+        raise RecordingError(f"{src}: tangential must be 'norm' or an axis other than the normal, got {tangential!r}")
+    topic = wrench_topic or array_topic
+    try:
+        reader = _open_bag(p)
+        reader.open()
+    except RecordingError:
+        raise
+    except Exception as exc:  # rosbags raises its own errors for unreadable bags
+        raise RecordingError(f"{src}: not a readable ROS bag ({type(exc).__name__}: {_one_line(exc, 160)})") from None
+    try:
+        topics = {c.topic: c.msgtype for c in reader.connections}
+        for tp in [topic] + ([omega_topic] if omega_topic else []):
+            if tp not in topics:
+                listing = ", ".join(f"{k} ({v})" for k, v in sorted(topics.items())) or "none"
+                raise RecordingError(f"{src}: no topic '{tp}' (topics: {listing})")
+        mtype = topics[topic]
+        if wrench_topic and mtype not in ("geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/Wrench"):
+            raise RecordingError(f"{src}: topic '{topic}' is {mtype}, expected geometry_msgs/WrenchStamped or Wrench")
+        if array_topic and mtype != "std_msgs/msg/Float64MultiArray":
+            raise RecordingError(f"{src}: topic '{topic}' is {mtype}, expected std_msgs/Float64MultiArray")
+        t, rows = _read_stream(reader, topic, src, normal=_AXES[normal_axis], tangential=tangential,
+                               array_layout=None if wrench_topic else list(layout), header_stamps=header_stamps,
+                               progress=progress)
+        names = ["f_t", "tau", "f_n"] if wrench_topic else list(layout)
+        values = np.asarray(rows, dtype=float).reshape(len(rows), len(names))
+        out_units = ["N", "N*m", "N"] if wrench_topic else ["1"] * len(names)
+        if array_topic:
+            for k, n in enumerate(names):
+                u = (units or {}).get(n) or {"f_t": "N", "tau": "N*m", "f_n": "N", "omega": "rad/s"}.get(n, "")
+                if u:
+                    factor, si = to_si(u, where=f"{src}: topic '{topic}' '{n}'")
+                    values[:, k] *= factor
+                    out_units[k] = si
+        if omega_topic:
+            tw, w = _read_omega(reader, omega_topic, topics[omega_topic], src, _AXES[normal_axis], header_stamps)
+            if tw.size < 2 or tw[0] > t[0] + 1e-6 or tw[-1] < t[-1] - 1e-6:
+                raise RecordingError(f"{src}: topic '{omega_topic}' does not cover the wrench stream's time range")
+            values = np.column_stack([values, np.interp(t, tw, w)])
+            names.append("omega")
+            out_units.append("rad/s")
+    finally:
+        reader.close()
+    places = (lambda i, _tp=topic: f"topic '{_tp}' message {i}")
+    return Recording(np.asarray(t, dtype=float), values, tuple(names), tuple(out_units), src, places).checked(max_gap=max_gap)
+
+
+def _read_stream(reader, topic, src, *, normal, tangential, array_layout, header_stamps, progress):
+    conns = [c for c in reader.connections if c.topic == topic]
+    total = sum(c.msgcount for c in conns)
+    t, rows = [], []
+    for k, (conn, stamp, raw) in enumerate(reader.messages(connections=conns)):
+        try:
+            msg = reader.deserialize(raw, conn.msgtype)
+        except Exception as exc:
+            raise RecordingError(f"{src}: topic '{topic}' message {k}: cannot be decoded ({_one_line(exc, 120)})") from None
+        t.append(_stamp(msg, stamp, header_stamps))
+        if array_layout is None:
+            rows.append(_wrench_row(msg, normal, tangential))
+        else:
+            d = np.asarray(msg.data, dtype=float)
+            if d.size != len(array_layout):
+                raise RecordingError(
+                    f"{src}: topic '{topic}' message {k}: {d.size} values for the layout {', '.join(array_layout)}"
+                )
+            rows.append(d)
+        if progress is not None and k % 50000 == 0:
+            progress(k, total)
+    if not rows:
+        raise RecordingError(f"{src}: topic '{topic}' has no messages")
+    return t, rows
+
+
+def _read_omega(reader, topic, mtype, src, normal, header_stamps):
+    conns = [c for c in reader.connections if c.topic == topic]
+    tw, w = [], []
+    for conn, stamp, raw in reader.messages(connections=conns):
+        msg = reader.deserialize(raw, conn.msgtype)
+        if mtype == "std_msgs/msg/Float64":
+            val = float(msg.data)
+        elif mtype in ("geometry_msgs/msg/TwistStamped", "geometry_msgs/msg/Twist"):
+            ang = getattr(msg, "twist", msg).angular
+            val = float((ang.x, ang.y, ang.z)[normal])
+        else:
+            raise RecordingError(f"{src}: topic '{topic}' is {mtype}, expected std_msgs/Float64 or geometry_msgs/TwistStamped")
+        tw.append(_stamp(msg, stamp, header_stamps))
+        w.append(val)
+    tw_a, w_a = np.asarray(tw, dtype=float), np.asarray(w, dtype=float)
+    order = np.argsort(tw_a, kind="stable")
+    return tw_a[order], w_a[order]
+
+
+def plausible_wrench(rec: Recording, *, radius_max: float = 0.02) -> None:
+    """Refuse a wrench stream whose magnitudes say the units are wrong.
+
+    A fingertip contact of radius at most ``radius_max`` (m) cannot carry a
+    torque above ``f_n·radius_max`` times a friction coefficient of a few: a
+    torque hundreds of times larger is N·mm read as N·m; a normal force above
+    1000 N is not a fingertip's.
+    """
+    src = rec.source
+    if "f_n" in rec:
+        fn = np.abs(rec["f_n"])
+        if fn.max() > 1000.0:
+            i = int(np.argmax(fn))
+            raise RecordingError(f"{src}: {rec.place(i)}: f_n = {fn[i]:.4g} N is not a fingertip force: wrong unit (mN?)")
+    if "tau" in rec and "f_n" in rec:
+        tau, fn = np.abs(rec["tau"]), np.abs(rec["f_n"])
+        bound = 3.0 * radius_max * np.maximum(fn, 0.5)
+        i = int(np.argmax(tau - bound))
+        if tau[i] > 10.0 * bound[i]:
+            raise RecordingError(
+                f"{src}: {rec.place(i)}: |tau| = {tau[i]:.4g} N*m at f_n = {fn[i]:.3g} N exceeds what a "
+                f"{1000 * radius_max:g} mm contact can carry ({bound[i]:.3g} N*m): is the torque in N*mm? "
+                "(give its unit, e.g. tau=N*mm)"
+            )
+
+
+def as_recording(value: Any, *, name: str = "u", source: str = "<array>") -> Recording:
+    """A recording from what ``simulate(inputs=...)`` accepts for one signal.
+
+    ``value`` is a :class:`Recording` with one column, a pair ``(t, y)`` of equal
+    length, or a 2-column array ``[[t, y], ...]``.
+    """
+    if isinstance(value, Recording):
+        if len(value.names) != 1:
+            raise RecordingError(f"{source}: a recording for one input must have one signal, has {list(value.names)}")
+        return value.checked()
+    if isinstance(value, tuple) and len(value) == 2:
+        t, y = value
+        return Recording.from_arrays(t, {name: y}, source=source).checked()
+    a = np.asarray(value, dtype=float) if not isinstance(value, (str, bytes)) else None
+    if a is not None and a.ndim == 2 and a.shape[1] == 2:
+        return Recording.from_arrays(a[:, 0], {name: a[:, 1]}, source=source).checked()
+    raise RecordingError(f"{source}: expected (t, values), a 2-column array or a Recording, got {type(value).__name__}")
