@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -28,7 +29,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 __all__ = [
-    "Recording", "RecordingError", "read_table", "read_bag", "as_recording", "plausible_wrench", "to_si",
+    "Recording", "RecordingError", "read_table", "write_table", "read_bag", "write_wrench_bag", "as_recording", "plausible_wrench", "to_si",
     "TORQUE_UNITS", "FORCE_UNITS",
 ]
 
@@ -133,6 +134,11 @@ class Recording:
     def place(self, i: int) -> str:
         return self.places(i) if self.places is not None else f"sample {i}"
 
+    def where(self, i: int) -> str:
+        """``FILE:LINE`` for a text file's row, ``FILE: topic ... message k`` otherwise."""
+        pl = self.place(i)
+        return f"{self.source}:{pl[5:]}" if pl.startswith("line ") else f"{self.source}: {pl}"
+
     def select(self, names: Sequence[str]) -> "Recording":
         """The same recording with only ``names`` (in that order)."""
         for n in names:
@@ -164,23 +170,23 @@ class Recording:
         bad = ~np.isfinite(t)
         if bad.any():
             i = int(np.argmax(bad))
-            raise RecordingError(f"{src}: {self.place(i)}: time stamp is {t[i]!r}")
+            raise RecordingError(f"{self.where(i)}: time stamp is {float(t[i])}")
         bad = ~np.isfinite(v)
         if bad.any():
             i, j = (int(a[0]) for a in np.nonzero(bad))
-            raise RecordingError(f"{src}: {self.place(i)}: '{self.names[j]}' is {v[i, j]!r} (t = {t[i]:.6g} s)")
+            raise RecordingError(f"{self.where(i)}: '{self.names[j]}' is {float(v[i, j])} (t = {t[i]:.6g} s)")
         dt = np.diff(t)
         if (dt <= 0).any():
             i = int(np.argmax(dt <= 0)) + 1
             what = "repeats" if dt[i - 1] == 0 else "goes back from"
             raise RecordingError(
-                f"{src}: {self.place(i)}: time stamps not increasing: t = {t[i]:.9g} s {what} {t[i - 1]:.9g} s"
+                f"{self.where(i)}: time stamps not increasing: t = {t[i]:.9g} s {what} {t[i - 1]:.9g} s"
             )
         limit = 5.0 * float(np.median(dt)) if max_gap is None else float(max_gap)
         if dt.max() > limit:
             i = int(np.argmax(dt)) + 1
             raise RecordingError(
-                f"{src}: {self.place(i)}: gap of {dt[i - 1]:.6g} s after t = {t[i - 1]:.9g} s "
+                f"{self.where(i)}: gap of {dt[i - 1]:.6g} s after t = {t[i - 1]:.9g} s "
                 f"(median period {np.median(dt):.3g} s; allowed {limit:.3g} s: set max_gap to accept it)"
             )
         return self
@@ -234,13 +240,17 @@ def _read_text(path: Path) -> tuple[list[str], list[str], np.ndarray, Any]:
         raise RecordingError(f"{src}:{header_no}: header is not UTF-8 text") from None
     delim = _sniff(header)
     cells = header.split(delim) if delim else header.split()
-    names, units = _parse_header(cells, f"{src}:{header_no}")
+    names, units = _parse_header([c.strip().strip('"') for c in cells], f"{src}:{header_no}")
+    data = _read_fast(path, header_no, delim, len(names))
+    if data is not None:
+        return names, units, data, _line_place(path, header_no)
     try:
-        data = np.loadtxt(path, delimiter=delim, skiprows=header_no, comments="#", ndmin=2, dtype=float, encoding="utf-8")
-    except ValueError as exc:
-        m = re.search(r"row (\d+)", str(exc))
-        place = f"{src}:{header_no + int(m.group(1))}" if m else src
-        raise RecordingError(f"{place}: {_one_line(exc)}") from None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "no data": reported below as one line
+            data = np.loadtxt(path, delimiter=delim, skiprows=header_no, comments="#", ndmin=2, dtype=float,
+                              encoding="utf-8")
+    except ValueError:
+        raise RecordingError(_first_bad_line(path, header_no, delim, len(names))) from None
     except UnicodeDecodeError:
         raise RecordingError(f"{src}: not UTF-8 text after line {header_no}") from None
     if data.size == 0:
@@ -248,11 +258,58 @@ def _read_text(path: Path) -> tuple[list[str], list[str], np.ndarray, Any]:
     if data.shape[1] != len(names):
         raise RecordingError(f"{src}:{header_no}: {len(names)} header names for {data.shape[1]} columns of data")
 
-    def place(i: int, _start=header_no) -> str:
-        # exact line of data row i (comment or blank lines may sit between rows)
-        return f"line {_data_line(path, _start, i)}"
+    return names, units, data, _line_place(path, header_no)
 
-    return names, units, data, place
+
+def _first_bad_line(path: Path, header_no: int, delim: str | None, ncol: int) -> str:
+    """``FILE:LINE: problem`` for the first data line that is not ``ncol`` numbers."""
+    with open(path, "rb") as fh:
+        for line_no, raw in enumerate(fh, start=1):
+            if line_no <= header_no:
+                continue
+            s = raw.decode("utf-8", errors="replace").strip()
+            if not s or s.startswith("#"):
+                continue
+            cells = s.split(delim) if delim else s.split()
+            if len(cells) != ncol:
+                return f"{path}:{line_no}: {len(cells)} values for {ncol} columns"
+            for k, c in enumerate(cells):
+                try:
+                    float(c)
+                except ValueError:
+                    return f"{path}:{line_no}: column {k + 1}: {c.strip()[:40]!r} is not a number"
+    return f"{path}: cannot be read as a table of numbers"
+
+
+def _line_place(path: Path, header_no: int):
+    def place(i: int) -> str:
+        # exact line of data row i (comment or blank lines may sit between rows)
+        return f"line {_data_line(path, header_no, i)}"
+
+    return place
+
+
+def _read_fast(path: Path, header_no: int, delim: str | None, ncol: int) -> np.ndarray | None:
+    """The numbers of a plain delimited table by pyarrow's CSV reader, else None.
+
+    Any irregularity (comments, whitespace delimiters, a non-number) returns None and
+    the exact, slower reader finds and names the line.
+    """
+    if delim is None:
+        return None
+    try:
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+
+        opts = pacsv.ReadOptions(skip_rows=header_no, autogenerate_column_names=True)
+        conv = pacsv.ConvertOptions(column_types={f"f{i}": pa.float64() for i in range(ncol)})
+        tbl = pacsv.read_csv(path, read_options=opts, parse_options=pacsv.ParseOptions(delimiter=delim), convert_options=conv)
+    except Exception:  # malformed for the fast path: the exact reader reports it
+        return None
+    if tbl.num_columns != ncol or tbl.num_rows == 0:
+        return None
+    cols = [tbl.column(i).to_numpy(zero_copy_only=False) for i in range(ncol)]
+    return np.column_stack(cols).astype(float, copy=False)
 
 
 def _data_line(path: Path, header_no: int, i: int) -> int:
@@ -501,9 +558,52 @@ def read_bag(
     return Recording(np.asarray(t, dtype=float), values, tuple(names), tuple(out_units), src, places).checked(max_gap=max_gap)
 
 
+def _fast_wrench(raws: list[bytes], ros2: bool) -> tuple[np.ndarray, np.ndarray] | None:
+    """Header stamps and the 6 wrench numbers of WrenchStamped messages, vectorised.
+
+    Valid when every message has the same length (one frame_id), which a sensor
+    driver's stream has; ``None`` otherwise (the caller deserialises one by one).
+    Layouts: ROS 1 = seq u32, stamp u32 u32, frame_id u32 + bytes, 6 packed f64;
+    ROS 2 CDR = 4-byte encapsulation, stamp i32 u32, frame_id u32 + bytes + NUL,
+    6 f64 aligned to 8 from the end of the encapsulation.
+    """
+    if not raws or len({len(r) for r in raws}) != 1:
+        return None
+    buf = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), len(raws[0]))
+    first = raws[0]
+    if ros2:
+        if first[1] != 1:  # big-endian CDR: rare; take the general path
+            return None
+        base, n_id = 4, int.from_bytes(first[12:16], "little")
+        off = 16 + n_id
+        off = base + ((off - base + 7) // 8) * 8
+        sec = buf[:, 4:8].copy().view("<i4")[:, 0].astype(float)
+    else:
+        n_id = int.from_bytes(first[12:16], "little")
+        off = 16 + n_id
+        sec = buf[:, 4:8].copy().view("<u4")[:, 0].astype(float)
+    if off + 48 != len(first):
+        return None
+    nsec = buf[:, 8:12].copy().view("<u4")[:, 0].astype(float)
+    wrench = buf[:, off:off + 48].copy().view("<f8")
+    return sec + 1e-9 * nsec, wrench
+
+
 def _read_stream(reader, topic, src, *, normal, tangential, array_layout, header_stamps, progress):
     conns = [c for c in reader.connections if c.topic == topic]
     total = sum(c.msgcount for c in conns)
+    if array_layout is None and conns[0].msgtype == "geometry_msgs/msg/WrenchStamped" and header_stamps:
+        raws = []
+        for k, (_, _, raw) in enumerate(reader.messages(connections=conns)):
+            raws.append(raw)
+            if progress is not None and k % 50000 == 0:
+                progress(k, total)
+        fast = _fast_wrench(raws, bool(getattr(reader, "is2", False)))
+        if fast is not None:
+            ts, w = fast
+            check = reader.deserialize(raws[-1], conns[0].msgtype)  # the layout read agrees with rosbags'
+            if _wrench_row(check, normal, tangential) == _rows_of(w[-1:], normal, tangential)[0]:
+                return list(ts), _rows_of(w, normal, tangential)
     t, rows = [], []
     for k, (conn, stamp, raw) in enumerate(reader.messages(connections=conns)):
         try:
@@ -525,6 +625,16 @@ def _read_stream(reader, topic, src, *, normal, tangential, array_layout, header
     if not rows:
         raise RecordingError(f"{src}: topic '{topic}' has no messages")
     return t, rows
+
+
+def _rows_of(w: np.ndarray, normal: int, tangential: str) -> list[tuple[float, float, float]]:
+    """(f_t, tau, f_n) rows from an (n, 6) array [force xyz, torque xyz] (as _wrench_row)."""
+    tang = [i for i in range(3) if i != normal]
+    if tangential == "norm":
+        ft = np.hypot(w[:, tang[0]], w[:, tang[1]])
+    else:
+        ft = w[:, _AXES[tangential]]
+    return list(zip(ft.tolist(), w[:, 3 + normal].tolist(), np.abs(w[:, normal]).tolist()))
 
 
 def _read_omega(reader, topic, mtype, src, normal, header_stamps):
@@ -559,14 +669,14 @@ def plausible_wrench(rec: Recording, *, radius_max: float = 0.02) -> None:
         fn = np.abs(rec["f_n"])
         if fn.max() > 1000.0:
             i = int(np.argmax(fn))
-            raise RecordingError(f"{src}: {rec.place(i)}: f_n = {fn[i]:.4g} N is not a fingertip force: wrong unit (mN?)")
+            raise RecordingError(f"{rec.where(i)}: f_n = {fn[i]:.4g} N is not a fingertip force: wrong unit (mN?)")
     if "tau" in rec and "f_n" in rec:
         tau, fn = np.abs(rec["tau"]), np.abs(rec["f_n"])
         bound = 3.0 * radius_max * np.maximum(fn, 0.5)
         i = int(np.argmax(tau - bound))
         if tau[i] > 10.0 * bound[i]:
             raise RecordingError(
-                f"{src}: {rec.place(i)}: |tau| = {tau[i]:.4g} N*m at f_n = {fn[i]:.3g} N exceeds what a "
+                f"{rec.where(i)}: |tau| = {tau[i]:.4g} N*m at f_n = {fn[i]:.3g} N exceeds what a "
                 f"{1000 * radius_max:g} mm contact can carry ({bound[i]:.3g} N*m): is the torque in N*mm? "
                 "(give its unit, e.g. tau=N*mm)"
             )
@@ -589,3 +699,74 @@ def as_recording(value: Any, *, name: str = "u", source: str = "<array>") -> Rec
     if a is not None and a.ndim == 2 and a.shape[1] == 2:
         return Recording.from_arrays(a[:, 0], {name: a[:, 1]}, source=source).checked()
     raise RecordingError(f"{source}: expected (t, values), a 2-column array or a Recording, got {type(value).__name__}")
+
+
+def write_table(path: str | os.PathLike, columns: Mapping[str, np.ndarray], units: Mapping[str, str] | None = None) -> Path:
+    """Write named columns as CSV with a ``name [unit]`` header (numbers round-trip exactly).
+
+    ``read_table`` reads the file back to the same float64 values.
+    """
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    units = dict(units or {})
+    names = [f"{n} [{units[n]}]" if units.get(n) and units[n] != "1" else n for n in columns]
+    tbl = pa.table({h: np.asarray(v, dtype=float) for h, v in zip(names, columns.values())})
+    p = Path(path)
+    pacsv.write_csv(tbl, p, write_options=pacsv.WriteOptions(quoting_style="needed"))
+    return p
+
+
+def write_wrench_bag(path: str | os.PathLike, rec: Recording, *, topic: str = "/tactile/wrench", ros: int = 2,
+                     omega_topic: str | None = None, normal_axis: str = "z", frame_id: str = "fingertip") -> Path:
+    """Write ``f_t``, ``tau``, ``f_n`` (and ``omega``) of ``rec`` as a ROS bag.
+
+    ``geometry_msgs/WrenchStamped`` on ``topic`` (f_t along the first tangential
+    axis, f_n and tau along/about ``normal_axis``), ``std_msgs/Float64`` on
+    ``omega_topic``; header stamps and receive times are ``rec.t``. ``ros`` 1 writes
+    a ``.bag`` file, 2 a bag folder (SQLite3 storage). For tests and for feeding
+    simulated runs to a ROS pipeline.
+    """
+    from rosbags.typesys import Stores, get_typestore
+
+    p = Path(path)
+    store = get_typestore(Stores.ROS1_NOETIC if ros == 1 else Stores.ROS2_HUMBLE)
+    T = store.types
+    n_ax = _AXES[normal_axis]
+    t_ax = [i for i in range(3) if i != n_ax][0]
+    Time = T["builtin_interfaces/msg/Time"]
+    Header, Vec = T["std_msgs/msg/Header"], T["geometry_msgs/msg/Vector3"]
+    Wrench, WrenchStamped, Float64 = T["geometry_msgs/msg/Wrench"], T["geometry_msgs/msg/WrenchStamped"], T["std_msgs/msg/Float64"]
+
+    def header(t: float, seq: int):
+        sec = int(math.floor(t))
+        stamp = Time(sec=sec, nanosec=int(round((t - sec) * 1e9)))
+        return Header(seq=seq, stamp=stamp, frame_id=frame_id) if ros == 1 else Header(stamp=stamp, frame_id=frame_id)
+
+    def vec(i: int, v: float):
+        xyz = [0.0, 0.0, 0.0]
+        xyz[i] = float(v)
+        return Vec(x=xyz[0], y=xyz[1], z=xyz[2])
+
+    if ros == 1:
+        from rosbags.rosbag1 import Writer
+
+        writer, ser = Writer(p), store.serialize_ros1
+    else:
+        from rosbags.rosbag2 import Writer
+
+        writer, ser = Writer(p, version=8), store.serialize_cdr
+    ft, tau, fn = rec["f_t"], rec["tau"], rec["f_n"]
+    with writer:
+        cw = writer.add_connection(topic, WrenchStamped.__msgtype__, typestore=store)
+        co = writer.add_connection(omega_topic, Float64.__msgtype__, typestore=store) if omega_topic else None
+        for k, t in enumerate(rec.t):
+            force = vec(t_ax, ft[k])
+            force = Vec(x=force.x + (fn[k] if n_ax == 0 else 0.0), y=force.y + (fn[k] if n_ax == 1 else 0.0),
+                        z=force.z + (fn[k] if n_ax == 2 else 0.0))
+            msg = WrenchStamped(header=header(float(t), k), wrench=Wrench(force=force, torque=vec(n_ax, tau[k])))
+            stamp_ns = int(round(float(t) * 1e9))
+            writer.write(cw, stamp_ns, ser(msg, WrenchStamped.__msgtype__))
+            if co is not None:
+                writer.write(co, stamp_ns, ser(Float64(data=float(rec["omega"][k])), Float64.__msgtype__))
+    return p

@@ -24,6 +24,7 @@ COMMANDS = (
     "sweep",
     "campaign",
     "identify",
+    "observe",
     "bench",
     "grasp",
 )
