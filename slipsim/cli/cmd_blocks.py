@@ -41,6 +41,10 @@ def _default_text(p) -> str:
         return "true" if d else "false"
     if p.kind == "choice":
         return str(d)
+    if p.kind in ("text", "path"):
+        return repr(d)
+    if p.kind == "names":
+        return "[" + ", ".join(d) + "]"
     if isinstance(d, float):
         return f"{d:.6g}"
     return str(d)
@@ -51,6 +55,8 @@ def _range_text(p) -> str:
         return ""
     if p.kind == "table":
         return "rows [" + ", ".join(p.columns) + "]"
+    if p.kind in ("text", "path", "names", "object"):
+        return {"text": "a string", "path": "a file", "names": "a list of names", "object": "from Python"}[p.kind]
     if p.kind != "choice" and math.isinf(p.low) and math.isinf(p.high):
         return "any"
     return p.range_text()
