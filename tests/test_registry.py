@@ -13,6 +13,15 @@ from slipsim.blocks.core import SlipBlock
 REG = registry()
 NAMES = sorted(REG)
 
+
+def _example_params(name):
+    """Types that play data given by the user need some to build (their outputs follow it)."""
+    if name == "recorded":
+        from slipsim.blocks.library.recordings import Recording
+
+        return {"data": Recording.from_arrays([0.0, 1.0], {"y": [0.0, 1.0]})}
+    return {}
+
 # Types this engineer owns must be there (others are added by their modules).
 MINE = ("lift", "load", "slider", "sensor", "cor_estimator", "observer", "slip_indicator")
 
@@ -27,15 +36,16 @@ def test_builds_with_defaults_and_matches_its_declaration(name):
     bt = REG[name]
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # defaults must not warn (e.g. observer RK4 step)
-        b = bt.factory()
+        b = bt.factory(**_example_params(name))
     assert isinstance(b, SlipBlock) and isinstance(b, ct.NonlinearIOSystem)
     assert b.block_type == name
     assert b.dt == bt.default_dt
     assert b.input_labels == [s.name for s in bt.inputs]
-    assert b.output_labels == [s.name for s in bt.outputs]
+    if bt.outputs:  # a type with no declared outputs names them from its data
+        assert b.output_labels == [s.name for s in bt.outputs]
     k = b.kernel
-    assert len(k.feedthrough) == len(bt.outputs)
-    ft = {o.name for o, f in zip(bt.outputs, k.feedthrough) if f}
+    assert len(k.feedthrough) == len(b.output_labels)
+    ft = {o for o, f in zip(b.output_labels, k.feedthrough) if f}
     assert ft <= set(bt.feedthrough)
     assert k.x0.size == b.nstates
 
@@ -58,6 +68,12 @@ def _bad_value(p):
         return "no-such-choice"
     if p.kind == "table":
         return [[1.0] * (len(p.columns) + 1)]
+    if p.kind in ("text", "path"):
+        return 3.5
+    if p.kind == "names":
+        return ["not a name"]
+    if p.kind == "object":
+        return "not-an-object-of-the-expected-kind"
     if math.isfinite(p.low):
         return p.low - 1.0 if not p.low_open else p.low
     if math.isfinite(p.high):
@@ -72,9 +88,9 @@ def test_bad_params_raise_value_error_naming_them(name):
         bt.factory(no_such_param=1.0)
     for p in bt.params:
         with pytest.raises(ValueError, match=f"'{p.name}'"):
-            bt.factory(**{p.name: _bad_value(p)})
+            bt.factory(**{**_example_params(name), p.name: _bad_value(p)})
     with pytest.raises(ValueError, match="dt"):
-        bt.factory(dt=-1.0)
+        bt.factory(dt=-1.0, **_example_params(name))
 
 
 def test_cli_lists_every_block(capsys):

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from slipsim.blocks._build import build_block, params
+from slipsim.blocks._build import build_block, check_dt, params
 from slipsim.blocks.core import BlockType, Param, register
 from slipsim.blocks.library.recordings import Recording, RecordingError, read_table
 
@@ -126,6 +126,7 @@ def recorded(*, name: str | None = None, dt: float = 0.0, **given: Any):
         time), ``block.time_span`` (first, last stamp, s), ``block.signal_units``.
     """
     v = params(RECORDED, given)
+    dt = check_dt(dt, RECORDED)
     if v["interpolation"] not in ("zoh", "linear"):
         raise ValueError("recorded: parameter 'interpolation' must be zoh or linear")
     try:
@@ -160,13 +161,13 @@ RECORDED = register(
         outputs=(),
         states=(),
         params=(
-            Param("file", "", "", "CSV/TSV/NPZ file of the recording", kind="path"),
-            Param("data", None, "", "the recording from Python (a Recording)", kind="object"),
-            Param("time", "", "", "time column name (default t/time/stamp/timestamp)", kind="text"),
-            Param("signals", (), "", "signals to play, in order (default every column)", kind="names"),
-            Param("units", "", "", "'name=unit, ...' where the file gives none", kind="text"),
-            Param("interpolation", "zoh", "", "between samples", kind="choice", choices=("zoh", "linear")),
-            Param("align", "first_sample", "", "time zero of the run", kind="choice",
+            Param("file", "", "-", "CSV/TSV/NPZ file of the recording", kind="path"),
+            Param("data", None, "-", "the recording from Python (a Recording)", kind="object"),
+            Param("time", "", "-", "time column name (default t/time/stamp/timestamp)", kind="text"),
+            Param("signals", (), "-", "signals to play, in order (default every column)", kind="names"),
+            Param("units", "", "-", "'name=unit, ...' where the file gives none", kind="text"),
+            Param("interpolation", "zoh", "-", "between samples", kind="choice", choices=("zoh", "linear")),
+            Param("align", "first_sample", "-", "time zero of the run", kind="choice",
                   choices=("first_sample", "as_recorded")),
             Param("max_gap", 0.0, "s", "longest accepted interval between samples (0 = 5 median periods)", low=0.0),
         ),
