@@ -264,3 +264,25 @@ def test_manoeuvre_not_at_rest_is_warned(clean):
                                                                [keep.sum()]]).astype(np.int64))
     warn = check_conventions(ObserverCost(sub), TABLE1)
     assert any("do not start at rest" in w and "index 1" in w for w in warn)
+
+
+def test_cli_warns_on_reversed_omega_and_takes_fit_options(tmp_path, capsys):
+    from slipsim.analysis.paper.campaign_io import load_campaign, save_campaign
+    from slipsim.cli import main
+
+    data = tmp_path / "c.csv"
+    assert main(["campaign", "-o", str(data), "--manoeuvres", "4", "--seed", "5", "--kinds", "ramp"]) == 0
+    c = load_campaign(data)
+    flipped = Campaign(t=c.t, manoeuvre=c.manoeuvre, f_n=c.f_n, f_t=c.f_t, tau=c.tau, omega=-c.omega,
+                       starts=c.starts, meta=c.meta)
+    save_campaign(flipped, tmp_path / "flipped.csv")
+    out = tmp_path / "id"
+    capsys.readouterr()
+    assert main(["identify", str(tmp_path / "flipped.csv"), "-o", str(out), "--guess-offset", "0.2",
+                 "--maxiter", "2", "--no-scan", "--l", "5000", "--prefilter", "25"]) == 0
+    text = capsys.readouterr().out
+    assert "WARNING" in text and "omega looks reversed" in text
+    rep = json.loads((out / "identification.json").read_text())
+    assert rep["observer"]["l"] == 5000 and rep["observer"]["relax_rate"] == 5000 and rep["prefilter_hz"] == 25
+    assert rep["warnings"]
+    assert main(["identify", str(data), "-o", str(out), "--prefilter", "300"]) == 2  # above Nyquist: one line

@@ -533,7 +533,7 @@ def identify(
     bound_factor: float = 10.0,
     method: str = "least_squares",
     maxiter: int = 100,
-    ftol: float = 1e-10,
+    ftol: float | None = None,
     gtol: float = 1e-6,
     xtol: float = 1e-4,
     fd_step: float = 1e-3,
@@ -564,8 +564,9 @@ def identify(
         ridge) are the paper's SQP, kept for comparison.
     maxiter : int
         Iteration limit (least_squares: Jacobian evaluations).
-    ftol : float
-        Tolerance on the relative cost change (least_squares, SLSQP).
+    ftol : float, optional
+        Tolerance on the relative cost change; default 1e-6 (least_squares: below it
+        the parameters move by far less than their noise) or 1e-10 (SLSQP).
     gtol : float
         Tolerance on the gradient norm (least_squares: its scaled first-order
         optimality relative to the cost; trust-constr: the Lagrangian gradient).
@@ -597,6 +598,8 @@ def identify(
             if not (0 < lo <= guess[k] <= hi):
                 raise ValueError(f"identify: bounds of '{k}' [{lo:g}, {hi:g}] must be > 0 and contain the guess {guess[k]:g}")
         bnd[k] = (lo, hi)
+    if ftol is None:
+        ftol = 1e-6 if method == "least_squares" else 1e-10
     if method == "least_squares":
         return _identify_lsq(cost, guess, free, bnd, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
                              fd_step=fd_step, progress=progress)
@@ -944,7 +947,7 @@ def profile_scan(cost: ObserverCost, params: dict[str, float], *, span: float = 
     prof: dict[str, list[float]] = {}
     rise: dict[str, float] = {}
     lower = None
-    for k in names:
+    for k in sorted(names, key=lambda k: k in _COR_PARAMS):  # β_A, σ0, σ_z reuse the CoR outputs
         vals = []
         for fct in factors:
             p = dict(params)
@@ -956,6 +959,8 @@ def profile_scan(cost: ObserverCost, params: dict[str, float], *, span: float = 
                 lower = {"name": k, "value": p[k], "cost": v}
         prof[k] = vals
         rise[k] = float(min(vals[0], vals[-1]) - c0) / c0 if c0 > 0 else float("nan")
+    prof = {k: prof[k] for k in names}
+    rise = {k: rise[k] for k in names}
     return {"factors": factors.tolist(), "cost0": c0, "profiles": prof, "rise_at_span": rise, "span": span,
             "lower": lower}
 
@@ -975,7 +980,8 @@ def gauss_newton_summary(cost: ObserverCost, params: dict[str, float], *, step: 
     r = w0 - cost.campaign.omega
     n = r.size
     cols, used, diverged = [], [], []
-    for k in names:
+    # β_A, σ0, σ_z first: they reuse the CoR estimator's outputs at params
+    for k in sorted(names, key=lambda k: k in _COR_PARAMS):
         p = dict(params)
         p[k] = params[k] * math.exp(step)
         with np.errstate(over="ignore", invalid="ignore"):
