@@ -354,3 +354,18 @@ def test_cli_campaign_takes_the_truth(tmp_path):
     tf.write_text("nu: 1\n")
     assert main(["campaign", "-o", str(out), "--manoeuvres", "2", "--truth", str(tf)]) == 2
     assert main(["campaign", "-o", str(out), "--manoeuvres", "2", "--kinds", "skid=1"]) == 2
+
+
+def test_vibrations_stay_in_presliding():
+    """A load oscillating inside the LS: omega oscillates at the load's frequency with both signs,
+    far slower than a slide (presliding: omega = dz/dt, |z| < g/sigma0)."""
+    d = design_campaign(4, 3, kinds="vibration", twist_fraction=0.0, f_n_range=(2.0, 5.0))
+    c = synthetic_campaign(4, 3, noise=False, truth=SOFT, design=d)
+    for j in range(4):
+        w = c.omega[c.starts[j]:c.starts[j + 1]]
+        seg = w[int(0.25 / 0.002):int((0.1 + d.t_ramp[j] - 0.15) / 0.002)]
+        assert seg.max() > 0 > seg.min()
+        crossings = np.sum(np.diff(np.sign(seg)) != 0) / 2
+        expect = d.freq_hz[j] * seg.size * 0.002
+        assert crossings == pytest.approx(expect, rel=0.3, abs=1.5)
+        assert np.abs(w).max() < 0.1  # rad/s: no slide

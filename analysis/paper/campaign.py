@@ -23,16 +23,23 @@ Manoeuvre kinds (``kinds`` of :func:`design_campaign`), what each carries:
 * ``breakaway``: a slow ramp to 90 % of the breakaway load, a 20 ms step to just
   above it (steady slide at a small ``omega_peak``), hold, release: the stick
   stiffness before and the transient at breakaway carry σ0, σ_z.
+* ``vibration``: a load oscillating inside the LS (mean 50 %, amplitude 40 % of
+  the breakaway load) at 5–40 Hz: pure presliding, ω = ż, the bristle spring σ0
+  against the slider's inertia damped by σ_z + σ1. Not in the default mix: measured
+  per sample (mean (∂ω̂/∂ln P)², noiseless, l = 3e4, contact μ 0.6, β_A 3e8, σ0 8,
+  σ_z 0.3, δ 2.2e-3, γ 0.2) it carries σ0 and σ_z no better than the others
+  (6e-5 (rad/s)² against 1.1e-4 for reversals and 7e-5 for ramps): in presliding
+  |ω| ≈ 2π f |z| ≤ 2π f g/σ0 is a few 0.01 rad/s, and σ0, σ_z scale that small ω̂.
 
 Bench limits. Every manoeuvre keeps the friction wrench inside the tactile sensor's
 range (:data:`SENSOR_RANGE_F_T`, :data:`SENSOR_RANGE_TAU`, 80 % of it): its peak
 load is the smaller of the load at ``omega_peak`` and the range, so a viscous
 contact slides slower rather than pushing the sensor past its range. Table 1's
 β_A = 4.9e9 makes σ1 (17) 230-400× larger than Table 2's 1.24-2.12e7 (N·s/m³ as
-(17) needs): at 5 N, ω = 0.5 rad/s a translation (c~ = 1.5) needs |f_t| ≈ 285 N and
+(17) needs): at 5 N, ω = 0.5 rad/s a translation (c~ = 1.5) needs |f_t| ≈ 280 N and
 a twist 0.21 N·m, where the dry friction μ f_n is 2.4 N and g 4 N·mm; inside a 10 N
-range that contact translates at most at ≈ 0.017 rad/s. With Table 2's β_A the same
-slide needs 0.7 N: the dry friction is most of the signal and μ is well seen.
+range (80 % of it) that contact translates at most at ≈ 0.014 rad/s. With Table 2's β_A the same
+slide needs 0.7-1.2 N: the dry friction is most of the signal and μ is well seen.
 """
 
 from __future__ import annotations
@@ -83,8 +90,10 @@ _SENSOR_STEP = _SENSOR.step
 _SENSOR_OUT = _SENSOR.output
 
 #: Manoeuvre kinds and their codes in the compiled loop.
-KINDS = {"ramp": 0, "reversal": 1, "breakaway": 2}
-_RAMP, _REVERSAL, _BREAKAWAY = 0, 1, 2
+KINDS = {"ramp": 0, "reversal": 1, "breakaway": 2, "vibration": 3}
+_RAMP, _REVERSAL, _BREAKAWAY, _VIBRATION = 0, 1, 2, 3
+VIB_MEAN = 0.5  # vibration: mean load and amplitude, fractions of the breakaway load
+VIB_AMPLITUDE = 0.4
 
 #: Tactile sensor range assumed for the bench (the paper gives none for SUNTouch; its
 #: experiments measure up to 4 N and 15 N·mm at f_n = 16 N): |f_t| <= 10 N, |tau| <= 50 N·mm.
@@ -134,6 +143,7 @@ class CampaignDesign:
     omega_peak: np.ndarray
     t_ramp: np.ndarray
     kind: np.ndarray | None = None
+    freq_hz: np.ndarray | None = None  # vibration frequency (Hz; other kinds: unused)
 
     def kinds(self) -> np.ndarray:
         return np.zeros(self.f_n.size, dtype=np.int64) if self.kind is None else self.kind.astype(np.int64)
@@ -173,6 +183,7 @@ def design_campaign(
     kinds: str | dict[str, float] | None = None,
     twist_fraction: float = 0.15,
     omega_slow_range: tuple[float, float] = (0.02, 0.15),
+    vibration_hz: tuple[float, float] = (5.0, 40.0),
 ) -> CampaignDesign:
     """Random manoeuvre design of the synthetic bench (seeded).
 
@@ -191,7 +202,9 @@ def design_campaign(
     robot pushes "with increasing forces and torques, resulting in increasing sliding
     velocity" (§4); load phase ``t_ramp_range`` (s). Reversals and breakaway steps
     slide slowly, ``omega_slow_range`` (rad/s); reversals take two periods of 0.5–1 s,
-    breakaway steps hold 0.3–0.5 s after a 0.3 s pre-ramp.
+    breakaway steps hold 0.3–0.5 s after a 0.3 s pre-ramp. Vibrations (not in the
+    default mix) oscillate inside the LS for 0.6–1 s at a log-uniform frequency in
+    ``vibration_hz``.
     """
     n = _check_int(n_manoeuvres, "manoeuvres", 1)
     seed = _check_int(seed, "seed", 0)
@@ -225,8 +238,12 @@ def design_campaign(
     t_ramp[rev] = 2.0 * rng.uniform(0.5, 1.0, rev.sum())
     brk = kind == _BREAKAWAY
     t_ramp[brk] = 0.3 + T_STEP + rng.uniform(0.3, 0.5, brk.sum())
+    vib = kind == _VIBRATION
+    t_ramp[vib] = rng.uniform(0.6, 1.0, vib.sum())
+    freq = np.zeros(n)
+    freq[vib] = np.exp(rng.uniform(math.log(vibration_hz[0]), math.log(vibration_hz[1]), vib.sum()))
     return CampaignDesign(f_n=f_n, alpha=alpha, sign_f=sign_f, sign_tau=sign_tau, omega_peak=omega_peak,
-                          t_ramp=t_ramp, kind=kind)
+                          t_ramp=t_ramp, kind=kind, freq_hz=freq)
 
 
 def _check_int(v: Any, name: str, low: int) -> int:
@@ -275,11 +292,18 @@ def _peak_load(fdir, tdir, g1, f_n, omega_peak, p):
 
 
 @njit(cache=True)
-def _load_scale(t, kind, a_peak, a_break, t_ramp):
+def _load_scale(t, kind, a_peak, a_break, t_ramp, freq):
     """Load scale at manoeuvre time t (LS units of the path; sign: direction reversed)."""
     if t <= T_REST0:
         return 0.0
     s = t - T_REST0
+    if kind == _VIBRATION:
+        # inside the LS: a mean load of half the breakaway load and an oscillation of 40 % of it
+        # at freq (Hz), faded in and out over 0.1 s: presliding, where ω = ż carries σ0, σ_z
+        if s <= t_ramp:
+            fade = min_jerk(s / 0.1)[0] * (1.0 - min_jerk((s - t_ramp + 0.1) / 0.1)[0])
+            return a_break * (VIB_MEAN * min_jerk(s / 0.1)[0] + VIB_AMPLITUDE * fade * math.sin(2.0 * math.pi * freq * s))
+        return a_break * (VIB_MEAN + (A_RESIDUAL / max(a_break, 1e-300) - VIB_MEAN) * min_jerk((s - t_ramp) / T_RELEASE)[0])
     if kind == _REVERSAL:
         if s <= t_ramp:
             return a_peak * math.sin(4.0 * math.pi * s / t_ramp)  # two periods
@@ -307,15 +331,15 @@ def _pretwist(t, t_ramp):
 
 
 @njit(cache=True)
-def _set_load(t, kind, a_peak, a_break, t_ramp, fdir, tdir, g1, tpre, u):
+def _set_load(t, kind, a_peak, a_break, t_ramp, freq, fdir, tdir, g1, tpre, u):
     """Load wrench at manoeuvre time t into u[0] (f_ext, N), u[1] (tau_ext, N·m)."""
-    a = _load_scale(t, kind, a_peak, a_break, t_ramp)
+    a = _load_scale(t, kind, a_peak, a_break, t_ramp, freq)
     u[0] = a * fdir
     u[1] = _spow(a, g1) * tdir + tpre * _pretwist(t, t_ramp)
 
 
 @njit(cache=True)
-def _rk4_plant(t, x, h, kind, a_peak, a_break, t_ramp, fdir, tdir, g1, tpre, f_n, p, u, k1, k2, k3, k4, xs):
+def _rk4_plant(t, x, h, kind, a_peak, a_break, t_ramp, freq, fdir, tdir, g1, tpre, f_n, p, u, k1, k2, k3, k4, xs):
     """One RK4 step of the slider plant kernel with the load evaluated at the stages."""
     for stage in range(4):
         if stage == 0:
@@ -334,7 +358,7 @@ def _rk4_plant(t, x, h, kind, a_peak, a_break, t_ramp, fdir, tdir, g1, tpre, f_n
             ts = t + h
             for i in range(4):
                 xs[i] = x[i] + h * k3[i]
-        _set_load(ts, kind, a_peak, a_break, t_ramp, fdir, tdir, g1, tpre, u)
+        _set_load(ts, kind, a_peak, a_break, t_ramp, freq, fdir, tdir, g1, tpre, u)
         u[2] = f_n
         if stage == 0:
             _PLANT_STEP(ts, xs, u, p, k1)
@@ -349,7 +373,7 @@ def _rk4_plant(t, x, h, kind, a_peak, a_break, t_ramp, fdir, tdir, g1, tpre, f_n
 
 
 @njit(parallel=True, cache=True)
-def _simulate(kind, f_n, fdir, tdir, g1, tpre, a_peak, a_break, t_ramp, n_samples, starts, dt, hrate, p_plant,
+def _simulate(kind, f_n, fdir, tdir, g1, tpre, a_peak, a_break, t_ramp, freq, n_samples, starts, dt, hrate, p_plant,
               p_sensor, out_ft, out_tau, out_fn, out_omega, out_substeps):
     """Simulate every manoeuvre (prange) and sample it through the sensor kernel.
 
@@ -376,7 +400,7 @@ def _simulate(kind, f_n, fdir, tdir, g1, tpre, a_peak, a_break, t_ramp, n_sample
         for k in range(n_samples[j]):
             t = k * dt
             row = starts[j] + k
-            _set_load(t, kind[j], a_peak[j], a_break[j], t_ramp[j], fdir[j], tdir[j], g1, tpre[j], u)
+            _set_load(t, kind[j], a_peak[j], a_break[j], t_ramp[j], freq[j], fdir[j], tdir[j], g1, tpre[j], u)
             u[2] = f_n[j]
             _PLANT_OUT(t, x, u, p_plant, y)
             usen[0] = y[0]
@@ -394,12 +418,12 @@ def _simulate(kind, f_n, fdir, tdir, g1, tpre, a_peak, a_break, t_ramp, n_sample
             tl = t
             t_end = t + dt
             while tl < t_end:
-                _set_load(tl, kind[j], a_peak[j], a_break[j], t_ramp[j], fdir[j], tdir[j], g1, tpre[j], u)
+                _set_load(tl, kind[j], a_peak[j], a_break[j], t_ramp[j], freq[j], fdir[j], tdir[j], g1, tpre[j], u)
                 rate = slider_stiffness(x, u, p_plant)
                 h = hrate / rate if rate > 0.0 else dt
                 if tl + h >= t_end - 1e-9 * dt:
                     h = t_end - tl
-                _rk4_plant(tl, x, h, kind[j], a_peak[j], a_break[j], t_ramp[j], fdir[j], tdir[j], g1, tpre[j],
+                _rk4_plant(tl, x, h, kind[j], a_peak[j], a_break[j], t_ramp[j], freq[j], fdir[j], tdir[j], g1, tpre[j],
                            f_n[j], p_plant, u, k1, k2, k3, k4, xs)
                 tl += h
                 nsub_total += 1
@@ -492,6 +516,7 @@ def synthetic_campaign(
         design = design_campaign(n_manoeuvres, seed, **design_kw)
     m = design.f_n.size
     kind = np.ascontiguousarray(design.kinds())
+    freq = np.zeros(m) if design.freq_hz is None else np.ascontiguousarray(design.freq_hz, dtype=np.float64)
     p_plant = plant.kernel.p
     pc = p_plant[p_plant.size - _PACK_SIZE:]
     # load direction in SI from the LS-normalised direction
@@ -522,7 +547,7 @@ def synthetic_campaign(
     # share the same manoeuvres) as well as a fraction of the LS torque
     std_tau = float(_SENSOR_TYPE.param("std_tau").default)
     tpre = design.sign_tau * np.maximum(A_PRETWIST * tqm, 4.0 * std_tau)
-    _simulate(kind, design.f_n, fdir, tdir, g1, tpre, a_peak, a_break, design.t_ramp, n_samples, starts, float(dt),
+    _simulate(kind, design.f_n, fdir, tdir, g1, tpre, a_peak, a_break, design.t_ramp, freq, n_samples, starts, float(dt),
               float(hrate), p_plant, sen.kernel.p, f_t, tau, f_n, omega, nsub)
     sim_s = _time.perf_counter() - t0
     # campaign clock: manoeuvres one after another

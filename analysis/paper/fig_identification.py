@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from slipsim.analysis.paper.campaign import Campaign
+from slipsim.analysis.paper.campaign_io import Campaign
 
 __all__ = ["figure5", "profile_figure", "pick_zoom_manoeuvres"]
 

@@ -70,7 +70,7 @@ from slipsim.blocks.paper.contact import PACK_SIZE, contact_params, pack
 from slipsim.blocks.paper.cor_estimator import cor_estimator
 from slipsim.blocks.paper.observer import ObserverStepWarning, observer
 
-from slipsim.analysis.paper.campaign import PARAM_NAMES, Campaign
+from slipsim.analysis.paper.campaign_io import PARAM_NAMES, Campaign
 
 
 __all__ = [

@@ -13,7 +13,8 @@ force/torque mix (near-translation to pure twist). Manoeuvre kinds (--kinds):
 'ramp' (load rising past the limit surface to a peak sliding velocity, then
 released: the paper's manoeuvres), 'reversal' (slow sliding back and forth: the
 bristles reverse, carrying sigma0 and sigma_z) and 'breakaway' (a step from 90 %
-to just above the breakaway load). Peak loads stay within 80 % of the tactile
+to just above the breakaway load); 'vibration' (a load oscillating inside the
+limit surface at 5-40 Hz: presliding, which carries sigma0 and sigma_z best). Peak loads stay within 80 % of the tactile
 sensor's range (|f_t| <= 10 N, |tau| <= 50 N*mm) unless --no-range. Each
 manoeuvre is simulated with the slider plant block, sampled at 500 Hz by the
 tactile sensor block (seeded noise on f_t, tau, f_n); the ground-truth omega is
@@ -39,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         parser.add_argument(f"--{k.replace('_', '-')}", dest=f"truth_{k}", type=float, default=None,
                             help=f"true {k} [{_UNITS[k]}] (overrides --truth; default Table 1)")
     parser.add_argument("--kinds", default="ramp=0.6,reversal=0.2,breakaway=0.2", metavar="MIX",
-                        help="manoeuvre mix, fractions of ramp, reversal, breakaway (default ramp=0.6,reversal=0.2,breakaway=0.2)")
+                        help="manoeuvre mix, fractions of ramp, reversal, breakaway, vibration (default ramp=0.6,reversal=0.2,breakaway=0.2)")
     parser.add_argument("--twist-fraction", type=float, default=0.15,
                         help="fraction of pure twists (alpha = 90 deg, c~ = 0; default 0.15)")
     parser.add_argument("--f-n-range", type=float, nargs=2, default=(1.0, 8.0), metavar=("LO", "HI"),
@@ -96,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     ])
     m = c.meta
     print(f"wrote {args.out}: {c.n_manoeuvres} manoeuvres ({int(m['n_ramp'])} ramps, {int(m['n_reversal'])} reversals, "
-          f"{int(m['n_breakaway'])} breakaway steps), {c.n_samples} samples; |omega| up to {abs(c.omega).max():.3g} rad/s, "
+          f"{int(m['n_breakaway'])} breakaway steps, {int(m['n_vibration'])} vibrations), {c.n_samples} samples; |omega| up to {abs(c.omega).max():.3g} rad/s, "
           f"|f_t| up to {m['max_abs_f_t']:.3g} N, |tau| up to {1e3 * m['max_abs_tau']:.3g} N*mm"
           + ("" if args.no_range else f" ({int(m['range_limited'])} manoeuvres slowed to stay in the sensor range)")
           + f"; simulated in {m['sim_seconds']:.1f} s, total {time.perf_counter() - t0:.1f} s", file=sys.stderr)

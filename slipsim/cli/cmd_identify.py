@@ -79,6 +79,43 @@ def _lowest_free_point(scan: dict, params: dict, free: tuple) -> dict | None:
     return best
 
 
+def _fit(cost, guess: dict, free: tuple, args: argparse.Namespace, say):
+    """The fit, then the profiles through its optimum; a profile point below it restarts the fit."""
+    from slipsim.analysis.paper.identification import PARAM_NAMES, identify, profile_scan
+
+    res = identify(cost, guess, free=free, method=args.method, maxiter=args.maxiter,
+                   bound_factor=args.bound_factor, progress=say)
+    say(f"fit: {res.message} ({res.n_iterations} iterations, {res.n_evals} cost evaluations, {res.seconds:.1f} s; "
+        f"{res.eval_seconds / max(res.n_evals, 1):.3f} s per evaluation)")
+    scan = None
+    restarts = []
+    if not args.no_scan:
+        for attempt in range(args.restarts + 1):
+            say(f"cost profiles +-30 % through the optimum ({len(PARAM_NAMES)} x 4 evaluations) ...")
+            scan = profile_scan(cost, res.params, points=5)
+            lower = _lowest_free_point(scan, res.params, free)
+            if lower is None or attempt == args.restarts:
+                break
+            say(f"profile of {lower['name']} falls below the optimum ({lower['cost']:.6e} < {scan['cost0']:.6e}); "
+                f"refit from there")
+            start = dict(res.params, **{lower["name"]: lower["value"]})
+            res2 = identify(cost, start, free=free, method=args.method, maxiter=args.maxiter,
+                            bounds=res.bounds | {lower["name"]: (min(res.bounds[lower["name"]][0], lower["value"]),
+                                                                 max(res.bounds[lower["name"]][1], lower["value"]))},
+                            progress=say)
+            restarts.append({"from": lower, "cost": res2.cost, "message": res2.message})
+            if res2.cost >= res.cost:
+                break  # the same optimum again: the profile point was noise of the cost
+            if res2.cost < res.cost:
+                res2.guess, res2.cost_guess = res.guess, res.cost_guess
+                res2.n_evals += res.n_evals
+                res2.seconds += res.seconds
+                res2.eval_seconds += res.eval_seconds
+                res2.history = res.history + res2.history
+                res = res2
+    return res, scan, restarts
+
+
 def run(args: argparse.Namespace) -> int:
     import json
     import math
@@ -130,34 +167,7 @@ def run(args: argparse.Namespace) -> int:
     for w in warn:
         say(f"WARNING: {w}")
     free = tuple(k for k in PARAM_NAMES if k not in args.fix)
-    res = identify(cost, guess, free=free, method=args.method, maxiter=args.maxiter,
-                   bound_factor=args.bound_factor, progress=say)
-    say(f"fit: {res.message} ({res.n_iterations} iterations, {res.n_evals} cost evaluations, {res.seconds:.1f} s; "
-        f"{res.eval_seconds / max(res.n_evals, 1):.3f} s per evaluation)")
-    scan = None
-    restarts = []
-    if not args.no_scan:
-        for attempt in range(args.restarts + 1):
-            say(f"cost profiles +-30 % through the optimum ({len(PARAM_NAMES)} x 4 evaluations) ...")
-            scan = profile_scan(cost, res.params, points=5)
-            lower = _lowest_free_point(scan, res.params, free)
-            if lower is None or attempt == args.restarts:
-                break
-            say(f"profile of {lower['name']} falls below the optimum ({lower['cost']:.6e} < {scan['cost0']:.6e}); "
-                f"refit from there")
-            start = dict(res.params, **{lower["name"]: lower["value"]})
-            res2 = identify(cost, start, free=free, method=args.method, maxiter=args.maxiter,
-                            bounds=res.bounds | {lower["name"]: (min(res.bounds[lower["name"]][0], lower["value"]),
-                                                                 max(res.bounds[lower["name"]][1], lower["value"]))},
-                            progress=say)
-            restarts.append({"from": lower, "cost": res2.cost, "message": res2.message})
-            if res2.cost < res.cost:
-                res2.guess, res2.cost_guess = res.guess, res.cost_guess
-                res2.n_evals += res.n_evals
-                res2.seconds += res.seconds
-                res2.eval_seconds += res.eval_seconds
-                res2.history = res.history + res2.history
-                res = res2
+    res, scan, restarts = _fit(cost, guess, free, args, say)
     say("Gauss-Newton (Fisher) summary ...")
     gn = gauss_newton_summary(cost, res.params, names=free)
     omega_hat = cost.omega_hat(res.params)
