@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from slipsim.blocks.core import BlockType, Kernel, SlipBlock, resolve_params
+from slipsim.blocks.core import BlockType, Kernel, ParamError, SlipBlock, resolve_params
 
 __all__ = ["build_block", "check_dt", "params"]
 
@@ -53,10 +53,10 @@ def check_dt(dt: Any, block_type: str | BlockType = "") -> float:
     tname = block_type.name if isinstance(block_type, BlockType) else str(block_type)
     where = f"{tname}: parameter 'dt'" if tname else "parameter 'dt'"
     if isinstance(dt, (bool, np.bool_)) or not isinstance(dt, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{where} must be a number (s), got {dt!r}")
+        raise ParamError(f"{where} must be a number (s), got {dt!r}", param="dt", block_type=tname)
     v = float(dt)
     if not math.isfinite(v) or v < 0.0:
-        raise ValueError(f"{where} must be finite and >= 0 (0 = continuous), got {dt!r}")
+        raise ParamError(f"{where} must be finite and >= 0 (0 = continuous), got {dt!r}", param="dt", block_type=tname)
     return v
 
 
@@ -100,6 +100,8 @@ def build_block(
     inputs: list[str] | None = None,
     outputs: list[str] | None = None,
     states: list[str] | None = None,
+    given: Mapping[str, Any] | None = None,
+    units: Mapping[str, str] | None = None,
 ) -> SlipBlock:
     """Make a :class:`~blocks.core.SlipBlock` from a block type and its kernels.
 
@@ -135,6 +137,13 @@ def build_block(
     inputs, outputs, states : list of str, optional
         Override the signal names of ``block_type`` (e.g. a generic LTI block whose
         state count depends on its parameters).
+    given : mapping, optional
+        The parameters exactly as the caller gave them (default
+        ``param_values``): ``params=`` of python-control rebuilds the block from
+        them (a block with presets, such as the contact ``object``, needs them).
+    units : mapping, optional
+        Signal name -> unit, overriding the type's (signals the type does not
+        name get ``"="``, the block's shared unit).
 
     Returns
     -------
@@ -153,6 +162,11 @@ def build_block(
     states = list(states) if states is not None else [s.name for s in block_type.states]
     pv = np.ascontiguousarray(np.asarray(p, dtype=np.float64).reshape(-1))
     xv = np.ascontiguousarray(np.asarray(x0, dtype=np.float64).reshape(-1))
+    layout = block_type.layout
+    if layout is not None and layout.slots and layout.slots[-1][1] != "*":
+        size = sum(sz for _, sz in layout.slots)
+        if pv.size != size:  # p not made by block_type.pack, or the layout is stale
+            raise ValueError(f"{block_type.name}: p has {pv.size} values, its layout {list(layout.names)} {size}")
     if xv.size != len(states):
         raise ValueError(
             f"{block_type.name}: initial state has {xv.size} values for {len(states)} states {states}"
@@ -180,7 +194,7 @@ def build_block(
         ninputs=len(inputs),
         noutputs=len(outputs),
     )
-    return SlipBlock(
+    block = SlipBlock(
         kernel,
         name=name,
         inputs=inputs,
@@ -188,3 +202,14 @@ def build_block(
         states=states,
         param_values=dict(param_values),
     )
+    declared = {s.name: s.unit for s in (*block_type.inputs, *block_type.outputs)}
+    declared.update(units or {})
+    block.signal_units = {s: declared.get(s, "=") for s in (*inputs, *outputs)}
+    base = dict(param_values if given is None else given)
+    factory = block_type.factory
+
+    def remake(changes: Mapping[str, Any]) -> SlipBlock:
+        return factory(name=block.name, dt=dt, **{**base, **dict(changes)})
+
+    block.remake = remake
+    return block

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from collections.abc import Mapping
 from typing import Any, Callable
 
 import control
@@ -46,6 +47,7 @@ import numpy as np
 __all__ = [
     "Signal",
     "Param",
+    "ParamError",
     "BlockType",
     "Kernel",
     "SlipBlock",
@@ -62,6 +64,22 @@ class Signal:
     name: str
     unit: str
     doc: str = ""
+    #: states only: the parameter that sets this state's initial value ("" = none)
+    init: str = ""
+
+
+class ParamError(ValueError):
+    """A parameter a block rejects: ``param`` names it (``"dt"`` for the rate).
+
+    The message stays one readable line (``"pi_s: parameter 'k_p' ..."``); the
+    diagram loader points at the parameter's YAML line through ``param``, not
+    by reading the message.
+    """
+
+    def __init__(self, message: str, *, param: str, block_type: str = "") -> None:
+        super().__init__(message)
+        self.param = param
+        self.block_type = block_type
 
 
 @dataclass(frozen=True)
@@ -70,9 +88,13 @@ class Param:
 
     ``kind`` is ``"float"`` (a finite real number), ``"int"``, ``"bool"``,
     ``"table"`` (a list of equal-length rows of reals, e.g. a disturbance
-    schedule; ``columns`` names them) or ``"choice"`` (one of the strings in
-    ``choices``, e.g. a discretisation method). ``low``/``high`` bound floats and
-    ints; ``low_open``/``high_open`` make the bound strict.
+    schedule; ``columns`` names them), ``"choice"`` (one of the strings in
+    ``choices``, e.g. a discretisation method), ``"text"`` (any string),
+    ``"vector"`` (a list of reals), ``"matrix"`` (a list of equal-length rows) or
+    ``"names"`` (a list of distinct identifiers, or None).
+    ``low``/``high`` bound floats and ints; ``low_open``/``high_open`` make the
+    bound strict. Errors are :class:`ParamError` (a ``ValueError`` naming the
+    parameter).
     """
 
     name: str
@@ -100,6 +122,14 @@ class Param:
         The message names the block type and the parameter, so a user (or the
         YAML loader, which adds file and line) knows exactly what to fix.
         """
+        try:
+            return self._check(value, block_type)
+        except ParamError:
+            raise
+        except ValueError as exc:
+            raise ParamError(str(exc), param=self.name, block_type=block_type) from None
+
+    def _check(self, value: Any, block_type: str) -> Any:
         where = f"{block_type}: parameter '{self.name}'" if block_type else f"parameter '{self.name}'"
         if self.kind == "bool":
             if isinstance(value, (bool, np.bool_)):
@@ -111,6 +141,21 @@ class Param:
             if isinstance(value, str) and value in self.choices:
                 return value
             raise ValueError(f"{where} must be one of {', '.join(self.choices)}, got {value!r}")
+        if self.kind == "text":
+            if isinstance(value, str):
+                return value
+            raise ValueError(f"{where} must be text, got {value!r}")
+        if self.kind == "names":
+            if value is None:
+                return None
+            if isinstance(value, (list, tuple)) and all(isinstance(x, str) and x.isidentifier() for x in value):
+                if len(set(value)) == len(value):
+                    return list(value)
+            raise ValueError(f"{where} must be a list of distinct signal names (identifiers), got {value!r}")
+        if self.kind == "vector":
+            return self._check_vector(value, where)
+        if self.kind == "matrix":
+            return self._check_matrix(value, where)
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
             raise ValueError(f"{where} must be a number ({self.unit}), got {value!r}")
         v = float(value)
@@ -126,6 +171,36 @@ class Param:
                 f"{where} = {value!r} is outside its range {self.range_text()} {self.unit}".rstrip()
             )
         return int(v) if self.kind == "int" else v
+
+    @staticmethod
+    def _real(x: Any, where: str) -> float:
+        if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
+            raise ValueError(f"{where} must hold numbers, got {x!r}")
+        if not math.isfinite(float(x)):
+            raise ValueError(f"{where} must be finite, got {x!r}")
+        return float(x)
+
+    def _check_vector(self, value: Any, where: str) -> np.ndarray | None:
+        if value is None:
+            return None  # not given (a parameter that is optional)
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"{where} must be a list of numbers, got {value!r}")
+        return np.asarray([self._real(x, where) for x in value], dtype=float)
+
+    def _check_matrix(self, value: Any, where: str) -> np.ndarray | None:
+        if value is None:
+            return None
+        if isinstance(value, np.ndarray):
+            value = np.atleast_2d(value).tolist() if value.size else []
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"{where} must be a list of rows (a matrix), got {value!r}")
+        rows = [self._check_vector(r, f"{where} row {i}") if isinstance(r, (list, tuple)) else
+                np.asarray([self._real(r, where)]) for i, r in enumerate(value)]
+        if rows and any(r.size != rows[0].size for r in rows):
+            raise ValueError(f"{where} rows must all have the same length, got {[r.size for r in rows]}")
+        return np.asarray(rows, dtype=float).reshape(len(rows), rows[0].size if rows else 0)
 
     def _check_table(self, value: Any, where: str) -> np.ndarray:
         if value is None:
@@ -162,6 +237,10 @@ class BlockType:
     params: tuple[Param, ...]
     default_dt: float
     feedthrough: tuple[str, ...] = ()  # names of outputs with some direct feedthrough
+    #: named layout of the kernels' parameter vector ``p`` (:class:`blocks.declare.Layout`)
+    layout: Any = None
+    #: what analysis needs to know of the block (``blocks.roles``): role -> value
+    roles: Mapping[str, Any] = field(default_factory=dict)
 
     def param(self, name: str) -> Param:
         for p in self.params:
@@ -169,14 +248,25 @@ class BlockType:
                 return p
         raise KeyError(name)
 
+    def role(self, role: str, default: Any = None) -> Any:
+        """The value of ``role`` for this type (``default`` when it has not that role)."""
+        return self.roles.get(role, default)
+
+    def pack(self, **values: Any) -> np.ndarray:
+        """The kernels' ``p`` from named values, in the declared layout (checked)."""
+        if self.layout is None:
+            raise TypeError(f"{self.name}: no parameter layout declared")
+        return self.layout.pack(self.name, **values)
+
 
 def resolve_params(block_type: BlockType, given: dict[str, Any]) -> dict[str, Any]:
     """Defaults overlaid with ``given``, every value checked; unknown names rejected."""
     known = {p.name: p for p in block_type.params}
     for k in given:
         if k not in known:
-            raise ValueError(
-                f"{block_type.name}: unknown parameter '{k}' (known: {', '.join(sorted(known))})"
+            raise ParamError(
+                f"{block_type.name}: unknown parameter '{k}' (known: {', '.join(sorted(known))})",
+                param=str(k), block_type=block_type.name,
             )
     return {n: p.check(given.get(n, p.default), block_type.name) for n, p in known.items()}
 
@@ -207,12 +297,28 @@ def _as_vec(a: Any, n: int) -> np.ndarray:
     return v
 
 
+#: Key every SlipBlock puts in its python-control ``params``: an interconnection
+#: hands the union of its subsystems' ``params`` to each of them, so its presence
+#: tells a block that names it does not know belong to another subsystem.
+_VIA_INTERCONNECT = "slipsim_block"
+
+
 class SlipBlock(control.NonlinearIOSystem):
     """A python-control system backed by a slipsim :class:`Kernel`.
 
     Behaves as any ``NonlinearIOSystem`` (named signals, ``dt``); ``kernel`` holds
     the compiled equations the simulator uses, ``block_type`` the registry name and
     ``param_values`` the checked user parameters.
+
+    ``params=`` of python-control (``input_output_response``, ``linearize``,
+    ``dynamics``, ``output``) is honoured: the named parameters are re-checked and
+    re-packed by the block's own factory (``{"k_p": 6.0}``, or ``{"pi.k_p": 6.0}``
+    qualified by the block's name). Called on the block itself, a name the block
+    does not know raises ``ValueError``; inside an interconnection (where
+    python-control hands every subsystem the same dict) names of other blocks are
+    left to them. A change that would alter the signals or states is rejected.
+    Initial state: python-control starts from ``X0`` (default 0), so pass
+    ``X0=block.x0`` (an interconnection takes the list ``[b.x0 for b in blocks]``).
     """
 
     def __init__(
@@ -228,18 +334,24 @@ class SlipBlock(control.NonlinearIOSystem):
         self.kernel = kernel
         self.block_type = kernel.type
         self.param_values = dict(param_values)
+        #: the factory call that made this block (set by ``build_block``): rebuilds it for ``params=``
+        self.remake: Callable[[dict[str, Any]], "SlipBlock"] | None = None
+        #: unit of every input and output (``blocks.units``; "=" = the block's shared unit)
+        self.signal_units: dict[str, str] = {}
+        self._p_active = kernel.p
+        self._params_seen: Any = None
         nx, nu, ny = len(states), len(inputs), len(outputs)
-        p = kernel.p
+        block = self
 
         def outfcn(t, x, u, params=None):
             y = np.empty(ny)
-            kernel.output(float(t), _as_vec(x, nx), _as_vec(u, nu), p, y)
+            kernel.output(float(t), _as_vec(x, nx), _as_vec(u, nu), block._p_active, y)
             return y
 
         if nx:
             def updfcn(t, x, u, params=None):
                 out = np.empty(nx)
-                kernel.step(float(t), _as_vec(x, nx), _as_vec(u, nu), p, out)
+                kernel.step(float(t), _as_vec(x, nx), _as_vec(u, nu), block._p_active, out)
                 return out
         else:
             updfcn = None
@@ -247,7 +359,46 @@ class SlipBlock(control.NonlinearIOSystem):
         kw = dict(inputs=list(inputs), outputs=list(outputs), dt=kernel.dt, name=name)
         if nx:
             kw["states"] = list(states)
-        super().__init__(updfcn, outfcn, **kw)
+        super().__init__(updfcn, outfcn, params={_VIA_INTERCONNECT: True}, **kw)
+
+    def _update_params(self, params):
+        super()._update_params(params)
+        current = self._current_params
+        via_ic = bool(params) and _VIA_INTERCONNECT in params
+        key = (via_ic, tuple(sorted((k, repr(v)) for k, v in current.items())))
+        if key == self._params_seen:  # python-control calls this at every evaluation
+            return
+        changes: dict[str, Any] = {}
+        for k, v in current.items():
+            if k == _VIA_INTERCONNECT:
+                continue
+            pname = k
+            if "." in k:
+                owner, pname = k.split(".", 1)
+                if owner != self.name:
+                    continue
+            if pname in self.param_values:
+                changes[pname] = v
+            elif not via_ic:
+                raise ValueError(
+                    f"{self.block_type} block '{self.name}': params= names unknown parameter '{k}' "
+                    f"(known: {', '.join(sorted(self.param_values)) or 'none'})"
+                )
+        if not changes:
+            self._p_active = self.kernel.p
+        else:
+            if self.remake is None:
+                raise ValueError(f"{self.block_type} block '{self.name}' cannot take params= (no factory)")
+            new = self.remake(changes)
+            if (new.input_labels, new.output_labels, new.state_labels) != (
+                self.input_labels, self.output_labels, self.state_labels
+            ):
+                raise ValueError(
+                    f"{self.block_type} block '{self.name}': params= {sorted(changes)} would change its "
+                    "signals or states; build a new block instead"
+                )
+            self._p_active = new.kernel.p
+        self._params_seen = key
 
     @property
     def x0(self) -> np.ndarray:

@@ -6,6 +6,7 @@ A diagram is a YAML file (read with a ``yaml.SafeLoader`` subclass, see
     duration: 25.0            # s, simulated time (required)
     base_step: 0.001          # s, optional: default gcd of the rates (<= 1 ms with continuous blocks)
     seed: 1                   # optional, default 0: seeds every block with a 'seed' parameter
+    imports: [my_blocks]      # optional: modules that register block types (found next to the file too)
     solver: {method: auto, rtol: 1.0e-5, atol: 1.0e-8}   # optional: the continuous integrator (SolverOptions)
     shared:                   # optional, free-form: a place for YAML anchors
       contact: &contact {mu: 0.47, delta: 0.0018}
@@ -29,9 +30,11 @@ Everything is validated before anything runs; each problem raises
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
 import re
+import sys
 from dataclasses import dataclass, field, replace as dc_replace
 from pathlib import Path
 from typing import Any, Iterable, Mapping
@@ -39,6 +42,7 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from slipsim.blocks.core import BlockType, SlipBlock, registry
+from slipsim.blocks import units as _units
 
 from slipsim.diagrams._yaml import LineDict, LineList, YamlError, parse
 
@@ -56,6 +60,7 @@ __all__ = [
 
 TOP_KEYS = (
     "description",
+    "imports",
     "duration",
     "base_step",
     "seed",
@@ -247,6 +252,48 @@ def parse_connection(ctx: _Ctx, text: Any, line: int, fld: str) -> list[Connecti
 # ---------------------------------------------------------------------------
 # parsing the raw YAML structure into specs (no registry needed yet)
 # ---------------------------------------------------------------------------
+_MODULE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
+
+
+def import_block_modules(modules: Iterable[str], base_dir: str | os.PathLike | None = None) -> None:
+    """Import modules that register block types (a diagram's ``imports:``).
+
+    A module is found on ``sys.path`` or, failing that, next to the diagram
+    (``base_dir``), as Python finds a module next to a script. Raises
+    ``ImportError`` (or the module's own error) unchanged.
+    """
+    for mod in modules:
+        if mod in sys.modules:
+            continue
+        added = False
+        if base_dir is not None and str(base_dir) not in sys.path:
+            sys.path.append(str(base_dir))  # last: an installed module of that name wins
+            added = True
+        try:
+            importlib.import_module(mod)
+        finally:
+            if added:
+                sys.path.remove(str(base_dir))
+
+
+def _import_modules(ctx: _Ctx, raw: LineDict) -> tuple[str, ...]:
+    if raw.get("imports") is None:
+        return ()
+    items = raw["imports"]
+    il = raw.line_of("imports")
+    if not isinstance(items, LineList):
+        raise ctx.err(il, "imports", "must be a list of module names (e.g. [my_blocks])")
+    base = Path(ctx.file).resolve().parent if ctx.file and not ctx.file.startswith("<") else None
+    for i, mod in enumerate(items):
+        line = items.line_of(i)
+        if not isinstance(mod, str) or not _MODULE.match(mod):
+            raise ctx.err(line, f"imports[{i}]", f"expected a module name such as my_blocks or pkg.blocks, got {mod!r}")
+        try:
+            import_block_modules([mod], base)
+        except Exception as exc:  # the user's module: report whatever it raised, on its line
+            raise ctx.err(line, f"imports[{i}]", f"cannot import '{mod}': {type(exc).__name__}: {exc}") from None
+    return tuple(items)
+
 
 
 def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
@@ -264,6 +311,7 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
     out["description"] = raw.get("description", "")
     if not isinstance(out["description"], str):
         raise ctx.err(raw.line_of("description"), "description", "must be text")
+    out["imports"] = _import_modules(ctx, raw)
     out["duration"] = _number(ctx, raw["duration"], raw.line_of("duration"), "duration", positive=True)
     out["duration_line"] = raw.line_of("duration")
     out["base_step"] = None
@@ -437,6 +485,8 @@ class _Fields:
     log_step_given: float | None
     plots: tuple[Panel, ...]
     lines: Mapping[str, int]  # line of top-level fields
+    imports: tuple[str, ...] = ()
+    edited: bool = False  # changed from Python after loading (errors without a line say so)
 
 
 class Diagram:
@@ -518,7 +568,12 @@ class Diagram:
 
     # -- validation ----------------------------------------------------------
     def _err(self, line: int | None, fld: str, problem: str) -> DiagramError:
-        return DiagramError(self._f.file, line, fld, problem)
+        # a problem with no line in the file comes from an edit made in Python
+        # (add_block, insert, with_params): say so instead of blaming the file
+        file = self._f.file
+        if not line and self._f.edited:
+            file = f"<Python edit of {os.path.basename(file)}>"
+        return DiagramError(file, line, fld, problem)
 
     def _check(self) -> None:
         f = self._f
@@ -589,6 +644,7 @@ class Diagram:
                         f"input '{sig}' of block '{n}' ({b.block_type}) is not connected (add a connection '... -> {n}.{sig}')",
                     )
         self.drivers = drivers
+        self.units = self._propagate_units()
 
         # algebraic loops: the signal-level direct-feedthrough graph
         self.output_groups = _order_groups(self.blocks, drivers, self._f.file)
@@ -656,7 +712,7 @@ class Diagram:
                         pre = f"{bt.name}: parameter '{pname}' "
                         msg = msg[len(pre):] if msg.startswith(pre) else msg
                         raise self._err(s.param_lines.get(pname, s.line), f"blocks.{name}.params.{pname}", msg) from None
-                elif p.default is None and p.kind not in ("table",):
+                elif p.default is None and p.kind not in ("table", "vector", "matrix", "names", "text"):
                     raise self._err(s.line, f"blocks.{name}.params.{pname}", f"missing required parameter of {bt.name} ({p.doc}, {p.unit})")
             if "seed" in known and "seed" not in s.params:
                 given["seed"] = known["seed"].check(f.seed + k, bt.name)
@@ -697,11 +753,11 @@ class Diagram:
                 if not isinstance(exc, ValueError):
                     msg = f"{bt.name} rejected its parameters: {type(exc).__name__}: {msg}"
                 line, fld = s.line, f"blocks.{name}"
-                m = re.search(r"parameter '([A-Za-z_0-9]+)'", msg)
-                if m and m.group(1) == "dt":
+                param = getattr(exc, "param", None)  # a ParamError names its parameter
+                if param == "dt":
                     line, fld = s.dt_line, f"blocks.{name}.dt"
-                elif m and m.group(1) in s.param_lines:
-                    line, fld = s.param_lines[m.group(1)], f"blocks.{name}.params.{m.group(1)}"
+                elif param is not None:
+                    line, fld = s.param_lines.get(param, s.line), f"blocks.{name}.params.{param}"
                 raise self._err(line, fld, msg) from None
             if not isinstance(blk, SlipBlock):
                 raise self._err(s.line, f"blocks.{name}", f"factory of '{bt.name}' did not return a SlipBlock")
@@ -710,7 +766,7 @@ class Diagram:
 
     # -- derived diagrams --------------------------------------------------------
     def _new(self, **changes: Any) -> "Diagram":
-        return Diagram(dc_replace(self._f, **changes))
+        return Diagram(dc_replace(self._f, edited=True, **changes))
 
     def with_params(self, values: Mapping[str, Any]) -> "Diagram":
         """A new validated diagram with some block parameters changed.
@@ -779,8 +835,12 @@ class Diagram:
         built :class:`SlipBlock` (its type, ``param_values`` and dt are used: all
         its resolved parameters count as given, so for blocks with presets, such
         as the contact ``object``, pass a spec with only what you set).
-        ``remove`` lists existing connections to drop first.
+        ``remove`` lists existing connections to drop first. A python-control
+        ``StateSpace``/``TransferFunction`` (continuous) goes in directly as an
+        ``lti`` block (continuous; for a sampled one pass
+        ``{"type": "lti", "params": lti_params(sys), "dt": ...}``).
         """
+        block = _as_block_spec(block)
         if not isinstance(name, str) or not _NAME.match(name):
             raise self._err(None, f"blocks.{name}", "a block name must be an identifier")
         if name in self._f.specs:
@@ -833,6 +893,7 @@ class Diagram:
         """
         ctx = _Ctx(self._f.file)
         (c,) = parse_connection(ctx, between, None, "between")
+        block = _as_block_spec(block)
         if isinstance(block, SlipBlock):
             ins, outs = list(block.input_labels), list(block.output_labels)
         else:
@@ -840,8 +901,9 @@ class Diagram:
             t = block.get("type") if isinstance(block, Mapping) else None
             if t not in reg:
                 raise self._err(None, f"blocks.{name}.type", f"unknown block type {t!r}")
-            ins = [s.name for s in reg[t].inputs]
-            outs = [s.name for s in reg[t].outputs]
+            given = block.get("params") or {}
+            ins = list(given.get("inputs") or [s.name for s in reg[t].inputs])
+            outs = list(given.get("outputs") or [s.name for s in reg[t].outputs])
         if not ins or not outs:
             raise self._err(None, f"blocks.{name}", "a block inserted on a connection needs an input and an output")
         i = input or ins[0]
@@ -864,6 +926,8 @@ class Diagram:
         out: dict[str, Any] = {}
         if f.description:
             out["description"] = f.description
+        if f.imports:
+            out["imports"] = list(f.imports)
         out["duration"] = f.duration
         if f.base_step_given is not None:
             out["base_step"] = f.base_step_given
@@ -888,13 +952,57 @@ class Diagram:
         return yaml.safe_dump(self.to_dict(), sort_keys=False, allow_unicode=True)
 
     def signal_unit(self, signal: str) -> str:
-        """SI unit of an output ``block.signal`` from the registry ('' if unknown)."""
-        blk, sig = signal.split(".", 1)
-        bt = self.block_types[blk]
-        for s in bt.outputs:
-            if s.name == sig:
-                return s.unit
-        return ""
+        """SI unit of a signal ``block.signal``, propagated through the connections
+        (a generic block's ``"="`` takes the unit it is wired to; ``"1"`` when
+        nothing fixes it); '' if there is no such signal."""
+        return self.units.get(signal, "")
+
+    def _propagate_units(self) -> dict[str, str]:
+        """Every signal's unit; a dimension mismatch on a connection is a DiagramError.
+
+        The ``"="`` signals of one block share one unknown unit; each connection
+        equates its two ends (union-find), in file order, so the error names the
+        connection where the units first disagree.
+        """
+        parent: dict[str, str] = {}
+        bound: dict[str, tuple[str, str]] = {}  # root -> (unit, the declared signal it comes from)
+
+        def node(blk: str, sig: str) -> str:
+            u = self.blocks[blk].signal_units.get(sig, _units.SAME)
+            return f"={blk}" if u == _units.SAME else f"{blk}.{sig}"
+
+        def find(v: str) -> str:
+            while parent.get(v, v) != v:
+                v = parent[v]
+            return v
+
+        def text(end: str, hit: tuple[str, str]) -> str:
+            origin = "" if hit[1] == end else f", from {hit[1]}"
+            return f"{_units.describe(hit[0])}{origin}"
+
+        for n, b in self.blocks.items():
+            for sig, u in b.signal_units.items():
+                if u != _units.SAME:
+                    bound[f"{n}.{sig}"] = (u, f"{n}.{sig}")
+        for c in self.connections:
+            a, z = find(node(c.src, c.src_signal)), find(node(c.dst, c.dst_signal))
+            if a == z:
+                continue
+            ua, uz = bound.get(a), bound.get(z)
+            if ua and uz and not _units.same_dimension(ua[0], uz[0]):
+                src, dst = f"{c.src}.{c.src_signal}", f"{c.dst}.{c.dst_signal}"
+                raise self._err(
+                    c.line, str(c), f"unit mismatch: {src} is {text(src, ua)} but {dst} expects {text(dst, uz)}"
+                )
+            parent[z] = a
+            if ua is None and uz is not None:
+                bound[a] = uz
+        out: dict[str, str] = {}
+        for n, b in self.blocks.items():
+            for sig in b.signal_units:
+                hit = bound.get(find(node(n, sig)))
+                out[f"{n}.{sig}"] = hit[0] if hit else _units.DIMENSIONLESS
+        return out
 
     def resolved_params(self) -> dict[str, dict[str, Any]]:
         """Per block, every parameter value in force (defaults filled in) and dt."""
@@ -1006,6 +1114,17 @@ def _compress(order: list[tuple[str, int]]) -> list[tuple[str, tuple[int, ...]]]
     return [(n, tuple(js)) for n, js in calls]
 
 
+def _as_block_spec(block: Any) -> Any:
+    """A python-control LTI system as an ``lti`` block spec; anything else unchanged."""
+    import control
+
+    if isinstance(block, (control.StateSpace, control.TransferFunction)):
+        from slipsim.blocks.library.lti import lti_params
+
+        return {"type": "lti", "params": lti_params(block)}
+    return block
+
+
 def _plain(v: Any) -> Any:
     if isinstance(v, np.ndarray):
         return v.tolist()
@@ -1048,6 +1167,7 @@ def _fields_from_text(text: str, file: str) -> _Fields:
         log_step_given=r["log_step"],
         plots=tuple(r["plots"]),
         lines=lines,
+        imports=r["imports"],
     )
 
 

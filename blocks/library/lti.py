@@ -19,8 +19,10 @@ Block types
     input ``omega_hat`` (rad/s), output ``f_cd`` (N, signed; the absolute value
     (35) is applied downstream, see :mod:`blocks.static`).
 
-:func:`lti_block` wraps any python-control LTI system the same way (not a
-registered type: its signals depend on the system it wraps).
+``lti``
+    Any continuous LTI model (``num``/``den`` or ``A, B, C, D``), continuous or
+    sampled at ``dt`` by python-control; :func:`lti_block` makes one from a
+    python-control system.
 
 Every LTI block also carries its python-control model: ``block.lti`` (continuous
 for dt = 0, sampled for dt > 0) and ``block.lti_continuous`` (the continuous
@@ -36,9 +38,13 @@ import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import BlockType, Param, Signal, SlipBlock, register
+from slipsim.blocks.core import Param, Signal, SlipBlock
+from slipsim.blocks import roles
+from slipsim.blocks.declare import declare, param_error
+from slipsim.blocks.rates import TACTILE_DT
 
-__all__ = ["lti_output", "lti_step", "pack_ss", "sample", "lti_block", "cd_filter", "cd_transfer_function", "CD_FILTER"]
+__all__ = ["lti_output", "lti_step", "pack_ss", "sample", "lti", "lti_block", "lti_params", "cd_filter",
+           "cd_transfer_function", "CD_FILTER", "LTI"]
 
 #: Discretisation methods offered (python-control ``sample_system`` names).
 METHODS = ("matched", "tustin", "zoh", "foh")
@@ -112,8 +118,127 @@ def _feedthrough(D: np.ndarray, inputs: list[str], outputs: list[str]) -> dict[s
 
 
 # ---------------------------------------------------------------------------
-# generic LTI block
+# generic LTI block (registered type ``lti``)
 # ---------------------------------------------------------------------------
+
+
+def _default_names(n: int, stem: str) -> list[str]:
+    return [stem] if n == 1 else [f"{stem}{i}" for i in range(n)]
+
+
+def _model_of(v: dict[str, Any]) -> control.StateSpace:
+    """The continuous model an ``lti`` block's parameters describe (ParamError otherwise)."""
+    has_tf = v["num"] is not None or v["den"] is not None
+    mats = {k: v[k] for k in ("A", "B", "C", "D") if v[k] is not None}
+    if has_tf and mats:
+        raise param_error(LTI, "num", "give num/den or A, B, C, D, not both")
+    if has_tf:
+        if v["num"] is None or v["den"] is None:
+            raise param_error(LTI, "den" if v["den"] is None else "num", "missing: a transfer function needs num and den")
+        num, den = np.trim_zeros(v["num"], "f"), np.trim_zeros(v["den"], "f")
+        if den.size == 0:
+            raise param_error(LTI, "den", "must not be all zeros")
+        if num.size > den.size:
+            raise param_error(LTI, "num", f"degree {num.size - 1} exceeds the denominator's {den.size - 1} (not proper)")
+        return control.ss(control.tf(num if num.size else [0.0], den))
+    if not mats:
+        raise param_error(LTI, "num", "missing: give num and den (a transfer function) or A, B, C, D")
+    if "D" not in mats and ("B" not in mats or "C" not in mats):
+        raise param_error(LTI, "D", "missing: a static gain needs D")
+    nx = 0 if "A" not in mats else mats["A"].shape[0]
+    nu = mats["B"].shape[1] if "B" in mats and mats["B"].size else (mats["D"].shape[1] if "D" in mats else 0)
+    ny = mats["C"].shape[0] if "C" in mats and mats["C"].size else (mats["D"].shape[0] if "D" in mats else 0)
+    want = {"A": (nx, nx), "B": (nx, nu), "C": (ny, nx), "D": (ny, nu)}
+    full = {}
+    for k, shape in want.items():
+        m = mats.get(k, np.zeros(shape))
+        if k == "A" and m.shape[0] != m.shape[1]:
+            raise param_error(LTI, "A", f"must be square, got {m.shape[0]}x{m.shape[1]}")
+        if m.shape != shape:
+            raise param_error(LTI, k, f"must be {shape[0]}x{shape[1]} (A is {nx}x{nx}, {nu} inputs, {ny} outputs), "
+                                      f"got {m.shape[0]}x{m.shape[1]}")
+        full[k] = m
+    if nu == 0 or ny == 0:
+        raise param_error(LTI, "D" if nx == 0 else "B", "the system needs at least one input and one output")
+    return control.ss(full["A"], full["B"], full["C"], full["D"])
+
+
+def lti(*, name: str | None = None, dt: float = 0.0, **given: Any) -> SlipBlock:
+    """Any linear time-invariant system as a block (registered type ``lti``).
+
+    The model is continuous, given as a transfer function (``num``, ``den``:
+    coefficients in descending powers of s, SISO) or in state space (``A``,
+    ``B``, ``C``, ``D``; ``D`` alone is a static gain). With ``dt > 0`` it is
+    discretised once by python-control's ``sample_system`` with ``method``, so
+    the simulator runs the same matrices python-control does. In YAML::
+
+        filt:
+          type: lti
+          dt: 0.002
+          params: {num: [1.0], den: [0.01, 1.0], method: tustin}
+
+    Signals: ``u`` and ``y`` (``u0, u1, ...`` and ``y0, ...`` for several), or
+    the names in ``inputs``/``outputs``; states ``x0, x1, ...``. Units: inputs
+    share ``input_unit``, outputs ``output_unit``; both default to ``"="``, one
+    unit for the whole block taken from the connections (a filter).
+
+    Returns
+    -------
+    SlipBlock
+        With ``.lti`` (the model at ``dt``, python-control StateSpace with the
+        block's signal names) and ``.lti_continuous``.
+    """
+    v = params(LTI, given)
+    dt = check_dt(dt, LTI)
+    sys_c = _model_of(v)
+    try:
+        sys_d = sample(sys_c, dt, v["method"])
+    except ValueError as exc:
+        raise param_error(LTI, "method", str(exc).replace("parameter 'method': ", "")) from None
+    inputs = v["inputs"] if v["inputs"] is not None else _default_names(sys_c.ninputs, "u")
+    outputs = v["outputs"] if v["outputs"] is not None else _default_names(sys_c.noutputs, "y")
+    for key, names, n in (("inputs", inputs, sys_c.ninputs), ("outputs", outputs, sys_c.noutputs)):
+        if len(names) != n:
+            raise param_error(LTI, key, f"names {len(names)} signals, the system has {n}")
+    states = [f"x{i}" for i in range(sys_d.nstates)]
+    x_init = v["x_init"] if v["x_init"] is not None else np.zeros(0)
+    if x_init.size not in (0, sys_d.nstates):
+        raise param_error(LTI, "x_init", f"has {x_init.size} values for {sys_d.nstates} states")
+    units = {**{s: v["input_unit"] for s in inputs}, **{s: v["output_unit"] for s in outputs}}
+    block = build_block(
+        LTI, name=name, dt=dt, p=LTI.pack(ss=pack_ss(sys_d)),
+        x0=x_init if x_init.size else np.zeros(sys_d.nstates),
+        output=lti_output, step=lti_step, feedthrough=_feedthrough(sys_d.D, inputs, outputs),
+        param_values=v, inputs=inputs, outputs=outputs, states=states, given=given, units=units,
+    )
+    block.lti = control.ss(sys_d, inputs=inputs, outputs=outputs, states=states)
+    block.lti_continuous = control.ss(sys_c, inputs=inputs, outputs=outputs)
+    return block
+
+
+def _names_of(labels: list[str]) -> list[str] | None:
+    """python-control signal labels, when they are identifiers (not its default ``u[0]``)."""
+    return list(labels) if all(str(x).isidentifier() for x in labels) else None
+
+
+def lti_params(sys: Any, *, method: str = "matched") -> dict[str, Any]:
+    """The ``lti`` block parameters (A, B, C, D and names) of a continuous python-control system."""
+    if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
+        raise ValueError(f"lti: expected a python-control StateSpace or TransferFunction, got {type(sys).__name__}")
+    if sys.dt is not None and sys.dt is not False and sys.dt != 0:
+        raise ValueError(f"lti: parameter 'sys' must be continuous-time (dt = 0), got dt = {sys.dt}")
+    ss = control.ss(sys)
+    out: dict[str, Any] = {"method": method}
+    for k in ("A", "B", "C", "D"):
+        m = np.atleast_2d(np.asarray(getattr(ss, k), dtype=float))
+        if m.size:
+            out[k] = m.tolist()
+    ins, outs = _names_of(sys.input_labels), _names_of(sys.output_labels)
+    if ins is not None:
+        out["inputs"] = ins
+    if outs is not None:
+        out["outputs"] = outs
+    return out
 
 
 def lti_block(
@@ -125,7 +250,7 @@ def lti_block(
     inputs: list[str] | None = None,
     outputs: list[str] | None = None,
 ) -> SlipBlock:
-    """Wrap a continuous python-control LTI system as a slipsim block.
+    """Wrap a continuous python-control LTI system as an ``lti`` block.
 
     Parameters
     ----------
@@ -138,43 +263,49 @@ def lti_block(
     method : str
         One of :data:`METHODS` (python-control ``sample_system``).
     inputs, outputs : list of str, optional
-        Signal names; default ``u0, u1, ...`` and ``y0, y1, ...``.
+        Signal names; default the system's own labels when they are
+        identifiers, else ``u``/``y`` (``u0, u1, ...`` for several).
 
     Returns
     -------
     SlipBlock
-        With ``.lti`` (the model at ``dt``) and ``.lti_continuous``.
+        Of type ``lti`` (so it can be added to a diagram and written to YAML),
+        with ``.lti`` (the model at ``dt``) and ``.lti_continuous``.
     """
-    dt = check_dt(dt, "lti")
-    if sys.dt is not None and sys.dt is not False and sys.dt != 0:
-        raise ValueError(f"lti: parameter 'sys' must be continuous-time (dt = 0), got dt = {sys.dt}")
-    sys_c = control.ss(sys)
-    sys_d = sample(sys_c, dt, method)
-    inputs = list(inputs) if inputs is not None else [f"u{i}" for i in range(sys_c.ninputs)]
-    outputs = list(outputs) if outputs is not None else [f"y{i}" for i in range(sys_c.noutputs)]
-    if len(inputs) != sys_c.ninputs or len(outputs) != sys_c.noutputs:
-        raise ValueError("lti: parameters 'inputs'/'outputs' must name every input/output of 'sys'")
-    states = [f"x{i}" for i in range(sys_d.nstates)]
-    btype = BlockType(
-        name="lti",
-        factory=lti_block,
-        summary="generic LTI system",
-        inputs=tuple(Signal(s, "1") for s in inputs),
-        outputs=tuple(Signal(s, "1") for s in outputs),
-        states=tuple(Signal(s, "1") for s in states),
-        params=(),
-        default_dt=0.0,
-        feedthrough=tuple(outputs),
-    )
-    block = build_block(
-        btype, name=name, dt=dt, p=pack_ss(sys_d), x0=np.zeros(sys_d.nstates),
-        output=lti_output, step=lti_step,
-        feedthrough=_feedthrough(sys_d.D, inputs, outputs),
-        param_values={"method": method},
-    )
-    block.lti = sys_d
-    block.lti_continuous = sys_c
-    return block
+    kw = lti_params(sys, method=method)
+    if inputs is not None:
+        kw["inputs"] = list(inputs)
+    if outputs is not None:
+        kw["outputs"] = list(outputs)
+    return lti(name=name, dt=dt, **kw)
+
+
+LTI = declare(
+    "lti",
+    factory=lti,
+    summary="any LTI system: num/den or A, B, C, D, continuous or sampled by python-control",
+    inputs=(Signal("u", "=", "input (u0, u1, ... for several)"),),
+    outputs=(Signal("y", "=", "output (y0, y1, ... for several)"),),
+    states=(),
+    params=(
+        Param("num", None, "-", "numerator coefficients, descending powers of s", kind="vector"),
+        Param("den", None, "-", "denominator coefficients, descending powers of s", kind="vector"),
+        Param("A", None, "-", "state matrix (continuous)", kind="matrix"),
+        Param("B", None, "-", "input matrix", kind="matrix"),
+        Param("C", None, "-", "output matrix", kind="matrix"),
+        Param("D", None, "-", "feedthrough matrix", kind="matrix"),
+        Param("method", "zoh", "-", "discretisation for dt > 0 (python-control sample_system)",
+              kind="choice", choices=METHODS),
+        Param("x_init", None, "-", "initial state (of the model at dt), default zeros", kind="vector"),
+        Param("inputs", None, "-", "input names (default u, or u0, u1, ...)", kind="names"),
+        Param("outputs", None, "-", "output names (default y, or y0, y1, ...)", kind="names"),
+        Param("input_unit", "=", "-", "unit of every input ('=': taken from the connections)", kind="text"),
+        Param("output_unit", "=", "-", "unit of every output ('=': the inputs' unit)", kind="text"),
+    ),
+    layout=(("ss", "*"),),
+    default_dt=0.0,
+    feedthrough=("y",),
+)
 
 
 # ---------------------------------------------------------------------------
@@ -187,7 +318,7 @@ def cd_transfer_function(k_cd: float, z_cd: float, p_cd: float) -> control.Trans
     return control.tf([k_cd, k_cd * z_cd], [1.0, p_cd])
 
 
-def cd_filter(*, name: str | None = None, dt: float = 0.002, **given: Any) -> SlipBlock:
+def cd_filter(*, name: str | None = None, dt: float = TACTILE_DT, **given: Any) -> SlipBlock:
     """Filter C_d of the dynamic grasp-force contribution, eq. (36).
 
     ``f_cd = C_d(s) ω̂`` with ``C_d = k_cd (s + z_cd)/(s + p_cd)``; the grasp force's
@@ -243,15 +374,16 @@ def cd_filter(*, name: str | None = None, dt: float = 0.002, **given: Any) -> Sl
     v = params(CD_FILTER, given)
     dt = check_dt(dt, CD_FILTER)
     if not v["z_cd"] > v["p_cd"]:
-        raise ValueError(
-            f"cd_filter: parameter 'z_cd' = {v['z_cd']:g} must exceed 'p_cd' = {v['p_cd']:g} "
-            "(eq. (36) needs z_cd > p_cd > 0 to lower the high-frequency gain)"
+        raise param_error(
+            CD_FILTER, "z_cd",
+            f"= {v['z_cd']:g} must exceed 'p_cd' = {v['p_cd']:g} (eq. (36) needs z_cd > p_cd > 0 to lower the "
+            "high-frequency gain)",
         )
     k, z, pc = v["k_cd"], v["z_cd"], v["p_cd"]
     sys_c = control.ss([[-pc]], [[1.0]], [[k * (z - pc)]], [[k]])
     sys_d = sample(sys_c, dt, v["method"])
     block = build_block(
-        CD_FILTER, name=name, dt=dt, p=pack_ss(sys_d), x0=[0.0],
+        CD_FILTER, name=name, dt=dt, p=CD_FILTER.pack(ss=pack_ss(sys_d)), x0=[0.0],
         output=lti_output, step=lti_step,
         feedthrough={"f_cd": ("omega_hat",)}, param_values=v,
     )
@@ -260,22 +392,22 @@ def cd_filter(*, name: str | None = None, dt: float = 0.002, **given: Any) -> Sl
     return block
 
 
-CD_FILTER = register(
-    BlockType(
-        name="cd_filter",
-        factory=cd_filter,
-        summary="C_d = k_cd (s + z_cd)/(s + p_cd) on the estimated slip velocity, eq. (36)",
-        inputs=(Signal("omega_hat", "rad/s", "estimated sliding velocity about the CoR"),),
-        outputs=(Signal("f_cd", "N", "C_d ω̂, signed (f_nd = |f_cd|, eq. (35))"),),
-        states=(Signal("x_cd", "rad", "filter state (for dt > 0, the sampled realisation's state)"),),
-        params=(
-            Param("k_cd", 10.0, "N*s/rad", "high-frequency gain, eq. (36)", low=0.0, low_open=True),
-            Param("z_cd", 250.0, "rad/s", "zero, eq. (36); must exceed p_cd", low=0.0, low_open=True),
-            Param("p_cd", 7.0, "rad/s", "pole, eq. (36)", low=0.0, low_open=True),
-            Param("method", "matched", "-", "discretisation for dt > 0 (python-control sample_system)",
-                  kind="choice", choices=METHODS),
-        ),
-        default_dt=0.002,
-        feedthrough=("f_cd",),
-    )
+CD_FILTER = declare(
+    "cd_filter",
+    factory=cd_filter,
+    summary="C_d = k_cd (s + z_cd)/(s + p_cd) on the estimated slip velocity, eq. (36)",
+    inputs=(Signal("omega_hat", "rad/s", "estimated sliding velocity about the CoR"),),
+    outputs=(Signal("f_cd", "N", "C_d ω̂, signed (f_nd = |f_cd|, eq. (35))"),),
+    states=(Signal("x_cd", "rad", "filter state (for dt > 0, the sampled realisation's state)"),),
+    params=(
+        Param("k_cd", 10.0, "N*s/rad", "high-frequency gain, eq. (36)", low=0.0, low_open=True),
+        Param("z_cd", 250.0, "rad/s", "zero, eq. (36); must exceed p_cd", low=0.0, low_open=True),
+        Param("p_cd", 7.0, "rad/s", "pole, eq. (36)", low=0.0, low_open=True),
+        Param("method", "matched", "-", "discretisation for dt > 0 (python-control sample_system)",
+              kind="choice", choices=METHODS),
+    ),
+    layout=(("ss", "*"),),
+    default_dt=TACTILE_DT,
+    feedthrough=("f_cd",),
+    roles={roles.OPENING: {"omega_hat": "omega_hat"}, roles.DYNAMIC_FILTER: ("k_cd", "z_cd", "p_cd")},
 )

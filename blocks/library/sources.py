@@ -6,7 +6,10 @@ connection, ``sine`` on its second input), an integrator and a first-order lag.
 None of them is in the paper; they follow the block contract of
 :mod:`blocks.core` like every Figure-6 block.
 
-Signals (all dimensionless here: a source takes the unit of whatever it feeds)
+Units: every signal of these blocks has the unit ``"="``, one unit per block
+instance, taken from what it is connected to (a source takes the unit of the
+signal it drives, ``add`` and ``lag`` pass their input's unit on); validation
+propagates and checks them (:mod:`blocks.units`).
 
 ================  =======================  =========================================
 type              inputs -> outputs        equation
@@ -35,11 +38,12 @@ import math
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import BlockType, Param, Signal, register
+from slipsim.blocks.core import Param, Signal
+from slipsim.blocks.declare import declare, param_error
 
 __all__ = ["constant", "step", "sine", "add", "integrator", "lag"]
 
-_Y = (Signal("y", "1", "output, in the unit of the signal it drives"),)
+_Y = (Signal("y", "=", "output, in the unit of the signal it drives"),)
 
 # ---------------------------------------------------------------------------
 # constant
@@ -63,22 +67,21 @@ def constant(*, name=None, dt=0.0, **given):
     """
     v = params(CONSTANT, given)
     return build_block(
-        CONSTANT, name=name, dt=dt, p=[v["value"]], x0=[],
+        CONSTANT, name=name, dt=dt, p=CONSTANT.pack(value=v["value"]), x0=[],
         output=_constant_output, step=None, feedthrough=None, param_values=v,
     )
 
 
-CONSTANT = register(
-    BlockType(
-        name="constant",
-        factory=constant,
-        summary="constant signal y = value",
-        inputs=(),
-        outputs=_Y,
-        states=(),
-        params=(Param("value", 0.0, "1", "output value"),),
-        default_dt=0.0,
-    )
+CONSTANT = declare(
+    "constant",
+    factory=constant,
+    summary="constant signal y = value",
+    inputs=(),
+    outputs=_Y,
+    states=(),
+    params=(Param("value", 0.0, "=", "output value"),),
+    layout=("value",),
+    default_dt=0.0,
 )
 
 # ---------------------------------------------------------------------------
@@ -106,26 +109,25 @@ def step(*, name=None, dt=0.0, **given):
     """
     v = params(STEP, given)
     return build_block(
-        STEP, name=name, dt=dt, p=[v["t_step"], v["initial"], v["final"]], x0=[],
+        STEP, name=name, dt=dt, p=STEP.pack(t_step=v["t_step"], initial=v["initial"], final=v["final"]), x0=[],
         output=_step_output, step=None, feedthrough=None, param_values=v,
     )
 
 
-STEP = register(
-    BlockType(
-        name="step",
-        factory=step,
-        summary="step from 'initial' to 'final' at t_step",
-        inputs=(),
-        outputs=_Y,
-        states=(),
-        params=(
-            Param("t_step", 1.0, "s", "step time", low=0.0),
-            Param("initial", 0.0, "1", "output before t_step"),
-            Param("final", 1.0, "1", "output from t_step on"),
-        ),
-        default_dt=0.0,
-    )
+STEP = declare(
+    "step",
+    factory=step,
+    summary="step from 'initial' to 'final' at t_step",
+    inputs=(),
+    outputs=_Y,
+    states=(),
+    params=(
+        Param("t_step", 1.0, "s", "step time", low=0.0),
+        Param("initial", 0.0, "=", "output before t_step"),
+        Param("final", 1.0, "=", "output from t_step on"),
+    ),
+    layout=("t_step", "initial", "final"),
+    default_dt=0.0,
 )
 
 # ---------------------------------------------------------------------------
@@ -164,30 +166,29 @@ def sine(*, name=None, dt=0.0, **given):
         Sample time (s); 0 = continuous (default).
     """
     v = params(SINE, given)
-    p = [v["amplitude"], v["frequency"], v["phase"], v["offset"], v["start"]]
+    p = SINE.pack(**{k: v[k] for k in ("amplitude", "frequency", "phase", "offset", "start")})
     return build_block(
         SINE, name=name, dt=dt, p=p, x0=[],
         output=_sine_output, step=None, feedthrough=None, param_values=v,
     )
 
 
-SINE = register(
-    BlockType(
-        name="sine",
-        factory=sine,
-        summary="sinusoid offset + amplitude sin(2π f (t - start) + phase) from t = start",
-        inputs=(),
-        outputs=_Y,
-        states=(),
-        params=(
-            Param("amplitude", 1.0, "1", "peak amplitude", low=0.0),
-            Param("frequency", 1.0, "Hz", "frequency", low=0.0),
-            Param("phase", 0.0, "rad", "phase at t = start"),
-            Param("offset", 0.0, "1", "constant offset"),
-            Param("start", 0.0, "s", "start time (output = offset before)", low=0.0),
-        ),
-        default_dt=0.0,
-    )
+SINE = declare(
+    "sine",
+    factory=sine,
+    summary="sinusoid offset + amplitude sin(2π f (t - start) + phase) from t = start",
+    inputs=(),
+    outputs=_Y,
+    states=(),
+    params=(
+        Param("amplitude", 1.0, "=", "peak amplitude", low=0.0),
+        Param("frequency", 1.0, "Hz", "frequency", low=0.0),
+        Param("phase", 0.0, "rad", "phase at t = start"),
+        Param("offset", 0.0, "=", "constant offset"),
+        Param("start", 0.0, "s", "start time (output = offset before)", low=0.0),
+    ),
+    layout=("amplitude", "frequency", "phase", "offset", "start"),
+    default_dt=0.0,
 )
 
 # ---------------------------------------------------------------------------
@@ -215,26 +216,25 @@ def add(*, name=None, dt=0.0, **given):
     """
     v = params(ADD, given)
     return build_block(
-        ADD, name=name, dt=dt, p=[v["k1"], v["k2"]], x0=[],
+        ADD, name=name, dt=dt, p=ADD.pack(k1=v["k1"], k2=v["k2"]), x0=[],
         output=_add_output, step=None, feedthrough={"y": ("u1", "u2")}, param_values=v,
     )
 
 
-ADD = register(
-    BlockType(
-        name="add",
-        factory=add,
-        summary="weighted sum y = k1 u1 + k2 u2",
-        inputs=(Signal("u1", "1", "first input"), Signal("u2", "1", "second input")),
-        outputs=_Y,
-        states=(),
-        params=(
-            Param("k1", 1.0, "1", "weight of u1"),
-            Param("k2", 1.0, "1", "weight of u2"),
-        ),
-        default_dt=0.0,
-        feedthrough=("y",),
-    )
+ADD = declare(
+    "add",
+    factory=add,
+    summary="weighted sum y = k1 u1 + k2 u2",
+    inputs=(Signal("u1", "=", "first input"), Signal("u2", "=", "second input")),
+    outputs=_Y,
+    states=(),
+    params=(
+        Param("k1", 1.0, "1", "weight of u1"),
+        Param("k2", 1.0, "1", "weight of u2"),
+    ),
+    layout=("k1", "k2"),
+    default_dt=0.0,
+    feedthrough=("y",),
 )
 
 # ---------------------------------------------------------------------------
@@ -273,25 +273,24 @@ def integrator(*, name=None, dt=0.0, **given):
     v = params(INTEGRATOR, given)
     dtv = check_dt(dt, INTEGRATOR)
     return build_block(
-        INTEGRATOR, name=name, dt=dtv, p=[v["k"], dtv], x0=[v["x_init"]],
+        INTEGRATOR, name=name, dt=dtv, p=INTEGRATOR.pack(k=v["k"], dt=dtv), x0=[v["x_init"]],
         output=_state_output, step=_integrator_step, feedthrough=None, param_values=v,
     )
 
 
-INTEGRATOR = register(
-    BlockType(
-        name="integrator",
-        factory=integrator,
-        summary="integrator dx/dt = k u, y = x",
-        inputs=(Signal("u", "1", "input"),),
-        outputs=(Signal("y", "1", "integral of k u"),),
-        states=(Signal("x", "1", "integral of k u"),),
-        params=(
-            Param("k", 1.0, "1/s", "gain"),
-            Param("x_init", 0.0, "1", "initial state"),
-        ),
-        default_dt=0.0,
-    )
+INTEGRATOR = declare(
+    "integrator",
+    factory=integrator,
+    summary="integrator dx/dt = k u, y = x",
+    inputs=(Signal("u", "=", "input"),),
+    outputs=(Signal("y", "=", "integral of k u (k in 1/s: the unit of u)"),),
+    states=(Signal("x", "=", "integral of k u", init="x_init"),),
+    params=(
+        Param("k", 1.0, "1/s", "gain"),
+        Param("x_init", 0.0, "=", "initial state"),
+    ),
+    layout=("k", "dt"),
+    default_dt=0.0,
 )
 
 # ---------------------------------------------------------------------------
@@ -330,25 +329,24 @@ def lag(*, name=None, dt=0.0, **given):
     dtv = check_dt(dt, LAG)
     a = math.exp(-dtv / v["tau"]) if dtv > 0 else 0.0
     return build_block(
-        LAG, name=name, dt=dtv, p=[v["k"], v["tau"], dtv, a], x0=[v["x_init"]],
+        LAG, name=name, dt=dtv, p=LAG.pack(k=v["k"], tau=v["tau"], dt=dtv, a=a), x0=[v["x_init"]],
         output=_state_output, step=_lag_step, feedthrough=None, param_values=v,
     )
 
 
-LAG = register(
-    BlockType(
-        name="lag",
-        factory=lag,
-        summary="first-order lag k / (tau s + 1)",
-        inputs=(Signal("u", "1", "input"),),
-        outputs=(Signal("y", "1", "lagged input"),),
-        states=(Signal("x", "1", "lag state"),),
-        params=(
-            Param("k", 1.0, "1", "DC gain"),
-            Param("tau", 0.1, "s", "time constant", low=0.0, low_open=True),
-            Param("x_init", 0.0, "1", "initial state"),
-        ),
-        default_dt=0.0,
-    )
+LAG = declare(
+    "lag",
+    factory=lag,
+    summary="first-order lag k / (tau s + 1)",
+    inputs=(Signal("u", "=", "input"),),
+    outputs=(Signal("y", "=", "lagged input"),),
+    states=(Signal("x", "=", "lag state", init="x_init"),),
+    params=(
+        Param("k", 1.0, "1", "DC gain"),
+        Param("tau", 0.1, "s", "time constant", low=0.0, low_open=True),
+        Param("x_init", 0.0, "=", "initial state"),
+    ),
+    layout=("k", "tau", "dt", "a"),
+    default_dt=0.0,
 )
 

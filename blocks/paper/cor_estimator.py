@@ -69,13 +69,16 @@ import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, contact_pack
+from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, PACK_SIZE, contact_pack
 from slipsim.blocks.paper.contact import nb_cor, nb_g, nb_radius
-from slipsim.blocks.core import BlockType, Param, Signal, register
+from slipsim.blocks.core import Param, Signal
+from slipsim.blocks import roles
+from slipsim.blocks.declare import declare, param_error
+from slipsim.blocks.rates import TACTILE_DT
 
 __all__ = ["COR_ESTIMATOR", "cor_estimator", "cor_outputs"]
 
-# p = [c_tilde_max, tau_deadband] + pack(contact)
+# p: COR_ESTIMATOR.layout = [c_tilde_max, tau_deadband] + pack(contact)
 _OFF = 2
 
 
@@ -151,39 +154,39 @@ def cor_estimator(*, name=None, dt=None, **given):
     """
     v = params(COR_ESTIMATOR, given)
     dt = check_dt(COR_ESTIMATOR.default_dt if dt is None else dt, COR_ESTIMATOR)
-    p = np.concatenate([[v["c_tilde_max"], v["tau_deadband"]], contact_pack(v, given)])
+    p = COR_ESTIMATOR.pack(c_tilde_max=v["c_tilde_max"], tau_deadband=v["tau_deadband"], contact=contact_pack(v, given))
     ft = {n: ("f_t", "tau", "f_n") for n in ("c_tilde", "c", "y")}
     if dt:
         return build_block(COR_ESTIMATOR, name=name, dt=dt, p=p, x0=[0.0], output=_output_d,
-                           step=_step_d, feedthrough=ft, param_values=v)
+                           step=_step_d, feedthrough=ft, param_values=v, given=given)
     return build_block(COR_ESTIMATOR, name=name, dt=0.0, p=p, x0=[], output=_output_c, step=None,
-                       feedthrough=ft, param_values=v, states=[])
+                       feedthrough=ft, param_values=v, states=[], given=given)
 
 
-COR_ESTIMATOR = register(
-    BlockType(
-        name="cor_estimator",
-        factory=cor_estimator,
-        summary="CoR estimator: signed c~ (13)-(15), c = c~ rho, y = tau - c f_t (20)",
-        inputs=(
-            Signal("f_t", "N", "measured tangential force"),
-            Signal("tau", "N*m", "measured torsional moment"),
-            Signal("f_n", "N", "measured normal force"),
-        ),
-        outputs=(
-            Signal("c_tilde", "1", "normalised CoR position (signed)"),
-            Signal("c", "m", "CoR position c~ rho(f_n)"),
-            Signal("y", "N*m", "friction torque about the CoR, tau - c f_t (20)"),
-        ),
-        states=(Signal("c_prev", "1", "last c~ (held when f_t and tau vanish)"),),
-        params=(
-            Param("c_tilde_max", 1.5, "1", "saturation of |c~| (paper's experiments: 1.5)", low=0.0,
-                  low_open=True),
-            Param("tau_deadband", 0.0, "N*m",
-                  "torque band keeping the CoR's side (0 = the paper's algorithm; ~5 sigma_tau with noise)",
-                  low=0.0),
-        ) + CONTACT_PARAMS,
-        default_dt=0.002,
-        feedthrough=("c_tilde", "c", "y"),
-    )
+COR_ESTIMATOR = declare(
+    "cor_estimator",
+    factory=cor_estimator,
+    summary="CoR estimator: signed c~ (13)-(15), c = c~ rho, y = tau - c f_t (20)",
+    inputs=(
+        Signal("f_t", "N", "measured tangential force"),
+        Signal("tau", "N*m", "measured torsional moment"),
+        Signal("f_n", "N", "measured normal force"),
+    ),
+    outputs=(
+        Signal("c_tilde", "1", "normalised CoR position (signed)"),
+        Signal("c", "m", "CoR position c~ rho(f_n)"),
+        Signal("y", "N*m", "friction torque about the CoR, tau - c f_t (20)"),
+    ),
+    states=(Signal("c_prev", "1", "last c~ (held when f_t and tau vanish)"),),
+    params=(
+        Param("c_tilde_max", 1.5, "1", "saturation of |c~| (paper's experiments: 1.5)", low=0.0,
+              low_open=True),
+        Param("tau_deadband", 0.0, "N*m",
+              "torque band keeping the CoR's side (0 = the paper's algorithm; ~5 sigma_tau with noise)",
+              low=0.0),
+    ) + CONTACT_PARAMS,
+    layout=("c_tilde_max", "tau_deadband", ("contact", PACK_SIZE)),
+    default_dt=TACTILE_DT,
+    feedthrough=("c_tilde", "c", "y"),
+    roles={roles.CONTACT: True, roles.COR: {"output": "c_tilde", "limit": "c_tilde_max"}},
 )

@@ -35,7 +35,10 @@ from typing import Any
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import BlockType, Param, Signal, SlipBlock, register
+from slipsim.blocks.core import Param, Signal, SlipBlock
+from slipsim.blocks import roles
+from slipsim.blocks.declare import declare, param_error
+from slipsim.blocks.rates import GRIPPER_DT
 
 __all__ = ["gripper_controller", "finger", "pad_force", "pad_compression", "GRIPPER_CONTROLLER", "FINGER"]
 
@@ -62,7 +65,7 @@ def _clip(v, lo, hi):
 
 
 # ---------------------------------------------------------------------------
-# gripper_controller, p = [k_f, k2, v_max]
+# gripper_controller
 # ---------------------------------------------------------------------------
 
 
@@ -73,7 +76,7 @@ def _controller_output(t, x, u, p, y):
     y[0] = _clip(v, -v_max, v_max)
 
 
-def gripper_controller(*, name: str | None = None, dt: float = 0.02, **given: Any) -> SlipBlock:
+def gripper_controller(*, name: str | None = None, dt: float = GRIPPER_DT, **given: Any) -> SlipBlock:
     """Force loop of the WSG50: ``v_cmd = k_f (√(f_ref/k2) − √(f_meas/k2))``, clipped to ±v_max.
 
     Negative inputs are read as 0 N (a noisy force reading can dip below 0).
@@ -111,40 +114,40 @@ def gripper_controller(*, name: str | None = None, dt: float = 0.02, **given: An
     v = params(GRIPPER_CONTROLLER, given)
     dt = check_dt(dt, GRIPPER_CONTROLLER)
     if dt > 0 and v["k_f"] * dt >= 2.0:
-        raise ValueError(
-            f"gripper_controller: parameter 'k_f' = {v['k_f']:g} 1/s with dt = {dt:g} s gives "
-            f"k_f*dt = {v['k_f'] * dt:g} >= 2: the sampled force loop diverges"
+        raise param_error(
+            GRIPPER_CONTROLLER, "k_f",
+            f"= {v['k_f']:g} 1/s with dt = {dt:g} s gives k_f*dt = {v['k_f'] * dt:g} >= 2: the sampled force loop diverges",
         )
     return build_block(
-        GRIPPER_CONTROLLER, name=name, dt=dt, p=[v["k_f"], v["k2"], v["v_max"]], x0=[],
+        GRIPPER_CONTROLLER, name=name, dt=dt, p=GRIPPER_CONTROLLER.pack(k_f=v["k_f"], k2=v["k2"], v_max=v["v_max"]), x0=[],
         output=_controller_output, step=None, feedthrough={"v_cmd": ("f_ref", "f_meas")},
         param_values=v,
     )
 
 
-GRIPPER_CONTROLLER = register(
-    BlockType(
-        name="gripper_controller",
-        factory=gripper_controller,
-        summary="WSG50 force loop v_cmd = k_f (sqrt(f_ref/k2) - sqrt(f_meas/k2)), speed-limited, 50 Hz",
-        inputs=(
-            Signal("f_ref", "N", "grasp force reference"),
-            Signal("f_meas", "N", "measured grasp force"),
-        ),
-        outputs=(Signal("v_cmd", "m/s", "finger speed command, positive closes"),),
-        states=(),
-        params=(
-            Param("k_f", 10.0, "1/s", "force-loop gain (authors: 5 to 20)", low=0.0, low_open=True),
-            Param("k2", K2, "N/m^2", "pad stiffness, f = k2 x^2", low=0.0, low_open=True),
-            Param("v_max", V_MAX, "m/s", "finger speed limit (WSG50)", low=0.0, low_open=True),
-        ),
-        default_dt=0.02,
-        feedthrough=("v_cmd",),
-    )
+GRIPPER_CONTROLLER = declare(
+    "gripper_controller",
+    factory=gripper_controller,
+    summary="WSG50 force loop v_cmd = k_f (sqrt(f_ref/k2) - sqrt(f_meas/k2)), speed-limited, 50 Hz",
+    inputs=(
+        Signal("f_ref", "N", "grasp force reference"),
+        Signal("f_meas", "N", "measured grasp force"),
+    ),
+    outputs=(Signal("v_cmd", "m/s", "finger speed command, positive closes"),),
+    states=(),
+    params=(
+        Param("k_f", 10.0, "1/s", "force-loop gain (authors: 5 to 20)", low=0.0, low_open=True),
+        Param("k2", K2, "N/m^2", "pad stiffness, f = k2 x^2", low=0.0, low_open=True),
+        Param("v_max", V_MAX, "m/s", "finger speed limit (WSG50)", low=0.0, low_open=True),
+    ),
+    layout=("k_f", "k2", "v_max"),
+    default_dt=GRIPPER_DT,
+    feedthrough=("v_cmd",),
+    roles={roles.OPENING: {"f_ref": "f_ref"}, roles.GRIPPER_RATE: {"gain": "k_f"}},
 )
 
 # ---------------------------------------------------------------------------
-# finger, p = [dt, k2, v_max, f_max, tau_a]; x = [x] or [x, v]
+# finger; x = [x] or [x, v]
 # ---------------------------------------------------------------------------
 
 
@@ -217,10 +220,10 @@ def finger(*, name: str | None = None, dt: float = 0.0, **given: Any) -> SlipBlo
     v = params(FINGER, given)
     dt = check_dt(dt, FINGER)
     if v["f0"] > v["f_max"]:
-        raise ValueError(f"finger: parameter 'f0' = {v['f0']:g} N exceeds 'f_max' = {v['f_max']:g} N")
+        raise param_error(FINGER, "f0", f"= {v['f0']:g} N exceeds 'f_max' = {v['f_max']:g} N")
     x0 = math.sqrt(v["f0"] / v["k2"])
     lag = v["tau_a"] > 0.0
-    p = [dt, v["k2"], v["v_max"], v["f_max"], v["tau_a"]]
+    p = FINGER.pack(dt=dt, k2=v["k2"], v_max=v["v_max"], f_max=v["f_max"], tau_a=v["tau_a"])
     return build_block(
         FINGER, name=name, dt=dt, p=p, x0=[x0, 0.0] if lag else [x0],
         output=_finger_output, step=_finger_step, feedthrough=None, param_values=v,
@@ -228,25 +231,25 @@ def finger(*, name: str | None = None, dt: float = 0.0, **given: Any) -> SlipBlo
     )
 
 
-FINGER = register(
-    BlockType(
-        name="finger",
-        factory=finger,
-        summary="speed-commanded WSG50 finger, pad force f_n = k2 x^2, speed and force limits",
-        inputs=(Signal("v_cmd", "m/s", "finger speed command, positive closes"),),
-        outputs=(Signal("f_n", "N", "pad (grasp) force, >= 0"),),
-        states=(
-            Signal("x", "m", "pad compression (negative = gap)"),
-            Signal("v", "m/s", "finger speed (only with tau_a > 0)"),
-        ),
-        params=(
-            Param("k2", K2, "N/m^2", "pad stiffness, f = k2 x^2", low=0.0, low_open=True),
-            Param("v_max", V_MAX, "m/s", "finger speed limit (WSG50)", low=0.0, low_open=True),
-            Param("f_max", F_MAX, "N", "force limit (WSG50 max grip force)", low=0.0, low_open=True),
-            Param("tau_a", 0.0, "s", "actuator lag (0 = none)", low=0.0),
-            Param("f0", 0.03, "N", "initial pad force", low=0.0),
-        ),
-        default_dt=0.0,
-        feedthrough=(),
-    )
+FINGER = declare(
+    "finger",
+    factory=finger,
+    summary="speed-commanded WSG50 finger, pad force f_n = k2 x^2, speed and force limits",
+    inputs=(Signal("v_cmd", "m/s", "finger speed command, positive closes"),),
+    outputs=(Signal("f_n", "N", "pad (grasp) force, >= 0"),),
+    states=(
+        Signal("x", "m", "pad compression (negative = gap)"),
+        Signal("v", "m/s", "finger speed (only with tau_a > 0)"),
+    ),
+    params=(
+        Param("k2", K2, "N/m^2", "pad stiffness, f = k2 x^2", low=0.0, low_open=True),
+        Param("v_max", V_MAX, "m/s", "finger speed limit (WSG50)", low=0.0, low_open=True),
+        Param("f_max", F_MAX, "N", "force limit (WSG50 max grip force)", low=0.0, low_open=True),
+        Param("tau_a", 0.0, "s", "actuator lag (0 = none)", low=0.0),
+        Param("f0", 0.03, "N", "initial pad force", low=0.0),
+    ),
+    layout=("dt", "k2", "v_max", "f_max", "tau_a"),
+    default_dt=0.0,
+    feedthrough=(),
+    roles={roles.HOLD_FORCE: "f_n", roles.INIT_FROM_OUTPUT: {"f_n": "f0"}},
 )

@@ -16,9 +16,12 @@ from __future__ import annotations
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, contact_pack
+from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, PACK_SIZE, contact_pack
 from slipsim.blocks.paper.contact import PC_SIGMA0, nb_g
-from slipsim.blocks.core import BlockType, Signal, register
+from slipsim.blocks.core import Signal
+from slipsim.blocks import roles
+from slipsim.blocks.declare import declare, param_error
+from slipsim.blocks.rates import TACTILE_DT
 
 __all__ = ["SLIP_INDICATOR", "slip_indicator", "indicator_value"]
 
@@ -54,25 +57,25 @@ def slip_indicator(*, name=None, dt=None, **given):
     v = params(SLIP_INDICATOR, given)
     dt = check_dt(SLIP_INDICATOR.default_dt if dt is None else dt, SLIP_INDICATOR)
     return build_block(
-        SLIP_INDICATOR, name=name, dt=dt, p=contact_pack(v, given), x0=[], output=_output, step=None,
-        feedthrough={"S": ("z_hat", "f_n", "c_tilde")}, param_values=v,
+        SLIP_INDICATOR, name=name, dt=dt, p=SLIP_INDICATOR.pack(contact=contact_pack(v, given)), x0=[], output=_output,
+        step=None, feedthrough={"S": ("z_hat", "f_n", "c_tilde")}, param_values=v, given=given,
     )
 
 
-SLIP_INDICATOR = register(
-    BlockType(
-        name="slip_indicator",
-        factory=slip_indicator,
-        summary="slippage indicator S = sigma0 |z_hat| / g(f_n, c) (37)",
-        inputs=(
-            Signal("z_hat", "rad", "estimated bristle deflection (observer)"),
-            Signal("f_n", "N", "measured normal force"),
-            Signal("c_tilde", "1", "estimated normalised CoR"),
-        ),
-        outputs=(Signal("S", "1", "slippage indicator (1 = at the friction limit)"),),
-        states=(),
-        params=CONTACT_PARAMS,
-        default_dt=0.002,
-        feedthrough=("S",),
-    )
+SLIP_INDICATOR = declare(
+    "slip_indicator",
+    factory=slip_indicator,
+    summary="slippage indicator S = sigma0 |z_hat| / g(f_n, c) (37)",
+    inputs=(
+        Signal("z_hat", "rad", "estimated bristle deflection (observer)"),
+        Signal("f_n", "N", "measured normal force"),
+        Signal("c_tilde", "1", "estimated normalised CoR"),
+    ),
+    outputs=(Signal("S", "1", "slippage indicator (1 = at the friction limit)"),),
+    states=(),
+    params=CONTACT_PARAMS,
+    layout=(("contact", PACK_SIZE),),
+    default_dt=TACTILE_DT,
+    feedthrough=("S",),
+    roles={roles.CONTACT: True, roles.CONTROLLER_MODEL: True},
 )

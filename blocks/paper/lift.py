@@ -22,7 +22,10 @@ from __future__ import annotations
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import BlockType, Param, Signal, register
+from slipsim.blocks.core import Param, Signal
+from slipsim.blocks import roles
+from slipsim.blocks.declare import declare, param_error
+from slipsim.blocks.rates import ROBOT_DT
 
 __all__ = ["LIFT", "lift", "min_jerk"]
 
@@ -45,7 +48,6 @@ def min_jerk(tau):
     return s, ds, dds
 
 
-# p = [t_start, height, duration]
 @njit(cache=True)
 def _output(t, x, u, p, y):
     t0, h, T = p[0], p[1], p[2]
@@ -79,28 +81,28 @@ def lift(*, name=None, dt=None, **given):
     v = params(LIFT, given)
     dt = check_dt(LIFT.default_dt if dt is None else dt, LIFT)
     return build_block(
-        LIFT, name=name, dt=dt, p=[v["t_start"], v["height"], v["duration"]], x0=[],
+        LIFT, name=name, dt=dt, p=LIFT.pack(t_start=v["t_start"], height=v["height"], duration=v["duration"]), x0=[],
         output=_output, step=None, feedthrough=None, param_values=v,
     )
 
 
-LIFT = register(
-    BlockType(
-        name="lift",
-        factory=lift,
-        summary="robot lift: minimum-jerk vertical motion of the gripper (iiwa, 1 kHz)",
-        inputs=(),
-        outputs=(
-            Signal("z", "m", "gripper height above its start"),
-            Signal("v", "m/s", "gripper vertical velocity (up > 0)"),
-            Signal("a", "m/s^2", "gripper vertical acceleration (up > 0)"),
-        ),
-        states=(),
-        params=(
-            Param("t_start", 1.0, "s", "time the lift starts (paper exp. 1: t = 1 s)", low=0.0),
-            Param("height", 0.1, "m", "lift height (not given in the paper; 10 cm)", low=0.0),
-            Param("duration", 2.0, "s", "lift duration (not given in the paper)", low=0.0, low_open=True),
-        ),
-        default_dt=0.001,
-    )
+LIFT = declare(
+    "lift",
+    factory=lift,
+    summary="robot lift: minimum-jerk vertical motion of the gripper (iiwa, 1 kHz)",
+    inputs=(),
+    outputs=(
+        Signal("z", "m", "gripper height above its start"),
+        Signal("v", "m/s", "gripper vertical velocity (up > 0)"),
+        Signal("a", "m/s^2", "gripper vertical acceleration (up > 0)"),
+    ),
+    states=(),
+    params=(
+        Param("t_start", 1.0, "s", "time the lift starts (paper exp. 1: t = 1 s)", low=0.0),
+        Param("height", 0.1, "m", "lift height (not given in the paper; 10 cm)", low=0.0),
+        Param("duration", 2.0, "s", "lift duration (not given in the paper)", low=0.0, low_open=True),
+    ),
+    layout=("t_start", "height", "duration"),
+    default_dt=ROBOT_DT,
+    roles={roles.DEFERRABLE: "t_start"},
 )

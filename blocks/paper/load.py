@@ -48,13 +48,14 @@ import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import BlockType, Param, Signal, register
+from slipsim.blocks.core import Param, Signal
+from slipsim.blocks import roles
+from slipsim.blocks.declare import declare, param_error
 from slipsim.blocks.paper.lift import min_jerk
 
 __all__ = ["LOAD", "load"]
 
-# p = [mass, l_cog, phi0, share, gravity, supported, t_lift, transfer_time, npulses,
-#      (t0, duration, force, torque) * npulses]
+# p: LOAD.layout; the pulses tail holds (t0, duration, force, torque) * npulses
 _NFIX = 9
 
 
@@ -130,14 +131,14 @@ def load(*, name=None, dt=None, **given):
     pulses = np.asarray(v["pulses"], dtype=float).reshape(-1, 4)
     for i, (t0, d, _f, _tq) in enumerate(pulses):
         if d <= 0.0:
-            raise ValueError(f"load: parameter 'pulses' row {i}: duration must be > 0, got {d!r}")
+            raise param_error(LOAD, "pulses", f"row {i}: duration must be > 0, got {d!r}")
         if t0 < 0.0:
-            raise ValueError(f"load: parameter 'pulses' row {i}: t0 must be >= 0, got {t0!r}")
-    p = [
-        v["mass"], v["l_cog"], v["phi0"], v["share"], v["gravity"],
-        1.0 if v["supported_until_lift"] else 0.0, v["t_lift"], v["transfer_time"],
-        float(len(pulses)),
-    ] + pulses.reshape(-1).tolist()
+            raise param_error(LOAD, "pulses", f"row {i}: t0 must be >= 0, got {t0!r}")
+    p = LOAD.pack(
+        mass=v["mass"], l_cog=v["l_cog"], phi0=v["phi0"], share=v["share"], gravity=v["gravity"],
+        supported=1.0 if v["supported_until_lift"] else 0.0, t_lift=v["t_lift"],
+        transfer_time=v["transfer_time"], npulses=float(len(pulses)), pulses=pulses.reshape(-1),
+    )
     return build_block(
         LOAD, name=name, dt=dt, p=p, x0=[], output=_output, step=None,
         feedthrough={"f_ext": ("a_lift", "theta"), "tau_ext": ("a_lift", "theta"), "phi": ("theta",)},
@@ -145,35 +146,39 @@ def load(*, name=None, dt=None, **given):
     )
 
 
-LOAD = register(
-    BlockType(
-        name="load",
-        factory=load,
-        summary="object weight + inertial load and CoG torque on one finger, pendulum, disturbance pulses",
-        inputs=(
-            Signal("a_lift", "m/s^2", "gripper upward acceleration (from lift.a)"),
-            Signal("theta", "rad", "object rotation relative to the finger (from slider.theta)"),
-        ),
-        outputs=(
-            Signal("f_ext", "N", "tangential load on this finger (contact y axis)"),
-            Signal("tau_ext", "N*m", "load torque about the contact normal"),
-            Signal("phi", "rad", "CoG lever angle from the downward vertical, phi0 - theta"),
-        ),
-        states=(),
-        params=(
-            Param("mass", 0.35, "kg", "object mass (M_o of the authors' ROS code)", low=0.0, low_open=True),
-            Param("l_cog", 0.0, "m", "distance of the CoG from the grasp axis", low=0.0),
-            Param("phi0", math.pi / 2, "rad", "initial CoG lever angle from the downward vertical (pi/2 = horizontal)",
-                  low=-math.pi, high=math.pi),
-            Param("share", 0.5, "1", "fraction of the load carried by this finger", low=0.0, high=1.0, low_open=True),
-            Param("gravity", 9.81, "m/s^2", "gravitational acceleration", low=0.0),
-            Param("supported_until_lift", False, "bool", "the desk carries the object until t_lift", kind="bool"),
-            Param("t_lift", 1.0, "s", "start of the weight transfer to the fingers (= lift.t_start)", low=0.0),
-            Param("transfer_time", 0.1, "s", "duration of the minimum-jerk weight transfer (0 = step)", low=0.0),
-            Param("pulses", [], "s, s, N, N*m", "disturbance half-sine pulses", kind="table",
-                  columns=("t0", "duration", "force", "torque")),
-        ),
-        default_dt=0.0,
-        feedthrough=("f_ext", "tau_ext", "phi"),
-    )
+LOAD = declare(
+    "load",
+    factory=load,
+    summary="object weight + inertial load and CoG torque on one finger, pendulum, disturbance pulses",
+    inputs=(
+        Signal("a_lift", "m/s^2", "gripper upward acceleration (from lift.a)"),
+        Signal("theta", "rad", "object rotation relative to the finger (from slider.theta)"),
+    ),
+    outputs=(
+        Signal("f_ext", "N", "tangential load on this finger (contact y axis)"),
+        Signal("tau_ext", "N*m", "load torque about the contact normal"),
+        Signal("phi", "rad", "CoG lever angle from the downward vertical, phi0 - theta"),
+    ),
+    states=(),
+    params=(
+        Param("mass", 0.35, "kg", "object mass (M_o of the authors' ROS code)", low=0.0, low_open=True),
+        Param("l_cog", 0.0, "m", "distance of the CoG from the grasp axis", low=0.0),
+        Param("phi0", math.pi / 2, "rad", "initial CoG lever angle from the downward vertical (pi/2 = horizontal)",
+              low=-math.pi, high=math.pi),
+        Param("share", 0.5, "1", "fraction of the load carried by this finger", low=0.0, high=1.0, low_open=True),
+        Param("gravity", 9.81, "m/s^2", "gravitational acceleration", low=0.0),
+        Param("supported_until_lift", False, "bool", "the desk carries the object until t_lift", kind="bool"),
+        Param("t_lift", 1.0, "s", "start of the weight transfer to the fingers (= lift.t_start)", low=0.0),
+        Param("transfer_time", 0.1, "s", "duration of the minimum-jerk weight transfer (0 = step)", low=0.0),
+        Param("pulses", [], "s, s, N, N*m", "disturbance half-sine pulses", kind="table",
+              columns=("t0", "duration", "force", "torque")),
+    ),
+    layout=("mass", "l_cog", "phi0", "share", "gravity", "supported", "t_lift", "transfer_time", "npulses",
+            ("pulses", "*")),
+    default_dt=0.0,
+    roles={
+        roles.LOAD: {"mass": "mass", "lever": "l_cog", "f_t": "f_ext", "tau": "tau_ext"},
+        roles.AT_HOLD: {"supported_until_lift": False, "pulses": []},
+    },
+    feedthrough=("f_ext", "tau_ext", "phi"),
 )

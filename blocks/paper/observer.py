@@ -81,7 +81,7 @@ import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, contact_from, contact_pack
+from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, PACK_SIZE, contact_from, contact_pack
 from slipsim.blocks.paper.contact import (
     BRISTLE_RELAX_RATE,
     PC_SIGMA0,
@@ -92,7 +92,10 @@ from slipsim.blocks.paper.contact import (
     nb_sigma1,
     pack,
 )
-from slipsim.blocks.core import BlockType, Param, Signal, register
+from slipsim.blocks.core import Param, Signal
+from slipsim.blocks import roles
+from slipsim.blocks.declare import declare, param_error
+from slipsim.blocks.rates import TACTILE_DT
 
 __all__ = [
     "OBSERVER",
@@ -112,7 +115,7 @@ __all__ = [
 RK4_REAL_LIMIT = 2.785293563405282
 _SAFE = 2.5  # refinement keeps the ẑ rate times the substep below this
 
-# p = [l, substeps, dt, g_min, max_substeps, relax_rate] + pack(contact)
+# p: OBSERVER.layout = [l, substeps, dt, g_min, max_substeps, relax_rate] + pack(contact)
 _OFF = 6
 
 
@@ -370,13 +373,11 @@ def observer(*, name=None, dt=None, **given):
     v = params(OBSERVER, given)
     dt = check_dt(OBSERVER.default_dt if dt is None else dt, OBSERVER)
     if v["max_substeps"] < v["substeps"]:
-        raise ValueError(
-            f"observer: parameter 'max_substeps' = {v['max_substeps']} must be >= substeps = {v['substeps']}"
-        )
+        raise param_error(OBSERVER, "max_substeps", f"= {v['max_substeps']} must be >= substeps = {v['substeps']}")
     contact = contact_from(v, given)
     pc = contact_pack(v, given)
-    p = np.concatenate([[v["l"], float(v["substeps"]), float(dt or 0.0), v["g_min"],
-                         float(v["max_substeps"]), v["relax_rate"]], pc])
+    p = OBSERVER.pack(l=v["l"], substeps=float(v["substeps"]), dt=float(dt or 0.0), g_min=v["g_min"],
+                      max_substeps=float(v["max_substeps"]), relax_rate=v["relax_rate"], contact=pc)
     if dt:
         amp, fn, ct, lam = _stick_envelope_check(float(dt), v["substeps"], v["l"], contact,
                                                  v["f_n_max"], v["c_tilde_max"], v["relax_rate"])
@@ -391,44 +392,44 @@ def observer(*, name=None, dt=None, **given):
                 stacklevel=2,
             )
         return build_block(OBSERVER, name=name, dt=dt, p=p, x0=[v["z0"], v["omega0"]], output=_output,
-                           step=_step_d, feedthrough=None, param_values=v)
+                           step=_step_d, feedthrough=None, param_values=v, given=given)
     return build_block(OBSERVER, name=name, dt=0.0, p=p, x0=[v["z0"], v["omega0"]], output=_output,
-                       step=_deriv_c, feedthrough=None, param_values=v)
+                       step=_deriv_c, feedthrough=None, param_values=v, given=given)
 
 
-OBSERVER = register(
-    BlockType(
-        name="observer",
-        factory=observer,
-        summary="sliding-velocity observer (21)-(22) with sigma_z dz/dt and the bristle bound, RK4 at 500 Hz",
-        inputs=(
-            Signal("y", "N*m", "measured friction torque about the CoR (20)"),
-            Signal("f_n", "N", "measured normal force"),
-            Signal("c_tilde", "1", "estimated normalised CoR"),
-        ),
-        outputs=(
-            Signal("z_hat", "rad", "estimated bristle deflection"),
-            Signal("omega_hat", "rad/s", "estimated sliding velocity about the CoR"),
-        ),
-        states=(
-            Signal("z_hat", "rad", "estimated bristle deflection"),
-            Signal("omega_hat", "rad/s", "estimated sliding velocity"),
-        ),
-        params=(
-            Param("l", 1.0 / 7.4e-4, "rad/(N*m*s^2)", "observer gain (default 1/J of the authors' code)",
-                  low=0.0, low_open=True),
-            Param("substeps", 10, "1", "RK4 steps per sample", low=1, high=100000, kind="int"),
-            Param("max_substeps", 1000, "1", "cap of the adaptive RK4 refinement for fast slip", low=1,
-                  high=10**7, kind="int"),
-            Param("g_min", 1e-5, "N*m", "floor of g in the observer (fingers open)", low=0.0, low_open=True),
-            Param("relax_rate", BRISTLE_RELAX_RATE, "1/s",
-                  "relaxation rate of z_hat beyond g/sigma0 (0: the paper's (21))", low=0.0),
-            Param("f_n_max", 16.0, "N", "largest grasp force of the construction-time RK4 check", low=0.2),
-            Param("c_tilde_max", 1.5, "1", "largest |c~| of the construction-time RK4 check", low=0.0),
-            Param("z0", 0.0, "rad", "initial z_hat"),
-            Param("omega0", 0.0, "rad/s", "initial omega_hat"),
-        ) + CONTACT_PARAMS,
-        default_dt=0.002,
-        feedthrough=(),
-    )
+OBSERVER = declare(
+    "observer",
+    factory=observer,
+    summary="sliding-velocity observer (21)-(22) with sigma_z dz/dt and the bristle bound, RK4 at 500 Hz",
+    inputs=(
+        Signal("y", "N*m", "measured friction torque about the CoR (20)"),
+        Signal("f_n", "N", "measured normal force"),
+        Signal("c_tilde", "1", "estimated normalised CoR"),
+    ),
+    outputs=(
+        Signal("z_hat", "rad", "estimated bristle deflection"),
+        Signal("omega_hat", "rad/s", "estimated sliding velocity about the CoR"),
+    ),
+    states=(
+        Signal("z_hat", "rad", "estimated bristle deflection", init="z0"),
+        Signal("omega_hat", "rad/s", "estimated sliding velocity", init="omega0"),
+    ),
+    params=(
+        Param("l", 1.0 / 7.4e-4, "rad/(N*m*s^2)", "observer gain (default 1/J of the authors' code)",
+              low=0.0, low_open=True),
+        Param("substeps", 10, "1", "RK4 steps per sample", low=1, high=100000, kind="int"),
+        Param("max_substeps", 1000, "1", "cap of the adaptive RK4 refinement for fast slip", low=1,
+              high=10**7, kind="int"),
+        Param("g_min", 1e-5, "N*m", "floor of g in the observer (fingers open)", low=0.0, low_open=True),
+        Param("relax_rate", BRISTLE_RELAX_RATE, "1/s",
+              "relaxation rate of z_hat beyond g/sigma0 (0: the paper's (21))", low=0.0),
+        Param("f_n_max", 16.0, "N", "largest grasp force of the construction-time RK4 check", low=0.2),
+        Param("c_tilde_max", 1.5, "1", "largest |c~| of the construction-time RK4 check", low=0.0),
+        Param("z0", 0.0, "rad", "initial z_hat"),
+        Param("omega0", 0.0, "rad/s", "initial omega_hat"),
+    ) + CONTACT_PARAMS,
+    layout=("l", "substeps", "dt", "g_min", "max_substeps", "relax_rate", ("contact", PACK_SIZE)),
+    default_dt=TACTILE_DT,
+    feedthrough=(),
+    roles={roles.CONTACT: True},
 )

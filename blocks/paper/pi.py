@@ -43,7 +43,10 @@ from typing import Any
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import BlockType, Param, Signal, SlipBlock, register
+from slipsim.blocks.core import Param, Signal, SlipBlock
+from slipsim.blocks import roles
+from slipsim.blocks.declare import declare, param_error
+from slipsim.blocks.rates import TACTILE_DT
 from slipsim.blocks.paper.static import is_pivoting
 
 __all__ = ["pi_s", "PI_S"]
@@ -84,7 +87,7 @@ def _pi_step(t, x, u, p, out):
             out[0] = x[0] + dt * rate
 
 
-def pi_s(*, name: str | None = None, dt: float = 0.002, **given: Any) -> SlipBlock:
+def pi_s(*, name: str | None = None, dt: float = TACTILE_DT, **given: Any) -> SlipBlock:
     """PI on the slippage indicator S with anti-windup and bumpless transfer (paper §5).
 
     See the module docstring for the equations.
@@ -132,44 +135,47 @@ def pi_s(*, name: str | None = None, dt: float = 0.002, **given: Any) -> SlipBlo
     v = params(PI_S, given)
     dt = check_dt(dt, PI_S)
     if v["f_init"] > v["f_max"]:
-        raise ValueError(f"pi_s: parameter 'f_init' = {v['f_init']:g} N exceeds 'f_max' = {v['f_max']:g} N")
+        raise param_error(PI_S, "f_init", f"= {v['f_init']:g} N exceeds 'f_max' = {v['f_max']:g} N")
     if dt > 0 and v["t_aw"] < dt:
-        raise ValueError(
-            f"pi_s: parameter 't_aw' = {v['t_aw']:g} s is shorter than dt = {dt:g} s "
-            "(the discrete back-calculation would overshoot)"
+        raise param_error(
+            PI_S, "t_aw", f"= {v['t_aw']:g} s is shorter than dt = {dt:g} s (the discrete back-calculation would overshoot)"
         )
     if dt == 0 and v["t_track"] == 0:
-        raise ValueError("pi_s: parameter 't_track' must be > 0 for the continuous form (dt = 0)")
-    p = [dt, v["k_p"], v["k_i"], v["S_a"], v["f_max"], v["t_aw"], v["t_track"]]
+        raise param_error(PI_S, "t_track", "must be > 0 for the continuous form (dt = 0)")
+    p = PI_S.pack(dt=dt, **{k: v[k] for k in ("k_p", "k_i", "S_a", "f_max", "t_aw", "t_track")})
     return build_block(
         PI_S, name=name, dt=dt, p=p, x0=[v["f_init"]], output=_pi_output, step=_pi_step,
         feedthrough={"f_pi": ("S",)}, param_values=v,
     )
 
 
-PI_S = register(
-    BlockType(
-        name="pi_s",
-        factory=pi_s,
-        summary="PI on the slippage indicator S (reference S_a), anti-windup, bumpless transfer",
-        inputs=(
-            Signal("S", "1", "slippage indicator, eq. (37)"),
-            Signal("mode", "1", "0 = slipping avoidance, 1 = pivoting (integrator tracks f_track)"),
-            Signal("f_track", "N", "static force actually applied (mode_switch.f_ns); state update only"),
-        ),
-        outputs=(Signal("f_pi", "N", "static grasp-force contribution, in [0, f_max]"),),
-        states=(Signal("x_i", "N", "integrator"),),
-        params=(
-            Param("k_p", 4.0, "N", "proportional gain (N per unit S), paper §5", low=0.0),
-            Param("k_i", 10.0, "N/s", "integral gain (N/s per unit S), paper §5", low=0.0),
-            Param("S_a", 0.8, "1", "reference of S in slipping avoidance, paper §5",
-                  low=0.0, high=1.0, low_open=True, high_open=True),
-            Param("f_max", 80.0, "N", "upper clamp (WSG50 max grip force)", low=0.0, low_open=True),
-            Param("f_init", 0.0, "N", "initial integrator value", low=0.0),
-            Param("t_aw", 0.4, "s", "back-calculation anti-windup time constant (= k_p/k_i)", low=0.0, low_open=True),
-            Param("t_track", 0.002, "s", "tracking time constant while pivoting (0 = deadbeat, dt > 0 only)", low=0.0),
-        ),
-        default_dt=0.002,
-        feedthrough=("f_pi",),
-    )
+PI_S = declare(
+    "pi_s",
+    factory=pi_s,
+    summary="PI on the slippage indicator S (reference S_a), anti-windup, bumpless transfer",
+    inputs=(
+        Signal("S", "1", "slippage indicator, eq. (37)"),
+        Signal("mode", "1", "0 = slipping avoidance, 1 = pivoting (integrator tracks f_track)"),
+        Signal("f_track", "N", "static force actually applied (mode_switch.f_ns); state update only"),
+    ),
+    outputs=(Signal("f_pi", "N", "static grasp-force contribution, in [0, f_max]"),),
+    states=(Signal("x_i", "N", "integrator", init="f_init"),),
+    params=(
+        Param("k_p", 4.0, "N", "proportional gain (N per unit S), paper §5", low=0.0),
+        Param("k_i", 10.0, "N/s", "integral gain (N/s per unit S), paper §5", low=0.0),
+        Param("S_a", 0.8, "1", "reference of S in slipping avoidance, paper §5",
+              low=0.0, high=1.0, low_open=True, high_open=True),
+        Param("f_max", 80.0, "N", "upper clamp (WSG50 max grip force)", low=0.0, low_open=True),
+        Param("f_init", 0.0, "N", "initial integrator value", low=0.0),
+        Param("t_aw", 0.4, "s", "back-calculation anti-windup time constant (= k_p/k_i)", low=0.0, low_open=True),
+        Param("t_track", 0.002, "s", "tracking time constant while pivoting (0 = deadbeat, dt > 0 only)", low=0.0),
+    ),
+    layout=("dt", "k_p", "k_i", "S_a", "f_max", "t_aw", "t_track"),
+    default_dt=TACTILE_DT,
+    feedthrough=("f_pi",),
+    roles={
+        roles.OPENING: {"S": "S"},
+        roles.SLIP_REGULATOR: {"reference": "S_a", "gains": ("k_p", "k_i")},
+        roles.HOLD_FORCE: "f_pi",
+    },
 )

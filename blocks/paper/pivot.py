@@ -40,12 +40,15 @@ from typing import Any
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import BlockType, Param, Signal, SlipBlock, register
+from slipsim.blocks.core import Param, Signal, SlipBlock
+from slipsim.blocks import roles
+from slipsim.blocks.declare import declare, param_error
+from slipsim.blocks.rates import TACTILE_DT
 from slipsim.blocks.paper.static import is_pivoting
 
 __all__ = ["pivot_filter", "supervisor", "PIVOT_FILTER", "SUPERVISOR"]
 
-_DT = 0.002  # controller rate, 500 Hz (paper §6)
+_DT = TACTILE_DT  # controller rate, 500 Hz (paper §6)
 
 # ---------------------------------------------------------------------------
 # pivot_filter, p = [dt, tau_p, S_p, t_track]
@@ -115,39 +118,38 @@ def pivot_filter(*, name: str | None = None, dt: float = _DT, **given: Any) -> S
     v = params(PIVOT_FILTER, given)
     dt = check_dt(dt, PIVOT_FILTER)
     if dt == 0 and v["t_track"] == 0:
-        raise ValueError("pivot_filter: parameter 't_track' must be > 0 for the continuous form (dt = 0)")
-    p = [dt, v["tau_p"], v["S_p"], v["t_track"]]
+        raise param_error(PIVOT_FILTER, "t_track", "must be > 0 for the continuous form (dt = 0)")
+    p = PIVOT_FILTER.pack(dt=dt, tau_p=v["tau_p"], S_p=v["S_p"], t_track=v["t_track"])
     return build_block(
         PIVOT_FILTER, name=name, dt=dt, p=p, x0=[v["f_init"]], output=_pivot_output, step=_pivot_step,
         feedthrough=None, param_values=v,
     )
 
 
-PIVOT_FILTER = register(
-    BlockType(
-        name="pivot_filter",
-        factory=pivot_filter,
-        summary="pivoting static law: f decays as exp(-t/tau_p) at S = 1 (reference S_p > 1)",
-        inputs=(
-            Signal("S", "1", "slippage indicator, eq. (37) (clipped to [0, 1])"),
-            Signal("mode", "1", "0 = slipping avoidance (track f_track), 1 = pivoting (release)"),
-            Signal("f_track", "N", "static force actually applied (mode_switch.f_ns)"),
-        ),
-        outputs=(Signal("f_pivot", "N", "static contribution while pivoting, >= 0"),),
-        states=(Signal("f", "N", "filter state"),),
-        params=(
-            Param("tau_p", 0.5, "s", "release time constant at S = 1 (authors' ROS code)", low=0.0, low_open=True),
-            Param("S_p", 1.1, "1", "reference of S while pivoting, > 1 (paper §5)", low=1.0, low_open=True),
-            Param("t_track", 0.002, "s", "tracking time constant while not pivoting (0 = deadbeat, dt > 0 only)", low=0.0),
-            Param("f_init", 0.0, "N", "initial state", low=0.0),
-        ),
-        default_dt=_DT,
-        feedthrough=(),
-    )
+PIVOT_FILTER = declare(
+    "pivot_filter",
+    factory=pivot_filter,
+    summary="pivoting static law: f decays as exp(-t/tau_p) at S = 1 (reference S_p > 1)",
+    inputs=(
+        Signal("S", "1", "slippage indicator, eq. (37) (clipped to [0, 1])"),
+        Signal("mode", "1", "0 = slipping avoidance (track f_track), 1 = pivoting (release)"),
+        Signal("f_track", "N", "static force actually applied (mode_switch.f_ns)"),
+    ),
+    outputs=(Signal("f_pivot", "N", "static contribution while pivoting, >= 0"),),
+    states=(Signal("f", "N", "filter state", init="f_init"),),
+    params=(
+        Param("tau_p", 0.5, "s", "release time constant at S = 1 (authors' ROS code)", low=0.0, low_open=True),
+        Param("S_p", 1.1, "1", "reference of S while pivoting, > 1 (paper §5)", low=1.0, low_open=True),
+        Param("t_track", 0.002, "s", "tracking time constant while not pivoting (0 = deadbeat, dt > 0 only)", low=0.0),
+        Param("f_init", 0.0, "N", "initial state", low=0.0),
+    ),
+    layout=("dt", "tau_p", "S_p", "t_track"),
+    default_dt=_DT,
+    feedthrough=(),
 )
 
 # ---------------------------------------------------------------------------
-# supervisor, p = [dt, t_pivot, c_end, t_min]; x = [mode, t_start, t_end]
+# supervisor; x = [mode, t_start, t_end, t_above]
 # ---------------------------------------------------------------------------
 
 
@@ -225,40 +227,40 @@ def supervisor(*, name: str | None = None, dt: float = _DT, **given: Any) -> Sli
     v = params(SUPERVISOR, given)
     dt = check_dt(dt, SUPERVISOR)
     if dt == 0:
-        raise ValueError("supervisor: parameter 'dt' must be > 0 (the mode latch is discrete)")
+        raise param_error(SUPERVISOR, "dt", "must be > 0 (the mode latch is discrete)")
     starts_now = v["t_pivot"] == 0.0
     x0 = [1.0, 0.0, -1.0, -1.0] if starts_now else [0.0, -1.0, -1.0, -1.0]
-    p = [dt, v["t_pivot"], v["c_end"], v["t_min"], v["t_confirm"]]
+    p = SUPERVISOR.pack(dt=dt, t_pivot=v["t_pivot"], c_end=v["c_end"], t_min=v["t_min"], t_confirm=v["t_confirm"])
     return build_block(
         SUPERVISOR, name=name, dt=dt, p=p, x0=x0, output=_supervisor_output, step=_supervisor_step,
         feedthrough=None, param_values=v,
     )
 
 
-SUPERVISOR = register(
-    BlockType(
-        name="supervisor",
-        factory=supervisor,
-        summary="mode latch: pivoting from t_pivot until |c_tilde| > c_end (after t_min)",
-        inputs=(Signal("c_tilde", "1", "normalised CoR estimate c̃ (signed)"),),
-        outputs=(
-            Signal("mode", "1", "0 = slipping avoidance, 1 = pivoting"),
-            Signal("t_end", "s", "time pivoting ended (first avoidance sample), -1 before"),
-        ),
-        states=(
-            Signal("latched_mode", "1", "latched mode"),
-            Signal("t_start", "s", "first pivoting sample, -1 before"),
-            Signal("t_ended", "s", "first sample back in avoidance, -1 before"),
-            Signal("t_above", "s", "first sample of the current run of |c_tilde| > c_end, -1 below"),
-        ),
-        params=(
-            Param("t_pivot", -1.0, "s", "pivoting start time; negative = never"),
-            Param("c_end", 1.0, "1", "|c_tilde| threshold ending the pivoting (paper: 1)", low=0.0, low_open=True),
-            Param("t_min", 0.1, "s", "minimum pivoting duration before c_tilde may end it", low=0.0),
-            Param("t_confirm", 0.0, "s", "|c_tilde| must stay above c_end this long to end pivoting "
-                  "(0 = the paper's immediate rule)", low=0.0),
-        ),
-        default_dt=_DT,
-        feedthrough=(),
-    )
+SUPERVISOR = declare(
+    "supervisor",
+    factory=supervisor,
+    summary="mode latch: pivoting from t_pivot until |c_tilde| > c_end (after t_min)",
+    inputs=(Signal("c_tilde", "1", "normalised CoR estimate c̃ (signed)"),),
+    outputs=(
+        Signal("mode", "1", "0 = slipping avoidance, 1 = pivoting"),
+        Signal("t_end", "s", "time pivoting ended (first avoidance sample), -1 before"),
+    ),
+    states=(
+        Signal("latched_mode", "1", "latched mode"),
+        Signal("t_start", "s", "first pivoting sample, -1 before"),
+        Signal("t_ended", "s", "first sample back in avoidance, -1 before"),
+        Signal("t_above", "s", "first sample of the current run of |c_tilde| > c_end, -1 below"),
+    ),
+    params=(
+        Param("t_pivot", -1.0, "s", "pivoting start time; negative = never"),
+        Param("c_end", 1.0, "1", "|c_tilde| threshold ending the pivoting (paper: 1)", low=0.0, low_open=True),
+        Param("t_min", 0.1, "s", "minimum pivoting duration before c_tilde may end it", low=0.0),
+        Param("t_confirm", 0.0, "s", "|c_tilde| must stay above c_end this long to end pivoting "
+              "(0 = the paper's immediate rule)", low=0.0),
+    ),
+    layout=("dt", "t_pivot", "c_end", "t_min", "t_confirm"),
+    default_dt=_DT,
+    feedthrough=(),
+    roles={roles.SCHEDULE: {"start": "t_pivot"}},
 )

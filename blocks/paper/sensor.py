@@ -37,12 +37,15 @@ import math
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import BlockType, Param, Signal, register
+from slipsim.blocks.core import Param, Signal
+from slipsim.blocks import roles
+from slipsim.blocks.declare import declare, param_error
+from slipsim.blocks.rates import TACTILE_DT
 from slipsim.blocks.library.noise import gauss
 
 __all__ = ["SENSOR", "sensor"]
 
-# p = [std_f_t, std_tau, std_f_n, seed, alpha (0 = no filter), omega_c]
+# p: SENSOR.layout (alpha = 0: no filter)
 
 
 @njit(cache=True)
@@ -120,12 +123,11 @@ def sensor(*, name=None, dt=None, **given):
     dt = check_dt(SENSOR.default_dt if dt is None else dt, SENSOR)
     fc = v["cutoff_hz"]
     if dt and fc and fc >= 0.5 / float(dt):
-        raise ValueError(
-            f"sensor: parameter 'cutoff_hz' = {fc!r} must be below the Nyquist frequency {0.5 / float(dt):g} Hz"
-        )
+        raise param_error(SENSOR, "cutoff_hz", f"= {fc!r} must be below the Nyquist frequency {0.5 / float(dt):g} Hz")
     wc = 2.0 * math.pi * fc
     alpha = 1.0 - math.exp(-wc * float(dt)) if (dt and fc) else 0.0
-    p = [v["std_f_t"], v["std_tau"], v["std_f_n"], float(v["seed"]), alpha, wc]
+    p = SENSOR.pack(std_f_t=v["std_f_t"], std_tau=v["std_tau"], std_f_n=v["std_f_n"], seed=float(v["seed"]),
+                    alpha=alpha, omega_c=wc)
     ft = {"f_t_m": ("f_t",), "tau_m": ("tau",), "f_n_m": ("f_n",)}
     if dt:
         return build_block(SENSOR, name=name, dt=dt, p=p, x0=[0.0, 0.0, 0.0, 0.0],
@@ -139,35 +141,35 @@ def sensor(*, name=None, dt=None, **given):
                        feedthrough=ft, param_values=v, states=[])
 
 
-SENSOR = register(
-    BlockType(
-        name="sensor",
-        factory=sensor,
-        summary="SUNTouch tactile sensor: 500 Hz sampling, seeded Gaussian noise, optional low-pass",
-        inputs=(
-            Signal("f_t", "N", "tangential friction force at the contact"),
-            Signal("tau", "N*m", "torsional friction moment at the contact"),
-            Signal("f_n", "N", "normal (grasp) force"),
-        ),
-        outputs=(
-            Signal("f_t_m", "N", "measured tangential force"),
-            Signal("tau_m", "N*m", "measured torsional moment"),
-            Signal("f_n_m", "N", "measured normal force"),
-        ),
-        states=(
-            Signal("k", "1", "sample index (noise counter)"),
-            Signal("f_t_f", "N", "low-pass state of f_t"),
-            Signal("tau_f", "N*m", "low-pass state of tau"),
-            Signal("f_n_f", "N", "low-pass state of f_n"),
-        ),
-        params=(
-            Param("std_f_t", 0.1 / 3, "N", "noise std of f_t (0.1 N accuracy read as 3 sigma)", low=0.0),
-            Param("std_tau", 0.002 / 3, "N*m", "noise std of tau (0.002 N*m accuracy read as 3 sigma)", low=0.0),
-            Param("std_f_n", 0.1 / 3, "N", "noise std of f_n (0.1 N accuracy read as 3 sigma)", low=0.0),
-            Param("seed", 0, "1", "noise seed", low=0, high=2**53 - 1, kind="int"),
-            Param("cutoff_hz", 0.0, "Hz", "first-order low-pass cut-off (0 = off)", low=0.0),
-        ),
-        default_dt=0.002,
-        feedthrough=("f_t_m", "tau_m", "f_n_m"),
-    )
+SENSOR = declare(
+    "sensor",
+    factory=sensor,
+    summary="SUNTouch tactile sensor: 500 Hz sampling, seeded Gaussian noise, optional low-pass",
+    inputs=(
+        Signal("f_t", "N", "tangential friction force at the contact"),
+        Signal("tau", "N*m", "torsional friction moment at the contact"),
+        Signal("f_n", "N", "normal (grasp) force"),
+    ),
+    outputs=(
+        Signal("f_t_m", "N", "measured tangential force"),
+        Signal("tau_m", "N*m", "measured torsional moment"),
+        Signal("f_n_m", "N", "measured normal force"),
+    ),
+    states=(
+        Signal("k", "1", "sample index (noise counter)"),
+        Signal("f_t_f", "N", "low-pass state of f_t"),
+        Signal("tau_f", "N*m", "low-pass state of tau"),
+        Signal("f_n_f", "N", "low-pass state of f_n"),
+    ),
+    params=(
+        Param("std_f_t", 0.1 / 3, "N", "noise std of f_t (0.1 N accuracy read as 3 sigma)", low=0.0),
+        Param("std_tau", 0.002 / 3, "N*m", "noise std of tau (0.002 N*m accuracy read as 3 sigma)", low=0.0),
+        Param("std_f_n", 0.1 / 3, "N", "noise std of f_n (0.1 N accuracy read as 3 sigma)", low=0.0),
+        Param("seed", 0, "1", "noise seed", low=0, high=2**53 - 1, kind="int"),
+        Param("cutoff_hz", 0.0, "Hz", "first-order low-pass cut-off (0 = off)", low=0.0),
+    ),
+    layout=("std_f_t", "std_tau", "std_f_n", "seed", "alpha", "omega_c"),
+    default_dt=TACTILE_DT,
+    roles={roles.TACTILE_RATE: True},
+    feedthrough=("f_t_m", "tau_m", "f_n_m"),
 )

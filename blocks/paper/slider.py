@@ -86,7 +86,7 @@ import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, contact_pack
+from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, PACK_SIZE, contact_pack
 from slipsim.blocks.paper.contact import (
     BRISTLE_RELAX_RATE,
     PC_SIGMA0,
@@ -98,11 +98,13 @@ from slipsim.blocks.paper.contact import (
     nb_radius,
     nb_sigma1,
 )
-from slipsim.blocks.core import BlockType, Param, Signal, register
+from slipsim.blocks.core import Param, Signal
+from slipsim.blocks import roles
+from slipsim.blocks.declare import declare, param_error
 
 __all__ = ["SLIDER", "slider", "slider_stiffness", "slider_terms"]
 
-# p = [J, c_tilde_max, mass, relax_rate] + pack(contact)
+# p: SLIDER.layout = [J, c_tilde_max, mass, relax_rate] + pack(contact)
 _OFF = 4
 
 
@@ -235,54 +237,54 @@ def slider(*, name=None, dt=None, **given):
     v = params(SLIDER, given)
     dt = check_dt(SLIDER.default_dt if dt is None else dt, SLIDER)
     if dt != 0:
-        raise ValueError(f"slider: parameter 'dt' must be 0 (continuous plant), got {dt!r}")
+        raise param_error(SLIDER, "dt", f"must be 0 (continuous plant), got {dt!r}")
     pc = contact_pack(v, given)
-    p = np.concatenate([[v["J"], v["c_tilde_max"], v["mass"], v["relax_rate"]], pc])
+    p = SLIDER.pack(J=v["J"], c_tilde_max=v["c_tilde_max"], mass=v["mass"], relax_rate=v["relax_rate"], contact=pc)
     ft = {n: ("f_ext", "tau_ext", "f_n") for n in ("f_t", "tau", "c_tilde", "y")}
     return build_block(
         SLIDER, name=name, dt=0.0, p=p, x0=[v["z0"], v["omega0"], 0.0, 0.0],
-        output=_output, step=_deriv, feedthrough=ft, param_values=v,
+        output=_output, step=_deriv, feedthrough=ft, param_values=v, given=given,
     )
 
 
-SLIDER = register(
-    BlockType(
-        name="slider",
-        factory=slider,
-        summary="planar slider plant: LuGre rotation about the CoR, eqs (1)-(2), (16)-(18); bristle bound, inertia J + m c^2",
-        inputs=(
-            Signal("f_ext", "N", "tangential load on the finger (from load.f_ext)"),
-            Signal("tau_ext", "N*m", "load torque about the contact normal (from load.tau_ext)"),
-            Signal("f_n", "N", "grasp (normal) force"),
-        ),
-        outputs=(
-            Signal("f_t", "N", "tangential friction force at the contact (f_ext at rest)"),
-            Signal("tau", "N*m", "torsional friction moment at the contact, tau - c f_t = y"),
-            Signal("omega", "rad/s", "rotational sliding velocity about the CoR"),
-            Signal("z", "rad", "LuGre bristle deflection"),
-            Signal("c_tilde", "1", "true normalised CoR of the load (13)-(15)"),
-            Signal("y", "N*m", "friction torque about the CoR, sigma0 z + sigma_z zdot + sigma1 omega"),
-            Signal("theta", "rad", "object rotation relative to the finger"),
-            Signal("slip", "m", "translational slip of the contact centre"),
-        ),
-        states=(
-            Signal("z", "rad", "LuGre bristle deflection"),
-            Signal("omega", "rad/s", "rotational sliding velocity about the CoR"),
-            Signal("theta", "rad", "integral of omega"),
-            Signal("slip", "m", "integral of omega c"),
-        ),
-        params=(
-            Param("J", 7.4e-4, "kg*m^2", "inertia about the contact centre (authors' ROS code I_o)", low=0.0,
-                  low_open=True),
-            Param("mass", 0.0, "kg", "mass carried by this finger (object mass x share); J_c = J + mass c^2",
-                  low=0.0),
-            Param("relax_rate", BRISTLE_RELAX_RATE, "1/s",
-                  "relaxation rate of a bristle deflection beyond g/sigma0 (0: the paper's (1))", low=0.0),
-            Param("c_tilde_max", 1.5, "1", "saturation of |c~| of the load's CoR", low=0.0, low_open=True),
-            Param("z0", 0.0, "rad", "initial bristle deflection"),
-            Param("omega0", 0.0, "rad/s", "initial sliding velocity"),
-        ) + CONTACT_PARAMS,
-        default_dt=0.0,
-        feedthrough=("f_t", "tau", "c_tilde", "y"),
-    )
+SLIDER = declare(
+    "slider",
+    factory=slider,
+    summary="planar slider plant: LuGre rotation about the CoR, eqs (1)-(2), (16)-(18); bristle bound, inertia J + m c^2",
+    inputs=(
+        Signal("f_ext", "N", "tangential load on the finger (from load.f_ext)"),
+        Signal("tau_ext", "N*m", "load torque about the contact normal (from load.tau_ext)"),
+        Signal("f_n", "N", "grasp (normal) force"),
+    ),
+    outputs=(
+        Signal("f_t", "N", "tangential friction force at the contact (f_ext at rest)"),
+        Signal("tau", "N*m", "torsional friction moment at the contact, tau - c f_t = y"),
+        Signal("omega", "rad/s", "rotational sliding velocity about the CoR"),
+        Signal("z", "rad", "LuGre bristle deflection"),
+        Signal("c_tilde", "1", "true normalised CoR of the load (13)-(15)"),
+        Signal("y", "N*m", "friction torque about the CoR, sigma0 z + sigma_z zdot + sigma1 omega"),
+        Signal("theta", "rad", "object rotation relative to the finger"),
+        Signal("slip", "m", "translational slip of the contact centre"),
+    ),
+    states=(
+        Signal("z", "rad", "LuGre bristle deflection", init="z0"),
+        Signal("omega", "rad/s", "rotational sliding velocity about the CoR", init="omega0"),
+        Signal("theta", "rad", "integral of omega"),
+        Signal("slip", "m", "integral of omega c"),
+    ),
+    params=(
+        Param("J", 7.4e-4, "kg*m^2", "inertia about the contact centre (authors' ROS code I_o)", low=0.0,
+              low_open=True),
+        Param("mass", 0.0, "kg", "mass carried by this finger (object mass x share); J_c = J + mass c^2",
+              low=0.0),
+        Param("relax_rate", BRISTLE_RELAX_RATE, "1/s",
+              "relaxation rate of a bristle deflection beyond g/sigma0 (0: the paper's (1))", low=0.0),
+        Param("c_tilde_max", 1.5, "1", "saturation of |c~| of the load's CoR", low=0.0, low_open=True),
+        Param("z0", 0.0, "rad", "initial bristle deflection"),
+        Param("omega0", 0.0, "rad/s", "initial sliding velocity"),
+    ) + CONTACT_PARAMS,
+    layout=("J", "c_tilde_max", "mass", "relax_rate", ("contact", PACK_SIZE)),
+    default_dt=0.0,
+    feedthrough=("f_t", "tau", "c_tilde", "y"),
+    roles={roles.CONTACT: True, roles.PLANT: True, roles.HOLD_COORDINATES: ("theta", "slip")},
 )

@@ -32,11 +32,14 @@ from typing import Any
 from numba import njit
 
 from slipsim.blocks._build import build_block, params
-from slipsim.blocks.core import BlockType, Param, Signal, SlipBlock, register
+from slipsim.blocks.core import Param, Signal, SlipBlock
+from slipsim.blocks import roles
+from slipsim.blocks.declare import declare, param_error
+from slipsim.blocks.rates import TACTILE_DT
 
 __all__ = ["abs_value", "is_pivoting", "abs_block", "grasp_sum", "mode_switch", "ABS", "GRASP_SUM", "MODE_SWITCH"]
 
-_DT = 0.002  # controller rate, 500 Hz (paper §6)
+_DT = TACTILE_DT  # controller rate, 500 Hz (paper §6)
 
 
 @njit(cache=True)
@@ -78,23 +81,23 @@ def abs_block(*, name: str | None = None, dt: float = _DT, **given: Any) -> Slip
     """
     v = params(ABS, given)
     return build_block(
-        ABS, name=name, dt=dt, p=[0.0], x0=[], output=_abs_output, step=None,
+        ABS, name=name, dt=dt, p=ABS.pack(unused=0.0), x0=[], output=_abs_output, step=None,
         feedthrough={"y": ("u",)}, param_values=v,
     )
 
 
-ABS = register(
-    BlockType(
-        name="abs",
-        factory=abs_block,
-        summary="absolute value y = |u|, eq. (35)",
-        inputs=(Signal("u", "1", "any signal (e.g. f_cd in N)"),),
-        outputs=(Signal("y", "1", "|u|, unit of u"),),
-        states=(),
-        params=(),
-        default_dt=_DT,
-        feedthrough=("y",),
-    )
+ABS = declare(
+    "abs",
+    factory=abs_block,
+    summary="absolute value y = |u|, eq. (35)",
+    inputs=(Signal("u", "=", "any signal (e.g. f_cd in N)"),),
+    outputs=(Signal("y", "=", "|u|, unit of u"),),
+    states=(),
+    params=(),
+    layout=("unused",),
+    default_dt=_DT,
+    feedthrough=("y",),
+    roles={roles.KINK: True},
 )
 
 # ---------------------------------------------------------------------------
@@ -132,28 +135,27 @@ def grasp_sum(*, name: str | None = None, dt: float = _DT, **given: Any) -> Slip
     """
     v = params(GRASP_SUM, given)
     return build_block(
-        GRASP_SUM, name=name, dt=dt, p=[v["f_min"]], x0=[], output=_grasp_sum_output, step=None,
+        GRASP_SUM, name=name, dt=dt, p=GRASP_SUM.pack(f_min=v["f_min"]), x0=[], output=_grasp_sum_output, step=None,
         feedthrough={"f_ref": ("f_ns", "f_nd")}, param_values=v,
     )
 
 
-GRASP_SUM = register(
-    BlockType(
-        name="grasp_sum",
-        factory=grasp_sum,
-        summary="grasp force reference f_ref = max(f_ns + f_nd, f_min), eq. (34)",
-        inputs=(
-            Signal("f_ns", "N", "static contribution (PI on S, or the pivoting filter)"),
-            Signal("f_nd", "N", "dynamic contribution |C_d ω̂|"),
-        ),
-        outputs=(Signal("f_ref", "N", "grasp force reference for the gripper"),),
-        states=(),
-        params=(
-            Param("f_min", 0.03, "N", "minimum grasp force (authors' ROS code floor)", low=0.0),
-        ),
-        default_dt=_DT,
-        feedthrough=("f_ref",),
-    )
+GRASP_SUM = declare(
+    "grasp_sum",
+    factory=grasp_sum,
+    summary="grasp force reference f_ref = max(f_ns + f_nd, f_min), eq. (34)",
+    inputs=(
+        Signal("f_ns", "N", "static contribution (PI on S, or the pivoting filter)"),
+        Signal("f_nd", "N", "dynamic contribution |C_d ω̂|"),
+    ),
+    outputs=(Signal("f_ref", "N", "grasp force reference for the gripper"),),
+    states=(),
+    params=(
+        Param("f_min", 0.03, "N", "minimum grasp force (authors' ROS code floor)", low=0.0),
+    ),
+    layout=("f_min",),
+    default_dt=_DT,
+    feedthrough=("f_ref",),
 )
 
 # ---------------------------------------------------------------------------
@@ -199,30 +201,30 @@ def mode_switch(*, name: str | None = None, dt: float = _DT, **given: Any) -> Sl
     """
     v = params(MODE_SWITCH, given)
     return build_block(
-        MODE_SWITCH, name=name, dt=dt, p=[0.0], x0=[], output=_mode_switch_output, step=None,
+        MODE_SWITCH, name=name, dt=dt, p=MODE_SWITCH.pack(unused=0.0), x0=[], output=_mode_switch_output, step=None,
         feedthrough={"f_ns": ("mode", "f_pi", "f_pivot"), "f_nd": ("mode", "f_cd")},
         param_values=v,
     )
 
 
-MODE_SWITCH = register(
-    BlockType(
-        name="mode_switch",
-        factory=mode_switch,
-        summary="Figure 6b switches: avoidance (f_ns = f_pi, f_nd = |f_cd|) / pivoting (f_ns = f_pivot, f_nd = 0)",
-        inputs=(
-            Signal("mode", "1", "0 = slipping avoidance, 1 = pivoting"),
-            Signal("f_pi", "N", "PI on S output (avoidance law)"),
-            Signal("f_pivot", "N", "pivoting filter output"),
-            Signal("f_cd", "N", "C_d ω̂ (signed; |·| applied here, eq. (35))"),
-        ),
-        outputs=(
-            Signal("f_ns", "N", "static contribution"),
-            Signal("f_nd", "N", "dynamic contribution, >= 0"),
-        ),
-        states=(),
-        params=(),
-        default_dt=_DT,
-        feedthrough=("f_ns", "f_nd"),
-    )
+MODE_SWITCH = declare(
+    "mode_switch",
+    factory=mode_switch,
+    summary="Figure 6b switches: avoidance (f_ns = f_pi, f_nd = |f_cd|) / pivoting (f_ns = f_pivot, f_nd = 0)",
+    inputs=(
+        Signal("mode", "1", "0 = slipping avoidance, 1 = pivoting"),
+        Signal("f_pi", "N", "PI on S output (avoidance law)"),
+        Signal("f_pivot", "N", "pivoting filter output"),
+        Signal("f_cd", "N", "C_d ω̂ (signed; |·| applied here, eq. (35))"),
+    ),
+    outputs=(
+        Signal("f_ns", "N", "static contribution"),
+        Signal("f_nd", "N", "dynamic contribution, >= 0"),
+    ),
+    states=(),
+    params=(),
+    layout=("unused",),
+    default_dt=_DT,
+    feedthrough=("f_ns", "f_nd"),
+    roles={roles.KINK: True},
 )
