@@ -23,6 +23,7 @@ role                value: meaning
 ``SCHEDULE``        ``{"start": p}``: a mode schedule (the hold is sought before
                     its start)
 ``HOLD_FORCE``      ``y``: at a hold this output equals the grasp force f*
+``GRASP_FORCE``     ``y``: this output is the grasp force applied to the object
 ``HOLD_COORDINATES`` ``(x, ...)``: states along an equilibrium family (held at
                     their guess when solving a hold)
 ``INIT_FROM_OUTPUT`` ``{y: p}``: start at a hold by setting parameter p to output y
@@ -43,7 +44,7 @@ from typing import Any
 
 __all__ = [
     "OPENING", "KINK", "CONTACT", "PLANT", "CONTROLLER_MODEL", "LOAD", "SLIP_REGULATOR", "COR", "SCHEDULE",
-    "HOLD_FORCE", "HOLD_COORDINATES", "INIT_FROM_OUTPUT", "AT_HOLD", "DEFERRABLE", "TACTILE_RATE",
+    "HOLD_FORCE", "GRASP_FORCE", "HOLD_COORDINATES", "INIT_FROM_OUTPUT", "AT_HOLD", "DEFERRABLE", "TACTILE_RATE",
     "GRIPPER_RATE", "DYNAMIC_FILTER", "ROLES", "role_of", "with_role", "first_with_role",
 ]
 
@@ -57,6 +58,7 @@ SLIP_REGULATOR = "slip_regulator"
 COR = "cor"
 SCHEDULE = "schedule"
 HOLD_FORCE = "hold_force"
+GRASP_FORCE = "grasp_force"
 HOLD_COORDINATES = "hold_coordinates"
 INIT_FROM_OUTPUT = "init_from_output"
 AT_HOLD = "at_hold"
@@ -65,7 +67,7 @@ TACTILE_RATE = "tactile_rate"
 GRIPPER_RATE = "gripper_rate"
 DYNAMIC_FILTER = "dynamic_filter"
 
-ROLES = (OPENING, KINK, CONTACT, PLANT, CONTROLLER_MODEL, LOAD, SLIP_REGULATOR, COR, SCHEDULE, HOLD_FORCE,
+ROLES = (OPENING, KINK, CONTACT, PLANT, CONTROLLER_MODEL, LOAD, SLIP_REGULATOR, COR, SCHEDULE, HOLD_FORCE, GRASP_FORCE,
          HOLD_COORDINATES, INIT_FROM_OUTPUT, AT_HOLD, DEFERRABLE, TACTILE_RATE, GRIPPER_RATE, DYNAMIC_FILTER)
 
 

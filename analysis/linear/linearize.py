@@ -69,18 +69,19 @@ import control
 import numpy as np
 import scipy.linalg
 
+from slipsim.blocks import roles
+from slipsim.blocks.roles import role_of
+
 __all__ = [
     "LinearBlock",
     "LinearDiagram",
     "block_jacobians",
     "linearize_block",
-    "KINK_BLOCK_TYPES",
     "KINK_RULES",
 ]
 
-#: Block types whose kink at 0 follows the caller's ``kinks`` rule; every other
-#: kink is regularised (slope of |x| at 0 taken as 0).
-KINK_BLOCK_TYPES = ("abs", "mode_switch")
+# Blocks whose kink at 0 follows the caller's ``kinks`` rule declare the role
+# ``blocks.roles.KINK``; every other kink is regularised (slope of |x| at 0 taken as 0).
 KINK_RULES = ("regularized", "plus", "minus")
 
 Key = tuple[str, str]  # (block name, signal name)
@@ -292,11 +293,11 @@ def linearize_block(
 ) -> LinearBlock:
     """:func:`block_jacobians` wrapped as a :class:`LinearBlock` (named signals).
 
-    The kink rule applies only to blocks whose type is in
-    :data:`KINK_BLOCK_TYPES`; every other kink is regularised.
+    The kink rule applies only to blocks that declare the role
+    ``blocks.roles.KINK``; every other kink is regularised.
     """
     btype = getattr(sys, "block_type", type(sys).__name__)
-    rule = kinks if btype in KINK_BLOCK_TYPES else "regularized"
+    rule = kinks if role_of(sys, roles.KINK) else "regularized"
     if isinstance(sys, control.StateSpace) and not isinstance(sys, control.NonlinearIOSystem):
         A, B, C, D, ev = sys.A, sys.B, sys.C, sys.D, []
         d0, y0 = np.zeros(0), sys.C @ np.asarray(x, float) + sys.D @ np.asarray(u, float)

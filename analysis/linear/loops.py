@@ -7,8 +7,9 @@ negative feedback ``w = -L w``: the closed loop is stable iff the Nyquist plot o
 encircles -1 as many times (counter-clockwise) as L has unstable poles, and
 python-control's ``stability_margins`` / ``disk_margins`` apply unchanged.
 
-Openings by name (:data:`OPENINGS`), resolved through the block *types* so that they
-work on any diagram wired like Figure 6:
+Openings by name (:data:`OPENINGS`), declared by the blocks themselves (role
+``blocks.roles.OPENING``) so that they work on any diagram wired like Figure 6;
+the shipped blocks offer:
 
 ``f_ref``      the grasp-force reference into the gripper's force loop
                (``gripper_controller.f_ref``; upstream there may be the 50 Hz
@@ -48,26 +49,47 @@ import control
 import numpy as np
 
 from slipsim.analysis.linear.linearize import KINK_RULES, LinearDiagram
+from slipsim.blocks import roles
+from slipsim.blocks.core import registry
+from slipsim.blocks.roles import role_of
 
 __all__ = ["OPENINGS", "resolve_opening", "LoopResult", "margins", "response_margins", "analyze_loop",
            "frequency_grid", "loop_table"]
 
-#: Named openings: (block type, input) of the destination.
-OPENINGS: dict[str, tuple[str, str]] = {
-    "f_ref": ("gripper_controller", "f_ref"),
-    "S": ("pi_s", "S"),
-    "omega_hat": ("cd_filter", "omega_hat"),
-}
+class _Openings:
+    """Named openings: the role ``blocks.roles.OPENING`` of the registered block
+    types (``{name: input}``), e.g. ``S`` at the S regulator's input. Supports
+    ``name in OPENINGS`` and iteration over the names."""
+
+    def _all(self) -> dict[str, list[tuple[str, str]]]:
+        out: dict[str, list[tuple[str, str]]] = {}
+        for t, bt in registry().items():
+            for name, sig in (bt.role(roles.OPENING) or {}).items():
+                out.setdefault(name, []).append((t, sig))
+        return out
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._all()
+
+    def __iter__(self):
+        return iter(self._all())
+
+    def destinations(self, types: Mapping[str, str], name: str) -> list[tuple[str, str]]:
+        """(block name, input) of every block in ``types`` that offers opening ``name``."""
+        return [(n, (role_of(t, roles.OPENING) or {})[name]) for n, t in types.items()
+                if name in (role_of(t, roles.OPENING) or {})]
+
+
+OPENINGS = _Openings()
 
 
 def resolve_opening(ld: LinearDiagram, types: Mapping[str, str], opening: str) -> str:
     """``"src.out -> dst.in"`` for a named opening (:data:`OPENINGS`) or a signal."""
     if opening in OPENINGS:
-        btype, sig = OPENINGS[opening]
-        dsts = [n for n, t in types.items() if t == btype]
+        dsts = OPENINGS.destinations(types, opening)
         if not dsts:
-            raise ValueError(f"opening '{opening}': the diagram has no '{btype}' block")
-        key = (dsts[0], sig)
+            raise ValueError(f"opening '{opening}': no block of the diagram offers it (role 'opening')")
+        key = dsts[0]
         if key not in ld.driver:
             raise ValueError(f"opening '{opening}': {dsts[0]}.{sig} is not connected")
         s = ld.driver[key]

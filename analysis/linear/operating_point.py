@@ -31,6 +31,9 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import scipy.optimize
 
+from slipsim.blocks import roles
+from slipsim.blocks.roles import role_of
+
 __all__ = [
     "OperatingPoint",
     "evaluate",
@@ -41,13 +44,12 @@ __all__ = [
     "noiseless",
     "with_object",
     "diagram_connections",
-    "CONTACT_BLOCK_TYPES",
 ]
 
 Key = tuple[str, str]
 
-#: Block types that take the contact parameter set (object, mu, beta_a, ...).
-CONTACT_BLOCK_TYPES = ("slider", "cor_estimator", "observer", "slip_indicator")
+# Blocks that take the contact parameter set (object, mu, beta_a, ...) declare
+# the role ``blocks.roles.CONTACT``; analysis finds every block by its roles.
 
 
 # --------------------------------------------------------------------------- #
@@ -84,10 +86,10 @@ def noiseless(diagram: Any) -> Any:
 
 def with_object(diagram: Any, obj: str | None = None, **contact: float) -> Any:
     """The diagram with a contact preset (Table 2 object) and/or contact values on
-    every contact block (slider, CoR estimator, observer, slippage indicator)."""
+    every contact block (role ``CONTACT``: slider, CoR estimator, observer, slippage indicator)."""
     changes = {}
     for name, t in _types(diagram).items():
-        if t in CONTACT_BLOCK_TYPES:
+        if role_of(t, roles.CONTACT):
             if obj is not None:
                 changes[f"{name}.object"] = obj
             for k, v in contact.items():
@@ -227,10 +229,10 @@ def _names(blocks) -> dict[str, dict[str, list[str]]]:
     }
 
 
-#: Coordinates of the equilibrium family (any value is a hold): the object's
-#: rotation in the hand and its slip distance. Held at their guess, and their
-#: residual (ω, ω c) is enforced anyway by the slider's own (z, ω) equations.
-_POSITION_STATES = {"slider": ("theta", "slip")}
+# Coordinates of an equilibrium family (any value is a hold; role
+# HOLD_COORDINATES, e.g. the object's rotation in the hand and its slip
+# distance): held at their guess; their residual (ω, ω c) is enforced anyway by
+# the slider's own (z, ω) equations.
 
 
 def _clock_states(blocks, connections, x, t) -> set[tuple[str, int]]:
@@ -284,7 +286,7 @@ def solve(
     x0 = {n: np.asarray(x_guess.get(n, b.x0), dtype=float).copy() for n, b in blocks.items()}
     clocks = _clock_states(blocks, connections, x0, t)
     for n, b in blocks.items():
-        for s in _POSITION_STATES.get(getattr(b, "block_type", ""), ()):
+        for s in role_of(b, roles.HOLD_COORDINATES) or ():
             if s in b.state_labels:
                 clocks.add((n, b.state_labels.index(s)))
     free = [(n, i) for n, b in blocks.items() for i in range(b.nstates) if (n, i) not in clocks]
@@ -455,9 +457,10 @@ def from_simulation(diagram: Any, *, duration: float | None = None, result: Any 
 # --------------------------------------------------------------------------- #
 # direct solution at a chosen object, load and grasp force
 # --------------------------------------------------------------------------- #
-def _first(diagram: Any, btype: str) -> str | None:
+def _first(diagram: Any, role: str) -> str | None:
+    """The first block (file order) with ``role`` (``blocks.roles``), or None."""
     for n, s in diagram.specs.items():
-        if s.type == btype:
+        if role_of(s.type, role) is not None:
             return n
     return None
 
@@ -466,7 +469,7 @@ def contact_of(diagram: Any, block: str | None = None):
     """The :class:`~blocks.contact.ContactParams` of a diagram's slider (or ``block``)."""
     from slipsim.blocks.paper._contact_params import contact_from
 
-    name = block or _first(diagram, "slider")
+    name = block or _first(diagram, roles.PLANT)
     if name is None:
         raise ValueError("the diagram has no slider block: no contact to read")
     b = diagram.blocks[name]
@@ -479,11 +482,11 @@ def load_at_rest(diagram: Any, t: float) -> tuple[float, float]:
     blocks = diagram.blocks
     x = {n: b.x0.copy() for n, b in blocks.items()}
     _, y = evaluate(blocks, diagram_connections(diagram), x, t)
-    name = _first(diagram, "load")
+    name = _first(diagram, roles.LOAD)
     if name is None:
         raise ValueError("the diagram has no load block")
-    b = blocks[name]
-    return float(y[name][b.output_labels.index("f_ext")]), float(y[name][b.output_labels.index("tau_ext")])
+    b, io = blocks[name], role_of(blocks[name], roles.LOAD)
+    return float(y[name][b.output_labels.index(io["f_t"])]), float(y[name][b.output_labels.index(io["tau"])])
 
 
 def quasi_static_force(diagram: Any, t: float) -> float:
@@ -495,11 +498,11 @@ def quasi_static_force(diagram: Any, t: float) -> float:
     f_t, tau = load_at_rest(diagram, t)
     # the force the *controller* settles at: its own contact model (the
     # indicator's), which may differ from the plant's (uncertainty studies)
-    ind = _first(diagram, "slip_indicator")
-    pi = _first(diagram, "pi_s")
-    s_ref = diagram.blocks[pi].param_values["S_a"] if pi else 0.8
-    cor = _first(diagram, "cor_estimator")
-    cmax = diagram.blocks[cor].param_values.get("c_tilde_max") if cor else None
+    ind = _first(diagram, roles.CONTROLLER_MODEL)
+    pi = _first(diagram, roles.SLIP_REGULATOR)
+    s_ref = diagram.blocks[pi].param_values[role_of(diagram.blocks[pi], roles.SLIP_REGULATOR)["reference"]] if pi else 0.8
+    cor = _first(diagram, roles.COR)
+    cmax = diagram.blocks[cor].param_values.get(role_of(diagram.blocks[cor], roles.COR)["limit"]) if cor else None
     contact = contact_of(diagram, ind) if ind else contact_of(diagram)
     return float(quasi_static_grasp_force(f_t, tau, contact, s_ref=s_ref, c_tilde_max=cmax))
 
@@ -508,12 +511,13 @@ def mass_for_force(diagram: Any, f_n: float, t: float) -> float:
     """Object mass (kg) of the diagram's load block for which the hold needs ``f_n`` (N)."""
     if not (isinstance(f_n, (int, float)) and f_n > 0 and math.isfinite(f_n)):
         raise ValueError(f"f_n must be a positive force (N), got {f_n!r}")
-    name = _first(diagram, "load")
+    name = _first(diagram, roles.LOAD)
     if name is None:
         raise ValueError("the diagram has no load block: cannot set a load for f_n")
+    mass = role_of(diagram.blocks[name], roles.LOAD)["mass"]
 
     def gap(logm):
-        return math.log(quasi_static_force(diagram.with_params({f"{name}.mass": math.exp(logm)}), t)) - math.log(f_n)
+        return math.log(quasi_static_force(diagram.with_params({f"{name}.{mass}": math.exp(logm)}), t)) - math.log(f_n)
 
     lo, hi = math.log(1e-4), math.log(50.0)
     if gap(lo) > 0 or gap(hi) < 0:
@@ -527,15 +531,15 @@ def default_hold_time(diagram: Any) -> float:
     starts (the hold in slipping-avoidance mode)."""
     t = float(diagram.duration)
     for n, s in diagram.specs.items():
-        if s.type == "supervisor":
-            tp = float(diagram.blocks[n].param_values.get("t_pivot", -1.0))
+        sched = role_of(s.type, roles.SCHEDULE)
+        if sched:
+            tp = float(diagram.blocks[n].param_values.get(sched["start"], -1.0))
             if 0.0 <= tp < t:
                 t = max(tp - 0.01, 0.0)
     return t
 
 
-#: Outputs that a hold fixes at the quasi-static grasp force f* (block type -> output).
-_FORCE_SEEDS = {"finger": "f_n", "pi_s": "f_pi"}
+# Outputs that a hold fixes at the quasi-static grasp force f*: role HOLD_FORCE.
 
 
 def hold_point(
@@ -583,17 +587,18 @@ def hold_point(
         d = d.with_params(dict(params))
     if obj is not None:
         d = with_object(d, obj)
-    load = _first(d, "load")
+    load = _first(d, roles.LOAD)
+    lr = role_of(d.blocks[load], roles.LOAD) if load else {"mass": "mass", "lever": "l_cog"}
     ch = {}
     if l_cog is not None:
-        ch[f"{load}.l_cog"] = float(l_cog)
+        ch[f"{load}.{lr['lever']}"] = float(l_cog)
     if mass is not None:
-        ch[f"{load}.mass"] = float(mass)
+        ch[f"{load}.{lr['mass']}"] = float(mass)
     if ch:
         d = d.with_params(ch)
     t_op = float(default_hold_time(d) if t is None else t)
     if f_n is not None:
-        d = d.with_params({f"{load}.mass": mass_for_force(d, float(f_n), t_op)})
+        d = d.with_params({f"{load}.{lr['mass']}": mass_for_force(d, float(f_n), t_op)})
     f_star = quasi_static_force(d, t_op)
     blocks = d.blocks
     conns = diagram_connections(d)
@@ -602,13 +607,13 @@ def hold_point(
     for _sweep in range(3):
         for n, b in blocks.items():
             u, _ = evaluate(blocks, conns, x, t_op)
-            seed = _FORCE_SEEDS.get(types[n])
+            seed = role_of(types[n], roles.HOLD_FORCE)
             targets = {seed: f_star} if seed else None
             x[n] = block_steady_state(b, u[n], t_op, x[n], targets, use_residual=seed is None)
     op = solve(blocks, conns, x, t_op, source="solved")
     op.info["f_star"] = f_star
-    fin = _first(d, "finger")
-    op.info["f_n"] = float(op[f"{fin}.f_n"]) if fin else f_star
-    op.info["mass"] = float(blocks[load].param_values["mass"]) if load else float("nan")
+    fin = _first(d, roles.GRASP_FORCE)
+    op.info["f_n"] = float(op[f"{fin}.{role_of(types[fin], roles.GRASP_FORCE)}"]) if fin else f_star
+    op.info["mass"] = float(blocks[load].param_values[lr["mass"]]) if load else float("nan")
     op.info["object"] = obj or "diagram"
     return d, op

@@ -35,6 +35,8 @@ import numpy as np
 from slipsim.analysis.linear.linearize import LinearBlock, LinearDiagram, linearize_block, linearize_diagram
 from slipsim.analysis.linear.loops import OPENINGS, analyze_loop, margins, resolve_opening
 from slipsim.analysis.linear import operating_point as opm
+from slipsim.blocks import roles
+from slipsim.blocks.roles import role_of
 
 __all__ = [
     "Progress",
@@ -142,11 +144,12 @@ def batched_loop_margins(A, B, C, D, T: float, w: np.ndarray) -> dict[str, np.nd
 # --------------------------------------------------------------------------- #
 # (k_p, k_i) map
 # --------------------------------------------------------------------------- #
-def _first(diagram: Any, btype: str) -> str:
+def _first(diagram: Any, role: str) -> str:
+    """The first block (file order) with ``role`` (``blocks.roles``)."""
     for n, t in types_of(diagram).items():
-        if t == btype:
+        if role_of(t, role) is not None:
             return n
-    raise ValueError(f"the diagram has no '{btype}' block")
+    raise ValueError(f"the diagram has no block with the role '{role}'")
 
 
 def _relinearize(diagram: Any, op: Any, name: str, values: Mapping[str, Any], kinks: str = "regularized") -> LinearBlock:
@@ -225,7 +228,7 @@ def gain_map(
         raise ValueError("kp and ki must be non-empty 1-D sequences")
     if np.any(kp < 0) or np.any(ki < 0):
         raise ValueError("kp and ki must be >= 0")
-    name = _first(diagram, "pi_s")
+    name = _first(diagram, roles.SLIP_REGULATOR)
     pv = diagram.blocks[name].param_values
     kp0, ki0 = float(pv["k_p"]), float(pv["k_i"])
     if ld is None:
@@ -297,7 +300,7 @@ def cd_map(
     for nm, v in (("k_cd", k_cd), ("z_cd", z_cd), ("p_cd", p_cd)):
         if v.ndim != 1 or v.size == 0 or np.any(v <= 0):
             raise ValueError(f"{nm} must be a non-empty 1-D sequence of positive values")
-    name = _first(diagram, "cd_filter")
+    name = _first(diagram, roles.DYNAMIC_FILTER)
     types = types_of(diagram)
     lds = {k: linearize_diagram(diagram, op, kinks=k) for k in ("plus", "minus")}
     opening_s = resolve_opening(lds["plus"], types, opening) if opening in OPENINGS else opening
@@ -370,7 +373,7 @@ def envelope(
             d, op = opm.hold_point(diagram, obj=obj, f_n=fn, l_cog=l_cog, t=t)
             loops, ld, _ = _loops_at(d, op, openings)
             row = {"object": obj or "diagram", "f_n": float(op.info["f_n"]), "mass": op.info["mass"],
-                   "c_tilde": _get(op, d, "cor_estimator", "c_tilde"), "dS_dfn": _dS_dfn(d, op)}
+                   "c_tilde": _get(op, d, roles.COR, "c_tilde"), "dS_dfn": _dS_dfn(d, op)}
             for (o, k), r in loops.items():
                 m = r.margins
                 for key in ("gm", "gm_db", "pm", "w_c", "delay_margin", "disk_alpha", "Ms", "stable"):
@@ -383,9 +386,9 @@ def envelope(
     return rows
 
 
-def _get(op, d, btype, sig):
+def _get(op, d, role, sig):
     try:
-        return op[f"{_first(d, btype)}.{sig}"]
+        return op[f"{_first(d, role)}.{sig}"]
     except (KeyError, ValueError):
         return float("nan")
 
@@ -393,7 +396,7 @@ def _get(op, d, btype, sig):
 def _dS_dfn(d, op) -> float:
     """Static sensitivity dS/df_n (1/N) of the indicator (37) at the hold (its f_n input)."""
     try:
-        name = _first(d, "slip_indicator")
+        name = _first(d, roles.CONTROLLER_MODEL)
     except ValueError:
         return float("nan")
     b = d.blocks[name]
@@ -428,8 +431,8 @@ def uncertainty(
     d0, op0 = opm.hold_point(diagram, obj=obj, f_n=f_n, l_cog=l_cog, t=t)
     c0 = opm.contact_of(d0)
     m0 = op0.info["mass"]
-    slider = _first(d0, "slider")
-    load = _first(d0, "load")
+    slider = _first(d0, roles.PLANT)
+    load = _first(d0, roles.LOAD)
     cmax = d0.blocks[slider].param_values.get("c_tilde_max")
     rows = []
     combos = [(a, b, c) for a in mu for b in beta_a for c in mass]
@@ -459,8 +462,8 @@ def uncertainty(
     return {"rows": rows, "worst": worst, "nominal_mass": m0, "object": obj or "diagram", "f_n": f_n}
 
 
-def _has(d, btype) -> bool:
-    return btype in types_of(d).values()
+def _has(d, role) -> bool:
+    return any(role_of(t, role) is not None for t in types_of(d).values())
 
 
 def rate_comparison(diagram: Any, op: Any, openings: Sequence[str] = ("f_ref", "S")) -> dict[str, Any]:
@@ -498,13 +501,13 @@ def rate_comparison(diagram: Any, op: Any, openings: Sequence[str] = ("f_ref", "
         }
     # the delays the rates explain at the f_ref loop
     try:
-        g = _first(diagram, "gripper_controller")
+        g = _first(diagram, roles.GRIPPER_RATE)
         Tg = diagram.blocks[g].kernel.dt
-        kf = diagram.blocks[g].param_values["k_f"]
+        kf = diagram.blocks[g].param_values[role_of(diagram.blocks[g], roles.GRIPPER_RATE)["gain"]]
     except (ValueError, KeyError):
         Tg, kf = 0.0, float("nan")
     try:  # the tactile rate: the sensor's sample time
-        fast = float(diagram.blocks[_first(diagram, "sensor")].kernel.dt)
+        fast = float(diagram.blocks[_first(diagram, roles.TACTILE_RATE)].kernel.dt)
     except ValueError:
         fast = min([d for d in dts if d > 0], default=0.0)
     out["zoh_delays_s"] = {"gripper_50Hz_half_sample": Tg / 2, "tactile_500Hz_half_sample": fast / 2}
@@ -519,14 +522,13 @@ def rate_comparison(diagram: Any, op: Any, openings: Sequence[str] = ("f_ref", "
 # --------------------------------------------------------------------------- #
 # nonlinear checks
 # --------------------------------------------------------------------------- #
-#: How a block type's initial state is set from an operating point: state -> param.
-_INIT_PARAMS = {
-    "slider": {"z": "z0", "omega": "omega0"},
-    "observer": {"z_hat": "z0", "omega_hat": "omega0"},
-    "pi_s": {"x_i": "f_init"},
-    "lag": {"x": "x_init"},
-    "pivot_filter": {"f": "f_init"},
-}
+# How a block's initial state is set from an operating point: each state's
+# ``init`` parameter in the block's declaration (state -> param).
+def _init_params(block_type: str) -> dict[str, str]:
+    from slipsim.blocks.core import registry
+
+    bt = registry().get(block_type)
+    return {s.name: s.init for s in bt.states if s.init} if bt is not None else {}
 
 
 def start_at_hold(d: Any, op: Any, *, no_lift: bool = True) -> Any:
@@ -537,16 +539,15 @@ def start_at_hold(d: Any, op: Any, *, no_lift: bool = True) -> Any:
     types = types_of(d)
     for n, t in types.items():
         b = d.blocks[n]
-        for s, p in _INIT_PARAMS.get(t, {}).items():
+        for s, p in _init_params(t).items():
             if s in b.state_labels:
                 ch[f"{n}.{p}"] = float(op.x[n][b.state_labels.index(s)])
-        if t == "finger":
-            ch[f"{n}.f0"] = float(op.y[n][b.output_labels.index("f_n")])
-        if t == "load":
-            ch[f"{n}.supported_until_lift"] = False
-            ch[f"{n}.pulses"] = []
-        if t == "lift" and no_lift:
-            ch[f"{n}.t_start"] = 1e6
+        for y, p in (role_of(t, roles.INIT_FROM_OUTPUT) or {}).items():
+            ch[f"{n}.{p}"] = float(op.y[n][b.output_labels.index(y)])
+        for p, value in (role_of(t, roles.AT_HOLD) or {}).items():
+            ch[f"{n}.{p}"] = value
+        if role_of(t, roles.DEFERRABLE) and no_lift:
+            ch[f"{n}.{role_of(t, roles.DEFERRABLE)}"] = 1e6
     return d.with_params(ch)
 
 

@@ -251,5 +251,5 @@ FINGER = declare(
     layout=("dt", "k2", "v_max", "f_max", "tau_a"),
     default_dt=0.0,
     feedthrough=(),
-    roles={roles.HOLD_FORCE: "f_n", roles.INIT_FROM_OUTPUT: {"f_n": "f0"}},
+    roles={roles.HOLD_FORCE: "f_n", roles.GRASP_FORCE: "f_n", roles.INIT_FROM_OUTPUT: {"f_n": "f0"}},
 )
