@@ -417,8 +417,35 @@ def register(block_type: BlockType) -> BlockType:
     return block_type
 
 
+#: Entry-point group of distributions that add block types: each entry names a
+#: module (or an object in one) whose import registers its types.
+ENTRY_POINT_GROUP = "slipsim.blocks"
+_PLUGINS_LOADED = False
+
+
+def _load_plugins() -> None:
+    global _PLUGINS_LOADED
+    if _PLUGINS_LOADED:
+        return
+    _PLUGINS_LOADED = True
+    import warnings
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        try:
+            ep.load()
+        except Exception as exc:  # a broken plug-in must not hide the shipped blocks
+            warnings.warn(
+                f"slipsim: block plug-in '{ep.name}' ({ep.value}) failed to load: {type(exc).__name__}: {exc}",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+
+
 def registry() -> dict[str, BlockType]:
-    """Every block type by name (imports the block modules on first use)."""
+    """Every block type by name: the shipped ones, those of installed plug-ins
+    (entry-point group ``slipsim.blocks``) and any registered since."""
     from slipsim.blocks import catalog  # noqa: F401  (imports every block module, which register)
 
+    _load_plugins()
     return dict(sorted(_REGISTRY.items()))
