@@ -12,6 +12,8 @@ from slipsim.blocks.core import SlipBlock
 
 REG = registry()
 NAMES = sorted(REG)
+#: types that need parameters to build (no default model): a minimal valid set
+EXAMPLE = {"lti": {"num": [1.0], "den": [0.1, 1.0]}}
 
 # Types this engineer owns must be there (others are added by their modules).
 MINE = ("lift", "load", "slider", "sensor", "cor_estimator", "observer", "slip_indicator")
@@ -27,7 +29,7 @@ def test_builds_with_defaults_and_matches_its_declaration(name):
     bt = REG[name]
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # defaults must not warn (e.g. observer RK4 step)
-        b = bt.factory()
+        b = bt.factory(**EXAMPLE.get(name, {}))
     assert isinstance(b, SlipBlock) and isinstance(b, ct.NonlinearIOSystem)
     assert b.block_type == name
     assert b.dt == bt.default_dt
@@ -58,6 +60,12 @@ def _bad_value(p):
         return "no-such-choice"
     if p.kind == "table":
         return [[1.0] * (len(p.columns) + 1)]
+    if p.kind == "text":
+        return 3
+    if p.kind in ("vector", "matrix"):
+        return ["not-a-number"]
+    if p.kind == "names":
+        return ["1-not-an-identifier"]
     if math.isfinite(p.low):
         return p.low - 1.0 if not p.low_open else p.low
     if math.isfinite(p.high):
@@ -68,13 +76,16 @@ def _bad_value(p):
 @pytest.mark.parametrize("name", NAMES)
 def test_bad_params_raise_value_error_naming_them(name):
     bt = REG[name]
+    ok = EXAMPLE.get(name, {})
     with pytest.raises(ValueError, match="unknown parameter 'no_such_param'"):
-        bt.factory(no_such_param=1.0)
+        bt.factory(no_such_param=1.0, **ok)
     for p in bt.params:
-        with pytest.raises(ValueError, match=f"'{p.name}'"):
-            bt.factory(**{p.name: _bad_value(p)})
-    with pytest.raises(ValueError, match="dt"):
-        bt.factory(dt=-1.0)
+        with pytest.raises(ValueError, match=f"'{p.name}'") as e:
+            bt.factory(**{**ok, p.name: _bad_value(p)})
+        assert getattr(e.value, "param", None) == p.name  # structured: no message parsing needed
+    with pytest.raises(ValueError, match="dt") as e:
+        bt.factory(dt=-1.0, **ok)
+    assert e.value.param == "dt"
 
 
 def test_cli_lists_every_block(capsys):

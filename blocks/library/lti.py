@@ -227,12 +227,16 @@ def lti_params(sys: Any, *, method: str = "matched") -> dict[str, Any]:
         raise ValueError(f"lti: expected a python-control StateSpace or TransferFunction, got {type(sys).__name__}")
     if sys.dt is not None and sys.dt is not False and sys.dt != 0:
         raise ValueError(f"lti: parameter 'sys' must be continuous-time (dt = 0), got dt = {sys.dt}")
-    ss = control.ss(sys)
     out: dict[str, Any] = {"method": method}
-    for k in ("A", "B", "C", "D"):
-        m = np.atleast_2d(np.asarray(getattr(ss, k), dtype=float))
-        if m.size:
-            out[k] = m.tolist()
+    if isinstance(sys, control.TransferFunction) and sys.ninputs == 1 and sys.noutputs == 1:
+        out["num"] = np.asarray(sys.num[0][0], dtype=float).tolist()
+        out["den"] = np.asarray(sys.den[0][0], dtype=float).tolist()
+    else:
+        ss = control.ss(sys)
+        for k in ("A", "B", "C", "D"):
+            m = np.atleast_2d(np.asarray(getattr(ss, k), dtype=float))
+            if m.size:
+                out[k] = m.tolist()
     ins, outs = _names_of(sys.input_labels), _names_of(sys.output_labels)
     if ins is not None:
         out["inputs"] = ins
