@@ -132,6 +132,7 @@ def parameters_section(params: Iterable[Param], default_dt: float) -> str:
         default = "none (required)" if p.default is None else repr(p.default)
         lines.append(f"{p.name} : {_kind_text(p)}, default {default}")
         unit = "" if p.unit in ("", "-", "bool") else f" ({p.unit})"
+        unit = " (in the unit of the connected signals)" if p.unit == "=" else unit
         if p.kind == "choice":
             rng = f" One of {p.range_text()}."
         elif p.kind in ("float", "int") and (p.low > -math.inf or p.high < math.inf):

@@ -58,12 +58,6 @@ def _constant_output(t, x, u, p, y):
 def constant(*, name=None, dt=0.0, **given):
     """A constant signal ``y = value``.
 
-    Parameters
-    ----------
-    value : float
-        The output (unit of the signal it drives). Default 0.
-    dt : float
-        Sample time (s); 0 = continuous (default).
     """
     v = params(CONSTANT, given)
     return build_block(
@@ -98,14 +92,6 @@ def _step_output(t, x, u, p, y):
 def step(*, name=None, dt=0.0, **given):
     """A step ``y = initial`` for ``t < t_step``, ``y = final`` from ``t_step`` on.
 
-    Parameters
-    ----------
-    t_step : float
-        Step time (s), >= 0. Default 1.
-    initial, final : float
-        Output before and after the step. Defaults 0 and 1.
-    dt : float
-        Sample time (s); 0 = continuous (default).
     """
     v = params(STEP, given)
     return build_block(
@@ -150,20 +136,6 @@ def sine(*, name=None, dt=0.0, **given):
     Before ``start`` the output is ``offset``. Used to inject test signals at a
     loop opening (through an ``add`` block placed on a connection).
 
-    Parameters
-    ----------
-    amplitude : float
-        Peak amplitude (unit of the driven signal), >= 0. Default 1.
-    frequency : float
-        Frequency (Hz), >= 0. Default 1.
-    phase : float
-        Phase at ``t = start`` (rad). Default 0.
-    offset : float
-        Constant added (unit of the driven signal). Default 0.
-    start : float
-        Start time (s), >= 0. Default 0.
-    dt : float
-        Sample time (s); 0 = continuous (default).
     """
     v = params(SINE, given)
     p = SINE.pack(**{k: v[k] for k in ("amplitude", "frequency", "phase", "offset", "start")})
@@ -207,12 +179,6 @@ def add(*, name=None, dt=0.0, **given):
     Placed on a connection (``Diagram.insert``) it injects ``u2`` at a loop
     opening; ``k2 = -1`` makes it a subtraction.
 
-    Parameters
-    ----------
-    k1, k2 : float
-        Weights of ``u1`` and ``u2``. Defaults 1.
-    dt : float
-        Sample time (s); 0 = continuous (default).
     """
     v = params(ADD, given)
     return build_block(
@@ -261,14 +227,6 @@ def integrator(*, name=None, dt=0.0, **given):
 
     Continuous (``dt = 0``) or forward Euler ``x⁺ = x + dt k u`` (``dt > 0``).
 
-    Parameters
-    ----------
-    k : float
-        Gain (1/s). Default 1.
-    x_init : float
-        Initial state. Default 0.
-    dt : float
-        Sample time (s); 0 = continuous (default).
     """
     v = params(INTEGRATOR, given)
     dtv = check_dt(dt, INTEGRATOR)
@@ -314,16 +272,6 @@ def lag(*, name=None, dt=0.0, **given):
     ``x⁺ = a x + (1 − a) k u`` with ``a = exp(−dt/tau)``, so its step response
     equals the continuous one at the sample instants.
 
-    Parameters
-    ----------
-    k : float
-        DC gain. Default 1.
-    tau : float
-        Time constant (s), > 0. Default 0.1.
-    x_init : float
-        Initial state. Default 0.
-    dt : float
-        Sample time (s); 0 = continuous (default).
     """
     v = params(LAG, given)
     dtv = check_dt(dt, LAG)

@@ -80,6 +80,8 @@ def _as_dict(bt) -> dict:
             }
             for p in bt.params
         ],
+        "p_layout": [] if bt.layout is None else [[n, sz] for n, sz in bt.layout.slots],
+        "roles": {k: (list(v) if isinstance(v, tuple) else v) for k, v in bt.roles.items()},
     }
 
 
@@ -108,6 +110,11 @@ def format_block(bt) -> str:
             lines.append(f"    {p.name:<20} = {_default_text(p):<12} [{p.unit}]{rng}  {p.doc}")
     else:
         lines.append("  params: none")
+    if bt.layout is not None:
+        slots = ", ".join(n if sz == 1 else f"{n}[{sz}]" for n, sz in bt.layout.slots)
+        lines.append(f"  kernel p: [{slots}]")
+    if bt.roles:
+        lines.append("  roles: " + "; ".join(f"{k} {v}" if v is not True else k for k, v in bt.roles.items()))
     return "\n".join(lines)
 
 
