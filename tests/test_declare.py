@@ -153,22 +153,22 @@ def _probe(*, name=None, dt=TACTILE_DT, **given):
                        output=_probe_out, step=None, feedthrough={"y": ("u",)}, param_values=v, given=given)
 
 
-_KINKED = declare("test_kinked_abs", factory=_kinked, summary="k |u| that follows the kinks rule",
-                  inputs=(Signal("u", "="),), outputs=(Signal("y", "="),),
-                  params=(Param("k", 1.0, "1", "gain"),), layout=("k",), feedthrough=("y",),
-                  roles={roles.KINK: True})
-_SMOOTH = declare("test_smooth_abs", factory=_smooth, summary="k |u|, regularised",
-                  inputs=(Signal("u", "="),), outputs=(Signal("y", "="),),
-                  params=(Param("k", 1.0, "1", "gain"),), layout=("k",), feedthrough=("y",))
-_PROBE = declare("test_contact_probe", factory=_probe, summary="contact-dependent pass-through",
-                 inputs=(Signal("u", "1"),), outputs=(Signal("y", "1"),),
-                 params=(Param("k", 1.0, "1", "gain"),) + CONTACT_PARAMS,
-                 layout=("k", ("contact", PACK_SIZE)), default_dt=TACTILE_DT, feedthrough=("y",),
-                 roles={roles.CONTACT: True, roles.OPENING: {"S_probe": "u"}})
-
-
 @pytest.fixture(scope="module", autouse=True)
-def _unregister():
+def _test_blocks():
+    """Declared here (not at import) so other modules' registry snapshots never see them."""
+    global _KINKED, _SMOOTH, _PROBE
+    _KINKED = declare("test_kinked_abs", factory=_kinked, summary="k |u| that follows the kinks rule",
+                      inputs=(Signal("u", "="),), outputs=(Signal("y", "="),),
+                      params=(Param("k", 1.0, "1", "gain"),), layout=("k",), feedthrough=("y",),
+                      roles={roles.KINK: True})
+    _SMOOTH = declare("test_smooth_abs", factory=_smooth, summary="k |u|, regularised",
+                      inputs=(Signal("u", "="),), outputs=(Signal("y", "="),),
+                      params=(Param("k", 1.0, "1", "gain"),), layout=("k",), feedthrough=("y",))
+    _PROBE = declare("test_contact_probe", factory=_probe, summary="contact-dependent pass-through",
+                     inputs=(Signal("u", "1"),), outputs=(Signal("y", "1"),),
+                     params=(Param("k", 1.0, "1", "gain"),) + CONTACT_PARAMS,
+                     layout=("k", ("contact", PACK_SIZE)), default_dt=TACTILE_DT, feedthrough=("y",),
+                     roles={roles.CONTACT: True, roles.OPENING: {"S_probe": "u"}})
     yield
     for t in ("test_kinked_abs", "test_smooth_abs", "test_contact_probe"):
         _REGISTRY.pop(t, None)
