@@ -148,6 +148,7 @@ def test_lti_state_space_form_and_errors():
                       ({"A": [[1, 2]], "B": [[1]], "C": [[1]]}, "A"), ({"A": [[-1]], "B": [[1, 2], [3, 4]], "C": [[1]]}, "B"),
                       ({"num": [1], "den": [1, 1], "D": [[1]]}, "num"),
                       ({"num": [1], "den": [1, 1], "x_init": [1, 2]}, "x_init"),
+                      ({"num": [1], "den": [1, 1], "output_unit": "furlongs"}, "output_unit"),
                       ({"A": [[-1, 0], [0, -2]], "B": [[1], [1]], "C": [[1, 1]], "method": "matched",
                         "inputs": ["a", "b"]}, "inputs")):
         with pytest.raises(ValueError) as e:

@@ -42,6 +42,7 @@ from slipsim.blocks.core import Param, Signal, SlipBlock
 from slipsim.blocks import roles
 from slipsim.blocks.declare import declare, param_error
 from slipsim.blocks.rates import TACTILE_DT
+from slipsim.blocks.units import SAME, dimension
 
 __all__ = ["lti_output", "lti_step", "pack_ss", "sample", "lti", "lti_block", "lti_params", "cd_filter",
            "cd_transfer_function", "CD_FILTER", "LTI"]
@@ -204,6 +205,9 @@ def lti(*, name: str | None = None, dt: float = 0.0, **given: Any) -> SlipBlock:
     x_init = v["x_init"] if v["x_init"] is not None else np.zeros(0)
     if x_init.size not in (0, sys_d.nstates):
         raise param_error(LTI, "x_init", f"has {x_init.size} values for {sys_d.nstates} states")
+    for key in ("input_unit", "output_unit"):
+        if v[key] != SAME and dimension(v[key]) is None:
+            raise param_error(LTI, key, f"{v[key]!r} is not a unit (SI symbols with integer powers, e.g. N*m, rad/s, 1; '=' as connected)")
     units = {**{s: v["input_unit"] for s in inputs}, **{s: v["output_unit"] for s in outputs}}
     block = build_block(
         LTI, name=name, dt=dt, p=LTI.pack(ss=pack_ss(sys_d)),
