@@ -82,6 +82,9 @@ class ParamError(ValueError):
         self.block_type = block_type
 
 
+_NON_NUMERIC = ("text", "path", "names", "object")
+
+
 @dataclass(frozen=True)
 class Param:
     """A block parameter: default, SI unit, meaning and admissible range.
@@ -112,6 +115,8 @@ class Param:
     def range_text(self) -> str:
         if self.kind == "choice":
             return "{" + ", ".join(self.choices) + "}"
+        if self.kind in _NON_NUMERIC:
+            return self.kind
         lo = "(" if self.low_open else "["
         hi = ")" if self.high_open else "]"
         return f"{lo}{self.low:g}, {self.high:g}{hi}"
@@ -141,17 +146,23 @@ class Param:
             if isinstance(value, str) and value in self.choices:
                 return value
             raise ValueError(f"{where} must be one of {', '.join(self.choices)}, got {value!r}")
-        if self.kind == "text":
-            if isinstance(value, str):
-                return value
-            raise ValueError(f"{where} must be text, got {value!r}")
+        if self.kind in ("text", "path"):
+            if not isinstance(value, str):
+                raise ValueError(f"{where} must be a string, got {type(value).__name__}")
+            return value
         if self.kind == "names":
-            if value is None:
-                return None
-            if isinstance(value, (list, tuple)) and all(isinstance(x, str) and x.isidentifier() for x in value):
-                if len(set(value)) == len(value):
-                    return list(value)
-            raise ValueError(f"{where} must be a list of distinct signal names (identifiers), got {value!r}")
+            if value is None and self.default is None:
+                return None  # not given (e.g. an lti block's default signal names)
+            items = value.split(",") if isinstance(value, str) else value
+            if not isinstance(items, (list, tuple)) or not all(isinstance(s, str) for s in items):
+                raise ValueError(f"{where} must be a list of names, got {type(value).__name__}")
+            names = tuple(s.strip() for s in items if s.strip())
+            for s in names:
+                if not s.isidentifier():
+                    raise ValueError(f"{where}: {s[:40]!r} is not a name (letters, digits, _)")
+            return names
+        if self.kind == "object":
+            return value
         if self.kind == "vector":
             return self._check_vector(value, where)
         if self.kind == "matrix":

@@ -585,6 +585,7 @@ class Diagram:
             self.block_types[name] = reg[s.type]
         self.effective_params = self._effective_params()
         self.blocks: dict[str, SlipBlock] = self.build_blocks(continuous=False)
+        self._check_time_spans()
 
         # rates and the base step
         dts = {n: b.kernel.dt for n, b in self.blocks.items()}
@@ -672,6 +673,21 @@ class Diagram:
             for s in pan.signals:
                 self._resolve_signals(s, pan.line, f"plots[{i}].signals", single=True)
 
+    def _check_time_spans(self) -> None:
+        # a block defined only on [first, last] s (a recording) must cover the run
+        f = self._f
+        for n, b in self.blocks.items():
+            span = getattr(b, "time_span", None)
+            if span is None:
+                continue
+            first, last = span
+            if first > 1e-9 or f.duration > last + 1e-9:
+                raise self._err(
+                    f.specs[n].line, f"blocks.{n}",
+                    f"its data cover t = {first:.6g} .. {last:.6g} s but the run needs 0 .. {f.duration:.6g} s "
+                    f"(shorten 'duration' or give a longer recording)",
+                )
+
     def _resolve_signals(self, item: str, line: int, fld: str, single: bool = False) -> list[str]:
         if "." not in item and not single:
             if item not in self.blocks:
@@ -712,7 +728,8 @@ class Diagram:
                         pre = f"{bt.name}: parameter '{pname}' "
                         msg = msg[len(pre):] if msg.startswith(pre) else msg
                         raise self._err(s.param_lines.get(pname, s.line), f"blocks.{name}.params.{pname}", msg) from None
-                elif p.default is None and p.kind not in ("table", "vector", "matrix", "names", "text"):
+                    given[pname] = _relative_to_diagram(given[pname], p.kind, f.file)
+                elif p.default is None and p.kind not in ("table", "object", "vector", "matrix", "names", "text"):
                     raise self._err(s.line, f"blocks.{name}.params.{pname}", f"missing required parameter of {bt.name} ({p.doc}, {p.unit})")
             if "seed" in known and "seed" not in s.params:
                 given["seed"] = known["seed"].check(f.seed + k, bt.name)
@@ -967,9 +984,12 @@ class Diagram:
         parent: dict[str, str] = {}
         bound: dict[str, tuple[str, str]] = {}  # root -> (unit, the declared signal it comes from)
 
-        def node(blk: str, sig: str) -> str:
+        def unit_of(blk: str, sig: str) -> str:
             u = self.blocks[blk].signal_units.get(sig, _units.SAME)
-            return f"={blk}" if u == _units.SAME else f"{blk}.{sig}"
+            return _units.SAME if not u else u  # '' = not given (e.g. a log without units): as connected
+
+        def node(blk: str, sig: str) -> str:
+            return f"={blk}" if unit_of(blk, sig) == _units.SAME else f"{blk}.{sig}"
 
         def find(v: str) -> str:
             while parent.get(v, v) != v:
@@ -981,9 +1001,9 @@ class Diagram:
             return f"{_units.describe(hit[0])}{origin}"
 
         for n, b in self.blocks.items():
-            for sig, u in b.signal_units.items():
-                if u != _units.SAME:
-                    bound[f"{n}.{sig}"] = (u, f"{n}.{sig}")
+            for sig in b.signal_units:
+                if unit_of(n, sig) != _units.SAME:
+                    bound[f"{n}.{sig}"] = (unit_of(n, sig), f"{n}.{sig}")
         for c in self.connections:
             a, z = find(node(c.src, c.src_signal)), find(node(c.dst, c.dst_signal))
             if a == z:
@@ -1123,6 +1143,14 @@ def _as_block_spec(block: Any) -> Any:
 
         return {"type": "lti", "params": lti_params(block)}
     return block
+
+
+def _relative_to_diagram(value: Any, kind: str, file: str) -> Any:
+    """A relative ``path`` parameter is relative to the diagram file that names it."""
+    if kind != "path" or not value or os.path.isabs(value):
+        return value
+    base = Path(file).parent if file and Path(file).is_file() else None
+    return str(base / value) if base is not None else value
 
 
 def _plain(v: Any) -> Any:
