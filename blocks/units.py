@@ -14,6 +14,9 @@ shares one unit (a source takes the unit it drives; ``add``, ``lag`` and an
 these through the connections and reports a dimension mismatch on a
 connection as ``FILE:LINE``.
 
+An empty unit ``""`` is "not given" (a logged column without a unit): that
+signal alone takes the unit it is connected to.
+
 A unit this parser does not understand (a non-integer power such as
 ``m/N^gamma``) is not checked.
 """

@@ -985,11 +985,14 @@ class Diagram:
         bound: dict[str, tuple[str, str]] = {}  # root -> (unit, the declared signal it comes from)
 
         def unit_of(blk: str, sig: str) -> str:
-            u = self.blocks[blk].signal_units.get(sig, _units.SAME)
-            return _units.SAME if not u else u  # '' = not given (e.g. a log without units): as connected
+            return self.blocks[blk].signal_units.get(sig, _units.SAME)
 
         def node(blk: str, sig: str) -> str:
-            return f"={blk}" if unit_of(blk, sig) == _units.SAME else f"{blk}.{sig}"
+            u = unit_of(blk, sig)
+            if u == _units.SAME:
+                return f"={blk}"  # one unknown unit shared by the block's '=' signals
+            # '' = not given (e.g. a logged column without a unit): its own unknown
+            return f"?{blk}.{sig}" if not u else f"{blk}.{sig}"
 
         def find(v: str) -> str:
             while parent.get(v, v) != v:
@@ -1002,7 +1005,7 @@ class Diagram:
 
         for n, b in self.blocks.items():
             for sig in b.signal_units:
-                if unit_of(n, sig) != _units.SAME:
+                if unit_of(n, sig) not in (_units.SAME, ""):
                     bound[f"{n}.{sig}"] = (unit_of(n, sig), f"{n}.{sig}")
         for c in self.connections:
             a, z = find(node(c.src, c.src_signal)), find(node(c.dst, c.dst_signal))

@@ -26,8 +26,15 @@ from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, PACK_SIZE, cont
 from slipsim.blocks.rates import TACTILE_DT
 
 REG = registry()
-#: parameters a type needs to build (no default model)
-EXAMPLE = {"lti": {"num": [2.0], "den": [0.1, 1.0]}}
+
+
+def _example(name):
+    """Parameters a type needs to build (no default model or data)."""
+    if name == "recorded":
+        from slipsim.blocks.library.recordings import Recording
+
+        return {"data": Recording.from_arrays([0.0, 1.0], {"y": [0.0, 1.0]})}
+    return {"lti": {"num": [2.0], "den": [0.1, 1.0]}}.get(name, {})
 
 
 @pytest.mark.parametrize("name", sorted(REG))
@@ -49,7 +56,7 @@ def test_each_parameter_lands_in_its_named_slot(name):
     """Perturb every float parameter that has a slot of its own name: p changes
     exactly there (the factory packs by name, in the kernel's order)."""
     bt = REG[name]
-    base_kw = EXAMPLE.get(name, {})
+    base_kw = _example(name)
     b0 = bt.factory(**base_kw)
     assert b0.kernel.p.size >= sum(s for _, s in bt.layout.slots if s != "*")
     for p in bt.params:

@@ -141,7 +141,8 @@ def test_cli_errors_are_one_line_without_output(tmp_path, closed_loop, capsys):
 def test_replay_refuses_a_diagram_whose_reference_bypasses_the_sensor():
     d = diagrams.load("slip_avoidance")
     # feed the PI's S from the plant directly: not replayable from a wrench log
-    d2 = d.add_block("cheat", {"type": "add"}, ["slider.omega -> cheat.u1", "indicator.S -> cheat.u2", "cheat.y -> pi.S"],
+    # (the plant's CoR, dimensionless as S: the units check passes, the replay check must refuse it)
+    d2 = d.add_block("cheat", {"type": "add"}, ["slider.c_tilde -> cheat.u1", "indicator.S -> cheat.u2", "cheat.y -> pi.S"],
                      remove=["indicator.S -> pi.S"])
     rec = Recording.from_arrays(np.arange(0, 1, 0.002), {s: np.ones(500) for s in ("f_t", "tau", "f_n")})
     with pytest.raises(ValueError, match="depends on slider"):

@@ -39,7 +39,8 @@ import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import BlockType, Param, register
+from slipsim.blocks.core import Param
+from slipsim.blocks.declare import declare, param_error
 from slipsim.blocks.library.recordings import Recording, RecordingError, read_table
 
 __all__ = ["recorded", "RECORDED"]
@@ -74,7 +75,7 @@ def _units_map(text: str) -> dict[str, str]:
     for item in filter(None, (s.strip() for s in text.split(","))):
         name, sep, unit = item.partition("=")
         if not sep or not name.strip() or not unit.strip():
-            raise ValueError(f"recorded: parameter 'units' must read 'name=unit, ...', got {item!r}")
+            raise param_error("recorded", "units", f"must read 'name=unit, ...', got {item!r}")
         out[name.strip()] = unit.strip()
     return out
 
@@ -82,12 +83,13 @@ def _units_map(text: str) -> dict[str, str]:
 def _recording(v: dict[str, Any]) -> Recording:
     data, file = v["data"], v["file"]
     if (data is None) == (not file):
-        raise ValueError("recorded: give exactly one of parameter 'file' (a CSV/NPZ path) and 'data' (a Recording)")
+        raise param_error("recorded", "file" if file else "data",
+                          "or 'data': give exactly one ('file' a CSV/NPZ path, 'data' a Recording)")
     signals = list(v["signals"]) or None
     max_gap = v["max_gap"] if v["max_gap"] > 0 else None
     if data is not None:
         if not isinstance(data, Recording):
-            raise ValueError(f"recorded: parameter 'data' must be a Recording, got {type(data).__name__}")
+            raise param_error("recorded", "data", f"must be a Recording, got {type(data).__name__}")
         rec = data.select(signals) if signals else data
         return rec.checked(max_gap=max_gap)
     return read_table(os.fspath(file), time=v["time"] or None, columns=signals,
@@ -128,7 +130,7 @@ def recorded(*, name: str | None = None, dt: float = 0.0, **given: Any):
     v = params(RECORDED, given)
     dt = check_dt(dt, RECORDED)
     if v["interpolation"] not in ("zoh", "linear"):
-        raise ValueError("recorded: parameter 'interpolation' must be zoh or linear")
+        raise param_error(RECORDED, "interpolation", "must be zoh or linear")
     try:
         rec = _recording(v)
     except RecordingError as exc:
@@ -139,7 +141,8 @@ def recorded(*, name: str | None = None, dt: float = 0.0, **given: Any):
         rec = rec.shifted(float(rec.t[0]))
     n, m = rec.t.size, len(rec.names)
     tol = 1e-6 * rec.period
-    p = np.concatenate([[n, m, 1.0 if v["interpolation"] == "linear" else 0.0, tol], rec.t, rec.values.reshape(-1)])
+    p = RECORDED.pack(n=n, m=m, linear=1.0 if v["interpolation"] == "linear" else 0.0, tol=tol,
+                      samples=np.concatenate([rec.t, rec.values.reshape(-1)]))
     # param_values keep the Recording itself (a diagram rebuilds the block from
     # them); meta.json shows its short repr (source, samples, span), not the samples
     blk = build_block(
@@ -148,30 +151,30 @@ def recorded(*, name: str | None = None, dt: float = 0.0, **given: Any):
     )
     blk.recording = rec
     blk.time_span = (float(rec.t[0]), float(rec.t[-1]) + (rec.period if v["interpolation"] == "zoh" else 0.0))
-    blk.signal_units = dict(zip(rec.names, rec.units))
+    # a recording's "1" means "no unit given": such a signal takes the unit of
+    # what it drives (diagram validation), a stated unit is checked
+    blk.signal_units = {n: ("" if u == "1" else u) for n, u in zip(rec.names, rec.units)}
     return blk
 
 
-RECORDED = register(
-    BlockType(
-        name="recorded",
-        factory=recorded,
-        summary="plays recorded signals from a CSV/NPZ file or a Recording (zoh or linear)",
-        inputs=(),
-        outputs=(),
-        states=(),
-        params=(
-            Param("file", "", "-", "CSV/TSV/NPZ file of the recording", kind="path"),
-            Param("data", None, "-", "the recording from Python (a Recording)", kind="object"),
-            Param("time", "", "-", "time column name (default t/time/stamp/timestamp)", kind="text"),
-            Param("signals", (), "-", "signals to play, in order (default every column)", kind="names"),
-            Param("units", "", "-", "'name=unit, ...' where the file gives none", kind="text"),
-            Param("interpolation", "zoh", "-", "between samples", kind="choice", choices=("zoh", "linear")),
-            Param("align", "first_sample", "-", "time zero of the run", kind="choice",
-                  choices=("first_sample", "as_recorded")),
-            Param("max_gap", 0.0, "s", "longest accepted interval between samples (0 = 5 median periods)", low=0.0),
-        ),
-        default_dt=0.0,
-    )
+RECORDED = declare(
+    "recorded",
+    factory=recorded,
+    summary="plays recorded signals from a CSV/NPZ file or a Recording (zoh or linear)",
+    inputs=(),
+    outputs=(),
+    states=(),
+    params=(
+        Param("file", "", "-", "CSV/TSV/NPZ file of the recording", kind="path"),
+        Param("data", None, "-", "the recording from Python (a Recording)", kind="object"),
+        Param("time", "", "-", "time column name (default t/time/stamp/timestamp)", kind="text"),
+        Param("signals", (), "-", "signals to play, in order (default every column)", kind="names"),
+        Param("units", "", "-", "'name=unit, ...' where the file gives none", kind="text"),
+        Param("interpolation", "zoh", "-", "between samples", kind="choice", choices=("zoh", "linear")),
+        Param("align", "first_sample", "-", "time zero of the run", kind="choice",
+              choices=("first_sample", "as_recorded")),
+        Param("max_gap", 0.0, "s", "longest accepted interval between samples (0 = 5 median periods)", low=0.0),
+    ),
+    layout=("n", "m", "linear", "tol", ("samples", "*")),  # samples: t[n], then values[n, m] row-major
+    default_dt=0.0,
 )
-
