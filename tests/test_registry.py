@@ -20,6 +20,8 @@ def _example_params(name):
         from slipsim.blocks.library.recordings import Recording
 
         return {"data": Recording.from_arrays([0.0, 1.0], {"y": [0.0, 1.0]})}
+    if name == "lti":  # no default model
+        return {"num": [1.0], "den": [0.1, 1.0]}
     return {}
 
 # Types this engineer owns must be there (others are added by their modules).
@@ -74,6 +76,8 @@ def _bad_value(p):
         return ["not a name"]
     if p.kind == "object":
         return "not-an-object-of-the-expected-kind"
+    if p.kind in ("vector", "matrix"):
+        return ["not-a-number"]
     if math.isfinite(p.low):
         return p.low - 1.0 if not p.low_open else p.low
     if math.isfinite(p.high):
@@ -85,12 +89,14 @@ def _bad_value(p):
 def test_bad_params_raise_value_error_naming_them(name):
     bt = REG[name]
     with pytest.raises(ValueError, match="unknown parameter 'no_such_param'"):
-        bt.factory(no_such_param=1.0)
+        bt.factory(no_such_param=1.0, **_example_params(name))
     for p in bt.params:
-        with pytest.raises(ValueError, match=f"'{p.name}'"):
+        with pytest.raises(ValueError, match=f"'{p.name}'") as e:
             bt.factory(**{**_example_params(name), p.name: _bad_value(p)})
-    with pytest.raises(ValueError, match="dt"):
+        assert getattr(e.value, "param", None) == p.name  # structured: no message parsing needed
+    with pytest.raises(ValueError, match="dt") as e:
         bt.factory(dt=-1.0, **_example_params(name))
+    assert e.value.param == "dt"
 
 
 def test_cli_lists_every_block(capsys):
