@@ -571,8 +571,9 @@ def identify(
         Tolerance on the gradient norm (least_squares: its scaled first-order
         optimality relative to the cost; trust-constr: the Lagrangian gradient).
     xtol : float
-        Tolerance on the step (log coordinates); least_squares uses it only as a
-        last resort, 1e-3 of it.
+        Tolerance on the step (log coordinates); least_squares uses a tenth of it
+        (1e-5: a 0.001 % change), the stop of a trust region that shrinks on a
+        cost too rough for its Jacobian.
     fd_step : float
         Forward-difference step in log coordinates (residual Jacobian: one cost
         evaluation per free parameter).
@@ -703,7 +704,7 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
     # gtol of least_squares is the scaled gradient norm relative to the cost; ftol the relative
     # cost change: both say the criterion itself is flat, not only that the steps got small
     res = least_squares(fun, x0, jac=jac, bounds=(mp.lb, mp.ub), method="trf", x_scale="jac",
-                        ftol=max(ftol, 1e-15), gtol=gtol, xtol=xtol * 1e-3, max_nfev=max(5, 4 * maxiter))
+                        ftol=max(ftol, 1e-15), gtol=gtol, xtol=xtol * 0.1, max_nfev=max(5, 4 * maxiter))
     x_best = res.x if float(res.fun @ res.fun) * norm <= best["cost"] else best["x"]
     params = mp.params(x_best)
     c_best = _mse(cost.omega_hat(params), omega)

@@ -99,7 +99,8 @@ def _fit(cost, guess: dict, free: tuple, args: argparse.Namespace, say):
             say(f"profile of {lower['name']} falls below the optimum ({lower['cost']:.6e} < {scan['cost0']:.6e}); "
                 f"refit from there")
             start = dict(res.params, **{lower["name"]: lower["value"]})
-            res2 = identify(cost, start, free=free, method=args.method, maxiter=args.maxiter,
+            # a polish from a nearby point: a few iterations (a rough cost would otherwise stall long)
+            res2 = identify(cost, start, free=free, method=args.method, maxiter=min(args.maxiter, 8),
                             bounds=res.bounds | {lower["name"]: (min(res.bounds[lower["name"]][0], lower["value"]),
                                                                  max(res.bounds[lower["name"]][1], lower["value"]))},
                             progress=say)
