@@ -54,9 +54,10 @@ blocks:
   cor:                               # centre-of-rotation estimator, eqs (13)-(16), (20)
     type: cor_estimator
     dt: 0.002
-    # tau_deadband: the sensor's torque noise is 0.67 N*mm (1 sigma); while |tau|
-    # is within 5 sigma the CoR keeps its side, so noise cannot flip c~ (and y)
-    params: {<<: *contact, c_tilde_max: 1.5, tau_deadband: 0.0033}
+    # the sensor's torque noise is 0.67 N*mm (1 sigma): the CoR's side is read on
+    # tau low-passed over tau_side = 0.1 s (noise 0.066 N*mm) and kept while that
+    # is within tau_deadband = 5 sigma of it, so noise cannot flip c~ (and y)
+    params: {<<: *contact, c_tilde_max: 1.5, tau_side: 0.1, tau_deadband: 0.00033}
   observer:                          # sliding-velocity observer, eqs (21)-(22), RK4
     type: observer
     dt: 0.002

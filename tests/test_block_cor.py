@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from slipsim.blocks.paper.contact import contact_params, contact_radius, estimate_cor
-from slipsim.blocks.paper.cor_estimator import cor_estimator
+from slipsim.blocks.paper.cor_estimator import cor_estimator, side_band_for_noise
 from slipsim.blocks.paper.slider import slider
 
 FN = 5.0
@@ -119,7 +119,7 @@ def _run(b, f_t, tau, f_n):
     """Step the discrete estimator through sample arrays; (c~, c, y) per sample."""
     k = b.kernel
     x = k.x0.copy()
-    nxt, y = np.empty(1), np.empty(3)
+    nxt, y = np.empty(x.size), np.empty(3)
     res = np.empty((len(f_t), 3))
     for i in range(len(f_t)):
         u = np.array([f_t[i], tau[i], f_n[i]])
@@ -136,18 +136,6 @@ def _noisy(f_t, tau, f_n, n, seed=7):
 
     e = np.array([[gauss(float(seed), float(k), j) for j in range(3)] for k in range(n)])
     return f_t + STD_F * e[:, 0], tau + STD_TAU * e[:, 1], f_n + STD_F * e[:, 2]
-
-
-def _old_outputs(f_t, tau, f_n, c_prev, p):
-    """The estimator before the dead band (commit e5c26d7), as the reference."""
-    from slipsim.blocks.paper.contact import nb_cor, nb_radius
-
-    pc = p[2:]
-    ct = nb_cor(f_t, tau, f_n, c_prev, p[0], pc)
-    if abs(ct) >= p[0] and c_prev != 0.0 and (ct > 0.0) != (c_prev > 0.0):
-        ct = -ct
-    c = ct * nb_radius(f_n, pc)
-    return ct, c, tau - c * f_t
 
 
 @pytest.mark.parametrize("obj, f_t, f_n", [("big_resin_block", 3.4084, 5.0),  # exp. 1
@@ -215,32 +203,94 @@ def test_deadband_hysteresis_by_hand():
     assert np.all(np.diff(switch) == 1)  # switched once, stays
 
 
-def test_deadband_zero_is_the_previous_algorithm_exactly():
-    """Band 0 (and the default) gives bit-identical outputs and states to the estimator
-    before the band, on random wrench sequences with sign changes and near-zero torques."""
+def _paper_sides(ft, tau, fn, b):
+    """The paper's (13) sequence by hand: nb_cor's |c~|, the side -sign(f_t) sign(tau);
+    at tau = 0 exactly (no side in (13)) the previous side where a flip would matter."""
+    from slipsim.blocks.paper.contact import nb_cor, nb_g, nb_radius
+
+    pc = b.kernel.p[3:]
+    cmax = b.kernel.p[0]
+    out = np.empty(len(ft))
+    c_prev = 0.0
+    for i in range(len(ft)):
+        ct = nb_cor(ft[i], tau[i], fn[i], c_prev, cmax, pc)
+        if ct != 0.0 and tau[i] != 0.0 and ft[i] != 0.0:
+            ct = -np.sign(ft[i]) * np.sign(tau[i]) * abs(ct)
+        elif ct != 0.0 and c_prev != 0.0 and np.sign(ct) != np.sign(c_prev):
+            if 2 * abs(ct) * nb_radius(fn[i], pc) * abs(ft[i]) > nb_g(fn[i], ct, pc):
+                ct = -ct
+        out[i] = c_prev = ct
+    return out
+
+
+def test_default_is_the_papers_sign_rule_exactly():
+    """Band 0 and no side filter (the defaults) give the paper's (13) sample by sample on
+    random wrench sequences with sign changes, saturated and unsaturated CoRs and
+    near-zero torques: in particular a saturated c~ follows the torque's sign (issue #10:
+    it used to keep its side for ever). A band changes these outputs (the test can fail)."""
     rng = np.random.default_rng(11)
     n = 3000
     scale = rng.choice([1e-6, 1e-4, 1e-3, 1e-2], size=n)
     ft = rng.normal(0.5, 1.5, n) * rng.choice([1.0, 1e-13], size=n, p=[0.97, 0.03])
     tau = rng.normal(0.0, 1.0, n) * scale * rng.choice([1.0, 0.0], size=n, p=[0.95, 0.05])
     fn = rng.uniform(0.2, 20.0, n)
-    for kw in ({}, {"tau_deadband": 0.0}, {"c_tilde_max": 100.0, "tau_deadband": 0.0}):
+    for kw in ({}, {"tau_deadband": 0.0, "tau_side": 0.0}, {"c_tilde_max": 100.0}):
         b = cor_estimator(object="small_resin_block", **kw)
         got = _run(b, ft, tau, fn)
-        ref = np.empty_like(got)
-        c_prev = 0.0
-        for i in range(n):
-            ref[i] = _old_outputs(ft[i], tau[i], fn[i], c_prev, b.kernel.p)
-            c_prev = ref[i, 0]
-        np.testing.assert_array_equal(got, ref)
-        # the band changes the outputs of these sequences (so the comparison can fail)
+        np.testing.assert_array_equal(got[:, 0], _paper_sides(ft, tau, fn, b))
+        sat = np.abs(got[:, 0]) >= b.kernel.p[0]
+        assert np.any(sat[1:] & (np.sign(got[1:, 0]) != np.sign(got[:-1, 0])))  # saturated flips
         other = _run(cor_estimator(object="small_resin_block", tau_deadband=0.002, **{
             k: v for k, v in kw.items() if k != "tau_deadband"}), ft, tau, fn)
-        assert not np.array_equal(other, ref)
+        assert not np.array_equal(other, got)
     assert cor_estimator().param_values["tau_deadband"] == 0.0
+    assert cor_estimator().param_values["tau_side"] == 0.0
+
+
+@pytest.mark.parametrize("tau_side, band", [(0.0, 0.0), (0.0, 5 * STD_TAU), (0.1, None)])
+def test_static_load_brings_the_side_back(tau_side, band):
+    """Issue #10, part 1: a saturated CoR on the wrong side (after a twist that flipped
+    the sensed torque) returns to the load's side once the load is static, for every
+    setting of the side rule (paper's, band, band + filter) whose band is below the
+    load's torque; the side of a static load is then -sign(f_t) sign(tau)."""
+    b = band if band is not None else side_band_for_noise(STD_TAU, tau_side=tau_side)
+    est = cor_estimator(object="small_resin_block", tau_deadband=b, tau_side=tau_side)
+    n0, n1, n2 = 200, 150, 1500
+    f_t = np.full(n0 + n1 + n2, 2.94)  # 0.6 kg on two fingers
+    tau_l = max(1.2e-3, 2.0 * b)  # the static load's torque, beyond the band
+    tau = np.r_[np.full(n0, tau_l), np.full(n1, -3e-3 - 2 * b), np.full(n2, tau_l)]
+    res = _run(est, f_t, tau, np.full(f_t.size, 5.2))
+    load_side = -np.sign(2.94) * np.sign(tau_l)
+    assert np.sign(res[n0 + n1 - 1, 0]) == -load_side  # the twist did flip it
+    assert np.all(np.sign(res[-n2 // 2:, 0]) == load_side)  # and the static load undid it
+
+
+def test_side_filter_by_hand():
+    """tau_s is the first-order low-pass of tau: alpha = dt/(T + dt), tau_s of a step."""
+    dt, T = 0.002, 0.1
+    est = cor_estimator(object="big_resin_block", tau_side=T, dt=dt)
+    a = dt / (T + dt)
+    assert est.kernel.p[2] == pytest.approx(a)
+    k = est.kernel
+    x, nxt = k.x0.copy(), np.empty(2)
+    for i in range(50):
+        k.step(0.0, x, np.array([3.0, 0.002, 5.0]), k.p, nxt)
+        x[:] = nxt
+    assert x[1] == pytest.approx(0.002 * (1 - (1 - a) ** 50), rel=1e-12)
+    # sigma of tau_s for white noise, against a sample
+    from slipsim.blocks.library.noise import gauss
+
+    e = np.array([gauss(3.0, float(i), 1) for i in range(40000)])
+    tf, s = 0.0, []
+    for v in e:
+        tf += a * (v - tf)
+        s.append(tf)
+    assert np.std(s[500:]) == pytest.approx(side_band_for_noise(1.0, tau_side=T, n_sigma=1.0), rel=0.05)
+    assert cor_estimator().nstates == 1 and est.nstates == 2
 
 
 @pytest.mark.parametrize("bad", [-1e-4, float("nan"), float("inf"), "0.002", True])
-def test_bad_deadband(bad):
-    with pytest.raises(ValueError, match="tau_deadband"):
-        cor_estimator(tau_deadband=bad)
+@pytest.mark.parametrize("name", ["tau_deadband", "tau_side"])
+def test_bad_deadband(bad, name):
+    with pytest.raises(ValueError, match=name):
+        cor_estimator(**{name: bad})

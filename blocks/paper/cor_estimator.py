@@ -12,55 +12,61 @@ saturation ``c_tilde_max`` defaults to 1.5, the paper's experiments (§6, exp. 1
 "we saturated the normalized CoR to an upper limit of 1.5"). Its state is the
 last c~, returned when both f_t and τ vanish (no load: CoR undefined).
 
-Side of a saturated CoR. Near a pure translation (|c~| at ``c_tilde_max``) the
-torque is ≈ 0 and the sign rule sign(c~) = −sign(f_t)·sign(τ) follows the sign
-of whatever small torque is measured (the slider's inertial couple −Jω̇, noise),
-while y = τ − c f_t jumps by 2 c~_max ρ f_t when the side flips, so the observer
-(21)–(22) loses the slip. While saturated, c~ therefore keeps the side of the
-previous sample; it changes side only through an unsaturated value (a torque
-large enough to place the CoR inside ±c~_max) or from no load (c~_prev = 0).
+The side of the CoR: the rule and why. (13) fixes the side by the sign rule
+sign(c~) = −sign(f_t)·sign(τ), "and τ ≠ 0". With the defaults
+(``tau_deadband`` = 0, ``tau_side`` = 0) this block is that rule exactly; at
+τ = 0 exactly, where (13) gives no side, the previous side is kept. A static
+load (constant f_t, τ ≠ 0) therefore always gives the load's side, which is the
+plant's (:mod:`blocks.paper.slider` takes the load's side by the same rule),
+whatever the history: a transient that flips the sensed torque (a stick-slip
+burst during the lift, the slider's inertial wrench, a twist by hand) moves the
+side only while it lasts. Before issue #10 a *saturated* CoR (|c~| at
+``c_tilde_max``) kept its side for ever ("the torque of a near translation is
+noise"): after such a transient the estimator sat on the wrong side, y of (20)
+was 1.5ρ|f_t| − |τ| instead of + |τ|, and the grasp force settled low with the
+plant near slipping (0.6 kg on a 0.4 mm lever after a −3 N·mm twist: f_n 18 %
+low, the plant's own S 0.98 while the indicator read 0.80).
 
-Torque dead band (``tau_deadband`` = b, N·m, default 0). Sensor noise (σ_τ =
-0.002/3 N·m by default, :mod:`blocks.sensor`) on a load whose torque is near
-zero (exp. 1 "grasped above its CoG", the empty can) makes the measured τ
-change sign every few samples, and a noisy τ of 1–3 σ_τ is often large enough
-to *unsaturate* c~ (the big resin block at 5 N: |c~| = 1.2 at 2 N·mm), so the
-rule above does not stop the flips and y jumps by 2|c~|ρ|f_t| each time (28 N·mm
-for exp. 1's 3.4 N load, about twice g). With b > 0 the side is a Schmitt
-trigger on τ: while |τ| <= b the previous side is kept whatever the sign of τ,
-and it changes only when |τ| > b with the other sign (and, as above, c~ is
-unsaturated), or from no load (c~_prev = 0). Only the *sign* is held: |c~| is
-still (13)–(15) of the measured wrench (|c~| depends on |f_t|, |τ|, f_n only),
-so inside the band c~, c and y stay continuous across τ = 0 (|c~| → c~_max as
-τ → 0, the pure-translation case of DESIGN §3) and y moves by the noise only.
+Sensor noise (``tau_deadband`` = b, N·m; ``tau_side`` = T, s). On a load whose
+torque is near zero (exp. 1 "grasped above its CoG", the empty can) the noise
+of the sensed τ (σ_τ = 0.002/3 N·m by default, :mod:`blocks.paper.sensor`)
+changes its sign every few samples, and each change of side moves
+y = τ − c f_t by 2|c~|ρ|f_t| (28 N·mm for exp. 1's load, about twice g), which
+the observer (21)–(22) reads as slip. Two documented deviations, both off by
+default, stop that:
 
-The hold applies only where a flip matters: when it would move y = τ − c f_t
-(20) by 2|c f_t| > g(f_n, c) (18), the whole friction margin (S = σ0|z|/g (37)
-would jump by more than 1). Below that the flip is left to the paper's rule:
-without load (f_t at noise level before a lift) and for a light load the side
-stays free, so a CoR side taken from noise before the load arrives is not
-locked in (with a plain band, exp. 2's 4 N·mm load kept a wrong side from the
-unloaded samples: f_n 2.3 N instead of 5 N). No band is needed on f_t: near
-f_t = 0 the sign rule flips c~ too, but |c~| → 0 there (pure torque, CoR at the
-contact centre), so c f_t is continuous through the flip.
+* the side is read on a side torque τ_s, the first-order low-pass of τ with time
+  constant T (τ_s⁺ = τ_s + α(τ − τ_s), α = dt/(T + dt)): the noise on τ_s is
+  σ_τ √(α/(2 − α)) (T = 0.1 s at 500 Hz: 0.0995 σ_τ), while a static load's
+  τ_s converges to its torque, so the side of any static load with |τ| above a
+  few σ of τ_s is the plant's;
+* a Schmitt trigger on τ_s: while |τ_s| <= b the previous side is kept, and it
+  changes only when |τ_s| > b with the other sign, or from no load (c~_prev = 0).
+  The hold applies only where a flip matters, when it would move y by
+  2|c f_t| > g(f_n, c) (18) (S = σ0|z|/g (37) would jump by more than 1), so a
+  side taken from noise before the load arrives is not locked in. Only the
+  *sign* is held: |c~| is (13)–(15) of the measured wrench, so inside the band
+  c~, c and y stay continuous across τ = 0 and y moves by the noise only.
 
-Choosing b: a false side change needs a noise sample beyond b on the other side
-of the load's torque τ_l, a rate f_s·Q((b + |τ_l|)/σ_τ) at f_s = 500 Hz (Q the
-normal tail). b = 3σ_τ = 0.002 N·m (the sensor's stated accuracy) still gives
-up to 0.7 false changes per second at τ_l = 0 (exp. 1 with the sensor's default
-noise still fails, at 10.4 s instead of 6.4 s); b = 5σ_τ = 0.0033 N·m gives one per
-~2 h (exp. 1 holds: f_n 4.92 N, S 0.83). The cost of a band is that a genuine
-torque reversal (a pivot through the vertical, a reversed twist) moves the CoR
-to the new side only once |τ| > b. The default stays 0, the paper's algorithm
-exactly (bit-identical outputs): the noise is the sensor block's property, the
-paper's diagrams run noiseless, and the identification fits and the
-paper-experiment tests use the paper's estimator. A diagram with a noisy sensor
-should set b to about 5 σ_τ of its sensor (0.0033 N·m for the default noise).
+The cost of both: a static load with |τ| <= b keeps the side it had, and y is
+then off by at most 2|τ| <= 2b (|y| is |c f_t| ± |τ|); a genuine torque
+reversal moves the side once τ_s has crossed −b, about T·ln(…) later. Choose
+b = 5σ of τ_s (:func:`side_band_for_noise`): a false change needs τ_s beyond b
+on the far side, for white noise a rate well below one per hour. Without the
+filter (T = 0) b = 5σ_τ = 3.3 N·mm, and a static load with a torque below that
+keeps a wrong side it took during the lift (0.685 kg on a 0.063 mm lever,
+0.2 N·mm, with the sensor's noise: f_n 2.0 % low); with T = 0.1 s the band is
+0.33 N·mm and the side error 2|τ| of a load below it is at most 0.66 N·mm. The
+shipped diagram with a noisy sensor (``diagrams/slip_avoidance.yaml``) and
+``slipsim reproduce --sensor-noise`` use T = 0.1 s and b = 5σ of τ_s. The
+defaults stay the paper's algorithm exactly: the paper's diagrams run
+noiseless, and the identification fits use the paper's estimator.
 
 Block ``cor_estimator`` (default dt 0.002 s, 500 Hz): inputs ``f_t`` (N), ``tau``
 (N·m), ``f_n`` (N); outputs ``c_tilde`` (-), ``c`` (m), ``y`` (N·m), all with
-direct feedthrough; state ``c_prev`` (dt > 0). With dt = 0 it is a static map
-(c~_prev = 0).
+direct feedthrough; states ``c_prev`` and, when ``tau_side`` > 0, ``tau_f``
+(the side torque τ_s of the last sample) (dt > 0). With dt = 0 it is a static
+map (c~_prev = 0, τ_s = τ).
 """
 
 from __future__ import annotations
@@ -73,37 +79,42 @@ from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, contact_pack
 from slipsim.blocks.paper.contact import nb_cor, nb_g, nb_radius
 from slipsim.blocks.core import BlockType, Param, Signal, register
 
-__all__ = ["COR_ESTIMATOR", "cor_estimator", "cor_outputs"]
+__all__ = ["COR_ESTIMATOR", "cor_estimator", "cor_outputs", "side_band_for_noise", "side_filter_alpha"]
 
-# p = [c_tilde_max, tau_deadband] + pack(contact)
-_OFF = 2
+# p = [c_tilde_max, tau_deadband, alpha (side filter: 1 = none)] + pack(contact)
+_OFF = 3
 
 
 @njit(cache=True)
-def cor_outputs(f_t, tau, f_n, c_prev, p):
-    """(c~, c, y) of (13)–(15), c = c~ρ and (20) for one sample.
+def cor_outputs(f_t, tau, f_n, c_prev, tau_f, p):
+    """(c~, c, y, τ_s) of (13)–(15), c = c~ρ and (20) for one sample.
 
-    The side of c~ is kept from ``c_prev`` while c~ is saturated, or while
-    |τ| <= p[1] (``tau_deadband``) and a flip would move y by 2|c f_t| > g (18);
-    |c~| is always that of (13)–(15) (module docstring).
+    ``τ_s = tau_f + α (τ − tau_f)`` is the torque that decides the CoR's side
+    (α = p[2]; α = 1: τ itself). The side is the sign rule of (13) with τ_s,
+    −sign(f_t)·sign(τ_s); it is kept from ``c_prev`` only while |τ_s| <= p[1]
+    (``tau_deadband``; with a band of 0, only at τ_s = 0) and a flip would move y
+    by 2|c f_t| > g (18). |c~| is always that of (13)–(15) of (f_t, τ).
     """
     pc = p[_OFF:]
+    ts = tau_f + p[2] * (tau - tau_f)
     ct = nb_cor(f_t, tau, f_n, c_prev, p[0], pc)
-    if c_prev != 0.0 and ct != 0.0 and (ct > 0.0) != (c_prev > 0.0):
-        if abs(ct) >= p[0]:
-            ct = -ct  # saturated: keep the CoR's side (see the module docstring)
-        elif p[1] > 0.0 and abs(tau) <= p[1]:
-            # |tau| within the noise band: keep the side (not |c~|) if flipping it
-            # would move y by more than the friction margin g (18)
-            if 2.0 * abs(ct) * nb_radius(f_n, pc) * abs(f_t) > nb_g(f_n, ct, pc):
-                ct = -ct
+    if ct != 0.0 and abs(ts) > 0.0 and abs(f_t) > 0.0:
+        # the side of (13) read on the side torque (the same as tau's when alpha = 1)
+        side = -1.0 if ((f_t >= 0.0) == (ts >= 0.0)) else 1.0
+        ct = side * abs(ct)
+    if c_prev != 0.0 and ct != 0.0 and (ct > 0.0) != (c_prev > 0.0) and abs(ts) <= p[1]:
+        # |tau_s| within the band (or 0): its sign carries no side; keep the side
+        # (not |c~|) if flipping it would move y by more than the friction margin g
+        if 2.0 * abs(ct) * nb_radius(f_n, pc) * abs(f_t) > nb_g(f_n, ct, pc):
+            ct = -ct
     c = ct * nb_radius(f_n, pc)
-    return ct, c, tau - c * f_t
+    return ct, c, tau - c * f_t, ts
 
 
 @njit(cache=True)
 def _output_d(t, x, u, p, y):
-    ct, c, yy = cor_outputs(u[0], u[1], u[2], x[0], p)
+    # the side filter's state exists only when it is on (alpha < 1)
+    ct, c, yy, ts = cor_outputs(u[0], u[1], u[2], x[0], x[1] if p[2] < 1.0 else u[1], p)
     y[0] = ct
     y[1] = c
     y[2] = yy
@@ -111,15 +122,34 @@ def _output_d(t, x, u, p, y):
 
 @njit(cache=True)
 def _step_d(t, x, u, p, out):
-    out[0] = cor_outputs(u[0], u[1], u[2], x[0], p)[0]
+    ct, c, yy, ts = cor_outputs(u[0], u[1], u[2], x[0], x[1] if p[2] < 1.0 else u[1], p)
+    out[0] = ct
+    if p[2] < 1.0:
+        out[1] = ts
 
 
 @njit(cache=True)
 def _output_c(t, x, u, p, y):
-    ct, c, yy = cor_outputs(u[0], u[1], u[2], 0.0, p)
+    ct, c, yy, ts = cor_outputs(u[0], u[1], u[2], 0.0, u[1], p)
     y[0] = ct
     y[1] = c
     y[2] = yy
+
+
+def side_filter_alpha(tau_side: float, dt: float) -> float:
+    """Gain α = dt/(T + dt) of the side filter τ_f⁺ = τ_f + α(τ − τ_f); 1 for T = 0."""
+    return 1.0 if tau_side <= 0.0 or dt <= 0.0 else dt / (tau_side + dt)
+
+
+def side_band_for_noise(std_tau: float, *, dt: float = 0.002, tau_side: float = 0.0,
+                        n_sigma: float = 5.0) -> float:
+    """``tau_deadband`` (N·m) of ``n_sigma`` standard deviations of the side torque τ_s.
+
+    White torque noise of standard deviation ``std_tau`` (N·m) through the side
+    filter (gain α) has σ_s = std_tau·√(α/(2 − α)); without a filter σ_s = std_tau.
+    """
+    a = side_filter_alpha(tau_side, dt)
+    return float(n_sigma * std_tau * np.sqrt(a / (2.0 - a)))
 
 
 def cor_estimator(*, name=None, dt=None, **given):
@@ -134,13 +164,15 @@ def cor_estimator(*, name=None, dt=None, **given):
     c_tilde_max : float
         Saturation of |c~| (> 0), default 1.5 (the paper's experiments).
     tau_deadband : float
-        Torque dead band b (N·m, >= 0) of the CoR's side: while |τ| <= b the side
-        of c~ is kept from the previous sample if flipping it would move y (20)
-        by 2|c f_t| > g (18) (|c~| is still (13)–(15)); it changes only when
-        |τ| > b with the other sign. Default 0: the paper's algorithm exactly.
-        About 5 σ_τ of the sensor noise (0.0033 N·m for the sensor's default
-        σ_τ = 0.002/3 N·m) stops noise-driven side flips near τ = 0 (module
-        docstring: the reasoning and the measurements).
+        Dead band b (N·m, >= 0) of the side torque τ_s: while |τ_s| <= b the
+        side of c~ is kept from the previous sample if flipping it would move y
+        (20) by 2|c f_t| > g (18) (|c~| is still (13)–(15)); it changes only when
+        |τ_s| > b with the other sign. Default 0: the paper's (13) exactly (the
+        side is kept only at τ_s = 0). With a noisy sensor about 5 σ of τ_s
+        (:func:`side_band_for_noise`; module docstring: reasoning, numbers).
+    tau_side : float
+        Time constant T (s, >= 0) of the first-order low-pass of τ that decides
+        the side (τ_s). Default 0: τ_s = τ, the paper's (13).
     object, mu, beta_a, sigma0, sigma_z, delta, gamma, zeta
         Contact parameters, default Table 1.
 
@@ -151,11 +183,13 @@ def cor_estimator(*, name=None, dt=None, **given):
     """
     v = params(COR_ESTIMATOR, given)
     dt = check_dt(COR_ESTIMATOR.default_dt if dt is None else dt, COR_ESTIMATOR)
-    p = np.concatenate([[v["c_tilde_max"], v["tau_deadband"]], contact_pack(v, given)])
+    alpha = side_filter_alpha(v["tau_side"], dt)
+    p = np.concatenate([[v["c_tilde_max"], v["tau_deadband"], alpha], contact_pack(v, given)])
     ft = {n: ("f_t", "tau", "f_n") for n in ("c_tilde", "c", "y")}
     if dt:
-        return build_block(COR_ESTIMATOR, name=name, dt=dt, p=p, x0=[0.0], output=_output_d,
-                           step=_step_d, feedthrough=ft, param_values=v)
+        states = ["c_prev", "tau_f"] if alpha < 1.0 else ["c_prev"]
+        return build_block(COR_ESTIMATOR, name=name, dt=dt, p=p, x0=[0.0] * len(states), output=_output_d,
+                           step=_step_d, feedthrough=ft, param_values=v, states=states)
     return build_block(COR_ESTIMATOR, name=name, dt=0.0, p=p, x0=[], output=_output_c, step=None,
                        feedthrough=ft, param_values=v, states=[])
 
@@ -175,12 +209,16 @@ COR_ESTIMATOR = register(
             Signal("c", "m", "CoR position c~ rho(f_n)"),
             Signal("y", "N*m", "friction torque about the CoR, tau - c f_t (20)"),
         ),
-        states=(Signal("c_prev", "1", "last c~ (held when f_t and tau vanish)"),),
+        states=(Signal("c_prev", "1", "last c~ (held when f_t and tau vanish)"),
+                Signal("tau_f", "N*m", "side torque tau_s of the last sample (low-passed tau; = tau when tau_side = 0)")),
         params=(
             Param("c_tilde_max", 1.5, "1", "saturation of |c~| (paper's experiments: 1.5)", low=0.0,
                   low_open=True),
             Param("tau_deadband", 0.0, "N*m",
-                  "torque band keeping the CoR's side (0 = the paper's algorithm; ~5 sigma_tau with noise)",
+                  "band of the side torque tau_s keeping the CoR's side (0 = the paper's (13); ~5 sigma of tau_s with noise)",
+                  low=0.0),
+            Param("tau_side", 0.0, "s",
+                  "time constant of the low-pass of tau that decides the CoR's side (0 = tau itself, the paper's (13))",
                   low=0.0),
         ) + CONTACT_PARAMS,
         default_dt=0.002,

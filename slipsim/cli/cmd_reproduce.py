@@ -32,8 +32,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also write each run's logged signals (CSV, NPZ, meta) under DIR/<case>/")
     parser.add_argument("--sensor-noise", action="store_true",
                         help="run with the sensor block's default noise (std = accuracy/3: 0.033 N, 0.67 N*mm) "
-                             "instead of the diagrams' noiseless sensor, and the CoR estimator's tau_deadband "
-                             "at 5 std_tau")
+                             "instead of the diagrams' noiseless sensor, and the CoR estimator's side read on tau "
+                             "low-passed over tau_side = 0.1 s with tau_deadband at 5 sigma of it")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines (the table is still printed)")
 
 
@@ -59,9 +59,12 @@ def run(args: argparse.Namespace) -> int:
 
         sensor = registry()["sensor"]
         params = {f"sensor.{n}": sensor.param(n).default for n in ("std_f_t", "std_tau", "std_f_n")}
-        # a noisy torque near 0 would flip the CoR's side (blocks/cor_estimator.py):
-        # hold it within 5 sigma_tau
-        params["cor.tau_deadband"] = 5.0 * params["sensor.std_tau"]
+        # a noisy torque near 0 would flip the CoR's side (blocks/paper/cor_estimator.py):
+        # read the side on tau low-passed over 0.1 s, held within 5 sigma of that
+        from slipsim.blocks.paper.cor_estimator import side_band_for_noise
+
+        params["cor.tau_side"] = 0.1
+        params["cor.tau_deadband"] = side_band_for_noise(params["sensor.std_tau"], tau_side=0.1)
     run_out = E.run_all(progress=progress, params=params)
     results, measures, errors = run_out["results"], run_out["measures"], run_out["errors"]
     if args.save_signals:
