@@ -77,7 +77,7 @@ def test_recovers_the_plant_friction_torque():
     from slipsim.blocks.paper.slider import slider_terms
 
     pl = slider(object="small_resin_block")
-    est = cor_estimator(object="small_resin_block")
+    est = cor_estimator(object="small_resin_block", c_tilde_max=10.0)  # the plant saturates at 10 (Coulomb)
     s0 = contact_params("small_resin_block").sigma0
     rng = np.random.default_rng(3)
     for _ in range(40):
@@ -208,7 +208,7 @@ def _paper_sides(ft, tau, fn, b):
     at tau = 0 exactly (no side in (13)) the previous side where a flip would matter."""
     from slipsim.blocks.paper.contact import nb_cor, nb_g, nb_radius
 
-    pc = b.kernel.p[3:]
+    pc = b.kernel.p[4:]
     cmax = b.kernel.p[0]
     out = np.empty(len(ft))
     c_prev = 0.0
@@ -223,8 +223,8 @@ def _paper_sides(ft, tau, fn, b):
     return out
 
 
-def test_default_is_the_papers_sign_rule_exactly():
-    """Band 0 and no side filter (the defaults) give the paper's (13) sample by sample on
+def test_side_tol_zero_is_the_papers_sign_rule_exactly():
+    """side_tol 0, band 0 and no side filter give the paper's (13) sample by sample on
     random wrench sequences with sign changes, saturated and unsaturated CoRs and
     near-zero torques: in particular a saturated c~ follows the torque's sign (issue #10:
     it used to keep its side for ever). A band changes these outputs (the test can fail)."""
@@ -235,16 +235,17 @@ def test_default_is_the_papers_sign_rule_exactly():
     tau = rng.normal(0.0, 1.0, n) * scale * rng.choice([1.0, 0.0], size=n, p=[0.95, 0.05])
     fn = rng.uniform(0.2, 20.0, n)
     for kw in ({}, {"tau_deadband": 0.0, "tau_side": 0.0}, {"c_tilde_max": 100.0}):
-        b = cor_estimator(object="small_resin_block", **kw)
+        b = cor_estimator(object="small_resin_block", side_tol=0.0, **kw)
         got = _run(b, ft, tau, fn)
         np.testing.assert_array_equal(got[:, 0], _paper_sides(ft, tau, fn, b))
         sat = np.abs(got[:, 0]) >= b.kernel.p[0]
         assert np.any(sat[1:] & (np.sign(got[1:, 0]) != np.sign(got[:-1, 0])))  # saturated flips
-        other = _run(cor_estimator(object="small_resin_block", tau_deadband=0.002, **{
+        other = _run(cor_estimator(object="small_resin_block", tau_deadband=0.002, side_tol=0.0, **{
             k: v for k, v in kw.items() if k != "tau_deadband"}), ft, tau, fn)
         assert not np.array_equal(other, got)
     assert cor_estimator().param_values["tau_deadband"] == 0.0
     assert cor_estimator().param_values["tau_side"] == 0.0
+    assert cor_estimator().param_values["side_tol"] == 0.0025
 
 
 @pytest.mark.parametrize("tau_side, band", [(0.0, 0.0), (0.0, 5 * STD_TAU), (0.1, None)])
@@ -290,7 +291,7 @@ def test_side_filter_by_hand():
 
 
 @pytest.mark.parametrize("bad", [-1e-4, float("nan"), float("inf"), "0.002", True])
-@pytest.mark.parametrize("name", ["tau_deadband", "tau_side"])
+@pytest.mark.parametrize("name", ["tau_deadband", "tau_side", "side_tol"])
 def test_bad_deadband(bad, name):
     with pytest.raises(ValueError, match=name):
         cor_estimator(**{name: bad})

@@ -13,12 +13,20 @@ saturation ``c_tilde_max`` defaults to 1.5, the paper's experiments (§6, exp. 1
 last c~, returned when both f_t and τ vanish (no load: CoR undefined).
 
 The side of the CoR: the rule and why. (13) fixes the side by the sign rule
-sign(c~) = −sign(f_t)·sign(τ), "and τ ≠ 0". With the defaults
-(``tau_deadband`` = 0, ``tau_side`` = 0) this block is that rule exactly; at
-τ = 0 exactly, where (13) gives no side, the previous side is kept. A static
-load (constant f_t, τ ≠ 0) therefore always gives the load's side, which is the
-plant's (:mod:`blocks.paper.slider` takes the load's side by the same rule),
-whatever the history: a transient that flips the sensed torque (a stick-slip
+sign(c~) = −sign(f_t)·sign(τ), "and τ ≠ 0". This block follows it, except that
+a torque too small to matter keeps the previous side: |τ| <= κ g(f_n, c) (18),
+κ = ``side_tol`` = 0.0025 (with ``side_tol`` = 0, ``tau_deadband`` = 0 and
+``tau_side`` = 0 it is (13) exactly; at τ = 0, where (13) gives no side, the
+previous side is kept). Why: with a load near pure translation the sensed
+torque is the slider's inertial torque −J_c ω̇ d_τ (R2 of
+:mod:`blocks.paper.slider`), whose sign changes with every small stick-slip
+event; each change of side moves y = τ − c f_t by 2|c f_t| (the whole friction
+margin), and the loop built on (13) alone dropped a 77 g can held with τ = 0
+(f_n 0.20 N for 0.60 N). Keeping the side of a torque below κg costs at most
+2κg in |y| = |c f_t| ± |τ|, S off by <= 2κ = 0.005. A static load with
+|τ| > κg therefore always gives the load's side, which is the plant's
+(:mod:`blocks.paper.slider` takes the load's side by the same rule), whatever
+the history: a transient that flips the sensed torque (a stick-slip
 burst during the lift, the slider's inertial wrench, a twist by hand) moves the
 side only while it lasts. Before issue #10 a *saturated* CoR (|c~| at
 ``c_tilde_max``) kept its side for ever ("the torque of a near translation is
@@ -81,8 +89,8 @@ from slipsim.blocks.core import BlockType, Param, Signal, register
 
 __all__ = ["COR_ESTIMATOR", "cor_estimator", "cor_outputs", "side_band_for_noise", "side_filter_alpha"]
 
-# p = [c_tilde_max, tau_deadband, alpha (side filter: 1 = none)] + pack(contact)
-_OFF = 3
+# p = [c_tilde_max, tau_deadband, alpha (side filter: 1 = none), side_tol] + pack(contact)
+_OFF = 4
 
 
 @njit(cache=True)
@@ -92,7 +100,7 @@ def cor_outputs(f_t, tau, f_n, c_prev, tau_f, p):
     ``τ_s = tau_f + α (τ − tau_f)`` is the torque that decides the CoR's side
     (α = p[2]; α = 1: τ itself). The side is the sign rule of (13) with τ_s,
     −sign(f_t)·sign(τ_s); it is kept from ``c_prev`` only while |τ_s| <= p[1]
-    (``tau_deadband``; with a band of 0, only at τ_s = 0) and a flip would move y
+    (``tau_deadband``) or |τ_s| <= p[3]·g (``side_tol``) and a flip would move y
     by 2|c f_t| > g (18). |c~| is always that of (13)–(15) of (f_t, τ).
     """
     pc = p[_OFF:]
@@ -102,10 +110,12 @@ def cor_outputs(f_t, tau, f_n, c_prev, tau_f, p):
         # the side of (13) read on the side torque (the same as tau's when alpha = 1)
         side = -1.0 if ((f_t >= 0.0) == (ts >= 0.0)) else 1.0
         ct = side * abs(ct)
-    if c_prev != 0.0 and ct != 0.0 and (ct > 0.0) != (c_prev > 0.0) and abs(ts) <= p[1]:
-        # |tau_s| within the band (or 0): its sign carries no side; keep the side
-        # (not |c~|) if flipping it would move y by more than the friction margin g
-        if 2.0 * abs(ct) * nb_radius(f_n, pc) * abs(f_t) > nb_g(f_n, ct, pc):
+    if c_prev != 0.0 and ct != 0.0 and (ct > 0.0) != (c_prev > 0.0):
+        g = nb_g(f_n, ct, pc)
+        # |tau_s| within the band: its sign carries no side (noise, or a torque whose
+        # side moves |y| by 2|tau| <= 2 side_tol g only); keep the side (not |c~|) if
+        # flipping it would move y by more than the friction margin g
+        if abs(ts) <= max(p[1], p[3] * g) and 2.0 * abs(ct) * nb_radius(f_n, pc) * abs(f_t) > g:
             ct = -ct
     c = ct * nb_radius(f_n, pc)
     return ct, c, tau - c * f_t, ts
@@ -134,6 +144,11 @@ def _output_c(t, x, u, p, y):
     y[0] = ct
     y[1] = c
     y[2] = yy
+
+
+#: Default ``side_tol``: a torque below 0.25 % of g (18) does not move the CoR's side;
+#: holding a wrong side then costs at most 2 x 0.25 % of g in |y| (S off by <= 0.005).
+SIDE_TOL = 0.0025
 
 
 def side_filter_alpha(tau_side: float, dt: float) -> float:
@@ -170,6 +185,10 @@ def cor_estimator(*, name=None, dt=None, **given):
         |τ_s| > b with the other sign. Default 0: the paper's (13) exactly (the
         side is kept only at τ_s = 0). With a noisy sensor about 5 σ of τ_s
         (:func:`side_band_for_noise`; module docstring: reasoning, numbers).
+    side_tol : float
+        κ in [0, 0.5]: a side torque |τ_s| <= κ g(f_n, c) (18) keeps the previous
+        side (a wrong side then moves |y| by at most 2κg: S off by <= 2κ).
+        Default 0.0025; 0 gives the paper's (13) exactly (module docstring).
     tau_side : float
         Time constant T (s, >= 0) of the first-order low-pass of τ that decides
         the side (τ_s). Default 0: τ_s = τ, the paper's (13).
@@ -184,7 +203,7 @@ def cor_estimator(*, name=None, dt=None, **given):
     v = params(COR_ESTIMATOR, given)
     dt = check_dt(COR_ESTIMATOR.default_dt if dt is None else dt, COR_ESTIMATOR)
     alpha = side_filter_alpha(v["tau_side"], dt)
-    p = np.concatenate([[v["c_tilde_max"], v["tau_deadband"], alpha], contact_pack(v, given)])
+    p = np.concatenate([[v["c_tilde_max"], v["tau_deadband"], alpha, v["side_tol"]], contact_pack(v, given)])
     ft = {n: ("f_t", "tau", "f_n") for n in ("c_tilde", "c", "y")}
     if dt:
         states = ["c_prev", "tau_f"] if alpha < 1.0 else ["c_prev"]
@@ -217,6 +236,9 @@ COR_ESTIMATOR = register(
             Param("tau_deadband", 0.0, "N*m",
                   "band of the side torque tau_s keeping the CoR's side (0 = the paper's (13); ~5 sigma of tau_s with noise)",
                   low=0.0),
+            Param("side_tol", SIDE_TOL, "1",
+                  "torque, as a fraction of g (18), below which the CoR keeps its side (0 = the paper's (13))",
+                  low=0.0, high=0.5),
             Param("tau_side", 0.0, "s",
                   "time constant of the low-pass of tau that decides the CoR's side (0 = tau itself, the paper's (13))",
                   low=0.0),

@@ -11,7 +11,8 @@ below)::
 
 with g of (18) and σ1 of (17) from :mod:`blocks.contact` (``nb_g``, ``nb_sigma1``),
 and ``c~`` the CoR of the load wrench ``(f_ext, tau_ext)`` by (13)–(15)
-(``nb_cor``, saturated at ``c_tilde_max``). ``J`` is the object's inertia about
+(``nb_cor``, saturated at ``c_tilde_max``, default 10: see "Coulomb's limit"
+below). ``J`` is the object's inertia about
 the contact centre (default 7.4e-4 kg·m², the I_o of the authors' ROS code; the
 paper gives none) and ``m`` (``mass``) the mass carried by this finger.
 
@@ -50,6 +51,29 @@ is the LS point of the *load's* c~ (the model's single rotation centre), not the
 rigid-body inertial wrench (−m c ω̇, J ω̇) of an object whose CoM sits at the
 contact centre; both have the same torque about the CoR. J_c varies with f_n
 and c~; the term dJ_c/dt ω of the angular momentum balance is neglected.
+
+Coulomb's limit and the plant's CoR saturation. The saturation of c~ is an
+estimator device (the paper's "to avoid numerical issues", §6); the plant is the
+truth and must respect (3): a pure tangential load slides when it exceeds
+μ f_n. With τ = 0 the load's CoR is saturated at c~_max and the plant's
+translational limit is g/c = μ f_n (|f*(c~_max)| + ζ τ*(c~_max)/c~_max) ((16),
+(18)): 1.052 μ f_n at c~_max = 1.5 (the plant used to share the estimator's
+1.5 and held a pure tangential load of 1.04 μ f_n), 1.0128 at 3, 1.0046 at 5,
+1.0011 at 10, 1.00001 at 100. The default is 10: the limit is within 0.12 % of
+(3) (tested within 1 % both ways: 0.99 μ f_n holds, 1.01 μ f_n slides).
+Why not larger: the reduced model rotates about the CoR with a *rotational*
+stiffness σ0, so its translational presliding compliance is c²/σ0 and its
+viscous coefficient σ1 (17) grows as c~² (the approach to rest slows as
+σ0(1 − S)/σ1). Aluminium can, f_n = 1 N, a tangential load ramped to
+0.98 μ f_n in 0.2 s (scipy Radau on this block's kernel): the contact centre
+moves 0.0009 mm at c~_max = 1.5, 0.056 mm at 10, 0.47 mm at 30, 2.8 mm at 100
+and 9.5 mm at 1000 in 3 s (the last still creeping at 1.8e-3 rad/s): large
+saturations turn a hold into a creep, which a real contact does not do. At 10
+the plant holds 0.98 μ f_n (ω 1e-6 rad/s at 3 s, decaying), slides at
+1.01 μ f_n (ω 1.7e-3 rad/s steady). A load with a small torque and a true CoR
+beyond 10 is treated as at 10. Note that the paper's estimator (c~_max = 1.5)
+then reads a near-translation's S about 5 % low against this plant
+(S_plant = 0.84 when S = 0.8 at τ = 0); give both the same c~_max to remove it.
 
 Outputs. The friction torque about the CoR is the full LuGre friction
 ``y = σ0 z + σ_z ż + σ1 ω`` (DESIGN §4 erratum 4: (19) drops σ_z ż, the plant
@@ -100,7 +124,11 @@ from slipsim.blocks.paper.contact import (
 )
 from slipsim.blocks.core import BlockType, Param, Signal, register
 
-__all__ = ["SLIDER", "slider", "slider_stiffness", "slider_terms"]
+__all__ = ["PLANT_C_TILDE_MAX", "SLIDER", "slider", "slider_stiffness", "slider_terms"]
+
+#: Default saturation of the plant's c~: the limit of a pure tangential load is
+#: 1.0011 mu f_n, (3) (module docstring, "Coulomb's limit").
+PLANT_C_TILDE_MAX = 10.0
 
 # p = [J, c_tilde_max, mass, relax_rate] + pack(contact)
 _OFF = 4
@@ -217,9 +245,10 @@ def slider(*, name=None, dt=None, **given):
         Relaxation rate r (1/s) of a bristle deflection beyond g/σ0, >= 0;
         default 1000 (1 ms); 0 gives the paper's (1) (module docstring, R3).
     c_tilde_max : float
-        Saturation of |c~| of the load's CoR, > 0; default 1.5 (as the paper's
-        estimator, so plant and estimator describe the same rotation; raise it,
-        e.g. to 100 as in the authors' code, for loads closer to pure translation).
+        Saturation of |c~| of the load's CoR, > 0; default 10: the plant's
+        translational limit with τ = 0 is then 1.0011 μ f_n, Coulomb's (3) (1.5,
+        the estimator's value, gives 1.052 μ f_n); much larger values make the
+        reduced model creep (module docstring, "Coulomb's limit").
     z0, omega0 : float
         Initial bristle deflection (rad) and velocity (rad/s), default 0.
     object, mu, beta_a, sigma0, sigma_z, delta, gamma, zeta
@@ -278,7 +307,9 @@ SLIDER = register(
                   low=0.0),
             Param("relax_rate", BRISTLE_RELAX_RATE, "1/s",
                   "relaxation rate of a bristle deflection beyond g/sigma0 (0: the paper's (1))", low=0.0),
-            Param("c_tilde_max", 1.5, "1", "saturation of |c~| of the load's CoR", low=0.0, low_open=True),
+            Param("c_tilde_max", PLANT_C_TILDE_MAX, "1",
+                  "saturation of |c~| of the load's CoR (10: Coulomb's limit (3) within 0.12 %)", low=0.0,
+                  low_open=True),
             Param("z0", 0.0, "rad", "initial bristle deflection"),
             Param("omega0", 0.0, "rad/s", "initial sliding velocity"),
         ) + CONTACT_PARAMS,
