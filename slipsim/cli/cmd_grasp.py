@@ -24,15 +24,19 @@ ones the paper diagrams use), and each row says what fixed it. With
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", default=None, help="object of Table 2 for --f-t/--tau (default: all four)")
-    parser.add_argument("--f-t", type=float, default=None, help="tangential load f_t (N) for a custom load")
-    parser.add_argument("--tau", type=float, default=None, help="torsional load tau (N·m) for a custom load")
-    parser.add_argument("--s-ref", type=float, default=0.8, help="target slippage indicator S_a (default 0.8)")
+    parser.add_argument("--f-t", type=float, default=None, metavar="N",
+                        help="tangential load f_t for a custom load, in N")
+    parser.add_argument("--tau", type=float, default=None, metavar="N_M",
+                        help="torsional load tau for a custom load, in N*m (SI: 6 N*mm is --tau 0.006)")
+    parser.add_argument("--s-ref", type=float, default=0.8, help="target slippage indicator S_a, dimensionless (default 0.8)")
     parser.add_argument(
-        "--c-max", type=float, default=1.5, help="saturation of |c~| (paper: 1.5; 0 for none)"
+        "--c-max", type=float, default=1.5, help="saturation of |c~|, dimensionless (paper: 1.5; 0 for none)"
     )
     shape = parser.add_mutually_exclusive_group()
-    shape.add_argument("--zeta", type=float, default=None, help="pressure shape zeta in [3pi/16, 2/3] (default 0.6354)")
-    shape.add_argument("--k", type=float, default=None, help="pressure exponent k >= 2 (2 Hertz, inf uniform)")
+    shape.add_argument("--zeta", type=float, default=None,
+                       help="pressure shape zeta in [3pi/16, 2/3], dimensionless (default 0.6354)")
+    shape.add_argument("--k", type=float, default=None,
+                       help="pressure exponent k >= 2, dimensionless (2 Hertz, inf uniform)")
     parser.add_argument("--no-table", action="store_true", help="do not print the limit-surface table")
 
 
@@ -75,14 +79,15 @@ def run(args: argparse.Namespace) -> int:
         names = [args.object] if args.object else list(C.OBJECTS)
         ft = 0.0 if args.f_t is None else args.f_t
         tau = 0.0 if args.tau is None else args.tau
-        print(f"Quasi-static grasp force, S = {args.s_ref:g}, |c~| saturation {cm}, load f_t = {ft:g} N, tau = {1e3 * tau:g} N·mm")
-        print(f"  {'object':18s} {'f_n (N)':>9s} {'c~':>8s} {'g (N·mm)':>9s}")
+        # echo the load in the unit it was given (N, N*m), so a unit slip shows
+        print(f"Quasi-static grasp force, S = {args.s_ref:g}, |c~| saturation {cm}, load f_t = {ft:g} N, tau = {tau:g} N*m")
+        print(f"  {'object':18s} {'f_n (N)':>9s} {'c~':>8s} {'g (N*m)':>10s}")
         for name in names:
             c = C.contact_params(name, **overrides)
             fn = C.quasi_static_grasp_force(ft, tau, c, s_ref=args.s_ref, c_tilde_max=cmax)
             ctv = C.estimate_cor(ft, tau, fn, c, c_tilde_max=cmax)
             g = C.max_friction_torque(fn, ctv * C.contact_radius(fn, c), c)
-            print(f"  {name:18s} {fn:9.4g} {ctv:8.3f} {1e3 * g:9.4g}")
+            print(f"  {name:18s} {fn:9.4g} {ctv:8.3f} {g:10.4g}")
         return 0
 
     from slipsim.analysis.paper.design_loads import all_designs
@@ -99,11 +104,11 @@ def run(args: argparse.Namespace) -> int:
         rows.append((labels.get(key, key), d.obj, d.f_t, d.tau, paper_fn.get(key, "?"), note))
 
     print(f"Quasi-static grasp force: S = sigma0|z|/g = {args.s_ref:g} (37), sigma0 z = tau - c f_t, |c~| saturation {cm}")
-    print(f"  {'exp. / object':22s} {'f_t (N)':>8s} {'tau (N·mm)':>10s} {'c~':>7s} {'f_n (N)':>8s} {'paper':>6s}  load")
+    print(f"  {'exp. / object':22s} {'f_t (N)':>8s} {'tau (N*m)':>10s} {'c~':>7s} {'f_n (N)':>8s} {'paper':>6s}  load")
     for label, name, ft, tau, paper, note in rows:
         c = C.contact_params(name, **overrides)
         fn = C.quasi_static_grasp_force(ft, tau, c, s_ref=args.s_ref, c_tilde_max=cmax)
         ctv = C.estimate_cor(ft, tau, fn, c, c_tilde_max=cmax)
-        print(f"  {label:22s} {ft:8.3f} {1e3 * tau:10.3f} {ctv:7.3f} {fn:8.3f} {paper:>6s}  {note}")
+        print(f"  {label:22s} {ft:8.3f} {tau:10.6f} {ctv:7.3f} {fn:8.3f} {paper:>6s}  {note}")
     print("  c~ is signed: -sign(f_t) sign(tau), here f_t > 0, tau >= 0; f_t, tau, f_n at the sensed fingertip")
     return 0

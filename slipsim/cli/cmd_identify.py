@@ -25,17 +25,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", metavar="FILE", help="campaign CSV file")
     parser.add_argument("-o", "--out", default="slipsim-identify", metavar="DIR", help="output directory (default slipsim-identify)")
     parser.add_argument("--guess-offset", type=float, default=None, metavar="F",
-                        help="start from the file's truth moved by F on every parameter (e.g. 0.3)")
+                        help="start from the file's truth moved by the relative offset F (dimensionless) on every parameter (e.g. 0.3)")
     parser.add_argument("--method", choices=("trust-constr", "SLSQP"), default="trust-constr", help="SQP method (default trust-constr)")
     parser.add_argument("--maxiter", type=int, default=100, help="iteration limit (default 100)")
     parser.add_argument("--bound-factor", type=float, default=10.0,
-                        help="bounds: guess divided/multiplied by this, within the physical bounds (default 10)")
+                        help="bounds: guess divided/multiplied by this dimensionless factor, within the physical bounds (default 10)")
     parser.add_argument("--fix", action="append", default=[], metavar="NAME",
                         help="keep a parameter at its guess (repeatable), e.g. --fix sigma0")
     parser.add_argument("--no-scan", action="store_true", help="skip the +-30 %% cost profiles")
-    parser.add_argument("--l", type=float, default=None, help="observer gain l (default: the observer block's, 1/J)")
+    parser.add_argument("--l", type=float, default=None, help="observer gain l, in 1/(kg*m^2) (default: the observer block's, 1/J)")
     parser.add_argument("--substeps", type=int, default=None, help="observer RK4 substeps (default: the block's, 10)")
-    parser.add_argument("--c-tilde-max", type=float, default=None, help="CoR saturation (default: the CoR estimator's, 1.5)")
+    parser.add_argument("--c-tilde-max", type=float, default=None, help="CoR saturation |c~|, dimensionless (default: the CoR estimator's, 1.5)")
 
 
 def _yaml_text(params: dict, source: str, rmse: float, n_samples: int, n_man: int) -> str:

@@ -38,13 +38,13 @@ def _range(text: str):
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_op_arguments(parser)
-    parser.add_argument("--kp", default="0.25:40:50", help="k_p grid a:b:n (default 0.25:40:50)")
-    parser.add_argument("--ki", default="0.5:200:50", help="k_i grid a:b:n (default 0.5:200:50)")
+    parser.add_argument("--kp", default="0.25:40:50", help="k_p grid a:b:n, in N per unit of S (default 0.25:40:50)")
+    parser.add_argument("--ki", default="0.5:200:50", help="k_i grid a:b:n, in N/s per unit of S (default 0.5:200:50)")
     parser.add_argument("--open", default="f_ref", help="opening for the margins (default f_ref)")
     parser.add_argument("--cd", action="store_true", help="also map the C_d parameters")
-    parser.add_argument("--kcd", default="1:100:15:log", help="k_cd grid (default 1:100:15:log)")
-    parser.add_argument("--zcd", default="20:2500:15:log", help="z_cd grid (default 20:2500:15:log)")
-    parser.add_argument("--pcd", default="3.5:14:3:log", help="p_cd grid (default 3.5:14:3:log: 3.5, 7, 14)")
+    parser.add_argument("--kcd", default="1:100:15:log", help="k_cd grid, in N*s/rad (default 1:100:15:log)")
+    parser.add_argument("--zcd", default="20:2500:15:log", help="z_cd grid, in rad/s (default 20:2500:15:log)")
+    parser.add_argument("--pcd", default="3.5:14:3:log", help="p_cd grid, in rad/s (default 3.5:14:3:log: 3.5, 7, 14)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
