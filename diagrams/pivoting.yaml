@@ -86,7 +86,8 @@ blocks:
   cd:                                # C_d on the estimated sliding velocity, eq. (36)
     type: cd_filter
     dt: 0.002
-    params: {k_cd: 10.0, z_cd: 250.0, p_cd: 7.0}
+    # mode_input: reset while pivoting (f_nd is out of the loop), restart from rest after
+    params: {k_cd: 10.0, z_cd: 250.0, p_cd: 7.0, mode_input: true}
   switch:                            # Figure 6b switches (avoidance: f_ns = f_pi, f_nd = |f_cd|)
     type: mode_switch
     dt: 0.002
@@ -123,7 +124,7 @@ connections:
   - observer.z_hat -> indicator.z_hat
   - observer.omega_hat -> cd.omega_hat
   - indicator.S -> pi.S
-  - supervisor.mode -> pi.mode, pivot.mode, switch.mode
+  - supervisor.mode -> pi.mode, pivot.mode, switch.mode, cd.mode
   - cor.c_tilde -> supervisor.c_tilde
   - indicator.S -> pivot.S
   - switch.f_ns -> pivot.f_track     # the filter starts from the force applied (bumpless)

@@ -205,3 +205,47 @@ def test_generic_lti_block():
         lti_block(control.ss(np.eye(2) * -1, np.eye(2), np.eye(2), np.zeros((2, 2))), dt=0.01, method="matched")
     with pytest.raises(ValueError, match="sys"):
         lti_block(control.tf([1], [1, 1], 0.1))
+
+
+def test_cd_mode_input_resets_while_out_of_the_loop():
+    """Issue #10 part 3: with mode_input the C_d filter is at rest while mode != 0 and,
+    when mode returns to 0, answers as a fresh filter (no state built while out)."""
+    import numpy as np
+
+    from slipsim.blocks.library.lti import cd_filter
+
+    plain, reset = cd_filter(), cd_filter(mode_input=True)
+    assert reset.input_labels == ["omega_hat", "mode"] and plain.input_labels == ["omega_hat"]
+    rng = np.random.default_rng(5)
+    w = rng.normal(0.0, 0.3, 600)
+    mode = np.r_[np.zeros(200), np.ones(200), np.zeros(200)]
+
+    def run(b, us):
+        k = b.kernel
+        x, nxt, y, out = k.x0.copy(), np.empty(1), np.empty(1), []
+        for u in us:
+            k.output(0.0, x, u, k.p, y)
+            out.append(y[0])
+            k.step(0.0, x, u, k.p, nxt)
+            x[:] = nxt
+        return np.array(out)
+
+    got = run(reset, [np.array([a, m]) for a, m in zip(w, mode)])
+    assert np.all(got[200:400] == 0.0)
+    np.testing.assert_allclose(got[:200], run(plain, [np.array([a]) for a in w[:200]]), rtol=1e-14)
+    np.testing.assert_allclose(got[400:], run(plain, [np.array([a]) for a in w[400:]]), rtol=1e-14, atol=1e-15)
+
+
+def test_exp3_no_force_jump_after_pivoting():
+    """Exp. 3: after the pivot ends, f_n stays within the swing's needs (was 23 N at
+    16.0 s from 3.3 N: the C_d state built while pivoting) and S <= 1."""
+    import numpy as np
+
+    from slipsim.analysis.paper.experiments import run_case
+
+    r = run_case("exp3", duration=20.0)
+    t, mode = r.t, r["supervisor.mode"]
+    i_end = np.nonzero(np.diff(mode) < 0)[0][0] + 1
+    after = t >= t[i_end]
+    assert r["finger.f_n"][after].max() < 7.0
+    assert r["indicator.S"][after].max() <= 1.0 + 1e-9

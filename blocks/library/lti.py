@@ -182,6 +182,25 @@ def lti_block(
 # ---------------------------------------------------------------------------
 
 
+@njit(cache=True)
+def _cd_reset_output(t, x, u, p, y):
+    """C_d with a ``mode`` input: 0 while mode != 0 (the filter is out of the loop)."""
+    if u[1] != 0.0:
+        y[0] = 0.0
+    else:
+        lti_output(t, x, u, p, y)
+
+
+@njit(cache=True)
+def _cd_reset_step(t, x, u, p, out):
+    """C_d with a ``mode`` input: the state is reset (held at 0) while mode != 0."""
+    if u[1] != 0.0:
+        for i in range(int(p[0])):
+            out[i] = 0.0
+    else:
+        lti_step(t, x, u, p, out)
+
+
 def cd_transfer_function(k_cd: float, z_cd: float, p_cd: float) -> control.TransferFunction:
     """C_d(s) = k_cd (s + z_cd)/(s + p_cd), eq. (36) (N·s/rad)."""
     return control.tf([k_cd, k_cd * z_cd], [1.0, p_cd])
@@ -222,6 +241,16 @@ def cd_filter(*, name: str | None = None, dt: float = 0.002, **given: Any) -> Sl
         part) by 16 % and 7° (lag). None of these keeps the complex error below 1 %
         up to 50 Hz at 500 Hz; 'matched' is the one that keeps the magnitude there.
         Measured in ``tests/test_block_lti.py``.
+    mode_input : bool
+        Default false. True adds an input ``mode`` (1): while ``mode != 0`` (the
+        Figure 6b switch has taken f_nd out of the loop, pivoting) the filter is
+        reset, state held at 0 and ``f_cd = 0``; when ``mode`` returns to 0 it
+        restarts from rest, so the state it would have built on the pivot's
+        sliding velocity (exp. 3: f_cd 51.9 N) never reaches the grasp force
+        (issue #10: f_n jumped from 3.3 N to 23 N at the end of pivoting).
+        Reset rather than track: while pivoting the slip is wanted and f_nd is
+        forced to 0, so no value of the state is "bumpless"; from rest the
+        return is, but for the feedthrough k_cd ω̂ of a slip still present.
     name : str, optional
         Block name.
     dt : float
@@ -231,8 +260,8 @@ def cd_filter(*, name: str | None = None, dt: float = 0.002, **given: Any) -> Sl
     Returns
     -------
     SlipBlock
-        Input ``omega_hat`` (rad/s), output ``f_cd`` (N, direct feedthrough), state
-        ``x_cd``. ``.lti`` is the python-control model at ``dt``,
+        Input ``omega_hat`` (rad/s) (and ``mode`` with ``mode_input``), output
+        ``f_cd`` (N, direct feedthrough), state ``x_cd``. ``.lti`` is the python-control model at ``dt``,
         ``.lti_continuous`` the continuous C_d as a StateSpace.
 
     Raises
@@ -250,11 +279,18 @@ def cd_filter(*, name: str | None = None, dt: float = 0.002, **given: Any) -> Sl
     k, z, pc = v["k_cd"], v["z_cd"], v["p_cd"]
     sys_c = control.ss([[-pc]], [[1.0]], [[k * (z - pc)]], [[k]])
     sys_d = sample(sys_c, dt, v["method"])
-    block = build_block(
-        CD_FILTER, name=name, dt=dt, p=pack_ss(sys_d), x0=[0.0],
-        output=lti_output, step=lti_step,
-        feedthrough={"f_cd": ("omega_hat",)}, param_values=v,
-    )
+    if v["mode_input"]:
+        block = build_block(
+            CD_FILTER, name=name, dt=dt, p=pack_ss(sys_d), x0=[0.0],
+            output=_cd_reset_output, step=_cd_reset_step, inputs=["omega_hat", "mode"],
+            feedthrough={"f_cd": ("omega_hat", "mode")}, param_values=v,
+        )
+    else:
+        block = build_block(
+            CD_FILTER, name=name, dt=dt, p=pack_ss(sys_d), x0=[0.0],
+            output=lti_output, step=lti_step,
+            feedthrough={"f_cd": ("omega_hat",)}, param_values=v,
+        )
     block.lti = control.ss(sys_d, inputs=["omega_hat"], outputs=["f_cd"], states=["x_cd"])
     block.lti_continuous = control.ss(sys_c, inputs=["omega_hat"], outputs=["f_cd"], states=["x_cd"])
     return block
@@ -274,6 +310,7 @@ CD_FILTER = register(
             Param("p_cd", 7.0, "rad/s", "pole, eq. (36)", low=0.0, low_open=True),
             Param("method", "matched", "-", "discretisation for dt > 0 (python-control sample_system)",
                   kind="choice", choices=METHODS),
+            Param("mode_input", False, "bool", "add an input 'mode': reset (f_cd = 0) while mode != 0", kind="bool"),
         ),
         default_dt=0.002,
         feedthrough=("f_cd",),
