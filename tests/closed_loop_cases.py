@@ -95,7 +95,8 @@ def draw(index: int) -> LoopCase:
 
 def _steady(r, m) -> bool:
     f = r["finger.f_n"][m]
-    return bool(np.ptp(r["load.phi"][m]) < 1e-3 and np.ptp(f) < 2e-3 * np.mean(f))
+    half = f.size // 2  # the mean drifts < 0.2 % between the halves (noise moves f_n itself)
+    return bool(np.ptp(r["load.phi"][m]) < 1e-3 and abs(f[:half].mean() - f[half:].mean()) < 2e-3 * f.mean())
 
 
 def measure(case: LoopCase) -> dict:
@@ -109,7 +110,7 @@ def measure(case: LoopCase) -> dict:
         m = r.t >= dur - 2.0
         # a load that slipped in rotation during the lift swings back under friction, and
         # the PI then climbs at most k_i (1 - S) N/s: the hold is measured once it is
-        # static (phi moves < 1 mrad, f_n < 0.2 % in the last 2 s)
+        # static (phi moves < 1 mrad, mean f_n < 0.2 % over the last 2 s)
         if _steady(r, m):
             break
     cp = C.contact_params(case.obj)
