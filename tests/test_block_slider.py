@@ -107,7 +107,7 @@ def test_friction_bounded_by_g_at_all_times(obj, kind):
     the load ramps up beyond g, slides, and ramps down to a stick.
     """
     kw = {} if obj is None else {"object": obj}
-    b = slider(**kw)
+    b = slider(c_tilde_max=1.5, **kw)  # the bound at fixed g; 1.5 reaches it within the ramp
 
     def u(t):
         r = min(t / 0.3, 1.0) if t < 0.9 else max(0.2, 1.0 - (t - 0.9) / 0.3)

@@ -700,8 +700,9 @@ def synthetic_campaign(
     kw: dict[str, Any] = dict(truth)
     if J is not None:
         kw["J"] = J
-    if c_tilde_max is not None:
-        kw["c_tilde_max"] = c_tilde_max
+    # the bench's truth saturates its CoR as the identified estimator does (1.5 unless
+    # given), not at the slider's Coulomb default of 10 (blocks/paper/slider.py)
+    kw["c_tilde_max"] = 1.5 if c_tilde_max is None else c_tilde_max
     plant = _slider_factory(**kw)
     pv = plant.param_values
     sen = _sensor_factory(seed=int(seed)) if noise else _sensor_factory(std_f_t=0.0, std_tau=0.0, std_f_n=0.0)
