@@ -162,6 +162,9 @@ class BlockType:
     params: tuple[Param, ...]
     default_dt: float
     feedthrough: tuple[str, ...] = ()  # names of outputs with some direct feedthrough
+    # parameters that must take one value across the blocks of a diagram declaring
+    # them here (one shared model; diagrams.model.check_consistent enforces it)
+    consistent: tuple[str, ...] = ()
 
     def param(self, name: str) -> Param:
         for p in self.params:

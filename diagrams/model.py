@@ -61,13 +61,14 @@ TOP_KEYS = (
     "seed",
     "solver",
     "shared",
+    "common",
     "blocks",
     "connections",
     "log",
     "log_step",
     "plots",
 )
-BLOCK_KEYS = ("type", "dt", "params", "description")
+BLOCK_KEYS = ("type", "dt", "params", "description", "inherit")
 PANEL_KEYS = ("title", "signals", "ylabel")
 SOLVER_KEYS = ("method", "rtol", "atol", "max_substeps", "auto_stiff", "stiff_substeps", "jacobian_age")
 SOLVER_METHODS = ("auto", "bs23", "dopri5", "ros23")
@@ -350,7 +351,7 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
             param_lines={k: params.line_of(k) for k in params},
             dt_line=dt_line,
         )
-    out["specs"] = specs
+    out["specs"] = _inherit_common(ctx, raw, specs)
 
     # connections
     conns: list[Connection] = []
@@ -411,6 +412,95 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
 # ---------------------------------------------------------------------------
 # the Diagram
 # ---------------------------------------------------------------------------
+
+
+def _inherit_common(ctx: _Ctx, raw: LineDict, specs: dict[str, BlockSpec]) -> dict[str, BlockSpec]:
+    """Fold the diagram-level ``common:`` parameters into the blocks that declare them.
+
+    ``common`` maps parameter names to values. Every block whose type declares a
+    parameter of that name and does not give it in its own ``params`` receives
+    it (an explicit value in the block wins), unless the block says
+    ``inherit: false``. A name that no block type of the diagram declares is an
+    error (a typo would otherwise be silent). Inherited values are checked like
+    the block's own, and their errors point at the ``common`` line.
+    """
+    blocks_raw = raw["blocks"]
+    flags: dict[str, bool] = {}
+    for name in specs:
+        b = blocks_raw[name]
+        flags[name] = b.get("inherit", True)
+        if not isinstance(flags[name], bool):
+            raise ctx.err(b.line_of("inherit"), f"blocks.{name}.inherit", f"must be true or false, got {flags[name]!r}")
+        if not flags[name]:  # remembered for check_consistent: this block differs on purpose
+            specs[name] = dc_replace(specs[name], param_lines={**specs[name].param_lines, "__inherit__": -1})
+    com = raw.get("common")
+    if com is None:
+        return specs
+    cl = raw.line_of("common")
+    if not isinstance(com, LineDict):
+        raise ctx.err(cl, "common", f"must be a mapping of parameter name -> value, got {com!r}")
+    reg = registry()
+    used: set[str] = set()
+    out: dict[str, BlockSpec] = {}
+    for name, spec in specs.items():
+        declared = {q.name for q in reg[spec.type].params} if spec.type in reg else set()
+        add = {k: com[k] for k in com if k in declared and k not in spec.params} if flags[name] else {}
+        used |= {k for k in com if k in declared}
+        if add:
+            lines = dict(spec.param_lines)
+            lines.update({k: com.line_of(k) for k in add})
+            spec = dc_replace(spec, params={**spec.params, **add}, param_lines=lines)
+        out[name] = spec
+    for k in com:
+        if k not in used:
+            raise ctx.err(com.line_of(k), f"common.{k}", "no block of this diagram declares this parameter")
+    return out
+
+
+def check_consistent(diagram: "Diagram") -> None:
+    """Blocks that declare a parameter as *consistent* must use the same value of it.
+
+    A block type lists in ``BlockType.consistent`` the parameters that describe
+    one shared model (e.g. every estimator-side block of a loop must use the same
+    plant model); the value compared is the one the block's kernels use
+    (``SlipBlock.param_values``). A block type that does not list a parameter
+    (e.g. the simulated truth, which may differ on purpose) is not compared.
+    Raises DiagramError at the line of the second block's value.
+    """
+    first: dict[str, tuple[str, Any]] = {}
+    for name, bt in diagram.block_types.items():
+        pv = diagram.blocks[name].param_values
+        for k in getattr(bt, "consistent", ()):
+            if k not in pv:
+                continue
+            if k not in first:
+                first[k] = (name, pv[k])
+                continue
+            other, v0 = first[k]
+            if pv[k] != v0:
+                s = diagram._f.specs[name]
+                raise diagram._err(
+                    s.param_lines.get(k, s.line), f"blocks.{name}.params.{k}",
+                    f"{k} = {pv[k]!r} differs from blocks.{other}'s {v0!r}: both declare it as a shared "
+                    "model parameter (give it once under 'common:', or the same value in both)",
+                )
+    group = set(first)
+    for name, bt in diagram.block_types.items():
+        s = diagram._f.specs[name]
+        pv = diagram.blocks[name].param_values
+        mine = group & {q.name for q in bt.params}
+        if not mine or mine & set(getattr(bt, "consistent", ())) or mine & set(s.params):
+            continue
+        if s.param_lines.get("__inherit__") == -1:  # 'inherit: false': differs on purpose
+            continue
+        for k in sorted(mine):
+            if pv.get(k) != first[k][1]:
+                raise diagram._err(
+                    s.line, f"blocks.{name}.params",
+                    f"{k} is left at its default {pv.get(k)!r} while the model blocks use {first[k][1]!r} "
+                    f"(blocks.{first[k][0]}): give this block its value on purpose (params, 'common:') "
+                    "or 'inherit: false'",
+                )
 
 
 def _gcd_ticks(values: Iterable[int]) -> int:
@@ -530,6 +620,7 @@ class Diagram:
             self.block_types[name] = reg[s.type]
         self.effective_params = self._effective_params()
         self.blocks: dict[str, SlipBlock] = self.build_blocks(continuous=False)
+        check_consistent(self)
 
         # rates and the base step
         dts = {n: b.kernel.dt for n, b in self.blocks.items()}

@@ -14,6 +14,13 @@ Defaults are Table 1 (the cardboard slider the paper identified its model on),
 taken from :class:`~blocks.contact.ContactParams` itself so there is one source.
 Only parameters the user actually gives override the named object; a default
 never does.
+
+One contact set per diagram. Write it once under the diagram's ``common:`` key
+(every block declaring these parameters inherits it); the plant may be given
+another set on purpose (its own ``params`` win, or ``inherit: false``). The
+estimator-side blocks declare the contact values ``consistent``, so a diagram
+whose model blocks disagree (e.g. one left on the default cardboard) fails
+validation naming the file and line.
 """
 
 from __future__ import annotations
@@ -27,12 +34,17 @@ import numpy as np
 from slipsim.blocks.paper.contact import OBJECTS, PACK_SIZE, ContactParams, contact_params, pack
 from slipsim.blocks.core import Param
 
-__all__ = ["CONTACT_PARAMS", "CONTACT_NAMES", "contact_from", "contact_pack", "PACK_SIZE"]
+__all__ = ["CONTACT_PARAMS", "CONTACT_NAMES", "MODEL_SIDE", "contact_from", "contact_pack", "PACK_SIZE"]
 
 _T1 = ContactParams()
 
 #: Names of the contact parameters (without ``object``), in ContactParams order.
 CONTACT_NAMES = ("mu", "beta_a", "sigma0", "sigma_z", "delta", "gamma", "zeta")
+
+#: The contact parameters a *model-side* block (estimator, observer, indicator)
+#: declares ``consistent``: one diagram's model blocks must share one contact set
+#: (the plant, the truth, does not declare them and may differ on purpose).
+MODEL_SIDE = ("object",) + CONTACT_NAMES
 
 CONTACT_PARAMS: tuple[Param, ...] = (
     Param("object", "cardboard", "-", "contact preset: cardboard = Table 1; the Table 2 objects set mu, beta_a",
@@ -66,8 +78,16 @@ def contact_from(values: Mapping[str, Any], given: Mapping[str, Any]) -> Contact
     return contact_params(None if obj == "cardboard" else obj, **overrides)
 
 
-def contact_pack(values: Mapping[str, Any], given: Mapping[str, Any]) -> np.ndarray:
-    """``pack(contact_from(values, given))``: the vector the ``nb_*`` kernels read."""
-    pc = pack(contact_from(values, given))
+def contact_pack(values: dict[str, Any], given: Mapping[str, Any]) -> np.ndarray:
+    """``pack(contact_from(values, given))``: the vector the ``nb_*`` kernels read.
+
+    Also writes the resolved contact values into ``values`` (the block's
+    ``param_values``), so that what a block reports (``param_values``, a run's
+    ``meta.json``) is what its kernels use: a Table 2 ``object`` shows its own μ
+    and β_A, not Table 1's defaults (issue #10).
+    """
+    cp = contact_from(values, given)
+    pc = pack(cp)
     assert pc.size == PACK_SIZE
+    values.update({k: float(getattr(cp, k)) for k in CONTACT_NAMES})
     return pc

@@ -85,7 +85,7 @@ import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, contact_pack
+from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, MODEL_SIDE, contact_pack
 from slipsim.blocks.paper.contact import nb_cor, nb_g, nb_radius
 from slipsim.blocks.core import BlockType, Param, Signal, register
 
@@ -247,5 +247,6 @@ COR_ESTIMATOR = register(
         ) + CONTACT_PARAMS,
         default_dt=0.002,
         feedthrough=("c_tilde", "c", "y"),
+        consistent=MODEL_SIDE,  # one contact model per diagram (diagrams check it)
     )
 )

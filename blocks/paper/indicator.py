@@ -16,7 +16,7 @@ from __future__ import annotations
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, contact_pack
+from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, MODEL_SIDE, contact_pack
 from slipsim.blocks.paper.contact import PC_SIGMA0, nb_g
 from slipsim.blocks.core import BlockType, Signal, register
 
@@ -74,5 +74,6 @@ SLIP_INDICATOR = register(
         params=CONTACT_PARAMS,
         default_dt=0.002,
         feedthrough=("S",),
+        consistent=MODEL_SIDE,  # one contact model per diagram (diagrams check it)
     )
 )

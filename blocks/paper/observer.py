@@ -81,7 +81,7 @@ import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, contact_from, contact_pack
+from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, MODEL_SIDE, contact_from, contact_pack
 from slipsim.blocks.paper.contact import (
     BRISTLE_RELAX_RATE,
     PC_SIGMA0,
@@ -430,5 +430,6 @@ OBSERVER = register(
         ) + CONTACT_PARAMS,
         default_dt=0.002,
         feedthrough=(),
+        consistent=MODEL_SIDE,  # one contact model per diagram (diagrams check it)
     )
 )
