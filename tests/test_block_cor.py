@@ -245,7 +245,7 @@ def test_side_tol_zero_is_the_papers_sign_rule_exactly():
         assert not np.array_equal(other, got)
     assert cor_estimator().param_values["tau_deadband"] == 0.0
     assert cor_estimator().param_values["tau_side"] == 0.0
-    assert cor_estimator().param_values["side_tol"] == 0.01
+    assert cor_estimator().param_values["side_tol"] == 0.005
 
 
 @pytest.mark.parametrize("tau_side, band", [(0.0, 0.0), (0.0, 5 * STD_TAU), (0.1, None)])

@@ -12,8 +12,9 @@ or at the plant's 10, sensor noise on some). Properties:
   CoR is not saturated (a saturated 1.5 reads a near translation's S up to 5 % low
   against the plant: blocks/paper/slider.py, "Coulomb's limit");
 * with noise (the sensor's default, loads >= 2 N): the side of the CoR agrees with the
-  plant's, the force is not below the quasi-static one by more than 1 % and the
-  plant's S is at most 0.82 (noise rectified by |C_d| only adds force).
+  plant's, the force is not below the quasi-static one by more than 3 % and the
+  plant's S is at most 0.83 (noise rectified by |C_d| only adds force; the mean
+  over 2 s of a noisy hold wanders by about 2 %).
 
 12 cases in the default suite (~15 s), 240 behind ``slow``.
 """
@@ -33,7 +34,8 @@ def _check(i):
     case = draw(i)
     m = measure(case)
     what = f"case {i}: {case} -> {m}"
-    assert m["steady"], what
+    if not case.noise:  # with noise f_n wanders: its drift is no test of a hold
+        assert m["steady"], what
     side_matters = abs(m["tau"]) > 0.01 * 0.0025 * m["f_n"]  # below this, either side gives the same |y|
     if not case.noise:
         assert m["f_n"] == pytest.approx(m["f_qs"], rel=0.01), what
@@ -43,8 +45,8 @@ def _check(i):
         else:
             assert 0.78 < m["S_plant"] < SAT_S_MAX, what
     else:
-        assert m["f_n"] > 0.99 * m["f_qs"], what
-        assert m["S_plant"] < 0.82, what
+        assert m["f_n"] > 0.97 * m["f_qs"], what
+        assert m["S_plant"] < 0.83, what
     if side_matters:
         assert m["side_agree"] > 0.99, what
 

@@ -258,7 +258,7 @@ def test_cor_estimator_keeps_side_of_saturated_cor():
     out, y = np.empty(1), np.empty(3)
     sides = []
     # f_t = 0.24 N, f_n = 0.38 N: any |tau| < ~0.05 N*mm leaves c~ saturated
-    # (a torque below side_tol g = 0.01 g, about 6e-6 N*m here, keeps the side)
+    # (a torque below side_tol g = 0.005 g, about 3e-6 N*m here, keeps the side)
     for tau in (0.0, -1e-9, 2e-9, -3e-8, 1e-8, -2e-6, 5e-7):
         u = np.array([0.24, tau, 0.38])
         k.output(0.0, x, u, k.p, y)

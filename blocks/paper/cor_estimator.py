@@ -15,7 +15,7 @@ last c~, returned when both f_t and τ vanish (no load: CoR undefined).
 The side of the CoR: the rule and why. (13) fixes the side by the sign rule
 sign(c~) = −sign(f_t)·sign(τ), "and τ ≠ 0". This block follows it, except that
 a torque too small to matter keeps the previous side: |τ| <= κ g(f_n, c) (18),
-κ = ``side_tol`` = 0.01 (with ``side_tol`` = 0, ``tau_deadband`` = 0 and
+κ = ``side_tol`` = 0.005 (with ``side_tol`` = 0, ``tau_deadband`` = 0 and
 ``tau_side`` = 0 it is (13) exactly; at τ = 0, where (13) gives no side, the
 previous side is kept). Why: with a load near pure translation the sensed
 torque is the slider's inertial torque −J_c ω̇ d_τ (R2 of
@@ -23,9 +23,10 @@ torque is the slider's inertial torque −J_c ω̇ d_τ (R2 of
 event; each change of side moves y = τ − c f_t by 2|c f_t| (the whole friction
 margin), and the loop built on (13) alone dropped a 77 g can held with τ = 0
 (f_n 0.20 N for 0.60 N) and a 0.32 kg small resin block (1.06 N for 2.63 N, 62 mm
-of slip); κ = 0.0025 still dropped the block, 0.01 holds both. Keeping the side
-of a torque below κg costs at most 2κg in |y| = |c f_t| ± |τ|, S off by
-<= 2κ = 0.02. A static load with
+of slip); κ = 0.0025 still dropped the block, 0.005 holds both (and 0.01 left
+a 0.14 N·mm torque on the wrong side, f_n 1.5 % low). Keeping the side of a
+torque below κg costs at most 2κg in |y| = |c f_t| ± |τ|, S off by
+<= 2κ = 0.01. A static load with
 |τ| > κg therefore always gives the load's side, which is the plant's
 (:mod:`blocks.paper.slider` takes the load's side by the same rule), whatever
 the history: a transient that flips the sensed torque (a stick-slip
@@ -148,9 +149,9 @@ def _output_c(t, x, u, p, y):
     y[2] = yy
 
 
-#: Default ``side_tol``: a torque below 1 % of g (18) does not move the CoR's side;
-#: holding a wrong side then costs at most 2 x 1 % of g in |y| (S off by <= 0.02).
-SIDE_TOL = 0.01
+#: Default ``side_tol``: a torque below 0.5 % of g (18) does not move the CoR's side;
+#: holding a wrong side then costs at most 2 x 0.5 % of g in |y| (S off by <= 0.01).
+SIDE_TOL = 0.005
 
 
 def side_filter_alpha(tau_side: float, dt: float) -> float:
@@ -190,7 +191,7 @@ def cor_estimator(*, name=None, dt=None, **given):
     side_tol : float
         κ in [0, 0.5]: a side torque |τ_s| <= κ g(f_n, c) (18) keeps the previous
         side (a wrong side then moves |y| by at most 2κg: S off by <= 2κ).
-        Default 0.01; 0 gives the paper's (13) exactly (module docstring).
+        Default 0.005; 0 gives the paper's (13) exactly (module docstring).
     tau_side : float
         Time constant T (s, >= 0) of the first-order low-pass of τ that decides
         the side (τ_s). Default 0: τ_s = τ, the paper's (13).
