@@ -367,3 +367,56 @@ def test_object_preset_and_override():
     from slipsim.blocks.paper.contact import PC_BETA_A, PC_MU
     p = b.kernel.p[4:]
     assert p[PC_MU] == 0.5 and p[PC_BETA_A] == 1.963e7
+
+
+def test_coulomb_limit_of_a_pure_tangential_load_by_2():
+    """Issue #10 part 2, eq. (3), over generated objects and forces: a pure tangential
+    load admits a steady slide of (2) (bristles at their bound, tau_e > g) iff it
+    exceeds mu f_n, within 1 %: 0.99 mu f_n none, 1.01 mu f_n one. With the
+    estimator's saturation 1.5 the plant's limit was 1.052 mu f_n."""
+    from slipsim.blocks.paper.contact import OBJECTS, contact_params
+
+    rng = np.random.default_rng(10)
+    for _ in range(60):
+        obj = rng.choice((None,) + tuple(OBJECTS))
+        f_n = float(np.exp(rng.uniform(np.log(0.2), np.log(16.0))))
+        cp = contact_params(obj)
+        for kw, lo, hi in (({}, 0.99, 1.01), ({"c_tilde_max": 1.5}, 1.04, 1.06)):
+            k = slider(**({} if obj is None else {"object": obj}), **kw).kernel
+            for frac, slides in ((lo, False), (hi, True)):
+                u = np.array([frac * cp.mu * f_n, 0.0, f_n])
+                ct, c, g, s1, te, *_ = slider_terms(np.zeros(4), u, k.p)
+                assert (te > g) == slides, (obj, f_n, kw, frac)
+
+
+@pytest.mark.parametrize("obj, f_n", [("aluminum_can", 0.4), (None, 1.0)])
+def test_coulomb_limit_in_time(obj, f_n):
+    """The same in time, scipy's Radau on the block's kernel (not our simulator): 0.95
+    mu f_n comes to rest, 1.05 mu f_n slides at the steady rate (tau_e - g)/sigma1 of (2).
+    Within 1 % of the limit the reduced model creeps for tens of seconds either way
+    (blocks/paper/slider.py, "Coulomb's limit")."""
+    from scipy.integrate import solve_ivp
+
+    from slipsim.blocks.paper.contact import contact_params
+
+    cp = contact_params(obj)
+    T = 20.0
+
+    def run(frac):
+        k = slider(**({} if obj is None else {"object": obj})).kernel
+        u = np.array([frac * cp.mu * f_n, 0.0, f_n])
+        out = np.empty(4)
+
+        def f(t, x):
+            k.step(t, x, np.array([u[0] * min(t / 0.2, 1.0), 0.0, f_n]), k.p, out)
+            return out.copy()
+
+        s = solve_ivp(f, (0.0, T), np.zeros(4), method="Radau", rtol=1e-8, atol=1e-12)
+        assert s.success
+        ct, c, g, s1, te, *_ = slider_terms(np.zeros(4), u, k.p)
+        return np.abs(s.y[1]), s.t, (te - g) / s1
+
+    w, t, _ = run(0.95)
+    assert w[-1] < 0.05 * w.max() and w[-1] <= w[-10]  # coming to rest
+    w, t, w_ss = run(1.05)
+    assert w[-1] == pytest.approx(w_ss, rel=0.05)  # sliding at (2)'s rate

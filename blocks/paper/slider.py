@@ -70,7 +70,10 @@ moves 0.0009 mm at c~_max = 1.5, 0.056 mm at 10, 0.47 mm at 30, 2.8 mm at 100
 and 9.5 mm at 1000 in 3 s (the last still creeping at 1.8e-3 rad/s): large
 saturations turn a hold into a creep, which a real contact does not do. At 10
 the plant holds 0.98 μ f_n (ω 1e-6 rad/s at 3 s, decaying), slides at
-1.01 μ f_n (ω 1.7e-3 rad/s steady). A load with a small torque and a true CoR
+1.01 μ f_n (ω 1.7e-3 rad/s steady, (τ_e − g)/σ1 of (2)). Close to the limit the
+approach to rest is slow: at 0.99 μ f_n and f_n = 8 N, ω is still 1.4e-4 rad/s
+(4 µm/s at the contact centre) after 40 s, decaying by about half in 20 s,
+against 6e-4 rad/s of steady sliding at 1.01 μ f_n. A load with a small torque and a true CoR
 beyond 10 is treated as at 10. Note that the paper's estimator (c~_max = 1.5)
 then reads a near-translation's S about 5 % low against this plant
 (S_plant = 0.84 when S = 0.8 at τ = 0); give both the same c~_max to remove it.
