@@ -235,17 +235,3 @@ def test_cd_mode_input_resets_while_out_of_the_loop():
     np.testing.assert_allclose(got[:200], run(plain, [np.array([a]) for a in w[:200]]), rtol=1e-14)
     np.testing.assert_allclose(got[400:], run(plain, [np.array([a]) for a in w[400:]]), rtol=1e-14, atol=1e-15)
 
-
-def test_exp3_no_force_jump_after_pivoting():
-    """Exp. 3: after the pivot ends, f_n stays within the swing's needs (was 23 N at
-    16.0 s from 3.3 N: the C_d state built while pivoting) and S <= 1."""
-    import numpy as np
-
-    from slipsim.analysis.paper.experiments import run_case
-
-    r = run_case("exp3", duration=20.0)
-    t, mode = r.t, r["supervisor.mode"]
-    i_end = np.nonzero(np.diff(mode) < 0)[0][0] + 1
-    after = t >= t[i_end]
-    assert r["finger.f_n"][after].max() < 7.0
-    assert r["indicator.S"][after].max() <= 1.0 + 1e-9

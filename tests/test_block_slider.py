@@ -389,7 +389,7 @@ def test_coulomb_limit_of_a_pure_tangential_load_by_2():
                 assert (te > g) == slides, (obj, f_n, kw, frac)
 
 
-@pytest.mark.parametrize("obj, f_n", [("aluminum_can", 0.4), (None, 1.0)])
+@pytest.mark.parametrize("obj, f_n", [(None, 1.0), pytest.param("aluminum_can", 0.4, marks=pytest.mark.slow)])
 def test_coulomb_limit_in_time(obj, f_n):
     """The same in time, scipy's Radau on the block's kernel (not our simulator): 0.95
     mu f_n comes to rest, 1.05 mu f_n slides at the steady rate (tau_e - g)/sigma1 of (2).

@@ -188,6 +188,18 @@ def test_exp1_exp2_hold_the_paper_values(runs):
     assert runs["measures"]["exp1"]["f_n_peak_dist"] > 1.2 * h1["f_n"]
 
 
+def test_exp3_no_force_jump_after_pivoting(runs):
+    """Issue #10 part 3: after the pivot ends f_n stays within what the swing needs (was
+    23.0 N at 16.0 s from 3.3 N: the C_d state built while pivoting) and S <= 1."""
+    r = runs["results"]["exp3"]
+    t, mode = r.t, r["supervisor.mode"]
+    i_end = np.nonzero(np.diff(mode) < 0)[0][0] + 1
+    after = t >= t[i_end]
+    assert r["finger.f_n"][after].max() < 7.0
+    assert r["indicator.S"][after].max() <= 1.0 + 1e-9
+    assert np.all(r["cd.f_cd"][mode > 0] == 0.0)  # the filter is at rest while out of the loop
+
+
 def test_post_pivot_hold_settles(runs):
     m = runs["measures"].get("exp3")
     assert m is not None, runs["errors"].get("exp3")
