@@ -192,7 +192,8 @@ def test_new_block_kink_rule_comes_from_its_role(k):
 
 def test_new_contact_block_gets_the_object_and_offers_its_opening():
     d = diagrams.load("slip_avoidance")
-    d = d.insert("probe", {"type": "test_contact_probe"}, between="indicator.S -> pi.S")
+    # the new block takes the diagram's object on purpose (one contact set per diagram, issue #10)
+    d = d.insert("probe", {"type": "test_contact_probe", "params": {"object": "small_resin_block"}}, between="indicator.S -> pi.S")
     d2 = opm.with_object(d, "big_resin_block")
     assert d2.blocks["probe"].param_values["object"] == "big_resin_block"
     assert opm.contact_of(d2, "probe").mu == pytest.approx(0.85)  # Table 2
