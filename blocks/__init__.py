@@ -4,9 +4,9 @@
 ``blocks.registry()`` lists every block type by name.
 """
 
-from slipsim.blocks._numba_cache import configure as _configure_numba_cache
+from slipsim.blocks._numba_cache import install as _install_numba_cache
 
-_configure_numba_cache()  # before any kernel compiles
+_install_numba_cache()  # before any kernel is decorated: slipsim's private compiled-code cache
 
 from slipsim.blocks.core import BlockType, Kernel, Param, Signal, SlipBlock, registry  # noqa: E402
 

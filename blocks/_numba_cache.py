@@ -1,56 +1,314 @@
-"""Where numba keeps its compiled kernels: one directory per version of the sources.
+"""slipsim's compiled-code cache: where it lives, who may write it, when it is stale.
 
-numba's on-disk cache checks only the file that defines a function, not the
-modules it calls: a block kernel cached before ``contact.py`` changed would keep
-running the old contact mechanics. So, unless the user has set
-``NUMBA_CACHE_DIR`` themselves, point it at a directory named after a digest of
-every source file of ``blocks``, ``diagrams`` and ``analysis`` that uses numba
-(and the numba version): an edit of compiled code gives a fresh cache, compiled
-once; edits elsewhere (figures, the command line) keep it.
+The cache holds numba's compiled machine code of slipsim's kernels and loops,
+with index files that are Python pickles: loading it *executes* what it holds,
+so it is trusted like code. Hence one policy, applied before anything is read:
+
+* The directory is ``$SLIPSIM_CACHE_DIR``, else ``$XDG_CACHE_HOME/slipsim``, else
+  ``~/.cache/slipsim``. It is created private (mode 0700) and used only if it is
+  a real directory (not a symlink) owned by the current user and not writable by
+  group or others. An unsafe ``$SLIPSIM_CACHE_DIR`` is an error
+  (:class:`CacheError`, one line saying why and how to fix it); an unsafe or
+  unwritable default location gives a warning and a fresh private temporary
+  directory (``tempfile.mkdtemp``: unpredictable name, 0700) removed at exit.
+  There is no predictable shared fallback and no write probe.
+* Compiled code is stored per function, under ``numba-<numba>-py<X.Y>/<module>/``.
+  A function's freshness stamp is a digest of its own source file *and* of every
+  slipsim module it imports, transitively (numba alone checks only the defining
+  file, so a kernel cached before ``contact.py`` changed would run the old
+  contact mechanics). Editing one block recompiles that block's kernels and what
+  imports it, nothing else. Folders of other numba or Python versions and the
+  layouts of earlier slipsim versions are removed when the cache is opened.
+* Only functions of slipsim's own modules are located here (a numba cache
+  locator for ``slipsim.*``); importing slipsim sets no environment variable and
+  changes nothing for other numba users in the process.
 """
 
 from __future__ import annotations
 
+import ast
+import atexit
 import hashlib
 import os
+import shutil
+import stat
 import sys
+import tempfile
+import warnings
 from pathlib import Path
 
-_PACKAGES = ("blocks", "diagrams", "analysis", "slipsim")
+__all__ = ["CacheError", "cache_dir", "check_private_dir", "install", "numba_dir", "source_stamp", "write_private"]
 
 
-def _digest(root: Path) -> str:
-    h = hashlib.sha1()
+class CacheError(OSError):
+    """The cache directory cannot be trusted (or created); the message says why and what to do."""
+
+
+# ---------------------------------------------------------------------------
+# the directory
+# ---------------------------------------------------------------------------
+
+_ROOT: Path | None = None
+_ROOT_FROM: str | None = None  # the setting the root was chosen for
+
+
+def _configured() -> tuple[Path, bool]:
+    """(directory, explicitly chosen by $SLIPSIM_CACHE_DIR)."""
+    env = os.environ.get("SLIPSIM_CACHE_DIR")
+    if env:
+        return Path(env).expanduser(), True
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "slipsim", False
+
+
+def check_private_dir(path: Path) -> None:
+    """Raise :class:`CacheError` unless ``path`` is a directory, not a symlink,
+    owned by the current user and not writable by group or others."""
     try:
-        from importlib.metadata import version
+        st = os.lstat(path)
+    except OSError as exc:
+        raise CacheError(f"slipsim cache {path}: {exc.strerror}") from None
+    if stat.S_ISLNK(st.st_mode):
+        raise CacheError(f"slipsim cache {path} is a symbolic link: refusing to use it "
+                         "(it holds compiled code slipsim executes); set SLIPSIM_CACHE_DIR to a private directory")
+    if not stat.S_ISDIR(st.st_mode):
+        raise CacheError(f"slipsim cache {path} is not a directory")
+    if hasattr(os, "getuid") and st.st_uid != os.getuid():
+        raise CacheError(f"slipsim cache {path} is owned by uid {st.st_uid}, not by you (uid {os.getuid()}): "
+                         "refusing to use it (it holds compiled code slipsim executes); "
+                         "set SLIPSIM_CACHE_DIR to a directory of your own")
+    if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        raise CacheError(f"slipsim cache {path} is writable by others (mode {stat.S_IMODE(st.st_mode):04o}): "
+                         f"refusing to use it (it holds compiled code slipsim executes); fix with: chmod 700 {path}")
 
-        h.update(version("numba").encode())
-    except Exception:  # numba missing: the import that needs it will say so
+
+def _make_private(path: Path) -> Path:
+    """Create ``path`` (and missing parents) with mode 0700, then check it."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        os.mkdir(path, 0o700)  # atomic: either we made it, or it existed and is checked below
+    except FileExistsError:
         pass
-    for pkg in _PACKAGES:
-        for p in sorted((root / pkg).rglob("*.py")):
-            text = p.read_bytes()
-            if b"numba" in text:
-                h.update(str(p.relative_to(root)).encode())
-                h.update(text)
-    return h.hexdigest()[:16]
+    check_private_dir(path)
+    return path
 
 
-def configure() -> None:
-    """Set ``NUMBA_CACHE_DIR`` (if unset) before any kernel is compiled."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return
-    root = Path(__file__).resolve().parent.parent
-    base = os.environ.get("SLIPSIM_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache"), "slipsim"
-    )
-    target = Path(base) / f"numba-{_digest(root)}"
+def _temporary_root() -> Path:
+    d = Path(tempfile.mkdtemp(prefix="slipsim-cache-"))  # 0700, unpredictable name
+    atexit.register(shutil.rmtree, d, True)
+    return d
+
+
+def cache_dir() -> Path:
+    """The checked, private cache directory (see the module docstring).
+
+    Raises
+    ------
+    CacheError
+        ``$SLIPSIM_CACHE_DIR`` is a symlink, not a directory, owned by someone
+        else, writable by group/others, or cannot be created.
+    """
+    global _ROOT, _ROOT_FROM
+    path, explicit = _configured()
+    key = f"{explicit}:{path}"
+    if _ROOT is not None and _ROOT_FROM == key:
+        return _ROOT
     try:
-        target.mkdir(parents=True, exist_ok=True)
-    except OSError:
-        return  # unwritable home: numba falls back to its default locations
-    os.environ["NUMBA_CACHE_DIR"] = str(target)
-    if "numba" in sys.modules:  # imported before us: make it re-read the variable
-        from numba.core import config
+        root = _make_private(path)
+    except OSError as exc:
+        if explicit:
+            raise exc if isinstance(exc, CacheError) else CacheError(f"slipsim cache {path}: {exc}") from None
+        root = _temporary_root()
+        warnings.warn(f"{' '.join(str(exc).split())}; using the private temporary cache {root} for this run",
+                      RuntimeWarning, stacklevel=2)
+    _ROOT, _ROOT_FROM = root, key
+    _remove_stale(root)
+    return root
 
-        config.reload_config()
+
+def numba_dir() -> Path:
+    """The folder of this numba and Python version inside :func:`cache_dir`."""
+    return cache_dir() / _numba_folder()
+
+
+def _numba_folder() -> str:
+    import numba
+
+    return f"numba-{numba.__version__}-py{sys.version_info[0]}.{sys.version_info[1]}"
+
+
+def _remove_stale(root: Path) -> None:
+    """Remove what earlier layouts and other numba/Python versions left in ``root``.
+
+    Only names this module (or earlier slipsim versions) create: generated loop
+    modules ``slipsim_loop_*.py``, the old ``.write-test`` probe, ``numba-*``
+    folders other than the current one. ``shutil.rmtree`` does not follow
+    symlinks.
+    """
+    current = _numba_folder()
+    try:
+        entries = list(os.scandir(root))
+    except OSError:
+        return
+    for e in entries:
+        try:
+            if e.name.startswith("numba-") and e.name != current and e.is_dir(follow_symlinks=False):
+                shutil.rmtree(e.path, ignore_errors=True)
+            elif (e.name.startswith("slipsim_loop_") and e.name.endswith(".py")) or e.name == ".write-test":
+                os.unlink(e.path)
+        except OSError:
+            pass
+
+
+def write_private(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically without following symlinks.
+
+    The bytes go to a new file created exclusively (``O_CREAT | O_EXCL |
+    O_NOFOLLOW``, mode 0600) next to ``path``, then renamed over it
+    (``os.replace`` replaces a symlink itself, never its target).
+    """
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(6).hex()}.tmp")
+    fd = os.open(tmp, flags, 0o600)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+# ---------------------------------------------------------------------------
+# freshness: a function's own file and every slipsim module it imports
+# ---------------------------------------------------------------------------
+
+_IMPORTS: dict[tuple[str, float, int], tuple[str, ...]] = {}
+
+
+def _module_file(name: str) -> str | None:
+    """Source file of slipsim module ``name``, without importing anything."""
+    mod = sys.modules.get(name)
+    if mod is not None and getattr(mod, "__file__", None):
+        return mod.__file__
+    parent, _, last = name.rpartition(".")
+    if not parent:
+        return None
+    pmod = sys.modules.get(parent)
+    paths = list(getattr(pmod, "__path__", None) or [])
+    if not paths:
+        pf = _module_file(parent)
+        paths = [os.path.dirname(pf)] if pf and pf.endswith("__init__.py") else []
+    for d in paths:
+        for cand in (os.path.join(d, last + ".py"), os.path.join(d, last, "__init__.py")):
+            if os.path.isfile(cand):
+                return cand
+    return None
+
+
+def _imported_modules(path: str, module: str) -> tuple[str, ...]:
+    """The ``slipsim.*`` modules a source file imports (read from its syntax tree)."""
+    st = os.stat(path)
+    key = (path, st.st_mtime, st.st_size)
+    if key not in _IMPORTS:
+        tree = ast.parse(Path(path).read_bytes(), filename=path)
+        package = module if path.endswith("__init__.py") else module.rpartition(".")[0]
+        names: set[str] = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names.update(a.name for a in node.names)
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    parts = package.split(".")
+                    base = ".".join(parts[: len(parts) - node.level + 1] + ([base] if base else []))
+                names.add(base)
+                names.update(f"{base}.{a.name}" for a in node.names)  # submodules imported by name
+        _IMPORTS[key] = tuple(sorted(n for n in names if n == "slipsim" or n.startswith("slipsim.")))
+    return _IMPORTS[key]
+
+
+_STAMPS: dict[tuple[str, str], str] = {}
+
+
+def source_stamp(module: str, path: str) -> str:
+    """Digest of ``path`` and of every slipsim module it imports, transitively.
+
+    Computed once per module and process (every function of a module shares it).
+    """
+    if (module, path) in _STAMPS:
+        return _STAMPS[(module, path)]
+    seen: dict[str, str] = {}
+    todo = [(module, path)]
+    while todo:
+        name, f = todo.pop()
+        if f in seen.values() or name in seen:
+            continue
+        seen[name] = f
+        for dep in _imported_modules(f, name):
+            df = _module_file(dep)
+            if df is not None and dep not in seen:
+                todo.append((dep, df))
+    h = hashlib.sha256()
+    for name in sorted(seen):
+        h.update(name.encode() + b"\0")
+        h.update(Path(seen[name]).read_bytes())
+    _STAMPS[(module, path)] = h.hexdigest()
+    return _STAMPS[(module, path)]
+
+
+# ---------------------------------------------------------------------------
+# the numba cache locator for slipsim's functions
+# ---------------------------------------------------------------------------
+
+_INSTALLED = False
+
+
+def install() -> None:
+    """Make numba cache every ``slipsim.*`` function here (idempotent).
+
+    Must run before slipsim's kernels are decorated (``slipsim.blocks`` does it
+    on import). Other modules' functions keep numba's own locators.
+    """
+    global _INSTALLED
+    if _INSTALLED:
+        return
+    from numba.core import caching
+
+    class SlipsimCacheLocator(caching._CacheLocator):
+        """Private per-module folders; stamp = the module and its slipsim imports."""
+
+        def __init__(self, py_func, py_file):
+            self._py_file = py_file
+            self._module = py_func.__module__
+            self._lineno = py_func.__code__.co_firstlineno
+            self._cache_path = str(numba_dir() / self._module)
+
+        def ensure_cache_path(self):
+            _make_private(numba_dir())
+            _make_private(Path(self._cache_path))
+
+        def get_cache_path(self):
+            return self._cache_path
+
+        def get_source_stamp(self):
+            return source_stamp(self._module, self._py_file)
+
+        def get_disambiguator(self):
+            return str(self._lineno)
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            mod = getattr(py_func, "__module__", "") or ""
+            if not (mod == "slipsim" or mod.startswith("slipsim.")) or not os.path.isfile(py_file):
+                return None
+            self = cls(py_func, py_file)
+            self.ensure_cache_path()  # a CacheError here is the user's to see, not a silent fallback
+            return self
+
+    impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")  # renamed in numba 0.6x
+    impl._locator_classes.insert(0, SlipsimCacheLocator)
+    _INSTALLED = True

@@ -31,6 +31,7 @@ diagrams.figure.plot_result(diagram, result, path), diagrams.figure.summary(diag
     The multi-panel PNG and the final/peak values that ``slipsim run`` writes.
 """
 
+import slipsim.blocks  # noqa: F401  first: it installs slipsim's compiled-code cache before any kernel here is decorated
 from slipsim.diagrams.engine import Result, SimulationError, simulate
 from slipsim.diagrams.iosys import to_iosys
 from slipsim.diagrams.model import BlockSpec, Connection, Diagram, DiagramError, Panel, SolverOptions, list_shipped, load, shipped, validate

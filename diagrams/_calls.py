@@ -1,0 +1,69 @@
+"""Calling block kernels by address from compiled code (the loop's linker).
+
+Each block kernel is compiled and cached by numba on its own, for one
+signature: ``kernel(t, x, u, p, y)`` with ``t`` a float64 and four 1-D
+C-contiguous float64 arrays. numba gives every compiled function a C-callable
+wrapper; :func:`kernel_address` returns its address, and :func:`call_kernel`
+calls it from inside the run loop. The loop (``diagrams/loop.py``) is therefore
+compiled once, whatever the blocks, instead of one module that inlines every
+kernel of a diagram: a new diagram of known block types compiles nothing, and
+editing one block recompiles only its own kernels (see
+:mod:`slipsim.blocks._numba_cache` for when a cached kernel is stale).
+
+The cost is an indirect call instead of an inlined one: about 10 ns per kernel
+call (measured), ~1 % of a typical run.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numba.experimental.function_type  # noqa: F401  (registers the FunctionPrototype data model)
+from numba import njit, types
+from numba.extending import intrinsic
+
+__all__ = ["KERNEL_SIGNATURE", "call_kernel", "inlined", "internal", "kernel_address"]
+
+#: Decorator of the loop's internal functions: compiled and cached, called only
+#: from compiled code, so numba builds neither a CPython nor a C wrapper for
+#: them (those wrappers, unboxing tuples of ~20 arrays, were half the compile time).
+internal = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+#: The same for a few-line helper: inlined into its callers by numba itself (no
+#: separate compilation at all).
+inlined = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+
+_ARRAY = types.Array(types.float64, 1, "C")
+KERNEL_SIGNATURE = types.none(types.float64, _ARRAY, _ARRAY, _ARRAY, _ARRAY)
+
+
+@intrinsic
+def call_kernel(typingctx, addr, t, x, u, p, y):
+    """``kernel(t, x, u, p, y)`` for the kernel whose C wrapper is at ``addr`` (int64)."""
+    sig = types.none(addr, t, x, u, p, y)
+
+    def codegen(context, builder, signature, args):
+        proto = types.FunctionPrototype(types.none, signature.args[1:])
+        fn = builder.inttoptr(args[0], context.get_value_type(proto))
+        builder.call(fn, args[1:])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+def kernel_address(kernel: Any) -> int:
+    """Address of the compiled C wrapper of a numba kernel (compiled or loaded
+    from the cache on first use, for :data:`KERNEL_SIGNATURE`).
+
+    Raises
+    ------
+    TypeError
+        ``kernel`` is not a numba dispatcher (``@njit``), or does not compile
+        for the kernel signature ``(t, x, u, p, y) -> None``.
+    """
+    if not hasattr(kernel, "get_compile_result") or not hasattr(kernel, "py_func"):
+        raise TypeError(f"kernel {kernel!r} is not a numba-compiled function (@njit)")
+    cres = kernel.get_compile_result(KERNEL_SIGNATURE)
+    if cres.signature.return_type != types.none:
+        name = f"{kernel.py_func.__module__}.{kernel.py_func.__qualname__}"
+        raise TypeError(f"kernel {name} returns {cres.signature.return_type}; kernels write their outputs and return nothing")
+    return int(cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name))

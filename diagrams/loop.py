@@ -1,0 +1,181 @@
+"""The compiled run loop of the multi-rate simulator (DESIGN §6).
+
+One module, compiled once per machine whatever the diagram: block kernels are
+called by address (:mod:`slipsim.diagrams._calls`), so the loop knows blocks
+only as rows of integers.
+
+Layout: every block b has a row of ``B`` (int64)::
+
+    B[b] = [x_off, nx, u_off, nu, y_off, ny, p_off, np, -, -, ticks]
+
+into the flat arrays X (states), U (inputs), Y (outputs), P (parameters);
+``ticks`` = sample time in base steps (0 = continuous). ``fout[b]`` and
+``fstep[b]`` are the addresses of its output and step kernels. ``usrc[i]`` is
+the index in Y of the output driving input slot i. ``order`` is the static
+output order (topological sort of the direct-feedthrough graph), ``rorder``
+the part of it the continuous right-hand side needs.
+
+The arrays travel in three named tuples built by :mod:`slipsim.diagrams.plan`:
+:class:`Layout` (the diagram, read-only), :class:`Signals` (states, inputs,
+parameters, outputs), :class:`Work` (the integrators' work arrays and the log)
+and :class:`Settings` (scalars). The
+integrators' algorithms are described in :mod:`slipsim.diagrams.integrators`.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+from numba import njit
+
+from slipsim.diagrams._calls import inlined as _inlined, internal as _internal
+
+from slipsim.diagrams.evaluate import TK, XO, NX, _call_step, _gather, outputs
+from slipsim.diagrams.integrators import integrate_explicit, integrate_ros
+
+__all__ = ["Layout", "Signals", "Work", "Settings", "run_chunk"]
+
+#: The diagram as integer arrays (read-only in the loop).
+Layout = namedtuple("Layout", "B usrc order rorder dblocks cblocks cidx hidx log_idx fout fstep")
+#: Block states, signals and every work array of the integrators (mutated).
+#: ``stats`` = [substeps, rejected, rhs evaluations, Rosenbrock substeps,
+#: Rosenbrock base steps]; ``fail`` = [step, index] of a failure; ``method``,
+#: ``fsal``, ``jac``: integrator modes and reuse flags (see :func:`run_chunk`).
+Work = namedtuple("Work", "XN xc xs xn x_save K RJ RL piv RV hsug hprev fsal jac method stats fail LOG")
+#: The block signals: states X, inputs U, parameters P, outputs Y, derivatives DX
+#: (apart from Work: the right-hand side passes only these, a short argument list).
+Signals = namedtuple("Signals", "X U P Y DX")
+#: Scalars: base step h (s), number of steps, tolerances, substep cap, log decimation,
+#: and the explicit tableau (A, b, b_hat, c, lower order as float).
+Settings = namedtuple("Settings", "h nsteps rtol atol max_sub log_every A bw bh c order_low")
+
+
+@_inlined
+def _first_nonfinite(a):
+    for i in range(a.size):
+        v = a[i]
+        if not (v - v == 0.0):
+            return i
+    return -1
+
+
+@_inlined
+def _held_inputs_changed(L, V, W):
+    """Did a discrete output read by the continuous part change? (updates hprev)"""
+    same = True
+    for i in range(L.hidx.size):
+        v = V.Y[L.hidx[i]]
+        if v != W.hprev[i]:
+            same = False
+            W.hprev[i] = v
+    return not same
+
+
+@_inlined
+def _discrete_updates(k, t, L, V, W):
+    """x <- step(t, x, u) of every discrete block at its hit (inputs complete)."""
+    B = L.B
+    for j in range(L.dblocks.size):
+        b = L.dblocks[j]
+        if k % B[b, TK] != 0:
+            continue
+        _gather(b, L, V)
+        _call_step(b, t, L, V, W.XN)
+        for i in range(B[b, XO], B[b, XO] + B[b, NX]):
+            V.X[i] = W.XN[i]
+
+
+@_internal
+def _continuous_step(k, L, V, W, S):
+    """All continuous states over [t_k, t_k + h], discrete outputs held.
+
+    W.method[0]: 0 = the explicit tableau, 1 = Rosenbrock, 2 = explicit with
+    stiff switching (a base step that needs more than method[1] explicit
+    substeps is redone with Rosenbrock, which then runs the next method[2]
+    base steps; method[3] is that countdown, kept between chunks), 3 =
+    Rosenbrock first. In modes 2 and 3 a Rosenbrock base step that needs more
+    than method[4] substeps (a kink: a limit switching on inside the step) is
+    redone explicitly without a cap. Returns 0 or an integrator failure code.
+    """
+    cidx, xc, m = L.cidx, W.xc, W.method
+    for i in range(cidx.size):
+        xc[i] = V.X[cidx[i]]
+    t, t1 = k * S.h, (k + 1) * S.h
+    code = 0
+    use_ros = m[0] == 1 or m[0] == 3 or (m[0] == 2 and m[3] > 0)
+    if not use_ros:
+        W.fsal[1] = 0  # the explicit method runs: the Rosenbrock F0 goes stale
+        cap = S.max_sub if m[0] == 0 else m[1]
+        for i in range(cidx.size):
+            W.x_save[i] = xc[i]
+        code = integrate_explicit(t, t1, xc, L, V, W, S, cap)
+        if code != 0 and m[0] == 2:
+            # too stiff for the explicit method: redo this step implicitly
+            for i in range(cidx.size):
+                xc[i] = W.x_save[i]
+            use_ros = True
+            m[3] = m[2]
+    if use_ros:
+        W.fsal[0] = 0
+        if m[0] >= 2:
+            for i in range(cidx.size):
+                W.x_save[i] = xc[i]
+        code = integrate_ros(t, t1, xc, L, V, W, S, S.max_sub if m[0] == 1 else m[4])
+        W.stats[4] += 1
+        if m[3] > 0:
+            m[3] -= 1
+        if code != 0 and m[0] >= 2:
+            # a kink (a limit switching on) rather than stiffness: the
+            # Rosenbrock Jacobian straddles it; the explicit method steps over
+            for i in range(cidx.size):
+                xc[i] = W.x_save[i]
+            m[3] = 0
+            code = integrate_explicit(t, t1, xc, L, V, W, S, S.max_sub)
+    for i in range(cidx.size):
+        V.X[cidx[i]] = xc[i]
+    return code
+
+
+@njit(cache=True)  # the one entry point called from Python
+def run_chunk(k0, k1, L, V, W, S):
+    """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs).
+
+    First-same-as-last across base steps: when none of the discrete outputs the
+    continuous blocks read (Y[hidx]) changed at this step, the last stage of the
+    previous step is f(t, x) with the same inputs, so it is reused (fsal = 1);
+    hprev holds those outputs from the previous step.
+
+    Returns 0 when done, else a failure code with W.fail = [step, index]:
+    1 non-finite output Y[index], 2 non-finite state X[index], 3 step underflow,
+    4 too many substeps.
+    """
+    for k in range(k0, k1):
+        t = k * S.h
+        outputs(t, k, False, L.order, L, V)
+        bad = _first_nonfinite(V.Y)
+        if bad >= 0:
+            W.fail[0] = k
+            W.fail[1] = bad
+            return 1
+        if k % S.log_every == 0:
+            r = k // S.log_every
+            for i in range(L.log_idx.size):
+                W.LOG[r, i] = V.Y[L.log_idx[i]]
+        if k >= S.nsteps:
+            continue
+        if _held_inputs_changed(L, V, W):
+            W.fsal[0] = 0
+            W.fsal[1] = 0
+        _discrete_updates(k, t, L, V, W)
+        if L.cidx.size > 0:
+            code = _continuous_step(k, L, V, W, S)
+            if code != 0:
+                W.fail[0] = k
+                W.fail[1] = -1
+                return code
+        bad = _first_nonfinite(V.X)
+        if bad >= 0:
+            W.fail[0] = k
+            W.fail[1] = bad
+            return 2
+    return 0
