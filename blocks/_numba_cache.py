@@ -186,7 +186,8 @@ def write_private(path: Path, data: bytes) -> None:
 # freshness: a function's own file and every slipsim module it imports
 # ---------------------------------------------------------------------------
 
-_IMPORTS: dict[tuple[str, float, int], tuple[str, ...]] = {}
+_IMPORTS: dict[tuple[str, int, int], tuple[str, ...]] = {}
+_DIGESTS: dict[tuple[str, int, int], bytes] = {}
 
 
 def _module_file(name: str) -> str | None:
@@ -209,10 +210,14 @@ def _module_file(name: str) -> str | None:
     return None
 
 
+def _file_key(path: str) -> tuple[str, int, int]:
+    st = os.stat(path)
+    return path, st.st_mtime_ns, st.st_size
+
+
 def _imported_modules(path: str, module: str) -> tuple[str, ...]:
     """The ``slipsim.*`` modules a source file imports (read from its syntax tree)."""
-    st = os.stat(path)
-    key = (path, st.st_mtime, st.st_size)
+    key = _file_key(path)
     if key not in _IMPORTS:
         tree = ast.parse(Path(path).read_bytes(), filename=path)
         package = module if path.endswith("__init__.py") else module.rpartition(".")[0]
@@ -231,21 +236,23 @@ def _imported_modules(path: str, module: str) -> tuple[str, ...]:
     return _IMPORTS[key]
 
 
-_STAMPS: dict[tuple[str, str], str] = {}
+def _file_digest(path: str) -> bytes:
+    key = _file_key(path)
+    if key not in _DIGESTS:
+        _DIGESTS[key] = hashlib.sha256(Path(path).read_bytes()).digest()
+    return _DIGESTS[key]
 
 
 def source_stamp(module: str, path: str) -> str:
     """Digest of ``path`` and of every slipsim module it imports, transitively.
 
-    Computed once per module and process (every function of a module shares it).
+    Files are read (and parsed) once per process and version of the file.
     """
-    if (module, path) in _STAMPS:
-        return _STAMPS[(module, path)]
     seen: dict[str, str] = {}
     todo = [(module, path)]
     while todo:
         name, f = todo.pop()
-        if f in seen.values() or name in seen:
+        if name in seen:
             continue
         seen[name] = f
         for dep in _imported_modules(f, name):
@@ -254,10 +261,8 @@ def source_stamp(module: str, path: str) -> str:
                 todo.append((dep, df))
     h = hashlib.sha256()
     for name in sorted(seen):
-        h.update(name.encode() + b"\0")
-        h.update(Path(seen[name]).read_bytes())
-    _STAMPS[(module, path)] = h.hexdigest()
-    return _STAMPS[(module, path)]
+        h.update(name.encode() + b"\0" + _file_digest(seen[name]))
+    return h.hexdigest()
 
 
 # ---------------------------------------------------------------------------
