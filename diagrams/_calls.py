@@ -62,7 +62,9 @@ def kernel_address(kernel: Any) -> int:
     """
     if not hasattr(kernel, "get_compile_result") or not hasattr(kernel, "py_func"):
         raise TypeError(f"kernel {kernel!r} is not a numba-compiled function (@njit)")
-    cres = kernel.get_compile_result(KERNEL_SIGNATURE)
+    args = KERNEL_SIGNATURE.args
+    kernel.compile(args)  # or load it from the cache; the return type is inferred, then checked
+    cres = kernel.overloads[args]
     if cres.signature.return_type != types.none:
         name = f"{kernel.py_func.__module__}.{kernel.py_func.__qualname__}"
         raise TypeError(f"kernel {name} returns {cres.signature.return_type}; kernels write their outputs and return nothing")

@@ -1,0 +1,113 @@
+"""Kernels linked by address into one compiled loop (diagrams/_calls.py, plan.py, warmup.py)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+from numba import njit
+
+from slipsim import diagrams
+from slipsim.diagrams._calls import call_kernel, kernel_address
+from slipsim.diagrams.plan import build_plan, link, new_signals, new_work, settings
+
+
+@njit(cache=False)
+def _through_address(addr, t, x, u, p, y):
+    call_kernel(addr, t, x, u, p, y)
+
+
+def _closure_kernel(gain):
+    @njit
+    def out(t, x, u, p, y):  # a closure: could not be imported by name by the old generated module
+        for i in range(y.size):
+            y[i] = gain * p[i] * u[i] + x[i] - t
+
+    return out
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_call_by_address_equals_direct_call(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 7))
+    k = _closure_kernel(float(rng.normal()))
+    x, u, p = (rng.normal(size=n) for _ in range(3))
+    t = float(rng.uniform(-5, 5))
+    y_direct, y_addr = np.zeros(n), np.full(n, np.nan)
+    k(t, x, u, p, y_direct)
+    _through_address(kernel_address(k), t, x, u, p, y_addr)
+    assert np.array_equal(y_direct, y_addr)
+
+
+def test_kernel_address_rejects_non_kernels():
+    with pytest.raises(TypeError, match="not a numba-compiled function"):
+        kernel_address(lambda t, x, u, p, y: None)
+
+    @njit
+    def returns_value(t, x, u, p, y):
+        return 1.0
+
+    with pytest.raises(TypeError, match="returns float64"):
+        kernel_address(returns_value)
+
+
+CHAIN = """\
+    duration: 0.5
+    base_step: 0.01
+    blocks:
+      src: {type: step, params: {t_step: 0.1, initial: 0.0, final: 1.0}}
+      lag: {type: lag, params: {tau: 0.05, k: 1.0}}
+      lagd: {type: lag, dt: 0.02, params: {tau: 0.05, k: 2.0}}
+    connections:
+      - src.y -> lag.u, lagd.u
+    """
+
+
+def test_one_plan_many_parameter_sets_through_the_seam():
+    """The batch seam: build and link once, rerun with other parameter vectors."""
+    from slipsim.diagrams.engine import run
+
+    d = diagrams.load(textwrap.dedent(CHAIN), name="chain.yaml")
+    plan = build_plan(d)
+    s = settings(d)
+    names = ["lag.y", "lagd.y"]
+    layout = link(plan, np.array([plan.y_index[n] for n in names]))
+    for gain in (0.5, 1.0, 3.0):
+        other = d.with_params({"lag.k": gain})
+        sig = new_signals(plan)
+        sig.P[:] = build_plan(other).P  # same layout, other values
+        work = new_work(plan, d, (s.nsteps // s.log_every + 1, len(names)))
+        code, _ = run(layout, sig, work, s)
+        ref = diagrams.simulate(other)
+        assert code == 0
+        assert np.array_equal(work.LOG[:, 0], ref["lag.y"]) and np.array_equal(work.LOG[:, 1], ref["lagd.y"])
+        assert abs(work.LOG[-1, 0] - gain) < 1e-3 * gain  # the lag settled at its gain
+
+
+@pytest.mark.slow
+def test_second_diagram_of_known_types_compiles_nothing(tmp_path):
+    """A fresh cache: the first diagram compiles; a second one with the same block
+    types (another file, other parameters and rates) loads every kernel and the loop."""
+    probe = textwrap.dedent("""
+        import json, sys
+        from slipsim import diagrams
+        from slipsim.diagrams import loop
+        d = diagrams.load(sys.argv[1]).replace(duration=0.05)
+        r = diagrams.simulate(d)
+        ks = {f for b in d.blocks.values() for f in (b.kernel.output, b.kernel.step) if f is not None}
+        misses = sum(sum(f.stats.cache_misses.values()) for f in ks | {loop.run_chunk})
+        print(json.dumps({"misses": misses, "types": sorted({s.type for s in d.specs.values()})}))
+    """)
+    env = dict(os.environ, SLIPSIM_CACHE_DIR=str(tmp_path / "cache"))
+    out = []
+    for name in ("slip_avoidance", str(diagrams.shipped("exp2_small_resin"))):
+        r = subprocess.run([sys.executable, "-c", probe, name], env=env, capture_output=True, text=True, timeout=900)
+        assert r.returncode == 0, r.stderr
+        out.append(json.loads(r.stdout.strip().splitlines()[-1]))
+    assert set(out[1]["types"]) <= set(out[0]["types"])
+    assert out[0]["misses"] > 0 and out[1]["misses"] == 0
