@@ -17,8 +17,9 @@ each horizon too, so every ratio compares equal horizons. Tolerances: both integ
 (``--pc-max-step``): without it LSODA's long steps in the hold can step over the
 0.3 s disturbance pushes entirely (seen: its ω then misses a whole push).
 Also printed: the largest difference of f_n, ω and ẑ between python-control and
-slipsim's continuous run, and the compile times (cold: fresh caches in a
-subprocess; warm: loading the cached compiled loop).
+slipsim's continuous run, and the compile times in fresh processes: cold
+(an empty cache), a second diagram of the same block types (``--second``) with
+that cache, and warm (everything cached).
 
 Run: ``python benchmarks/bench_sim.py`` or ``slipsim bench``.
 """
@@ -50,29 +51,66 @@ def _best(fn, repeats: int):
     return best, out
 
 
-def _cold_compile(diagram_name: str, everything: bool) -> float:
-    """Seconds of the first simulate() in a fresh process with empty caches."""
+def _first_run(diagram_name: str, cache: str) -> dict:
+    """A fresh process's first simulate() of a 0.01 s run: its compile/load phases (s)."""
     code = (
-        "import time, diagrams\n"
+        "import json, time\n"
+        "from slipsim import diagrams\n"
         f"d = diagrams.load({diagram_name!r}).replace(duration=0.01)\n"
-        "t = time.perf_counter(); diagrams.simulate(d); print(time.perf_counter() - t)\n"
+        "t = time.perf_counter(); r = diagrams.simulate(d); w = time.perf_counter() - t\n"
+        "print(json.dumps({'simulate': w, **r.meta['timing_s']}))\n"
     )
+    env = dict(os.environ, SLIPSIM_CACHE_DIR=cache)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _compile_report(first: str, second: str) -> dict:
+    """Cold (empty cache), a second diagram of known block types, warm: in fresh processes."""
     with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, SLIPSIM_CACHE_DIR=os.path.join(tmp, "slipsim"))
-        if everything:
-            env["NUMBA_CACHE_DIR"] = os.path.join(tmp, "numba")
-        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    return float(out.stdout.strip().splitlines()[-1])
+        cache = os.path.join(tmp, "slipsim")
+        return {"cold": _first_run(first, cache), "second_diagram": _first_run(second, cache),
+                "warm": _first_run(first, cache)}
 
 
-def _warm_load(diagram_name: str) -> float:
-    code = (
-        "import time, diagrams\n"
-        f"d = diagrams.load({diagram_name!r}).replace(duration=0.01)\n"
-        "t = time.perf_counter(); diagrams.simulate(d); print(time.perf_counter() - t)\n"
+def _versus_python_control(d, method: str, H: float, rtol: float, atol: float, args) -> dict:
+    """python-control's input_output_response (``method``) against slipsim over H seconds."""
+    import control
+
+    from slipsim import diagrams
+
+    dh = d.replace(duration=H)
+    (t_real_h, c_real_h), _ = _best(lambda: diagrams.simulate(dh), args.repeats)
+    (t_cont_h, c_cont_h), r_cont_h = _best(lambda: diagrams.simulate(dh, continuous=True), args.repeats)
+    sys_ = diagrams.to_iosys(dh)
+    tt = r_cont_h.t
+    t0, c0 = time.perf_counter(), time.process_time()
+    ivp = dict(rtol=rtol, atol=atol)
+    if args.pc_max_step > 0:
+        ivp["max_step"] = args.pc_max_step
+    res = control.input_output_response(
+        sys_, tt, 0, X0=sys_.x0, t_eval=tt, solve_ivp_method=method, solve_ivp_kwargs=ivp,
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    return float(out.stdout.strip().splitlines()[-1])
+    tp, cp = time.perf_counter() - t0, time.process_time() - c0
+    diffs = {}
+    for name in SIGNALS:
+        a = res.outputs[sys_.output_labels.index(sys_.signal_names[name])]
+        b = r_cont_h[name]
+        scale = float(np.abs(a).max()) or 1.0
+        diffs[name] = {"max_abs": float(np.abs(a - b).max()), "max_rel_to_peak": float(np.abs(a - b).max() / scale)}
+    print(f"python-control {method:5s} over {H:g} s (rtol {rtol:g}, atol {atol:g}, max_step {args.pc_max_step:g} s): "
+          f"{tp:.2f} s wall ({cp:.2f} s CPU); "
+          f"slipsim on the same {H:g} s: real rates {t_real_h:.3f} s -> {tp / t_real_h:.0f}x faster "
+          f"(CPU {cp / c_real_h:.0f}x), continuous {t_cont_h:.3f} s -> {tp / t_cont_h:.0f}x (CPU {cp / c_cont_h:.0f}x)")
+    for name, dd in diffs.items():
+        print(f"    {name:16s} largest |python-control - slipsim continuous| = {dd['max_abs']:.3g} "
+              f"({dd['max_rel_to_peak']:.2g} of its peak)")
+    return {
+        "horizon_s": H, "time_s": tp, "cpu_s": cp, "slipsim_real_s": t_real_h, "slipsim_continuous_s": t_cont_h,
+        "slipsim_real_cpu_s": c_real_h, "slipsim_continuous_cpu_s": c_cont_h,
+        "ratio_vs_real": tp / t_real_h, "ratio_vs_continuous": tp / t_cont_h,
+        "cpu_ratio_vs_real": cp / c_real_h, "cpu_ratio_vs_continuous": cp / c_cont_h, "difference": diffs,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -88,22 +126,21 @@ def main(argv: list[str] | None = None) -> int:
                     help="python-control max_step (s), default 0.05: without it LSODA's long steps in the hold "
                          "can step over the 0.3 s disturbance pushes (0 = no limit)")
     ap.add_argument("--no-cold", action="store_true", help="skip the cold-compile measurements (subprocesses)")
+    ap.add_argument("--second", default="exp2_small_resin",
+                    help="a second diagram of the same block types, timed after the cold run (default exp2_small_resin)")
     ap.add_argument("--json", default=None, help="also write the numbers to this JSON file")
     args = ap.parse_args(argv)
-
-    import control
 
     from slipsim import diagrams
 
     report: dict = {}
     print(f"slipsim simulator benchmark: {args.diagram}")
     if not args.no_cold:
-        cold_all = _cold_compile(args.diagram, everything=True)
-        cold_loop = _cold_compile(args.diagram, everything=False)
-        warm = _warm_load(args.diagram)
-        report["compile_s"] = {"cold_everything": cold_all, "cold_loop_only": cold_loop, "warm_load": warm}
-        print(f"compile: cold (all numba caches empty) {cold_all:.1f} s; cold loop only (block kernels cached) "
-              f"{cold_loop:.1f} s; warm (load cached loop, new process) {warm:.2f} s")
+        comp = _compile_report(args.diagram, args.second)
+        report["compile_s"] = comp
+        for what, c in comp.items():
+            print(f"compile, {what:14s}: simulate() {c['simulate']:.2f} s in a fresh process "
+                  f"(kernels {c['plan_and_link_kernels']:.2f} s, loop {c['compile_or_load']:.2f} s)")
 
     d = diagrams.load(args.diagram)
     T_full = d.duration
@@ -126,38 +163,7 @@ def main(argv: list[str] | None = None) -> int:
                            "real_full_cpu": c_real_full, "continuous_full_cpu": c_cont_full}
     report["python_control"] = {}
     for method, H in horizons.items():
-        dh = d.replace(duration=H)
-        (t_real_h, c_real_h), _ = _best(lambda: diagrams.simulate(dh), args.repeats)
-        (t_cont_h, c_cont_h), r_cont_h = _best(lambda: diagrams.simulate(dh, continuous=True), args.repeats)
-        sys_ = diagrams.to_iosys(dh)
-        tt = r_cont_h.t
-        t0, c0 = time.perf_counter(), time.process_time()
-        ivp = dict(rtol=rtol, atol=atol)
-        if args.pc_max_step > 0:
-            ivp["max_step"] = args.pc_max_step
-        res = control.input_output_response(
-            sys_, tt, 0, X0=sys_.x0, t_eval=tt, solve_ivp_method=method, solve_ivp_kwargs=ivp,
-        )
-        tp, cp = time.perf_counter() - t0, time.process_time() - c0
-        diffs = {}
-        for name in SIGNALS:
-            a = res.outputs[sys_.output_labels.index(sys_.signal_names[name])]
-            b = r_cont_h[name]
-            scale = float(np.abs(a).max()) or 1.0
-            diffs[name] = {"max_abs": float(np.abs(a - b).max()), "max_rel_to_peak": float(np.abs(a - b).max() / scale)}
-        report["python_control"][method] = {
-            "horizon_s": H, "time_s": tp, "cpu_s": cp, "slipsim_real_s": t_real_h, "slipsim_continuous_s": t_cont_h,
-            "slipsim_real_cpu_s": c_real_h, "slipsim_continuous_cpu_s": c_cont_h,
-            "ratio_vs_real": tp / t_real_h, "ratio_vs_continuous": tp / t_cont_h,
-            "cpu_ratio_vs_real": cp / c_real_h, "cpu_ratio_vs_continuous": cp / c_cont_h, "difference": diffs,
-        }
-        print(f"python-control {method:5s} over {H:g} s (rtol {rtol:g}, atol {atol:g}, max_step {args.pc_max_step:g} s): "
-              f"{tp:.2f} s wall ({cp:.2f} s CPU); "
-              f"slipsim on the same {H:g} s: real rates {t_real_h:.3f} s -> {tp / t_real_h:.0f}x faster "
-              f"(CPU {cp / c_real_h:.0f}x), continuous {t_cont_h:.3f} s -> {tp / t_cont_h:.0f}x (CPU {cp / c_cont_h:.0f}x)")
-        for name, dd in diffs.items():
-            print(f"    {name:16s} largest |python-control - slipsim continuous| = {dd['max_abs']:.3g} "
-                  f"({dd['max_rel_to_peak']:.2g} of its peak)")
+        report["python_control"][method] = _versus_python_control(d, method, H, rtol, atol, args)
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(report, fh, indent=2)

@@ -365,8 +365,9 @@ import time as _time  # noqa: E402
 from numba import njit, prange  # noqa: E402
 
 
-# numba cache: blocks/_numba_cache.py keys it on every compiled source file, so
-# these loops, which inline the block kernels, never run stale kernels.
+# numba cache: blocks/_numba_cache.py stamps each function with its module and
+# every slipsim module it imports, so these loops, which inline the block
+# kernels, never run stale kernels.
 
 
 from slipsim.blocks.paper.contact import PACK_SIZE as _PACK_SIZE, nb_ftmax, nb_taumax  # noqa: E402
