@@ -132,7 +132,9 @@ def test_write_private_replaces_a_symlink_not_its_target(tmp_path):
 def test_concurrent_first_use_never_falls_back(tmp_path):
     """Many processes creating the cache at once all get the same private directory."""
     target = tmp_path / "race" / "cache"
-    code = "from slipsim.blocks import _numba_cache as c; print(c.cache_dir())"
+    # the module alone (stdlib at import), not the package: many cheap processes
+    code = ("import importlib.util as u; s = u.spec_from_file_location('cache_probe', %r); "
+            "c = u.module_from_spec(s); s.loader.exec_module(c); print(c.cache_dir())" % nc.__file__)
     env = dict(os.environ, SLIPSIM_CACHE_DIR=str(target))
     procs = [subprocess.Popen([sys.executable, "-W", "error", "-c", code], env=env, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True) for _ in range(4)]
