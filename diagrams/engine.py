@@ -141,6 +141,8 @@ def simulate(
     child = warmup.start(run_chunk, (0, 0, link(plan, log_idx, resolve=False), sig, work, s))
     layout = link(plan, log_idx, on_kernel=bar.compiling)
     t_linked = time.perf_counter()
+    if child is not None:
+        bar.waiting("the run loop (in a second process)")
     warmup.finish(child)
     run_chunk(0, 0, layout, sig, work, s)  # loads (or compiles) the loop, runs no step
     compile_s = bar.start_simulating()

@@ -39,6 +39,11 @@ class Progress:
         if self.enabled and (self.shown or self._elapsed() >= self.delay):
             self._write(f"  compiling  [{i + 1:3d}/{n} kernels] {name[-40:]:40s} {self._elapsed():5.1f} s ")
 
+    def waiting(self, what: str) -> None:
+        """Waiting for ``what`` (e.g. the run loop compiling in a second process)."""
+        if self.enabled and self.shown:
+            self._write(f"  compiling  {what[-56:]:56s} {self._elapsed():5.1f} s ")
+
     def start_simulating(self) -> float:
         """End the compile phase; returns its duration (s)."""
         spent = self._elapsed()

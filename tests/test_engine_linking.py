@@ -111,3 +111,43 @@ def test_second_diagram_of_known_types_compiles_nothing(tmp_path):
         out.append(json.loads(r.stdout.strip().splitlines()[-1]))
     assert set(out[1]["types"]) <= set(out[0]["types"])
     assert out[0]["misses"] > 0 and out[1]["misses"] == 0
+
+
+def test_progress_separates_compiling_from_simulating(monkeypatch):
+    """A 100 s compile must not enter the simulation's estimate of the time left."""
+    import io
+
+    from slipsim.diagrams import progress as pr
+
+    clock = [0.0]
+    monkeypatch.setattr(pr.time, "perf_counter", lambda: clock[0])
+    out = io.StringIO()
+    bar = pr.Progress(True, total=10.0, delay=1.0, stream=out)
+    bar.compiling(0, 2, "slipsim.blocks.paper.slider._output")  # within the delay: silent
+    assert out.getvalue() == ""
+    clock[0] = 100.0
+    bar.compiling(1, 2, "slipsim.blocks.paper.pi._pi_step")
+    bar.waiting("the run loop (in a second process)")
+    assert bar.start_simulating() == 100.0
+    clock[0] = 102.0
+    bar.update(5.0)  # half the simulated time after 2 s of simulating
+    bar.close()
+    text = out.getvalue()
+    assert "compiling  [  2/2 kernels]" in text and "the run loop" in text and "compiled in 100.0 s" in text
+    sim = text[text.index("simulating"):]
+    assert "2.0 s elapsed" in sim and "~ 2.0 s left" in sim
+    assert text.index("compiled in") < text.index("simulating")
+
+
+def test_quiet_progress_writes_nothing():
+    import io
+
+    from slipsim.diagrams.progress import Progress
+
+    out = io.StringIO()
+    bar = Progress(False, total=1.0, delay=0.0, stream=out)
+    bar.compiling(0, 1, "k")
+    bar.start_simulating()
+    bar.update(1.0)
+    bar.close()
+    assert out.getvalue() == ""
