@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from slipsim.diagrams._calls import internal as _internal
+from slipsim.diagrams._calls import inlined as _inlined, internal as _internal
 
 from slipsim.diagrams._views import row
 from slipsim.diagrams.evaluate import rhs
@@ -61,6 +61,14 @@ def _dopri5():
 
 
 TABLEAUS = {"bs23": _bs23(), "dopri5": _dopri5()}
+
+
+@_inlined
+def _next_step(tau, hs, t1, span):
+    """(step, is it the last) from tau with suggestion hs, landing exactly on t1."""
+    if tau + hs >= t1 - 1e-9 * span:
+        return t1 - tau, True
+    return hs, False
 
 
 # ---------------------------------------------------------------------------
@@ -115,11 +123,7 @@ def integrate_explicit(t0, t1, xc, L, V, W, S, max_sub):
     expo = 1.0 / (S.order_low + 1.0)
     nsub = 0
     while True:
-        last = False
-        h = hs
-        if tau + h >= t1 - 1e-9 * span:
-            h = t1 - tau
-            last = True
+        h, last = _next_step(tau, hs, t1, span)
         err = _explicit_stages(tau, h, last, t1, xc, L, V, W, S)
         nsub += 1
         if err <= 1.0:
@@ -299,11 +303,7 @@ def integrate_ros(t0, t1, xc, L, V, W, S, max_sub):
     nsub = 0
     since = 0  # substeps since the Jacobian was refreshed (many: refresh it)
     while True:
-        last = False
-        h = hs
-        if tau + h >= t1 - 1e-9 * span:
-            h = t1 - tau
-            last = True
+        h, last = _next_step(tau, hs, t1, span)
         fresh = jac[0] == 0 or jac[2] == 0 or jac[1] >= jac[2] or since > 8
         if fresh:
             jac[0] = 1
