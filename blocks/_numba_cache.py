@@ -19,15 +19,19 @@ so it is trusted like code. Hence one policy, applied before anything is read:
   contact mechanics). Editing one block recompiles that block's kernels and what
   imports it, nothing else. Folders of other numba or Python versions and the
   layouts of earlier slipsim versions are removed when the cache is opened.
+* Files are written without following symlinks: exclusive create (``O_EXCL |
+  O_NOFOLLOW``, mode 0600) of a temporary name, then an atomic rename.
 * Only functions of slipsim's own modules are located here (a numba cache
   locator for ``slipsim.*``); importing slipsim sets no environment variable and
-  changes nothing for other numba users in the process.
+  changes nothing for other numba users in the process (their cache files are
+  written by numba's own code, as before).
 """
 
 from __future__ import annotations
 
 import ast
 import atexit
+import contextlib
 import hashlib
 import os
 import shutil
@@ -37,7 +41,8 @@ import tempfile
 import warnings
 from pathlib import Path
 
-__all__ = ["CacheError", "cache_dir", "check_private_dir", "install", "numba_dir", "source_stamp", "write_private"]
+__all__ = ["CacheError", "cache_dir", "check_private_dir", "install", "numba_dir", "private_writer", "source_stamp",
+           "write_private"]
 
 
 class CacheError(OSError):
@@ -160,19 +165,22 @@ def _remove_stale(root: Path) -> None:
             pass
 
 
-def write_private(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically without following symlinks.
+@contextlib.contextmanager
+def private_writer(path: Path | str):
+    """A binary file object whose bytes replace ``path`` atomically on success.
 
     The bytes go to a new file created exclusively (``O_CREAT | O_EXCL |
     O_NOFOLLOW``, mode 0600) next to ``path``, then renamed over it
-    (``os.replace`` replaces a symlink itself, never its target).
+    (``os.replace`` replaces a symlink itself, never its target); on an error
+    the temporary file is removed and ``path`` is untouched.
     """
+    path = Path(path)
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(6).hex()}.tmp")
     fd = os.open(tmp, flags, 0o600)
     try:
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+            yield fh
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -180,6 +188,12 @@ def write_private(path: Path, data: bytes) -> None:
         except OSError:
             pass
         raise
+
+
+def write_private(path: Path | str, data: bytes) -> None:
+    """Write ``data`` to ``path`` through :func:`private_writer`."""
+    with private_writer(path) as fh:
+        fh.write(data)
 
 
 # ---------------------------------------------------------------------------
@@ -316,4 +330,15 @@ def install() -> None:
 
     impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")  # renamed in numba 0.6x
     impl._locator_classes.insert(0, SlipsimCacheLocator)
+
+    # numba writes its cache files with a plain open(); under slipsim's root they
+    # go through private_writer instead (other numba users' files as before)
+    numba_open = caching.IndexDataCacheFile._open_for_write
+
+    def _open_for_write(self, filepath):
+        if _ROOT is not None and os.path.abspath(filepath).startswith(str(_ROOT) + os.sep):
+            return private_writer(filepath)
+        return numba_open(self, filepath)
+
+    caching.IndexDataCacheFile._open_for_write = _open_for_write
     _INSTALLED = True

@@ -244,3 +244,25 @@ def test_kernels_are_cached_in_the_private_root():
     assert path.startswith(str(nc.numba_dir())) and path.endswith("slipsim.blocks.paper.pi")
     assert _mode(path) == 0o700
     assert np.isfinite(k.p).all()
+
+
+def test_numba_writes_cache_files_privately(tmp_path, monkeypatch):
+    """numba's own index and data files under the root are exclusive-created 0600 files."""
+    import importlib.util
+    import shutil
+
+    src = tmp_path / "probe_mod.py"
+    src.write_text("from numba import njit\n\n@njit(cache=True)\ndef twice(x):\n    return 2.0 * x\n")
+    spec = importlib.util.spec_from_file_location("slipsim._probe_mod", src)
+    mod = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, "slipsim._probe_mod", mod)
+    spec.loader.exec_module(mod)
+    assert mod.twice(1.5) == 3.0
+    folder = nc.numba_dir() / "slipsim._probe_mod"
+    try:
+        files = sorted(folder.iterdir())
+        assert {f.suffix for f in files} == {".nbi", ".nbc"}
+        assert all(_mode(f) == 0o600 for f in files), [(f.name, oct(_mode(f))) for f in files]
+        assert not [f for f in files if f.name.endswith(".tmp")]
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
