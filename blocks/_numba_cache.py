@@ -33,6 +33,7 @@ import ast
 import atexit
 import contextlib
 import hashlib
+import importlib.util
 import os
 import shutil
 import stat
@@ -202,6 +203,7 @@ def write_private(path: Path | str, data: bytes) -> None:
 
 _IMPORTS: dict[tuple[str, int, int], tuple[str, ...]] = {}
 _DIGESTS: dict[tuple[str, int, int], bytes] = {}
+_PACKAGE_PATHS: dict[str, list[str]] = {}
 
 
 def _module_file(name: str) -> str | None:
@@ -217,6 +219,16 @@ def _module_file(name: str) -> str | None:
     if not paths:
         pf = _module_file(parent)
         paths = [os.path.dirname(pf)] if pf and pf.endswith("__init__.py") else []
+    if not paths and pmod is None:
+        # a package not imported yet (the package-dir mapping puts slipsim's
+        # subpackages outside slipsim/): let the import system locate it
+        if parent not in _PACKAGE_PATHS:
+            try:
+                spec = importlib.util.find_spec(parent)
+            except (ImportError, ValueError):
+                spec = None
+            _PACKAGE_PATHS[parent] = list(spec.submodule_search_locations or []) if spec else []
+        paths = _PACKAGE_PATHS[parent]
     for d in paths:
         for cand in (os.path.join(d, last + ".py"), os.path.join(d, last, "__init__.py")):
             if os.path.isfile(cand):
@@ -244,8 +256,11 @@ def _imported_modules(path: str, module: str) -> tuple[str, ...]:
                 if node.level:
                     parts = package.split(".")
                     base = ".".join(parts[: len(parts) - node.level + 1] + ([base] if base else []))
-                names.add(base)
-                names.update(f"{base}.{a.name}" for a in node.names)  # submodules imported by name
+                for a in node.names:
+                    # ``from pkg import submodule`` depends on the submodule, not on
+                    # pkg/__init__.py; ``from module import name`` on the module
+                    sub = f"{base}.{a.name}"
+                    names.add(sub if _module_file(sub) is not None else base)
         _IMPORTS[key] = tuple(sorted(n for n in names if n == "slipsim" or n.startswith("slipsim.")))
     return _IMPORTS[key]
 

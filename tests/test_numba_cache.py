@@ -198,6 +198,7 @@ def _fake_package(tmp_path, monkeypatch):
         "deep": "Y = 2\n",
         "constants": "K = 3\n",
         "unrelated": "Z = 4\n",
+        "__init__": "W = 5\n",  # the package itself: `from . import constants` needs only the submodule
     }
     for name, text in files.items():
         (tmp_path / f"{name}.py").write_text(text)
@@ -206,6 +207,7 @@ def _fake_package(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("edited, changes", [
     ("kernel", True), ("helper", True), ("deep", True), ("constants", True), ("unrelated", False),
+    ("__init__", False),
 ])
 def test_stamp_follows_imports_transitively(tmp_path, monkeypatch, edited, changes):
     stamp = _fake_package(tmp_path, monkeypatch)
