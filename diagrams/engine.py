@@ -37,7 +37,7 @@ compiled once per machine and kept in slipsim's private cache
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -95,6 +95,7 @@ def simulate(
     duration: float | None = None,
     continuous: bool = False,
     progress: bool = False,
+    inputs: Mapping[str, Any] | None = None,
 ) -> Result:
     """Run a diagram in time.
 
@@ -114,6 +115,10 @@ def simulate(
         Show on stderr the compiling phase (when kernels are compiled rather
         than loaded from the cache) and a simulation progress bar, each only
         when it lasts more than ~1 s.
+    inputs : mapping, optional
+        Samples played into block inputs, ``{"block.input": (t, y)}`` (see
+        :func:`slipsim.diagrams.inputs.with_inputs`): each replaces that input's
+        driver by a ``recorded`` block at the rate of the block it feeds.
 
     Returns
     -------
@@ -129,6 +134,10 @@ def simulate(
     """
     if duration is not None:
         diagram = diagram.replace(duration=duration)
+    if inputs:
+        from slipsim.diagrams.inputs import with_inputs
+
+        diagram = with_inputs(diagram, inputs)
     bar = Progress(progress, diagram.duration)
     t_build = time.perf_counter()
     plan = build_plan(diagram, continuous=continuous)
