@@ -139,8 +139,9 @@ def main(argv: list[str] | None = None) -> int:
         comp = _compile_report(args.diagram, args.second)
         report["compile_s"] = comp
         for what, c in comp.items():
-            print(f"compile, {what:14s}: simulate() {c['simulate']:.2f} s in a fresh process "
-                  f"(kernels {c['plan_and_link_kernels']:.2f} s, loop {c['compile_or_load']:.2f} s)")
+            print(f"compile, {what:14s}: simulate() {c['simulate']:.2f} s in a fresh process, of which compiling "
+                  f"or loading {c['compile_or_load']:.2f} s (kernels {c['plan_and_link_kernels']:.2f} s, then the "
+                  f"loop {c['compile_or_load'] - c['plan_and_link_kernels']:.2f} s more)")
 
     d = diagrams.load(args.diagram)
     T_full = d.duration

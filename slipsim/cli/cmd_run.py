@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
         plot_result(d, result, out / "figure.png")
     if not args.quiet:
         rt = result.meta["timing_s"]["run"]
-        ct = result.meta["timing_s"].get("plan_and_link_kernels", 0.0) + result.meta["timing_s"].get("compile_or_load", 0.0)
+        ct = result.meta["timing_s"].get("compile_or_load", 0.0)
         print(
             f"{d.source}: simulated {d.duration:g} s in {rt:.2f} s after {ct:.2f} s compiling or loading "
             f"({'continuous idealisation' if args.continuous else 'real rates'}; "
