@@ -9,6 +9,7 @@ BLOCK_MODULES = (
     "paper.lift",
     "paper.load",
     "paper.slider",
+    "paper.distributed_slider",
     "paper.sensor",
     "paper.cor_estimator",
     "paper.observer",

@@ -177,7 +177,7 @@ def _dispatch_source(out_refs: list[tuple[str, str]], step_refs: list[tuple[str,
         f"# kernel sources digest {_sources_digest(out_refs + step_refs)}",
         "import numpy as np",
         "from numba import njit",
-        "from diagrams._views import row, view",
+        "from slipsim.diagrams._views import row, view",
     ]
     for i, (m, n) in enumerate(out_refs):
         lines.append(f"from {m} import {n} as _o{i}")

@@ -162,7 +162,8 @@ def load_case(case: Case | str):
     return diagrams.load(paper_dir() / case.file)
 
 
-def run_case(case: Case | str, *, duration: float | None = None, params: dict | None = None):
+def run_case(case: Case | str, *, duration: float | None = None, params: dict | None = None,
+             plant: str = "reduced"):
     """Simulate one case; returns the :class:`diagrams.Result`.
 
     Parameters
@@ -172,10 +173,13 @@ def run_case(case: Case | str, *, duration: float | None = None, params: dict | 
         Simulated time (s); default the diagram's.
     params : dict, optional
         ``{"block.param": value}`` overrides (e.g. sensor noise off in tests).
+    plant : {"reduced", "distributed"}
+        The slider plant (:func:`analysis.paper.plant_swap.swap_plant`).
     """
     from slipsim import diagrams
+    from slipsim.analysis.paper.plant_swap import swap_plant
 
-    d = load_case(case)
+    d = swap_plant(load_case(case), plant)
     if params:
         d = d.with_params(params)
     return diagrams.simulate(d, duration=duration)
@@ -300,7 +304,8 @@ def measure_case(case: Case, r) -> dict[str, Any]:
     return out
 
 
-def run_all(*, params: dict | None = None, durations: dict | None = None, progress=None) -> dict[str, Any]:
+def run_all(*, params: dict | None = None, durations: dict | None = None, progress=None,
+            plant: str = "reduced") -> dict[str, Any]:
     """Run every case; returns ``{"results": {key: Result}, "measures": {key: dict}, "timing": {...}}``.
 
     Parameters
@@ -311,6 +316,8 @@ def run_all(*, params: dict | None = None, durations: dict | None = None, progre
         Per-case simulated time (s) overrides.
     progress : callable, optional
         Called with a one-line message per case.
+    plant : {"reduced", "distributed"}
+        The slider plant of every case.
     """
     from slipsim.diagrams import SimulationError
 
@@ -322,7 +329,7 @@ def run_all(*, params: dict | None = None, durations: dict | None = None, progre
         for c in e.cases:
             t0 = time.perf_counter()
             try:
-                r = run_case(c, duration=(durations or {}).get(c.key), params=params)
+                r = run_case(c, duration=(durations or {}).get(c.key), params=params, plant=plant)
             except SimulationError as exc:
                 # a run that stops (NaN, integrator failure) is reported, not hidden
                 timing[c.key] = time.perf_counter() - t0

@@ -34,6 +34,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run with the sensor block's default noise (std = accuracy/3: 0.033 N, 0.67 N*mm) "
                              "instead of the diagrams' noiseless sensor, and the CoR estimator's tau_deadband "
                              "at 5 std_tau")
+    parser.add_argument("--plant", choices=("reduced", "distributed", "both"), default="reduced",
+                        help="slider plant: the reduced LuGre-limit-surface model (default), the distributed "
+                             "contact (blocks/paper/distributed_slider.py), or both side by side "
+                             "(DIR/distributed/ and DIR/compare.md)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines (the table is still printed)")
 
 
@@ -62,7 +66,9 @@ def run(args: argparse.Namespace) -> int:
         # a noisy torque near 0 would flip the CoR's side (blocks/cor_estimator.py):
         # hold it within 5 sigma_tau
         params["cor.tau_deadband"] = 5.0 * params["sensor.std_tau"]
-    run_out = E.run_all(progress=progress, params=params)
+    if args.plant == "both":
+        return _run_both(args, out, params, progress, t0)
+    run_out = E.run_all(progress=progress, params=params, plant=args.plant)
     results, measures, errors = run_out["results"], run_out["measures"], run_out["errors"]
     if args.save_signals:
         for key, r in results.items():
@@ -73,8 +79,7 @@ def run(args: argparse.Namespace) -> int:
 
         figs = plot_all(results, out, measures)
     paths = E.write_summary(out, measures, run_out["timing"], errors,
-                            note=("sensor noise: the sensor block's defaults, CoR side held within 5 sigma_tau"
-                                  if args.sensor_noise else ""))
+                            note=_note(args))
     wall = time.perf_counter() - t0
     if not args.quiet:
         for num, p in sorted(figs.items()):
@@ -82,3 +87,48 @@ def run(args: argparse.Namespace) -> int:
         print(f"  wrote {paths['json']} and {paths['md']}; {wall:.1f} s in all", file=sys.stderr)
     print(E.markdown_table(E.summary_rows(measures, errors)))
     return 1 if errors else 0
+
+
+def _note(args: argparse.Namespace, plant: str | None = None) -> str:
+    notes = []
+    if args.sensor_noise:
+        notes.append("sensor noise: the sensor block's defaults, CoR side held within 5 sigma_tau")
+    plant = plant or args.plant
+    if plant != "reduced":
+        notes.append(f"plant: {plant} (slider blocks swapped, analysis/paper/plant_swap.py)")
+    return "; ".join(notes)
+
+
+def _run_both(args: argparse.Namespace, out, params, progress, t0: float) -> int:
+    """Both plants; figures and summaries per plant, and the side-by-side table."""
+    import json
+
+    from slipsim.analysis.paper import experiments as E
+    from slipsim.analysis.paper.plant_swap import comparison_rows, comparison_table
+
+    rows = {}
+    failed = False
+    for plant in ("reduced", "distributed"):
+        d = out if plant == "reduced" else out / plant
+        progress(f"plant: {plant}")
+        r = E.run_all(progress=progress, params=params, plant=plant)
+        d.mkdir(parents=True, exist_ok=True)
+        if not args.no_figures:
+            from slipsim.analysis.paper.fig_paper import plot_all
+
+            plot_all(r["results"], d, r["measures"])
+        E.write_summary(d, r["measures"], r["timing"], r["errors"], note=_note(args, plant))
+        rows[plant] = E.summary_rows(r["measures"], r["errors"])
+        rows[plant + "_timing"] = r["timing"]
+        failed = failed or bool(r["errors"])
+    comp = comparison_rows(rows["reduced"], rows["distributed"])
+    table = comparison_table(comp)
+    (out / "compare.json").write_text(json.dumps({"rows": comp, "timing_s": {
+        "reduced": rows["reduced_timing"], "distributed": rows["distributed_timing"]}}, indent=2, default=str))
+    (out / "compare.md").write_text(
+        "# The paper's experiments: reduced vs distributed plant vs paper\n\n"
+        "SI units except torques (N·mm) and displacements (mm).\n\n" + table + "\n")
+    if not args.quiet:
+        print(f"  wrote {out / 'compare.md'}; {time.perf_counter() - t0:.1f} s in all", file=sys.stderr)
+    print(table)
+    return 1 if failed else 0
