@@ -127,20 +127,23 @@ def pressure_shape(r: np.ndarray, k: float) -> np.ndarray:
     return out
 
 
-def _square_cells(n: int):
-    """Cell rectangles (x0, x1, y0, y1) of an n × n grid over [−1, 1]²."""
+def _square_cells(n: int) -> np.ndarray:
+    """Cell rectangles (x0, x1, y0, y1) of an n × n grid over [−1, 1]², shape (n², 4)."""
     e = np.linspace(-1.0, 1.0, n + 1)
-    return [(e[i], e[i + 1], e[j], e[j + 1]) for j in range(n) for i in range(n)]
+    i, j = np.meshgrid(np.arange(n), np.arange(n))
+    i, j = i.ravel(), j.ravel()
+    return np.column_stack([e[i], e[i + 1], e[j], e[j + 1]])
 
 
-def _sample_square(cell, m):
-    x0, x1, y0, y1 = cell
+def _sample_square(cells: np.ndarray, m: int):
+    """Sub-sample points (n_cells, m²) of each rectangle and the area of one sub-cell."""
     s = (np.arange(m) + 0.5) / m
-    X, Y = np.meshgrid(x0 + (x1 - x0) * s, y0 + (y1 - y0) * s)
-    return X.ravel(), Y.ravel(), (x1 - x0) * (y1 - y0) / (m * m)
+    su, sv = (a.ravel() for a in np.meshgrid(s, s))
+    x0, x1, y0, y1 = (cells[:, k:k + 1] for k in range(4))
+    return x0 + (x1 - x0) * su, y0 + (y1 - y0) * sv, ((x1 - x0) * (y1 - y0))[:, 0] / (m * m)
 
 
-def _polar_cells(n: int):
+def _polar_cells(n: int) -> np.ndarray:
     """Ring/sector cells (r0, r1, th0, th1): ⌈n/2⌉ rings, sectors a multiple of 4."""
     nr = (n + 1) // 2
     cells = []
@@ -151,18 +154,18 @@ def _polar_cells(n: int):
         ns = max(4, 4 * int(round(2.0 * math.pi * rm * nr / 4.0)))
         for i in range(ns):
             cells.append((r0, r1, 2.0 * math.pi * i / ns, 2.0 * math.pi * (i + 1) / ns))
-    return cells
+    return np.array(cells)
 
 
-def _sample_polar(cell, m):
-    r0, r1, t0, t1 = cell
+def _sample_polar(cells: np.ndarray, m: int):
+    """Equal-area sub-samples (uniform in r² and θ) of each ring sector."""
     s = (np.arange(m) + 0.5) / m
-    # equal-area sub-cells: uniform in r² and θ
-    R = np.sqrt(r0 * r0 + (r1 * r1 - r0 * r0) * s)
-    T = t0 + (t1 - t0) * s
-    RR, TT = np.meshgrid(R, T)
-    area = 0.5 * (r1 * r1 - r0 * r0) * (t1 - t0) / (m * m)
-    return (RR * np.cos(TT)).ravel(), (RR * np.sin(TT)).ravel(), area
+    su, sv = (a.ravel() for a in np.meshgrid(s, s))
+    r0, r1, t0, t1 = (cells[:, k:k + 1] for k in range(4))
+    R = np.sqrt(r0 * r0 + (r1 * r1 - r0 * r0) * su)
+    T = t0 + (t1 - t0) * sv
+    area = (0.5 * (r1 * r1 - r0 * r0) * (t1 - t0))[:, 0] / (m * m)
+    return R * np.cos(T), R * np.sin(T), area
 
 
 def contact_grid(n: int, shape: str = "square", k: float = 4.0, subsamples: int = SUBSAMPLES) -> np.ndarray:
@@ -197,16 +200,22 @@ def contact_grid(n: int, shape: str = "square", k: float = 4.0, subsamples: int 
         raise ValueError(f"contact_grid: 'shape' must be one of {', '.join(GRID_SHAPES)}, got {shape!r}")
     if not (isinstance(k, (int, float)) and k >= 2.0):
         raise ValueError(f"contact_grid: pressure exponent 'k' must be >= 2, got {k!r}")
-    cells, sample = (_square_cells(int(n)), _sample_square) if shape == "square" else (_polar_cells(int(n)), _sample_polar)
-    rows = []
-    for cell in cells:
-        X, Y, a = sample(cell, subsamples)
-        R = np.hypot(X, Y)
-        inside = R < 1.0
-        if not inside.any():
-            continue
-        p = pressure_shape(R[inside], k)
-        rows.append((X[inside].mean(), Y[inside].mean(), a * inside.sum(), a * p.sum()))
+    if shape == "square":
+        X, Y, a = _sample_square(_square_cells(int(n)), subsamples)
+    else:
+        X, Y, a = _sample_polar(_polar_cells(int(n)), subsamples)
+    R = np.hypot(X, Y)
+    inside = R < 1.0
+    p = np.where(inside, pressure_shape(np.minimum(R, 1.0), k), 0.0)
+    cnt = inside.sum(axis=1)
+    keep = cnt > 0
+    cnt_k = cnt[keep]
+    rows = np.column_stack([
+        np.where(inside, X, 0.0).sum(axis=1)[keep] / cnt_k,
+        np.where(inside, Y, 0.0).sum(axis=1)[keep] / cnt_k,
+        a[keep] * cnt_k,
+        a[keep] * p.sum(axis=1)[keep],
+    ])
     g = np.array(rows, dtype=float)
     g[:, GQ] /= g[:, GQ].sum()
     return np.ascontiguousarray(g)
