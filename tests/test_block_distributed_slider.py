@@ -344,3 +344,78 @@ def test_contact_grid_bad_input():
         contact_grid(5, "hex")
     with pytest.raises(ValueError, match="'k'"):
         contact_grid(5, "square", 1.0)
+
+
+# ---------------------------------------------------------------------------
+# the distributed campaign (generator in analysis/paper/distributed_campaign.py)
+# ---------------------------------------------------------------------------
+
+
+def test_campaign_steady_load_by_hand():
+    """The design's peak load is the plant's steady slide: pure torsion τ_max + σ1 ω,
+    translation-like CoR f → μ f_n + viscous."""
+    from slipsim.analysis.paper.distributed_campaign import steady_load
+
+    cp = C.ContactParams()
+    b = distributed_slider(cells=15)
+    f_n, w = 1.7, 0.3
+    rho = cp.delta * f_n**cp.gamma
+    f, tau = steady_load(b, f_n, 0.0, w)
+    assert abs(f) < 1e-12
+    assert tau == pytest.approx(_grid_tau_max(b, cp, f_n) + math.pi * rho**4 * cp.beta_a / 2 * w, rel=1e-9)
+    f2, tau2 = steady_load(b, f_n, -1e5, 1e-12)  # CoR far on -x, ω > 0: the centre moves along +y (slowly)
+    assert f2 == pytest.approx(cp.mu * f_n, rel=1e-3) and f2 > 0
+
+
+def test_campaign_design_bad_input():
+    from slipsim.analysis.paper.distributed_campaign import design
+
+    d = design(50, 3)
+    assert d.f_n0.size == 50 and np.all((d.f_n0 >= 0.5) & (d.f_n0 <= 5.0))
+    assert 0 < np.mean(d.fall > 0) < 1 and np.all(d.omega_peak > 0)
+    for kw, msg in (({"n_manoeuvres": 0}, "manoeuvres"), ({"f_n_range": (2.0, 1.0)}, "f_n_range"),
+                    ({"falling_share": 2.0}, "falling_share")):
+        with pytest.raises(ValueError, match=msg):
+            design(**{"n_manoeuvres": 5, **kw})
+
+
+@pytest.mark.slow
+def test_campaign_round_trip_and_observer_inside_the_saturation(tmp_path):
+    from slipsim.analysis.paper.campaign import load_campaign, save_campaign
+    from slipsim.analysis.paper.distributed_campaign import distributed_campaign
+    from slipsim.analysis.paper.distributed_observer import regime_masks, regime_rmse
+    from slipsim.analysis.paper.identification import PARAM_NAMES, ObserverCost
+
+    c, ex = distributed_campaign(12, 4, cells=9)
+    save_campaign(c, tmp_path / "d.csv")
+    c2 = load_campaign(tmp_path / "d.csv")
+    assert c2.n_manoeuvres == 12 and c2.truth()["mu"] == pytest.approx(0.47)
+    assert np.allclose(c2.omega, c.omega, rtol=1e-8, atol=1e-12)
+    truth = {k: c.meta[f"truth.{k}"] for k in PARAM_NAMES}
+    r = regime_rmse(ObserverCost(c).omega_hat(truth) - c.omega, regime_masks(c, ex))
+    assert r["|c~| <= 1.5"]["rmse"] < 0.05  # the reduced observer is right where its model holds
+    assert r["|c~| > 1.5"]["rmse"] > 2 * r["|c~| <= 1.5"]["rmse"]  # and wrong beyond its CoR saturation
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["exp2", "exp3"])
+def test_paper_experiment_holds_with_the_distributed_plant(case):
+    from slipsim.analysis.paper import experiments as E
+
+    m = {}
+    for plant in ("reduced", "distributed"):
+        r = E.run_case(case, plant=plant)
+        m[plant] = E.measure_case(E._cases()[case], r)["hold"]
+    assert m["distributed"]["f_n"] == pytest.approx(m["reduced"]["f_n"], rel=0.01)
+    assert m["distributed"]["S"] == pytest.approx(0.8, abs=0.01)
+
+
+@pytest.mark.slow
+def test_exp1_holds_with_the_distributed_plant_given_the_cor_deadband():
+    """Without the estimator's tau_deadband the plant's inertial couple J ω̇ flips the
+    side of the saturated CoR (τ ≈ 0.7 N·mm) and the loop hunts; with it, it holds."""
+    from slipsim.analysis.paper import experiments as E
+
+    r = E.run_case("exp1", plant="distributed", params={"cor.tau_deadband": 0.0033})
+    h = E.measure_case(E._cases()["exp1"], r)["hold"]
+    assert h["f_n"] == pytest.approx(5.0, rel=0.01) and h["S"] == pytest.approx(0.8, abs=0.01)

@@ -115,10 +115,8 @@ def design(n_manoeuvres: int = 1342, seed: int = 0, *, f_n_range=(0.5, 5.0), c_t
 def steady_load(plant, f_n: float, c_tilde: float, omega: float) -> tuple[float, float]:
     """The load (f_ext N, tau_ext N·m) under which the plant slides steadily with ω
     about the CoR (c~ρ, 0): minus the cells' Coulomb + viscous wrench (exact on the grid)."""
-    cp = plant.param_values
-    from slipsim.blocks.paper.distributed_slider import grid_of
-
     from slipsim.blocks.paper.distributed_contact import cell_coefficients
+    from slipsim.blocks.paper.distributed_slider import grid_of
 
     pc = plant.kernel.p
     cc = cell_coefficients(grid_of(plant), f_n, pc[6], pc[8], pc[9], pc[7], pc[10], pc[11])
@@ -126,10 +124,11 @@ def steady_load(plant, f_n: float, c_tilde: float, omega: float) -> tuple[float,
     vx = -omega * cc["y"]
     vy = omega * (cc["x"] - c)
     s = np.hypot(vx, vy)
-    s[s == 0.0] = 1.0
-    fx = -cc["F_c"] * vx / s - cc["B"] * vx
-    fy = -cc["F_c"] * vy / s - cc["B"] * vy
-    del cp
+    at_cor = s <= 1e-12 * (abs(omega) * cc["rho"] + 1e-300)  # a cell at the CoR: no Coulomb force
+    s[at_cor] = 1.0
+    fc = np.where(at_cor, 0.0, cc["F_c"])
+    fx = -fc * vx / s - cc["B"] * vx
+    fy = -fc * vy / s - cc["B"] * vy
     return float(-fy.sum()), float(-np.sum(cc["x"] * fy - cc["y"] * fx))
 
 

@@ -217,6 +217,10 @@ def contact_grid(n: int, shape: str = "square", k: float = 4.0, subsamples: int 
         a[keep] * p.sum(axis=1)[keep],
     ])
     g = np.array(rows, dtype=float)
+    # exact zeros on the axes (round-off would give the centre cell of a pure
+    # rotation a velocity direction, hence a full Coulomb force in steady sliding)
+    xy = g[:, :2]
+    xy[np.abs(xy) < 1e-12] = 0.0
     g[:, GQ] /= g[:, GQ].sum()
     return np.ascontiguousarray(g)
 
@@ -272,7 +276,7 @@ def _steady_wrench(grid, c_tilde, out):
         vx = -y
         vy = x - c_tilde
         s = math.sqrt(vx * vx + vy * vy)
-        if s == 0.0:
+        if s <= 1e-12:  # a cell at the CoR: no velocity, no steady Coulomb force
             continue
         gx = -q * vx / s
         gy = -q * vy / s
