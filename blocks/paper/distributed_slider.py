@@ -97,8 +97,19 @@ N_FIXED_STATES = 16
 #: Speed (m/s, |v| + |ω| ρ) below which the object counts as at rest (CoR held).
 V_REST = 1e-9
 
-_FIXED_STATE_NAMES = ("v_x", "v_y", "omega", "x", "y", "theta", "F_x_avg", "F_y_avg", "tau_avg", "power_avg",
-                      "energy", "c_tilde_held", "c_tilde_y_held", "slide", "rho", "z_eq")
+_FIXED_STATES = (
+    ("v_x", "m/s", "contact-centre velocity, x"), ("v_y", "m/s", "contact-centre velocity, y"),
+    ("omega", "rad/s", "rotational velocity"), ("x", "m", "contact-centre displacement, x"),
+    ("y", "m", "contact-centre displacement, y"), ("theta", "rad", "rotation"),
+    ("F_x_avg", "N", "friction force x on the object, mean over the last step"),
+    ("F_y_avg", "N", "friction force y on the object, mean over the last step"),
+    ("tau_avg", "N*m", "friction torque on the object, mean over the last step"),
+    ("power_avg", "W", "power into the contact, mean over the last step"),
+    ("energy", "J", "bristle energy"), ("c_tilde_held", "1", "CoR x / rho (held at rest)"),
+    ("c_tilde_y_held", "1", "CoR y / rho (held at rest)"), ("slide", "1", "sliding fraction of f_n"),
+    ("rho", "m", "contact radius of the last step"), ("z_eq", "rad", "bristle torque about the centre / sigma0"),
+)
+_FIXED_STATE_NAMES = tuple(n for n, _, _ in _FIXED_STATES)
 
 
 @functools.lru_cache(maxsize=32)
@@ -319,7 +330,9 @@ DISTRIBUTED_SLIDER = register(
             Signal("energy", "J", "elastic energy stored in the bristles"),
             Signal("rho", "m", "contact radius delta f_n^gamma"),
         ),
-        states=tuple(Signal(s, "", "") for s in _FIXED_STATE_NAMES),
+        states=tuple(Signal(n, u, d) for n, u, d in _FIXED_STATES) + (
+            Signal("wx_i, wy_i", "1", "normalised bristle deflection z_i / rho of cell i (2 per cell)"),
+        ),
         params=(
             Param("cells", 21, "1", "cells across the contact diameter (odd)", low=3, kind="int"),
             Param("grid", "square", "-", "grid shape", kind="choice", choices=GRID_SHAPES),
