@@ -40,7 +40,7 @@ from numba import njit, prange
 from slipsim.analysis.paper.campaign import Campaign
 from slipsim.blocks.paper.distributed_slider import _output as _PLANT_OUT, _step as _PLANT_STEP, distributed_slider
 from slipsim.blocks.paper.lift import min_jerk
-from slipsim.blocks.paper.sensor import SENSOR as _SENSOR_TYPE, sensor as _sensor_factory
+from slipsim.blocks.paper.sensor import sensor as _sensor_factory
 
 __all__ = ["Design", "Extras", "design", "distributed_campaign", "PARAM_NAMES"]
 
@@ -276,6 +276,3 @@ def distributed_campaign(n_manoeuvres: int = 1342, seed: int = 0, *, truth: dict
     falling = np.repeat(d.fall > 0, n_samples)
     return camp, Extras(c_tilde=ct, speed=speed, rho=rho, f_n_rate=rate, slide=slide, falling=falling)
 
-
-# the sensor's default noise (std) is what `noise=True` uses (documented for users)
-STD_TAU = float(_SENSOR_TYPE.param("std_tau").default)

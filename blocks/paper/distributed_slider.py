@@ -65,7 +65,6 @@ the step, >= 0 minus the bristle energy rate), ``energy`` (J, bristle energy),
 from __future__ import annotations
 
 import functools
-import math
 
 import numpy as np
 from numba import njit
