@@ -69,6 +69,7 @@ import functools
 import numpy as np
 from numba import njit
 
+from slipsim.blocks import roles
 from slipsim.blocks._build import build_block, check_dt, params
 from slipsim.blocks.core import BlockType, Param, Signal, register
 from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, contact_from
@@ -348,5 +349,7 @@ DISTRIBUTED_SLIDER = register(
         ) + CONTACT_PARAMS,
         default_dt=0.001,
         feedthrough=(),
+        # not roles.PLANT: the linear analysis (holds, margins) stays on the reduced slider
+        roles={roles.CONTACT: True},
     )
 )
