@@ -71,7 +71,8 @@ from numba import njit
 
 from slipsim.blocks import roles
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import BlockType, Param, Signal, register
+from slipsim.blocks.core import Param, Signal
+from slipsim.blocks.declare import declare
 from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, contact_from
 from slipsim.blocks.paper.distributed_contact import (
     GRID_SHAPES,
@@ -301,55 +302,53 @@ def distributed_slider(*, name=None, dt=None, **given):
     )
 
 
-DISTRIBUTED_SLIDER = register(
-    BlockType(
-        name="distributed_slider",
-        factory=distributed_slider,
-        summary="distributed-contact slider: rigid body (v_x, v_y, omega) on a grid of 2-D LuGre cells "
-                "(drop-in for slider; CoR, LS and Coulomb limits emerge from the cells)",
-        inputs=(
-            Signal("f_ext", "N", "tangential load on the finger along +y (from load.f_ext)"),
-            Signal("tau_ext", "N*m", "load torque about the contact normal (from load.tau_ext)"),
-            Signal("f_n", "N", "grasp (normal) force"),
-        ),
-        outputs=(
-            Signal("f_t", "N", "tangential friction force the sensor sees (load minus inertia), mean over the step"),
-            Signal("tau", "N*m", "torsional friction moment the sensor sees, mean over the step"),
-            Signal("omega", "rad/s", "rotational velocity of the object"),
-            Signal("z", "rad", "equivalent deflection: bristle torque about the contact centre / sigma0"),
-            Signal("c_tilde", "1", "true CoR -v_y/(omega rho), clipped to c_tilde_max, held at rest"),
-            Signal("y", "N*m", "friction torque about the true CoR, tau - c f_t"),
-            Signal("theta", "rad", "object rotation relative to the finger"),
-            Signal("slip", "m", "translational slip of the contact centre, -integral of v_y (= integral of omega c)"),
-            Signal("f_x", "N", "lateral friction force the sensor sees (x axis)"),
-            Signal("v_x", "m/s", "lateral velocity of the contact centre"),
-            Signal("v_y", "m/s", "velocity of the contact centre along the load"),
-            Signal("c_tilde_y", "1", "lateral CoR coordinate v_x/(omega rho), clipped"),
-            Signal("slide", "1", "fraction of f_n on cells at their Coulomb bound (1 = gross slip)"),
-            Signal("power", "W", "mean power the object delivers into the contact over the step"),
-            Signal("energy", "J", "elastic energy stored in the bristles"),
-            Signal("rho", "m", "contact radius delta f_n^gamma"),
-        ),
-        states=tuple(Signal(n, u, d) for n, u, d in _FIXED_STATES) + (
-            Signal("wx_i, wy_i", "1", "normalised bristle deflection z_i / rho of cell i (2 per cell)"),
-        ),
-        params=(
-            Param("cells", 21, "1", "cells across the contact diameter (odd)", low=3, kind="int"),
-            Param("grid", "square", "-", "grid shape", kind="choice", choices=GRID_SHAPES),
-            Param("substeps", 2, "1", "implicit substeps per block step", low=1, kind="int"),
-            Param("J", 7.4e-4, "kg*m^2", "inertia about the contact centre (authors' ROS code I_o)", low=0.0,
-                  low_open=True),
-            Param("mass", 0.0, "kg", "translating mass (object mass x share); 0 = quasi-static translation",
-                  low=0.0),
-            Param("relax_rate", 1000.0, "1/s", "relaxation rate of a deflection beyond the Coulomb bound", low=0.0),
-            Param("c_tilde_max", 100.0, "1", "clip of the reported |c~| (the true CoR of a translation is inf)",
-                  low=0.0, low_open=True),
-            Param("z0", 0.0, "rad", "initial stuck twist of the bristles"),
-            Param("omega0", 0.0, "rad/s", "initial rotational velocity"),
-        ) + CONTACT_PARAMS,
-        default_dt=0.001,
-        feedthrough=(),
-        # not roles.PLANT: the linear analysis (holds, margins) stays on the reduced slider
-        roles={roles.CONTACT: True},
-    )
+DISTRIBUTED_SLIDER = declare(
+    "distributed_slider",
+    factory=distributed_slider,
+    summary="distributed-contact slider: rigid body (v_x, v_y, omega) on a grid of 2-D LuGre cells "
+            "(drop-in for slider; CoR, LS and Coulomb limits emerge from the cells)",
+    inputs=(
+        Signal("f_ext", "N", "tangential load on the finger along +y (from load.f_ext)"),
+        Signal("tau_ext", "N*m", "load torque about the contact normal (from load.tau_ext)"),
+        Signal("f_n", "N", "grasp (normal) force"),
+    ),
+    outputs=(
+        Signal("f_t", "N", "tangential friction force the sensor sees (load minus inertia), mean over the step"),
+        Signal("tau", "N*m", "torsional friction moment the sensor sees, mean over the step"),
+        Signal("omega", "rad/s", "rotational velocity of the object"),
+        Signal("z", "rad", "equivalent deflection: bristle torque about the contact centre / sigma0"),
+        Signal("c_tilde", "1", "true CoR -v_y/(omega rho), clipped to c_tilde_max, held at rest"),
+        Signal("y", "N*m", "friction torque about the true CoR, tau - c f_t"),
+        Signal("theta", "rad", "object rotation relative to the finger"),
+        Signal("slip", "m", "translational slip of the contact centre, -integral of v_y (= integral of omega c)"),
+        Signal("f_x", "N", "lateral friction force the sensor sees (x axis)"),
+        Signal("v_x", "m/s", "lateral velocity of the contact centre"),
+        Signal("v_y", "m/s", "velocity of the contact centre along the load"),
+        Signal("c_tilde_y", "1", "lateral CoR coordinate v_x/(omega rho), clipped"),
+        Signal("slide", "1", "fraction of f_n on cells at their Coulomb bound (1 = gross slip)"),
+        Signal("power", "W", "mean power the object delivers into the contact over the step"),
+        Signal("energy", "J", "elastic energy stored in the bristles"),
+        Signal("rho", "m", "contact radius delta f_n^gamma"),
+    ),
+    states=tuple(Signal(n, u, d) for n, u, d in _FIXED_STATES) + (
+        Signal("wx_i, wy_i", "1", "normalised bristle deflection z_i / rho of cell i (2 per cell)"),
+    ),
+    params=(
+        Param("cells", 21, "1", "cells across the contact diameter (odd)", low=3, kind="int"),
+        Param("grid", "square", "-", "grid shape", kind="choice", choices=GRID_SHAPES),
+        Param("substeps", 2, "1", "implicit substeps per block step", low=1, kind="int"),
+        Param("J", 7.4e-4, "kg*m^2", "inertia about the contact centre (authors' ROS code I_o)", low=0.0,
+              low_open=True),
+        Param("mass", 0.0, "kg", "translating mass (object mass x share); 0 = quasi-static translation",
+              low=0.0),
+        Param("relax_rate", 1000.0, "1/s", "relaxation rate of a deflection beyond the Coulomb bound", low=0.0),
+        Param("c_tilde_max", 100.0, "1", "clip of the reported |c~| (the true CoR of a translation is inf)",
+              low=0.0, low_open=True),
+        Param("z0", 0.0, "rad", "initial stuck twist of the bristles"),
+        Param("omega0", 0.0, "rad/s", "initial rotational velocity"),
+    ) + CONTACT_PARAMS,
+    default_dt=0.001,
+    feedthrough=(),
+    # not roles.PLANT: the linear analysis (holds, margins) stays on the reduced slider
+    roles={roles.CONTACT: True},
 )
