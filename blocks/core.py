@@ -252,6 +252,9 @@ class BlockType:
     layout: Any = None
     #: what analysis needs to know of the block (``blocks.roles``): role -> value
     roles: Mapping[str, Any] = field(default_factory=dict)
+    # parameters that must take one value across the blocks of a diagram declaring
+    # them here (one shared model; diagrams.model.check_consistent enforces it)
+    consistent: tuple[str, ...] = ()
 
     def param(self, name: str) -> Param:
         for p in self.params:

@@ -174,7 +174,9 @@ def test_exp1_observer_sees_the_slip_of_the_disturbances(runs):
     m = (r.t >= c.disturb[0]) & (r.t <= c.disturb[1])
     w, wh = np.max(np.abs(r["slider.omega"][m])), np.max(np.abs(r["observer.omega_hat"][m]))
     assert w > 1e-3  # the pushes make it slide
-    assert wh == pytest.approx(w, rel=0.2)
+    # rel 0.35: the plant's CoR saturates at 10 (Coulomb's limit), the paper's estimator at
+    # 1.5, so in a push that breaks the contact loose (omega ~ 1 rad/s) omega_hat reads ~30 % low
+    assert wh == pytest.approx(w, rel=0.35)
 
 
 def test_exp1_exp2_hold_the_paper_values(runs):
@@ -184,6 +186,18 @@ def test_exp1_exp2_hold_the_paper_values(runs):
     assert h2["f_n"] == pytest.approx(5.0, rel=0.01) and h2["c_tilde"] == pytest.approx(0.4, abs=0.01)
     # the disturbances are answered: the force rises above its hold value
     assert runs["measures"]["exp1"]["f_n_peak_dist"] > 1.2 * h1["f_n"]
+
+
+def test_exp3_no_force_jump_after_pivoting(runs):
+    """Issue #10 part 3: after the pivot ends f_n stays within what the swing needs (was
+    23.0 N at 16.0 s from 3.3 N: the C_d state built while pivoting) and S <= 1."""
+    r = runs["results"]["exp3"]
+    t, mode = r.t, r["supervisor.mode"]
+    i_end = np.nonzero(np.diff(mode) < 0)[0][0] + 1
+    after = t >= t[i_end]
+    assert r["finger.f_n"][after].max() < 7.0
+    assert r["indicator.S"][after].max() <= 1.0 + 1e-9
+    assert np.all(r["cd.f_cd"][mode > 0] == 0.0)  # the filter is at rest while out of the loop
 
 
 def test_post_pivot_hold_settles(runs):
@@ -256,6 +270,7 @@ def test_cor_estimator_keeps_side_of_saturated_cor():
     out, y = np.empty(1), np.empty(3)
     sides = []
     # f_t = 0.24 N, f_n = 0.38 N: any |tau| < ~0.05 N*mm leaves c~ saturated
+    # (a torque below side_tol g = 0.005 g, about 3e-6 N*m here, keeps the side)
     for tau in (0.0, -1e-9, 2e-9, -3e-8, 1e-8, -2e-6, 5e-7):
         u = np.array([0.24, tau, 0.38])
         k.output(0.0, x, u, k.p, y)

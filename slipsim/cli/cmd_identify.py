@@ -29,19 +29,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", metavar="FILE", help="campaign CSV file")
     parser.add_argument("-o", "--out", default="slipsim-identify", metavar="DIR", help="output directory (default slipsim-identify)")
     parser.add_argument("--guess-offset", type=float, default=None, metavar="F",
-                        help="start from the file's truth moved by F on every parameter (e.g. 0.3)")
+                        help="start from the file's truth moved by the relative offset F (dimensionless) on every parameter (e.g. 0.3)")
     parser.add_argument("--method", choices=("least_squares", "trust-constr", "SLSQP"), default="least_squares",
                         help="solver (default least_squares; trust-constr and SLSQP are the paper's SQP)")
     parser.add_argument("--restarts", type=int, default=2,
                         help="refits from a profile point below the optimum, at most (default 2)")
     parser.add_argument("--maxiter", type=int, default=100, help="iteration limit (default 100)")
     parser.add_argument("--bound-factor", type=float, default=10.0,
-                        help="bounds: guess divided/multiplied by this, within the physical bounds (default 10)")
+                        help="bounds: guess divided/multiplied by this dimensionless factor, within the physical bounds (default 10)")
     parser.add_argument("--fix", action="append", default=[], metavar="NAME",
                         help="keep a parameter at its guess (repeatable), e.g. --fix sigma0")
     parser.add_argument("--no-scan", action="store_true", help="skip the +-30 %% cost profiles")
     parser.add_argument("--l", type=float, default=None,
-                        help="observer gain l in rad/(N*m*s^2) of the fit (default: the observer block's, 1/J); a "
+                        help="observer gain l of the fit, in 1/(kg*m^2) (default: the observer block's, 1/J); a "
                              "larger l lags less, so the minimum of (32) sits closer to the plant's parameters")
     parser.add_argument("--relax-rate", type=float, default=None,
                         help="observer bristle-bound relaxation rate r in 1/s (default: the block's 1000, or l if --l is "
@@ -50,7 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="zero-phase low-pass of f_t, tau, f_n and omega before the fit (Hz; 0 = none, the default; "
                              "20 removes most sensor noise, which otherwise biases the fit)")
     parser.add_argument("--substeps", type=int, default=None, help="observer RK4 substeps (default: the block's, 10)")
-    parser.add_argument("--c-tilde-max", type=float, default=None, help="CoR saturation (default: the CoR estimator's, 1.5)")
+    parser.add_argument("--c-tilde-max", type=float, default=None, help="CoR saturation |c~|, dimensionless (default: the CoR estimator's, 1.5)")
 
 
 def _yaml_text(params: dict, source: str, rmse: float, n_samples: int, n_man: int) -> str:
