@@ -26,8 +26,8 @@ f_n [N], f_t [N], tau [N*m], omega [rad/s]) carries the truth as
 
 DEFAULT_KINDS_SPEC = "ramp=0.6,reversal=0.2,breakaway=0.2"
 _PARAMS = ("mu", "beta_a", "sigma0", "sigma_z", "delta", "gamma")
-_UNITS = {"mu": "1", "beta_a": "N*s/m^3", "sigma0": "N*m/rad", "sigma_z": "N*m*s/rad", "delta": "m/N^gamma",
-          "gamma": "1"}
+_UNITS = {"mu": "dimensionless", "beta_a": "N*s/m^3", "sigma0": "N*m/rad", "sigma_z": "N*m*s/rad", "delta": "m/N^gamma",
+          "gamma": "dimensionless"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--kinds", default=DEFAULT_KINDS_SPEC, metavar="MIX",
                         help="manoeuvre mix, fractions of ramp, reversal, breakaway, vibration (default ramp=0.6,reversal=0.2,breakaway=0.2)")
     parser.add_argument("--twist-fraction", type=float, default=0.15,
-                        help="fraction of pure twists (alpha = 90 deg, c~ = 0; default 0.15)")
+                        help="fraction of pure twists, dimensionless (alpha = 90 deg, c~ = 0; default 0.15)")
     parser.add_argument("--f-n-range", type=float, nargs=2, default=(1.0, 8.0), metavar=("LO", "HI"),
                         help="normal force range in N (log-uniform; default 1 8)")
     parser.add_argument("--plant", choices=("reduced", "distributed"), default="reduced",
