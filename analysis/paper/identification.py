@@ -712,7 +712,9 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
     grad_norm = float(np.max(np.abs(2.0 * norm * res.grad))) / max(c_best, 1e-300)
     reason = {0: "iteration limit", 1: "gradient norm below gtol", 2: "relative cost change below ftol",
               3: "step below xtol", 4: "cost change and step both small"}.get(res.status, res.message)
-    converged = res.status in (1, 2, 4) or grad_norm < GRAD_CONVERGED
+    # stopped on the cost change or the step with a large gradient: the cost is too rough for
+    # its finite-difference Jacobian there, which is not a minimum
+    converged = res.status == 1 or grad_norm < GRAD_CONVERGED
     message = (f"{reason}; max |gradient|/cost {grad_norm:.2e} per unit of ln P "
                f"({'converged' if converged else 'NOT converged'}: threshold {GRAD_CONVERGED:g}), "
                f"scaled optimality {res.optimality:.2e}")
