@@ -61,7 +61,7 @@ import numpy as np
 
 from slipsim.diagrams.model import Diagram, _order_groups
 
-__all__ = ["simulate", "Result", "SimulationError", "cache_dir", "TABLEAUS"]
+__all__ = ["simulate", "run_plan", "RawRun", "build_plan", "dispatch_module", "Result", "SimulationError", "cache_dir", "TABLEAUS"]
 
 
 class SimulationError(RuntimeError):
@@ -177,7 +177,7 @@ def _dispatch_source(out_refs: list[tuple[str, str]], step_refs: list[tuple[str,
         f"# kernel sources digest {_sources_digest(out_refs + step_refs)}",
         "import numpy as np",
         "from numba import njit",
-        "from diagrams._views import row, view",
+        "from slipsim.diagrams._views import row, view",
     ]
     for i, (m, n) in enumerate(out_refs):
         lines.append(f"from {m} import {n} as _o{i}")
@@ -514,6 +514,130 @@ class _Progress:
             sys.stderr.flush()
 
 
+@dataclass
+class RawRun:
+    """What one run of the compiled loop left (:func:`run_plan`).
+
+    ``code`` is 0 on success, else the loop's failure code (``fail`` = [step,
+    index]; :meth:`error` makes the :class:`SimulationError`). ``LOG`` holds
+    the logged outputs (rows at the log times, columns ``log_names``), ``X``
+    and ``DX`` the last states and derivatives, ``stats`` the integrator's
+    counters; ``first_chunk_s`` and ``run_s`` are wall times (s).
+    """
+
+    code: int
+    LOG: np.ndarray
+    log_names: list[str]
+    X: np.ndarray
+    DX: np.ndarray
+    stats: np.ndarray
+    fail: np.ndarray
+    first_chunk_s: float
+    run_s: float
+
+    def error(self, plan: Plan, diagram: Diagram) -> SimulationError:
+        return _failure(self.code, self.fail, plan, diagram.base_step, diagram, self.X, self.DX)
+
+
+def run_plan(
+    diagram: Diagram,
+    plan: Plan,
+    mod: Any,
+    *,
+    P: np.ndarray | None = None,
+    X0: np.ndarray | None = None,
+    progress: bool = False,
+    chunk: int | None = None,
+) -> RawRun:
+    """Run a built plan once in the compiled loop (the core of :func:`simulate`).
+
+    The batch runner (:mod:`diagrams.batch`) calls it many times on one plan:
+    ``P`` and ``X0`` replace the plan's parameter vector and initial state
+    (same layout and size as ``plan.P`` / ``plan.X0``; not modified), so a run
+    with other parameters or seeds needs no rebuild of the diagram. ``mod`` is
+    ``dispatch_module(plan.out_refs, plan.step_refs)``. ``chunk``: base steps
+    per compiled call (default: about 1 % of the run, for the progress bar).
+    """
+    h = diagram.base_step
+    nsteps = int(round(diagram.duration / h))
+    if abs(nsteps * h - diagram.duration) > 1e-9 * max(1.0, diagram.duration):
+        nsteps = int(np.ceil(diagram.duration / h - 1e-9))
+    log_every = diagram.log_every
+    nlog = nsteps // log_every + 1
+    log_names = list(diagram.log)
+    log_idx = np.array([plan.y_index[n] for n in log_names], dtype=np.int64)
+    LOG = np.zeros((nlog, log_idx.size))
+
+    Pv = plan.P if P is None else np.ascontiguousarray(P, dtype=np.float64)
+    X0v = plan.X0 if X0 is None else np.ascontiguousarray(X0, dtype=np.float64)
+    if Pv.shape != plan.P.shape or X0v.shape != plan.X0.shape:
+        raise ValueError(
+            f"run_plan: P has {Pv.size} entries and X0 {X0v.size}; the plan needs {plan.P.size} and {plan.X0.size}")
+    X = X0v.copy()
+    XN = np.zeros_like(X)
+    DX = np.zeros_like(X)
+    U = np.zeros(plan.nu)
+    Y = np.zeros(plan.ny)
+    A, bw, bh, c, order_low = TABLEAUS.get(diagram.solver.method, TABLEAUS["bs23"])
+    nc = plan.cidx.size
+    K = np.zeros((bw.size, nc))
+    xc = np.zeros(nc)
+    xs = np.zeros(nc)
+    xn = np.zeros(nc)
+    hsug = np.array([h, h])
+    stats = np.zeros(5, dtype=np.int64)
+    RJ = np.zeros((nc, nc))
+    RL = np.zeros((nc, nc))
+    piv = np.zeros(nc, dtype=np.int64)
+    RV = np.zeros((9, nc))
+    x_save = np.zeros(nc)
+    solver = diagram.solver
+    if solver.method == "auto":
+        m0 = 3
+    elif solver.method == "ros23":
+        m0 = 1
+    else:
+        m0 = 2 if solver.auto_stiff else 0
+    method = np.array([m0, solver.stiff_substeps, 20, 0, 200], dtype=np.int64)
+    fail = np.zeros(2, dtype=np.int64)
+    rtol, atol = diagram.solver.rtol, diagram.solver.atol
+    max_sub = diagram.solver.max_substeps
+
+    # discrete outputs read by continuous blocks (held during the integration)
+    cont_b = {b for b in range(len(plan.names)) if plan.B[b, 10] == 0}
+    hidx = np.array(sorted({
+        int(plan.usrc[i]) for b in cont_b for i in range(plan.B[b, 2], plan.B[b, 2] + plan.B[b, 3])
+        if _block_of_y(plan, int(plan.usrc[i])) not in cont_b
+    }), dtype=np.int64)
+    hprev = np.full(hidx.size, np.nan)
+    fsal = np.zeros(2, dtype=np.int64)
+    jac = np.array([0, 0, solver.jacobian_age, 0], dtype=np.int64)
+    bar = _Progress(progress, diagram.duration)
+    chunk = chunk or max(1000, (nsteps + 1) // 100)
+    k = 0
+    t_run = time.perf_counter()
+    first_call = None
+    code = 0
+    while k <= nsteps:
+        k1 = min(nsteps + 1, k + chunk)
+        tc = time.perf_counter()
+        code = mod.run_chunk(
+            k, k1, nsteps, h, plan.order, plan.rorder, plan.B, X, XN, U, Pv, Y, DX, plan.usrc,
+            plan.dblocks, plan.cidx, plan.cblocks, xc, hsug, A, bw, bh, c, float(order_low),
+            rtol, atol, max_sub, K, xs, xn, RJ, RL, piv, RV, x_save, method, hidx, hprev, fsal, jac,
+            log_idx, log_every, LOG, stats, fail,
+        )
+        if first_call is None:
+            first_call = time.perf_counter() - tc
+        if code != 0:
+            break
+        k = k1
+        bar.update(min(k, nsteps) * h)
+    bar.close()
+    t_end = time.perf_counter()
+    return RawRun(code, LOG, log_names, X, DX, stats, fail, first_call or 0.0, t_end - t_run)
+
+
 def simulate(
     diagram: Diagram,
     *,
@@ -554,81 +678,12 @@ def simulate(
     plan = build_plan(diagram, continuous=continuous)
     mod = dispatch_module(plan.out_refs, plan.step_refs)
     t_mod = time.perf_counter()
-
+    raw = run_plan(diagram, plan, mod, progress=progress)
+    if raw.code != 0:
+        raise raw.error(plan, diagram)
     h = diagram.base_step
-    nsteps = int(round(diagram.duration / h))
-    if abs(nsteps * h - diagram.duration) > 1e-9 * max(1.0, diagram.duration):
-        nsteps = int(np.ceil(diagram.duration / h - 1e-9))
     log_every = diagram.log_every
-    nlog = nsteps // log_every + 1
-    log_names = list(diagram.log)
-    log_idx = np.array([plan.y_index[n] for n in log_names], dtype=np.int64)
-    LOG = np.zeros((nlog, log_idx.size))
-
-    X = plan.X0.copy()
-    XN = np.zeros_like(X)
-    DX = np.zeros_like(X)
-    U = np.zeros(plan.nu)
-    Y = np.zeros(plan.ny)
-    A, bw, bh, c, order_low = TABLEAUS.get(diagram.solver.method, TABLEAUS["bs23"])
-    nc = plan.cidx.size
-    K = np.zeros((bw.size, nc))
-    xc = np.zeros(nc)
-    xs = np.zeros(nc)
-    xn = np.zeros(nc)
-    hsug = np.array([h, h])
-    stats = np.zeros(5, dtype=np.int64)
-    RJ = np.zeros((nc, nc))
-    RL = np.zeros((nc, nc))
-    piv = np.zeros(nc, dtype=np.int64)
-    RV = np.zeros((9, nc))
-    x_save = np.zeros(nc)
-    solver = diagram.solver
-    if solver.method == "auto":
-        m0 = 3
-    elif solver.method == "ros23":
-        m0 = 1
-    else:
-        m0 = 2 if solver.auto_stiff else 0
-    method = np.array([m0, solver.stiff_substeps, 20, 0, 200], dtype=np.int64)
-    fail = np.zeros(2, dtype=np.int64)
-    rtol, atol = diagram.solver.rtol, diagram.solver.atol
-    max_sub = diagram.solver.max_substeps
-
-    # discrete outputs read by continuous blocks (held during the integration)
-    cont_b = {b for b in range(len(plan.names)) if plan.B[b, 10] == 0}
-    hidx = np.array(sorted({
-        int(plan.usrc[i]) for b in cont_b for i in range(plan.B[b, 2], plan.B[b, 2] + plan.B[b, 3])
-        if _block_of_y(plan, int(plan.usrc[i])) not in cont_b
-    }), dtype=np.int64)
-    hprev = np.full(hidx.size, np.nan)
-    fsal = np.zeros(2, dtype=np.int64)
-    jac = np.array([0, 0, solver.jacobian_age, 0], dtype=np.int64)
-    bar = _Progress(progress, diagram.duration)
-    chunk = max(1000, (nsteps + 1) // 100)
-    k = 0
-    t_run = time.perf_counter()
-    first_call = None
-    code = 0
-    while k <= nsteps:
-        k1 = min(nsteps + 1, k + chunk)
-        tc = time.perf_counter()
-        code = mod.run_chunk(
-            k, k1, nsteps, h, plan.order, plan.rorder, plan.B, X, XN, U, plan.P, Y, DX, plan.usrc,
-            plan.dblocks, plan.cidx, plan.cblocks, xc, hsug, A, bw, bh, c, float(order_low),
-            rtol, atol, max_sub, K, xs, xn, RJ, RL, piv, RV, x_save, method, hidx, hprev, fsal, jac,
-            log_idx, log_every, LOG, stats, fail,
-        )
-        if first_call is None:
-            first_call = time.perf_counter() - tc
-        if code != 0:
-            break
-        k = k1
-        bar.update(min(k, nsteps) * h)
-    bar.close()
-    t_end = time.perf_counter()
-    if code != 0:
-        raise _failure(code, fail, plan, h, diagram, X, DX)
+    log_names, LOG, stats, nlog = raw.log_names, raw.LOG, raw.stats, raw.LOG.shape[0]
 
     signals = {n: LOG[:, i] for i, n in enumerate(log_names)}
     units = {n: diagram.signal_unit(n) for n in log_names}
@@ -654,8 +709,8 @@ def simulate(
         "versions": versions(),
         "timing_s": {
             "plan_and_import": t_mod - t_build,
-            "first_chunk_including_compile": first_call,
-            "run": t_end - t_run,
+            "first_chunk_including_compile": raw.first_chunk_s,
+            "run": raw.run_s,
         },
         "integrator": {
             "substeps": int(stats[0]), "rejected": int(stats[1]), "rhs_evaluations": int(stats[2]),
