@@ -98,6 +98,7 @@ class Batch:
     """
 
     def __init__(self, diagram: Diagram, *, log: Sequence[str] | None = None, continuous: bool = False) -> None:
+        self.source_diagram = diagram  # with its own log: diagram_for() re-runs with full traces
         if log is not None:
             diagram = diagram.replace(log=list(log))
         self.diagram = diagram
@@ -216,6 +217,25 @@ class Batch:
         signals = {n: raw.LOG[:, i] for i, n in enumerate(raw.log_names)}
         value = signals if reduce is None else reduce(self.t, signals, case)
         return RunRecord(case.index, True, value, "", math.nan, el)
+
+    def diagram_for(self, case: Case) -> Diagram:
+        """The diagram of one case (parameters and seed applied, the log of the
+        diagram given), for :func:`diagrams.simulate` with full traces; it runs
+        bit-identically."""
+        values: dict[str, Any] = {}
+        tables: dict[str, np.ndarray] = {}
+        for key, v in case.params.items():
+            blk, pname, idx = parse_key(key)
+            if idx:
+                name = f"{blk}.{pname}"
+                if name not in tables:
+                    tables[name] = np.array(self.plan.blocks[blk].param_values[pname], dtype=float)
+                tables[name][idx] = v
+            else:
+                values[key] = v
+        values.update({k: t.tolist() for k, t in tables.items()})
+        d = self.source_diagram.with_params(values) if values else self.source_diagram
+        return d.replace(seed=case.seed) if case.seed is not None else d
 
     def run_chunk(self, cases: Sequence[Case], reduce: Callable | None = None) -> list[RunRecord]:
         return [self.run_case(c, reduce) for c in cases]
