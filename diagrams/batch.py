@@ -415,7 +415,7 @@ class DaskExecutor:
         futs = [self.client.submit(run_spec_chunk, spec_f, ch, reduce, pure=False, key=f"slipsim-chunk-{spec.digest}-{i}-{time.time_ns()}")
                 for i, ch in enumerate(chunks)]
         index = {f.key: i for i, f in enumerate(futs)}
-        for f in as_completed(futs):
+        for f in as_completed(futs, loop=self.client.loop):
             yield index[f.key], f.result()
             f.release()
 

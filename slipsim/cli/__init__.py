@@ -22,6 +22,7 @@ COMMANDS = (
     "blocks",
     "analyze",
     "sweep",
+    "montecarlo",
     "campaign",
     "identify",
     "bench",
