@@ -423,11 +423,11 @@ class DaskExecutor:
         self.client.close()
 
 
-def make_executor(scheduler: str | None = None, workers: int | None = None):
+def make_executor(scheduler: str | None = None, workers: int | None = None, *, timeout: float = 10.0):
     """``scheduler`` None: local processes (``workers``, default every core;
-    1 runs in this process); else a Dask scheduler address."""
+    1 runs in this process); else a Dask scheduler address (``timeout`` s to answer)."""
     if scheduler:
-        return DaskExecutor(scheduler)
+        return DaskExecutor(scheduler, timeout=timeout)
     if workers == 1:
         return SerialExecutor()
     return LocalExecutor(workers)

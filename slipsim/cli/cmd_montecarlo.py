@@ -54,6 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--out", metavar="DIR", default=None, help="output directory (default slipsim-montecarlo/<name>)")
     parser.add_argument("--workers", type=int, default=None, metavar="K", help="local worker processes (default: every core; 1: this process)")
     parser.add_argument("--scheduler", metavar="ADDRESS", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
+    parser.add_argument("--scheduler-timeout", type=float, default=10.0, metavar="S", help="seconds the scheduler has to answer (default 10)")
     parser.add_argument("--chunk", type=int, default=25, metavar="C", help="runs per task and per part file (default 25)")
     parser.add_argument("--worst", type=int, default=3, metavar="K", help="worst runs re-simulated with full traces (default 3)")
     parser.add_argument("--overwrite", action="store_true", help="start afresh in a directory holding another study")
@@ -95,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     vary, metrics, criteria = _spec(args, d)
     study = prepare(d, vary, samples=args.samples, seed=args.seed, metrics=metrics, criteria=criteria,
                     per_run_seeds=not args.fixed_seed, chunk_size=args.chunk)
-    executor = make_executor(args.scheduler, args.workers)  # a silent scheduler: one line, before any run
+    executor = make_executor(args.scheduler, args.workers, timeout=args.scheduler_timeout)  # a silent scheduler: one line, before any run
     out = Path(args.out) if args.out else Path("slipsim-montecarlo") / Path(d.source).stem
     if not args.quiet:
         where = f"Dask at {args.scheduler}" if args.scheduler else f"{executor.workers} local process(es)"
