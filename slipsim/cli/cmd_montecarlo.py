@@ -51,6 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--metric", action="append", default=[], metavar="NAME=RED(SIGNAL)", help="a per-run metric (repeatable; replaces the defaults)")
     parser.add_argument("--fail", action="append", default=[], metavar="METRIC>X", help="a failure criterion (repeatable)")
     parser.add_argument("--duration", type=float, default=None, metavar="T", help="simulated time (s), overrides the file")
+    parser.add_argument("--max-substeps", type=int, default=None, metavar="K",
+                        help="integrator substeps allowed per base step (default: the diagram's); a lower cap stops hopeless runs sooner")
     parser.add_argument("-o", "--out", metavar="DIR", default=None, help="output directory (default slipsim-montecarlo/<name>)")
     parser.add_argument("--workers", type=int, default=None, metavar="K", help="local worker processes (default: every core; 1: this process)")
     parser.add_argument("--scheduler", metavar="ADDRESS", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
@@ -91,6 +93,10 @@ def run(args: argparse.Namespace) -> int:
     d = diagrams.load(_resolve(args.file))
     if args.duration is not None:
         d = d.replace(duration=args.duration)
+    if args.max_substeps is not None:
+        if args.max_substeps < 1:
+            raise ValueError(f"--max-substeps must be at least 1, got {args.max_substeps}")
+        d = d.replace(solver={"max_substeps": args.max_substeps})
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be at least 1, got {args.workers}")
     vary, metrics, criteria = _spec(args, d)
