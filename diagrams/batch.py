@@ -72,7 +72,8 @@ class RunRecord:
     ``value`` is ``reduce(t, signals, case)`` (or the logged signals, a dict of
     arrays, without ``reduce``) when ``ok``; otherwise None, with ``error`` the
     one-line reason and ``t_stop`` (s) when the run stopped. ``run_s`` is the
-    run's wall time (s).
+    run's wall time (s), ``cpu_s`` the CPU time of the thread that ran it (s;
+    on a shared machine the wall time also counts other processes' turns).
     """
 
     index: int
@@ -81,6 +82,7 @@ class RunRecord:
     error: str = ""
     t_stop: float = math.nan
     run_s: float = 0.0
+    cpu_s: float = 0.0
 
 
 class Batch:
@@ -208,15 +210,15 @@ class Batch:
     def run_case(self, case: Case, reduce: Callable | None = None) -> RunRecord:
         """One run (in this process). ValueError for a bad case, before running."""
         P, X0 = self.vectors(case.params, case.seed)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         raw = run_plan(self.diagram, self.plan, self.module, P=P, X0=X0, chunk=1 << 62)
-        el = time.perf_counter() - t0
+        el, cpu = time.perf_counter() - t0, time.thread_time() - c0
         if raw.code != 0:
             err = raw.error(self.plan, self.diagram)
-            return RunRecord(case.index, False, None, " ".join(str(err).split()), float(err.t), el)
+            return RunRecord(case.index, False, None, " ".join(str(err).split()), float(err.t), el, cpu)
         signals = {n: raw.LOG[:, i] for i, n in enumerate(raw.log_names)}
         value = signals if reduce is None else reduce(self.t, signals, case)
-        return RunRecord(case.index, True, value, "", math.nan, el)
+        return RunRecord(case.index, True, value, "", math.nan, el, cpu)
 
     def diagram_for(self, case: Case) -> Diagram:
         """The diagram of one case (parameters and seed applied, the log of the

@@ -168,7 +168,7 @@ def test_a_study_writes_parquet_and_resumes_after_an_interruption(short, tmp_pat
     table = pd.read_parquet(tmp_path / "runs.parquet")
     assert list(table["index"]) == list(range(6)) and (table["status"] == "ok").all()
     whole = _study(short).run(tmp_path / "again", executor=SerialExecutor(), progress=False)
-    num = [c for c in whole.columns if c not in ("run_s", "error")]
+    num = [c for c in whole.columns if c not in ("run_s", "cpu_s", "error")]
     pd.testing.assert_frame_equal(table[num], whole[num])  # interrupted + resumed = one go
     assert np.array_equal(df["slider.mu"], parse_vary("slider.mu=normal(0.7,0.05)").draw(6, 5))
     assert table["f_n_peak"].between(0.1, 50).all() and (table["slip_translation"] >= 0).all()
@@ -212,7 +212,7 @@ def test_dask_local_cluster_gives_the_local_numbers(short, tmp_path):
             dask = _study(short).run(tmp_path / "dask", executor=ex, progress=False)
         finally:
             ex.close()
-    num = [c for c in local.columns if c != "run_s"]
+    num = [c for c in local.columns if c not in ("run_s", "cpu_s")]
     pd.testing.assert_frame_equal(local[num], dask[num], check_exact=True)
 
 

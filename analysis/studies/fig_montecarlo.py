@@ -186,6 +186,8 @@ def summarise(study: Study, df) -> dict[str, Any]:
         "metrics": q,
         "run_s": {"total": float(df["run_s"].sum()), "median": float(df["run_s"].median()) if len(df) else math.nan,
                   "max": float(df["run_s"].max()) if len(df) else math.nan},
+        "cpu_s": {"total": float(df["cpu_s"].sum()), "median": float(df["cpu_s"].median()) if len(df) else math.nan,
+                  "max": float(df["cpu_s"].max()) if len(df) else math.nan},
     }
 
 
@@ -196,6 +198,8 @@ def write_summary(summary: dict[str, Any], out: Path) -> tuple[Path, Path]:
              f"{summary['runs']} runs: {summary['ok']} ran to the end, {summary['stopped']} stopped; "
              f"{summary['failed']} failed ({' or '.join(summary['study']['fail']) or 'no criterion'}): "
              f"P(fail) = {summary['p_fail']:.4g}, 95 % interval [{summary['p_fail_95ci'][0]:.4g}, {summary['p_fail_95ci'][1]:.4g}]", "",
+             f"Run time: median {summary['run_s']['median']:.3g} s wall, {summary['cpu_s']['median']:.3g} s CPU per run; "
+             f"{summary['cpu_s']['total']:.1f} s CPU in all" + (f"; {summary['wall_s']:.1f} s wall for the study" if "wall_s" in summary else ""), "",
              "| metric | unit | p05 | median | p95 | max |", "|---|---|---|---|---|---|"]
     for name, q in summary["metrics"].items():
         if "median" in q:

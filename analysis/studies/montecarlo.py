@@ -11,7 +11,7 @@ resumes from what is written (``study.json`` holds what the study is; a
 directory holding a different study is refused). The combined table
 ``OUT/runs.parquet`` has one row per run: ``index``, ``seed``, one column per
 varied key, ``status`` (``ok`` / ``stopped``), ``error``, ``t_stop`` (s),
-the metrics, ``failed`` and ``run_s``.
+the metrics, ``failed``, ``run_s`` and ``cpu_s`` (wall and CPU time of the run, s).
 
 Per-run noise seeds (default on): run i gets the diagram seed derived from
 (study seed, i), so noise differs between runs and the same study gives the
@@ -177,6 +177,7 @@ class Study:
             for m in self.metrics:
                 row[m.name] = r.value[m.name] if r.ok else math.nan
             row["run_s"] = r.run_s
+            row["cpu_s"] = r.cpu_s
             rows.append(row)
         df = pd.DataFrame(rows)
         df["failed"] = self.failed(df)
