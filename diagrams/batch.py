@@ -351,7 +351,7 @@ class LocalExecutor:
     """Chunks in local worker processes (default: one per core).
 
     Processes are forked where the platform allows (the compiled loop is then
-    already in memory), else spawned (each imports it from the numba cache).
+    already in memory), else spawned (each imports it from the compiled cache).
     """
 
     def __init__(self, workers: int | None = None) -> None:
