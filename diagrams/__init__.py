@@ -22,6 +22,10 @@ simulate(diagram, *, duration=None, continuous=False, progress=False) -> Result
 Result
     ``.t``, ``result["block.signal"]``, ``.signals``, ``.units``, ``.meta``,
     ``.save(dir)``.
+diagrams.batch.Batch(diagram, log=None)
+    One plan, many runs: ``.run([Case(i, params, seed), ...], reduce=f,
+    executor=make_executor(scheduler=None, workers=None))`` -> RunRecords; each
+    run bit-identical to ``simulate(diagram.with_params(params).replace(seed=seed))``.
 to_iosys(diagram, *, inputs=(), outputs=None) -> control.InterconnectedSystem
     The continuous idealisation as a python-control interconnection (``.x0``
     holds the initial state in the system's state order).
