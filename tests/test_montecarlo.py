@@ -177,6 +177,16 @@ def test_a_study_writes_parquet_and_resumes_after_an_interruption(short, tmp_pat
     assert table.loc[3, "f_n_final"] == res["finger.f_n"][-1]
     with pytest.raises(ValueError, match="holds a different study"):
         _study(short, seed=6).run(tmp_path, executor=SerialExecutor(), progress=False)
+    # a study grows on what is written: 6 -> 9 samples runs the new chunks only,
+    # and 5 samples (a partial last chunk) is the first 5 rows
+    ex = CountingExecutor()
+    grown = _study(short, n=9).run(tmp_path, executor=ex, progress=False)
+    assert ex.chunks == 2 and list(grown["index"]) == list(range(9))
+    pd.testing.assert_frame_equal(grown[num].head(6), table[num])
+    ex = CountingExecutor()
+    five = _study(short, n=5).run(tmp_path, executor=ex, progress=False)
+    assert ex.chunks == 1
+    pd.testing.assert_frame_equal(five[num], table[num].head(5))
 
 
 @pytest.mark.parametrize("vary, message", [

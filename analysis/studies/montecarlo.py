@@ -8,7 +8,9 @@ run (one-line ``ValueError`` otherwise); :meth:`Study.run` runs the cases in
 chunks on an executor (:mod:`diagrams.batch`: local processes or Dask) and
 writes each finished chunk to ``OUT/parts/`` at once, so an interrupted study
 resumes from what is written (``study.json`` holds what the study is; a
-directory holding a different study is refused). The combined table
+directory holding a different study is refused). Only the number of samples
+may differ: the first n runs of a study do not depend on how many follow, so
+a study grows (or is summarised at a smaller n) on the parts already written. The combined table
 ``OUT/runs.parquet`` has one row per run: ``index``, ``seed``, one column per
 varied key, ``status`` (``ok`` / ``stopped``), ``error``, ``t_stop`` (s),
 the metrics, ``failed``, ``run_s`` and ``cpu_s`` (wall and CPU time of the run, s).
@@ -129,7 +131,7 @@ class Study:
         self._claim(out, overwrite)
         parts.mkdir(parents=True, exist_ok=True)
         chunks = self.chunks()
-        todo = [i for i in range(len(chunks)) if not _part_ok(parts / _part_name(i))]
+        todo = [i for i, ch in enumerate(chunks) if not _part_ok(parts / _part_name(ch), [c.index for c in ch])]
         done_runs = sum(len(chunks[i]) for i in range(len(chunks)) if i not in set(todo))
         bar = _Bar(progress, self.samples, done_runs)
         if done_runs:
@@ -138,7 +140,7 @@ class Study:
             summariser = Summariser(self.metrics)
             sub = [chunks[i] for i in todo]
             for j, recs in executor.map_chunks(self.batch, sub, summariser):
-                self._write_part(parts / _part_name(todo[j]), recs)
+                self._write_part(parts / _part_name(chunks[todo[j]]), recs)
                 bar.update(recs)
         bar.close()
         return self.combine(out)
@@ -151,8 +153,13 @@ class Study:
                 old = json.loads(f.read_text())
             except (OSError, ValueError):
                 old = None
-            if old != desc:
-                diff = [k for k in desc if (old or {}).get(k) != desc[k]] if isinstance(old, dict) else ["study.json"]
+            # the number of samples may change: a study of n samples is the first
+            # n runs of a larger one (draws and seeds are prefix-stable), so its
+            # parts are shared; a part is reused only if it holds the same runs
+            same = isinstance(old, dict) and {k: v for k, v in old.items() if k != "samples"} == {
+                k: v for k, v in desc.items() if k != "samples"}
+            if not same:
+                diff = [k for k in desc if k != "samples" and (old or {}).get(k) != desc[k]] if isinstance(old, dict) else ["study.json"]
                 raise ValueError(f"{out} holds a different study (differs in: {', '.join(diff)}); "
                                  "use another directory, or --overwrite to start afresh")
         if overwrite and (out / "parts").exists():
@@ -199,8 +206,10 @@ class Study:
         """``runs.parquet`` from the part files (sorted by run index)."""
         import pandas as pd
 
-        files = sorted((out / "parts").glob("part_*.parquet"))
+        files = [out / "parts" / _part_name(ch) for ch in self.chunks()]
+        files = [f for f in files if f.exists()]
         df = pd.concat([pd.read_parquet(f) for f in files], ignore_index=True) if files else self._frame([])
+        df = df[df["index"] < self.samples]
         df = df.sort_values("index", ignore_index=True)
         if len(df) == self.samples:
             df.to_parquet(out / "runs.parquet", engine="pyarrow", index=False)
@@ -211,20 +220,23 @@ class Study:
         return self.batch.diagram_for(self.cases[index])
 
 
-def _part_name(i: int) -> str:
-    return f"part_{i:06d}.parquet"
+def _part_name(chunk: Sequence[Case]) -> str:
+    """Named by the runs it holds (first index, count): studies of different
+    sizes in one directory share the chunks they have in common."""
+    return f"part_{chunk[0].index:07d}_{len(chunk)}.parquet"
 
 
-def _part_ok(path: Path) -> bool:
+def _part_ok(path: Path, indices: list[int]) -> bool:
+    """The part exists, reads, and holds exactly these runs (else it is run again)."""
     if not path.exists():
         return False
     try:
         import pyarrow.parquet as pq
 
-        pq.read_metadata(path)
-        return True
+        got = pq.read_table(path, columns=["index"]).column("index").to_pylist()
     except Exception:  # a damaged part is run again
         return False
+    return got == indices
 
 
 def prepare(
