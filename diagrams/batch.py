@@ -34,7 +34,7 @@ from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from slipsim.diagrams.engine import Plan, _kernel_ref, build_plan, dispatch_module, run_plan
+from slipsim.diagrams.engine import Plan, build_plan, dispatch_module, run_plan
 from slipsim.diagrams.model import Diagram, load
 
 __all__ = ["Batch", "Case", "RunRecord", "LocalExecutor", "DaskExecutor", "SerialExecutor", "parse_key", "make_executor"]
@@ -105,8 +105,8 @@ class Batch:
             diagram = diagram.replace(log=list(log))
         self.diagram = diagram
         self.continuous = continuous
-        self.plan: Plan = build_plan(diagram, continuous=continuous)
-        self.module = dispatch_module(self.plan.out_refs, self.plan.step_refs)
+        self._runner = _Runner(diagram, continuous)
+        self.plan: Plan = self._runner.plan
         self._index = {n: b for b, n in enumerate(self.plan.names)}
         self._given = diagram.effective_params
         self._specs = diagram.specs
@@ -196,8 +196,9 @@ class Batch:
                 keys = ", ".join(f"{blk}.{n}" + (f"[{i[0]},{i[1]}]" if i else "") for n, i in changes) or f"{blk}.seed"
                 raise ValueError(f"{keys}: {' '.join(str(exc).split())}") from None
             k0, k1 = old.kernel, new.kernel
-            same = (k1.p.size == k0.p.size and k1.x0.size == k0.x0.size and _kernel_ref(k1.output) == _kernel_ref(k0.output)
-                    and (k0.step is None) == (k1.step is None) and (k0.step is None or _kernel_ref(k1.step) == _kernel_ref(k0.step)))
+            # the plan's compiled calls stay valid only for the very same kernels
+            same = (k1.p.size == k0.p.size and k1.x0.size == k0.x0.size and k1.output is k0.output
+                    and k1.step is k0.step)
             if not same:
                 raise ValueError(f"{blk}: changing {', '.join(n for n, _ in changes)} changes the block's structure "
                                  "(states, parameter layout or kernels); vary it with separate diagrams")
@@ -211,12 +212,10 @@ class Batch:
         """One run (in this process). ValueError for a bad case, before running."""
         P, X0 = self.vectors(case.params, case.seed)
         t0, c0 = time.perf_counter(), time.thread_time()
-        raw = run_plan(self.diagram, self.plan, self.module, P=P, X0=X0, chunk=1 << 62)
+        signals, err = self._runner.run(P, X0)
         el, cpu = time.perf_counter() - t0, time.thread_time() - c0
-        if raw.code != 0:
-            err = raw.error(self.plan, self.diagram)
+        if err is not None:
             return RunRecord(case.index, False, None, " ".join(str(err).split()), float(err.t), el, cpu)
-        signals = {n: raw.LOG[:, i] for i, n in enumerate(raw.log_names)}
         value = signals if reduce is None else reduce(self.t, signals, case)
         return RunRecord(case.index, True, value, "", math.nan, el, cpu)
 
@@ -281,6 +280,23 @@ class Batch:
             if on_chunk:
                 on_chunk(done, len(cases))
         return [out[c.index] for c in cases]
+
+
+class _Runner:
+    """The engine seam: a built plan and its compiled loop, run with a
+    parameter vector and initial state (:func:`diagrams.engine.run_plan`)."""
+
+    def __init__(self, diagram: Diagram, continuous: bool) -> None:
+        self.diagram = diagram
+        self.plan = build_plan(diagram, continuous=continuous)
+        self.module = dispatch_module(self.plan.out_refs, self.plan.step_refs)
+
+    def run(self, P: np.ndarray, X0: np.ndarray):
+        """(logged signals, None), or (None, SimulationError) if the run stopped."""
+        raw = run_plan(self.diagram, self.plan, self.module, P=P, X0=X0, chunk=1 << 62)
+        if raw.code != 0:
+            return None, raw.error(self.plan, self.diagram)
+        return {n: raw.LOG[:, i] for i, n in enumerate(raw.log_names)}, None
 
 
 @dataclass(frozen=True)
