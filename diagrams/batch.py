@@ -26,9 +26,9 @@ import math
 import multiprocessing
 import os
 import re
+import signal
 import sys
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
@@ -388,16 +388,31 @@ class LocalExecutor:
         _WORKER_BATCHES[spec] = batch  # forked children inherit the built batch
         methods = multiprocessing.get_all_start_methods()
         ctx = multiprocessing.get_context("fork" if "fork" in methods and sys.platform != "darwin" else "spawn")
-        with ProcessPoolExecutor(max_workers=min(self.workers, len(chunks)), mp_context=ctx) as pool:
-            futs = {pool.submit(run_spec_chunk, spec, ch, reduce): i for i, ch in enumerate(chunks)}
-            pending = set(futs)
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for f in finished:
-                    yield futs[f], f.result()
+        # workers ignore Ctrl-C; the parent stops them (terminate), so an
+        # interrupted study ends at once with its finished chunks written
+        pool = ctx.Pool(min(self.workers, len(chunks)), initializer=_ignore_sigint)
+        try:
+            jobs = [(i, spec, ch, reduce) for i, ch in enumerate(chunks)]
+            yield from pool.imap_unordered(_indexed_chunk, jobs)
+        except BaseException:
+            pool.terminate()
+            raise
+        else:
+            pool.close()
+        finally:
+            pool.join()
 
     def close(self) -> None:
         pass
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _indexed_chunk(job) -> tuple[int, list[RunRecord]]:
+    i, spec, cases, reduce = job
+    return i, run_spec_chunk(spec, cases, reduce)
 
 
 class DaskExecutor:

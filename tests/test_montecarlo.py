@@ -269,3 +269,30 @@ def test_lower_plant_friction_never_slips_less(tmp_path):
     lo, hi = ok.head(6)["slip_translation"].median(), ok.tail(6)["slip_translation"].median()
     assert lo > hi
     assert Summariser(st_.metrics).signals == sorted({m.signal for m in metrics})
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_a_study_at_once_and_the_same_command_resumes(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "int"
+    cmd = [sys.executable, "-m", "slipsim", "montecarlo", "slip_avoidance", "--samples", "400", "--duration", "3",
+           "--vary", "slider.mu=normal(0.7,0.02)", "--chunk", "5", "--workers", "2", "--no-figures", "-o", str(out)]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.time() + 300
+    while not list((out / "parts").glob("part_*.parquet")) and time.time() < deadline:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    t0 = time.time()
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and time.time() - t0 < 20, err
+    assert "resume" in err
+    written = len(list((out / "parts").glob("part_*.parquet")))
+    assert 0 < written < 80 and not (out / "runs.parquet").exists()
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0 and f"{written * 5} of 400 runs already written" in done.stderr
+    assert len(pd.read_parquet(out / "runs.parquet")) == 400
