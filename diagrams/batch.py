@@ -247,8 +247,17 @@ class Batch:
             self.vectors(c.params, c.seed)
 
     def spec(self) -> "BatchSpec":
-        """What a worker process needs to rebuild this batch (picklable)."""
-        return BatchSpec(self.diagram.to_yaml(), self.diagram.source, self.continuous, _digest(self.plan))
+        """What a worker process needs to rebuild this batch (picklable).
+
+        ``yaml`` is None for a diagram that has no YAML form (a parameter given
+        from Python only): forked local workers inherit the batch itself, other
+        workers refuse it with a one-line error.
+        """
+        try:
+            text = self.diagram.to_yaml()
+        except Exception:  # a value YAML cannot represent
+            text = None
+        return BatchSpec(text, self.diagram.source, self.continuous, _digest(self.plan))
 
     def run(
         self,
@@ -304,7 +313,7 @@ class BatchSpec:
     """A batch as text: the diagram's YAML, its source name, the run mode and
     a digest of the plan's vectors (a worker checks it rebuilt the same plan)."""
 
-    yaml: str
+    yaml: str | None
     source: str
     continuous: bool
     digest: str
@@ -324,6 +333,9 @@ def batch_from_spec(spec: BatchSpec) -> Batch:
     """The worker's Batch for a spec (built once per process)."""
     b = _WORKER_BATCHES.get(spec)
     if b is None:
+        if spec.yaml is None:
+            raise ValueError(f"{spec.source}: this diagram has no YAML form (a parameter given from Python only), "
+                             "so other processes cannot rebuild it; run it with workers=1 or from a file")
         b = Batch(load(spec.yaml, name=spec.source), continuous=spec.continuous)
         if _digest(b.plan) != spec.digest:
             raise RuntimeError(f"{spec.source}: the worker rebuilt a different plan from the diagram's YAML")
