@@ -25,6 +25,7 @@ COMMANDS = (
     "montecarlo",
     "campaign",
     "identify",
+    "observe",
     "bench",
     "grasp",
 )
