@@ -166,3 +166,12 @@ def test_every_shipped_diagram_batches_bit_identically(name):
         assert rec.ok
         for s in ref.signals:
             assert np.array_equal(ref[s], rec.value[s]), (name, key, s)
+
+
+def test_continuous_idealisation_batches_like_simulate(noisy):
+    d = noisy.replace(duration=0.5)
+    b = Batch(d, log=["finger.f_n", "indicator.S"], continuous=True)
+    rec = b.run_case(Case(0, {"pi.k_p": 5.0, "slider.mu": 0.65}, 4))
+    ref = diagrams.simulate(d.with_params({"pi.k_p": 5.0, "slider.mu": 0.65}).replace(seed=4), continuous=True)
+    assert rec.ok and np.array_equal(ref["finger.f_n"], rec.value["finger.f_n"])
+    assert np.array_equal(ref["indicator.S"], rec.value["indicator.S"])
