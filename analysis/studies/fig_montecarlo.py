@@ -85,25 +85,36 @@ def _binned(x: np.ndarray, fail: np.ndarray, nbins: int):
     return np.array(rows)
 
 
+def _curve(ax, x, flag, nbins, **style) -> None:
+    if not x.size:
+        return
+    r = _binned(x, flag, min(nbins, max(1, x.size // 10)))
+    # clipped: at p = 0 or 1 the interval's end equals p up to rounding
+    err = np.maximum(0.0, [r[:, 1] - r[:, 2], r[:, 3] - r[:, 1]])
+    ax.errorbar(r[:, 0], r[:, 1], yerr=err, capsize=3, **style)
+
+
 def plot_p_fail(study: Study, df, path: Path, nbins: int = 10) -> Path | None:
-    """Probability of failure against each varied parameter (None: nothing varied)."""
+    """Probability of failure against each varied parameter (None: nothing
+    varied): among the runs that ran to the end, and, apart, the probability
+    that a run stopped (the simulator gave up: often a gross slip itself)."""
     if not study.vary:
         return None
     plt = _plt()
     ok = df[df["status"] == "ok"]
     n = len(study.vary)
-    fig, axes = plt.subplots(1, n, figsize=(4.4 * n, 3.4), squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(4.4 * n, 3.6), squeeze=False)
     for ax, d in zip(axes[0], study.vary):
-        x = ok[d.key].to_numpy()
-        f = ok["failed"].to_numpy()
-        if x.size:
-            r = _binned(x, f, min(nbins, max(1, x.size // 10)))
-            ax.errorbar(r[:, 0], r[:, 1], yerr=[r[:, 1] - r[:, 2], r[:, 3] - r[:, 1]], fmt="o-", capsize=3)
+        _curve(ax, ok[d.key].to_numpy(), ok["failed"].to_numpy(), nbins, fmt="o-", label="P(fail | ran to the end)")
+        stopped = (df["status"] != "ok").to_numpy()
+        if stopped.any():
+            _curve(ax, df[d.key].to_numpy(), stopped, nbins, fmt="s--", color="0.45", label="P(stopped)")
         ax.set_xlabel(f"{d.key} ({_key_unit(study, d.key) or '-'})")
-        ax.set_ylabel("P(fail)")
+        ax.set_ylabel("probability")
         ax.set_ylim(-0.02, 1.02)
         ax.set_title(d.text, fontsize=9)
         ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
     fig.suptitle(f"probability of failure ({' or '.join(c.text for c in study.criteria)}), 95 % Wilson intervals", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
