@@ -154,6 +154,7 @@ def test_every_shipped_diagram_batches_bit_identically(name):
     rng = np.random.default_rng(hash(name) % 2**32)
     keys = [f"{n}.{p.name}" for n, blk in d.blocks.items() for p in d.block_types[n].params
             if p.kind == "float" and isinstance(blk.param_values.get(p.name), float) and blk.param_values[p.name] > 0]
+    compared = 0
     for i in range(3):
         key = keys[int(rng.integers(len(keys)))]
         value = b.plan.blocks[key.split(".")[0]].param_values[key.split(".")[1]] * float(rng.uniform(0.9, 1.1))
@@ -166,6 +167,8 @@ def test_every_shipped_diagram_batches_bit_identically(name):
         assert rec.ok
         for s in ref.signals:
             assert np.array_equal(ref[s], rec.value[s]), (name, key, s)
+        compared += 1
+    assert compared >= 1, name
 
 
 def test_continuous_idealisation_batches_like_simulate(noisy):
