@@ -34,7 +34,7 @@ from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from slipsim.diagrams.engine import Plan, build_plan, dispatch_module, run_plan
+from slipsim.diagrams.engine import Plan, build_plan, dispatch_module, run_plan, step_count
 from slipsim.diagrams.model import Diagram, load
 
 __all__ = ["Batch", "Case", "RunRecord", "LocalExecutor", "DaskExecutor", "SerialExecutor", "parse_key", "make_executor"]
@@ -110,17 +110,10 @@ class Batch:
         self._index = {n: b for b, n in enumerate(self.plan.names)}
         self._given = diagram.effective_params
         self._specs = diagram.specs
-        h = diagram.base_step
-        self.t = np.arange(self.plan_log_rows()) * (h * diagram.log_every)
+        rows = step_count(diagram) // diagram.log_every + 1
+        self.t = np.arange(rows) * (diagram.base_step * diagram.log_every)  # log times (s), as simulate's
 
     # -- parameters -------------------------------------------------------------
-    def plan_log_rows(self) -> int:
-        h = self.diagram.base_step
-        nsteps = int(round(self.diagram.duration / h))
-        if abs(nsteps * h - self.diagram.duration) > 1e-9 * max(1.0, self.diagram.duration):
-            nsteps = int(np.ceil(self.diagram.duration / h - 1e-9))
-        return nsteps // self.diagram.log_every + 1
-
     def param_info(self, key: str):
         """The registry's :class:`~blocks.core.Param` of ``"block.param[...]"``
         and the value the diagram gives it (the table entry for an index);

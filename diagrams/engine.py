@@ -539,6 +539,15 @@ class RawRun:
         return _failure(self.code, self.fail, plan, diagram.base_step, diagram, self.X, self.DX)
 
 
+def step_count(diagram: Diagram) -> int:
+    """Number of base steps covering the diagram's duration."""
+    h = diagram.base_step
+    nsteps = int(round(diagram.duration / h))
+    if abs(nsteps * h - diagram.duration) > 1e-9 * max(1.0, diagram.duration):
+        nsteps = int(np.ceil(diagram.duration / h - 1e-9))
+    return nsteps
+
+
 def run_plan(
     diagram: Diagram,
     plan: Plan,
@@ -559,9 +568,7 @@ def run_plan(
     per compiled call (default: about 1 % of the run, for the progress bar).
     """
     h = diagram.base_step
-    nsteps = int(round(diagram.duration / h))
-    if abs(nsteps * h - diagram.duration) > 1e-9 * max(1.0, diagram.duration):
-        nsteps = int(np.ceil(diagram.duration / h - 1e-9))
+    nsteps = step_count(diagram)
     log_every = diagram.log_every
     nlog = nsteps // log_every + 1
     log_names = list(diagram.log)
