@@ -222,8 +222,14 @@ def test_dask_local_cluster_gives_the_local_numbers(short, tmp_path):
             dask = _study(short).run(tmp_path / "dask", executor=ex, progress=False)
         finally:
             ex.close()
+        # the command line on the same cluster
+        assert main(["montecarlo", "slip_avoidance", "--samples", "3", "--duration", "1.0", "--seed", "5", "--chunk", "2",
+                     "--vary", "slider.mu=normal(0.7,0.05)", "--vary", "pi.k_p=uniform(3,6)", "--no-figures", "--quiet",
+                     "--scheduler", cluster.scheduler_address, "-o", str(tmp_path / "cli")]) == 0
     num = [c for c in local.columns if c not in ("run_s", "cpu_s")]
     pd.testing.assert_frame_equal(local[num], dask[num], check_exact=True)
+    cli = pd.read_parquet(tmp_path / "cli" / "runs.parquet")
+    pd.testing.assert_frame_equal(cli[num], local[num].head(3), check_exact=True)
 
 
 def test_cli_bad_specifications_are_one_line_before_any_run(tmp_path, capsys):
