@@ -390,6 +390,7 @@ class LocalExecutor:
             yield from SerialExecutor().map_chunks(batch, chunks, reduce)
             return
         spec = batch.spec()
+        _WORKER_BATCHES.clear()  # one batch at a time: keep memory flat
         _WORKER_BATCHES[spec] = batch  # forked children inherit the built batch
         methods = multiprocessing.get_all_start_methods()
         ctx = multiprocessing.get_context("fork" if "fork" in methods and sys.platform != "darwin" else "spawn")
