@@ -3,7 +3,7 @@
 A :class:`Batch` builds the diagram's plan and imports its compiled loop once;
 each run then only rebuilds the parameter vector of the blocks it changes (the
 blocks' own factories, so a parameter is turned into kernel numbers in one
-place) and calls :func:`diagrams.engine.run_plan` with that vector. A run is
+place) and runs the linked plan with that vector (:func:`diagrams.engine.run`). A run is
 bit-identical to ``simulate(diagram.with_params(params).replace(seed=seed))``.
 
 Runs are grouped into chunks (lists of :class:`Case`) and a chunk is the unit
@@ -34,7 +34,8 @@ from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from slipsim.diagrams.engine import Plan, build_plan, dispatch_module, run_plan, step_count
+from slipsim.diagrams import engine
+from slipsim.diagrams.plan import Plan, build_plan, link, new_signals, new_work, settings, step_count
 from slipsim.diagrams.model import Diagram, load
 
 __all__ = ["Batch", "Case", "RunRecord", "LocalExecutor", "DaskExecutor", "SerialExecutor", "parse_key", "make_executor"]
@@ -285,20 +286,28 @@ class Batch:
 
 
 class _Runner:
-    """The engine seam: a built plan and its compiled loop, run with a
-    parameter vector and initial state (:func:`diagrams.engine.run_plan`)."""
+    """The engine seam (layout18's): a built and linked plan, run with a
+    parameter vector and initial state (:mod:`diagrams.plan`, :func:`diagrams.engine.run`)."""
 
     def __init__(self, diagram: Diagram, continuous: bool) -> None:
         self.diagram = diagram
         self.plan = build_plan(diagram, continuous=continuous)
-        self.module = dispatch_module(self.plan.out_refs, self.plan.step_refs)
+        self.settings = settings(diagram)
+        self.log_names = list(diagram.log)
+        log_idx = np.array([self.plan.y_index[n] for n in self.log_names], dtype=np.int64)
+        self.layout = link(self.plan, log_idx)
+        self.rows = self.settings.nsteps // self.settings.log_every + 1
 
     def run(self, P: np.ndarray, X0: np.ndarray):
         """(logged signals, None), or (None, SimulationError) if the run stopped."""
-        raw = run_plan(self.diagram, self.plan, self.module, P=P, X0=X0, chunk=1 << 62)
-        if raw.code != 0:
-            return None, raw.error(self.plan, self.diagram)
-        return {n: raw.LOG[:, i] for i, n in enumerate(raw.log_names)}, None
+        sig = new_signals(self.plan)
+        sig.P[:] = P
+        sig.X[:] = X0
+        work = new_work(self.plan, self.diagram, (self.rows, len(self.log_names)))
+        code, _ = engine.run(self.layout, sig, work, self.settings)
+        if code != 0:
+            return None, engine.failure(code, work.fail, self.plan, self.settings.h, self.diagram, sig.X, sig.DX)
+        return {n: work.LOG[:, i] for i, n in enumerate(self.log_names)}, None
 
 
 @dataclass(frozen=True)

@@ -56,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--out", metavar="DIR", default=None, help="output directory (default slipsim-montecarlo/<name>)")
     parser.add_argument("--workers", type=int, default=None, metavar="K", help="local worker processes (default: every core; 1: this process)")
     parser.add_argument("--scheduler", metavar="ADDRESS", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
-    parser.add_argument("--scheduler-timeout", type=float, default=10.0, metavar="S", help="seconds the scheduler has to answer (default 10)")
+    parser.add_argument("--scheduler-timeout", type=float, default=10.0, metavar="S", help="time the scheduler has to answer (s, default 10)")
     parser.add_argument("--chunk", type=int, default=25, metavar="C", help="runs per task and per part file (default 25)")
     parser.add_argument("--worst", type=int, default=3, metavar="K", help="worst runs re-simulated with full traces (default 3)")
     parser.add_argument("--overwrite", action="store_true", help="start afresh in a directory holding another study")
