@@ -119,8 +119,9 @@ def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str,
         mx = float(np.max(acl.real)) if acl.size else -np.inf
         stable = mx < -1e-9
     Lny = complex(_freqresp(L, np.array([math.pi / L.dt]))[0]) if L.dt else None
-    out = response_margins(w, Ljw, dt=float(L.dt or 0.0), nyquist=Lny, stable=stable, max_cl_pole=mx)
-    if not out["zero_loop"]:
+    out = response_margins(w, Ljw, dt=float(L.dt or 0.0), nyquist=Lny, stable=stable, max_cl_pole=mx,
+                           evaluate=lambda ww: _freqresp(L, ww))
+    if not out["zero_loop"] and stable:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             dm, dgm, dpm = control.disk_margins(L, w, skew=0.0)
@@ -140,15 +141,36 @@ def _disk(alpha: float) -> tuple[float, float]:
     return dgm, (math.degrees(math.acos(c)) if abs(c) < 1 else math.inf)
 
 
+def _refine(evaluate, a: float, b: float, g) -> float:
+    """Root in ``[a, b]`` (rad/s) of ``g(L(w))`` (a sign change), by Brent's method
+    on log-frequency with the exact response ``evaluate`` (array -> L)."""
+    import scipy.optimize
+
+    def f(lw):
+        return float(g(complex(evaluate(np.array([math.exp(lw)]))[0])))
+
+    la, lb = math.log(a), math.log(b)
+    if f(la) * f(lb) > 0:  # the grid's bracket does not hold on the exact curve
+        return math.nan
+    return math.exp(scipy.optimize.brentq(f, la, lb, xtol=1e-13, rtol=1e-13))
+
+
 def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist: complex | None = None,
-                     stable: bool | None = None, max_cl_pole: float = math.nan) -> dict[str, Any]:
+                     stable: bool | None = None, max_cl_pole: float = math.nan,
+                     evaluate=None) -> dict[str, Any]:
     """Margins from a frequency response ``L(jω)`` on the grid ``w`` (rad/s).
 
     ``nyquist``: L at the Nyquist frequency of a discrete loop (a real negative
     value there is a phase crossover); ``stable``: the closed loop's stability
     when known from elsewhere (poles, monodromy). The disk margin is the symmetric
     one, ``alpha = 1 / max|S - 1/2|`` (skew 0, SISO), with its disk gain and
-    phase margins.
+    phase margins. ``evaluate`` (frequencies -> exact L): the crossovers the grid
+    brackets are then solved exactly (Brent) instead of interpolated.
+
+    Disk margin, ``Ms`` and ``Mt`` describe a stable closed loop; for a loop known
+    to be unstable (``stable=False``) they are NaN (a robustness margin of an
+    unstable loop means nothing), and the classical margins say how far the gain
+    or phase is from the boundary on the wrong side.
     """
     w = np.asarray(w, dtype=float)
     Ljw = np.asarray(Ljw, dtype=complex)
@@ -170,6 +192,10 @@ def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist
         f = math.log(mag[i]) / (math.log(mag[i]) - math.log(mag[i + 1]))
         wc = math.exp(math.log(w[i]) + f * (math.log(w[i + 1]) - math.log(w[i])))
         phc = ph[i] + f * (ph[i + 1] - ph[i])
+        if evaluate is not None:
+            we = _refine(evaluate, w[i], w[i + 1], lambda L: math.log(abs(L)))
+            if math.isfinite(we):
+                wc, phc = we, float(np.angle(evaluate(np.array([we]))[0]))
         pm = math.degrees((phc + math.pi) % (2 * math.pi))  # 180 deg + phase, wrapped
         pm = pm - 360.0 if pm > 180.0 else pm
         pms.append(pm)
@@ -185,6 +211,12 @@ def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist
             f = (target - a) / (b - a)
             wpc = math.exp(math.log(w[i]) + f * (math.log(w[i + 1]) - math.log(w[i])))
             m = math.exp(math.log(mag[i]) + f * (math.log(mag[i + 1]) - math.log(mag[i])))
+            if evaluate is not None:
+                # angle(-L) is 0 at a crossing of the negative real axis and
+                # continuous there (its branch cut lies on the positive axis)
+                we = _refine(evaluate, w[i], w[i + 1], lambda L: np.angle(-L))
+                if math.isfinite(we):
+                    wpc, m = we, float(abs(evaluate(np.array([we]))[0]))
             gms.append(1.0 / m)
             wpcs.append(wpc)
     if pms:
@@ -216,6 +248,10 @@ def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist
         out["gm_db"] = 20.0 * math.log10(gms[k])
     else:
         out.update(gm=math.inf, gm_db=math.inf, w_pc=math.nan)
+    if stable is False:
+        out.update(Ms=math.nan, w_Ms=math.nan, Mt=math.nan, stability_margin=math.nan, disk_alpha=math.nan,
+                   disk_gm_db=math.nan, disk_pm=math.nan)
+        return out
     Sjw = 1.0 / (1.0 + Ljw)
     Tjw = Ljw * Sjw
     i = int(np.argmax(np.abs(Sjw)))

@@ -85,19 +85,49 @@ class Progress:
 # --------------------------------------------------------------------------- #
 # batched margins
 # --------------------------------------------------------------------------- #
+def _batched_response(A, B, C, D, T: float, idx: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``L_k(e^{jω_k T})`` for the batch members ``idx`` at one frequency each."""
+    n = A.shape[-1]
+    z = np.exp(1j * w * T)
+    M = z[:, None, None] * np.eye(n) - A[idx]
+    X = np.linalg.solve(M, B[idx].astype(complex))
+    return (C[idx].reshape(-1, 1, n) @ X)[:, 0, 0] + D[idx].reshape(-1)
+
+
+def _batched_bisect(A, B, C, D, T, idx, lo, hi, g, iters: int = 48) -> tuple[np.ndarray, np.ndarray]:
+    """Per batch member ``idx[k]``, the root of ``g(L)`` in ``[lo_k, hi_k]`` (rad/s),
+    bisected on log-frequency with the exact response; returns (w, L there)."""
+    la, lb = np.log(lo), np.log(hi)
+    ga = g(_batched_response(A, B, C, D, T, idx, lo))
+    for _ in range(iters):
+        lm = 0.5 * (la + lb)
+        gm = g(_batched_response(A, B, C, D, T, idx, np.exp(lm)))
+        left = np.sign(gm) == np.sign(ga)
+        la, ga = np.where(left, lm, la), np.where(left, gm, ga)
+        lb = np.where(left, lb, lm)
+    w = np.exp(0.5 * (la + lb))
+    return w, _batched_response(A, B, C, D, T, idx, w)
+
+
 def batched_loop_margins(A, B, C, D, T: float, w: np.ndarray) -> dict[str, np.ndarray]:
     """Margins of a batch of discrete SISO loops ``L_k`` (matrices with a leading
     batch axis; ``L = C (zI - A)^-1 B + D``, ``z = e^{jωT}``).
 
+    The grid ``w`` (rad/s) only brackets the crossovers; each is then solved on
+    the exact response (bisection on log-frequency, batched over the loops), as
+    :func:`analysis.linear.loops.margins` does for one loop.
+
     Returns arrays ``pm`` (deg, at the first gain crossover), ``w_c`` (rad/s),
     ``gm`` (factor; from every phase crossover of -180 deg including the Nyquist
-    frequency, the smallest increase), ``Ms``, and the frequency response ``L``.
+    frequency, the smallest increase), ``w_pc`` (rad/s), ``Ms``, and the
+    frequency response ``L`` on the grid.
     """
     A = np.asarray(A); B = np.asarray(B); C = np.asarray(C); D = np.asarray(D)
     m, n = A.shape[0], A.shape[-1]
     w = np.asarray(w, dtype=float)
     wn = np.concatenate([w, [math.pi / T]])
     z = np.exp(1j * wn * T)
+    z[-1] = -1.0  # exactly: L is real at the Nyquist frequency
     Lf = np.empty((m, wn.size), dtype=complex)
     eye = np.eye(n)
     for j0 in range(0, wn.size, 64):
@@ -112,28 +142,42 @@ def batched_loop_margins(A, B, C, D, T: float, w: np.ndarray) -> dict[str, np.nd
     mag = np.abs(L)
     ph = np.unwrap(np.angle(L), axis=1)
     out: dict[str, np.ndarray] = {}
-    # first gain crossover (|L| falls through 1)
+    r = np.arange(m)
+    # first gain crossover (|L| falls through 1), solved exactly
     cross = (mag[:, :-1] >= 1.0) & (mag[:, 1:] < 1.0)
     has = cross.any(axis=1)
     i = np.argmax(cross, axis=1)
-    r = np.arange(m)
-    lm0, lm1 = np.log(np.maximum(mag[r, i], 1e-300)), np.log(np.maximum(mag[r, i + 1], 1e-300))
-    f = np.where(has, lm0 / np.where(lm0 - lm1 == 0, 1, lm0 - lm1), 0.0)
-    lw = np.log(w)
-    wc = np.exp(lw[i] + f * (lw[i + 1] - lw[i]))
-    phc = ph[r, i] + f * (ph[r, i + 1] - ph[r, i])
-    pm = np.degrees(np.mod(phc + math.pi, 2 * math.pi))
-    pm = np.where(pm > 180.0, pm - 360.0, pm)
+    pm = np.full(m, np.nan)
+    wc = np.full(m, np.nan)
+    if has.any():
+        k = r[has]
+        wk, Lk = _batched_bisect(A, B, C, D, T, k, w[i[has]], w[i[has] + 1], lambda x: np.log(np.abs(x)))
+        p = np.degrees(np.mod(np.angle(Lk) + math.pi, 2 * math.pi))
+        pm[has] = np.where(p > 180.0, p - 360.0, p)
+        wc[has] = wk
     out["pm"] = np.where(has, pm, np.where(mag[:, -1] > 1.0, np.nan, np.inf))  # nan: |L| > 1 to Nyquist
-    out["w_c"] = np.where(has, wc, np.nan)
-    # phase crossovers of any odd multiple of -180 deg
-    k = np.floor((ph - math.pi) / (2 * math.pi))
-    pc = k[:, 1:] != k[:, :-1]
-    magc = np.where(pc, np.sqrt(mag[:, 1:] * mag[:, :-1]), 0.0)
+    out["w_c"] = wc
+    # phase crossovers of any odd multiple of -180 deg, each solved exactly:
+    # angle(-L) is 0 there and continuous (its branch cut is on the positive axis)
+    kk = np.floor((ph - math.pi) / (2 * math.pi))
+    pr, pi_ = np.nonzero(kk[:, 1:] != kk[:, :-1])
+    # the reported crossover is the one whose |L| is closest to 1 in log (the
+    # smallest destabilising gain change, up or down), as analyze_loop reports
+    inv_gm = np.zeros(m)
+    wpc = np.full(m, np.nan)
+    if pr.size:
+        wk, Lk = _batched_bisect(A, B, C, D, T, pr, w[pi_], w[pi_ + 1], lambda x: np.angle(-x))
+        for row, val, ww in zip(pr, np.abs(Lk), wk):
+            if inv_gm[row] == 0 or abs(math.log(val)) < abs(math.log(inv_gm[row])):
+                inv_gm[row], wpc[row] = val, ww
     ny = (Lny.real < 0) & (np.abs(Lny.imag) <= 1e-9 * np.abs(Lny) + 1e-15)
-    magc_max = np.maximum(magc.max(axis=1), np.where(ny, np.abs(Lny), 0.0))
     with np.errstate(divide="ignore"):
-        out["gm"] = np.where(magc_max > 0, 1.0 / np.where(magc_max > 0, magc_max, 1.0), np.inf)
+        ny &= (inv_gm == 0) | (np.abs(np.log(np.abs(Lny))) < np.abs(np.log(np.where(inv_gm > 0, inv_gm, 1.0))))
+    wpc = np.where(ny, math.pi / T, wpc)
+    inv_gm = np.where(ny, np.abs(Lny), inv_gm)
+    with np.errstate(divide="ignore"):
+        out["gm"] = np.where(inv_gm > 0, 1.0 / np.where(inv_gm > 0, inv_gm, 1.0), np.inf)
+    out["w_pc"] = wpc
     out["Ms"] = np.max(1.0 / np.abs(1.0 + L), axis=1)
     out["L"] = L
     return out
