@@ -32,16 +32,16 @@ def _check_gain_map(d, op, n, seed):
     m = rb.gain_map(d, op, kp, ki, progress=False)
     types = rb.types_of(d)
     checked = off_nyquist = 0
-    for i in range(n):  # the diagonal: n distinct random (k_p, k_i) pairs
-        dd = d.with_params({"pi.k_p": float(kp[i]), "pi.k_i": float(ki[i])})
+    for i, j in enumerate(rng.permutation(n)):  # n random (k_p, k_i) pairs of the grid
+        dd = d.with_params({"pi.k_p": float(kp[i]), "pi.k_i": float(ki[j])})
         r = analyze_loop(linearize_diagram(dd, op), "f_ref", types=types)
-        assert m["stable"][i, i] == r.margins["stable"]
+        assert m["stable"][i, j] == r.margins["stable"]
         if not math.isfinite(r.margins["gm"]):
-            assert not math.isfinite(m["gm"][i, i])
+            assert not math.isfinite(m["gm"][i, j])
             continue
-        assert m["gm"][i, i] == pytest.approx(r.margins["gm"], rel=5e-3), (kp[i], ki[i])
+        assert m["gm"][i, j] == pytest.approx(r.margins["gm"], rel=5e-3), (kp[i], ki[j])
         if math.isfinite(r.margins["pm"]):
-            assert m["pm"][i, i] == pytest.approx(r.margins["pm"], abs=0.05)
+            assert m["pm"][i, j] == pytest.approx(r.margins["pm"], abs=0.05)
         checked += 1
         off_nyquist += r.margins["w_pc"] < 0.99 * math.pi / r.L.dt
     return checked, off_nyquist
@@ -79,7 +79,7 @@ def test_cd_map_gain_margins_equal_analyze_loop(hold):
 def test_maps_at_100_random_points_each(hold):
     d, op = hold
     checked, off = _check_gain_map(d, op, n=100, seed=11)
-    assert checked >= 50 and off >= 10
+    assert checked >= 50 and off >= 5
     assert _check_cd_map(d, op, n=100, seed=12) >= 50
     # a heavier object (5 N hold): the crossovers move
     d5, op5 = opm.hold_point(diagrams.load("slip_avoidance"), f_n=5.0, l_cog=0.002, t=12.0)

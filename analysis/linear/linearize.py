@@ -644,6 +644,39 @@ class LinearDiagram:
                        inputs=["w"], outputs=["v"], name="L")
         return L
 
+    def static_gain(self, source: Key, read: Key, *, omega: float = 1e-6) -> float:
+        """Total static gain d(read)/d(source) of the continuous idealisation, with
+        the output ``source`` (``(block, signal)``) cut from every input it drives
+        and replaced by one injected signal: every path counts, the loop through
+        ``source`` is open. Evaluated at ``omega`` (rad/s) rather than at 0, where a
+        neutral state (the object's angle) can make the DC matrix singular; the
+        real part is returned.
+        """
+        source, read = tuple(source), tuple(read)
+        dsts = [d for d, s in self.driver.items() if s == source]
+        if not dsts:
+            raise ValueError(f"static_gain: {source[0]}.{source[1]} drives no input")
+        succ: dict[str, set[str]] = {n: set() for n in self.blocks}
+        pred: dict[str, set[str]] = {n: set() for n in self.blocks}
+        for s_, d_ in self.connections:
+            if s_ != source:
+                succ[s_[0]].add(d_[0])
+                pred[d_[0]].add(s_[0])
+        fwd = self._closure([d[0] for d in dsts], succ)
+        bwd = self._closure([read[0]], pred)
+        names = [n for n in self.blocks if n in fwd and n in bwd]
+        if read[0] not in names:
+            return 0.0
+        A, B, C, D, out_keys, allw = self._continuous(names, [d for d in dsts if d[0] in names], [read],
+                                                      cut=set(dsts))
+        ncol = sum(1 for d in dsts if d[0] in names)
+        r = out_keys.index(read)
+        b = B[:, :ncol].sum(axis=1)
+        g = D[r, :ncol].sum()
+        if A.size:
+            g = g + C[r] @ np.linalg.solve(1j * omega * np.eye(A.shape[0]) - A, b)
+        return float(np.real(g))
+
     def continuous_closed_loop_poles(self) -> np.ndarray:
         """Eigenvalues (1/s) of the whole closed loop, continuous idealisation."""
         names = list(self.blocks)
@@ -815,7 +848,7 @@ class LinearDiagram:
             raise ValueError(f"method must be 'lifted' or 'd2d', got {method!r}")
         if raw:
             return A, -B, C, -D, T
-        return control.ss(A, -B, C, -D, dt=T, inputs=["w"], outputs=["v"], name="L")
+        return control.ss(_snap_integrators(A), -B, C, -D, dt=T, inputs=["w"], outputs=["v"], name="L")
 
     def harmonic_response(self, opening: str | tuple[Key, Key], omega: np.ndarray, *, h: float | None = None,
                           override: Mapping[str, LinearBlock] | None = None) -> tuple[np.ndarray, float]:
@@ -966,6 +999,27 @@ class LinearDiagram:
         for (P, Q, R, S) in maps:
             Phi = P @ Phi
         return Phi, N * h
+
+
+def _snap_integrators(A: np.ndarray, tol: float = 1e-8) -> np.ndarray:
+    """``A`` with its real eigenvalues within ``tol`` of z = 1 moved to exactly 1.
+
+    Such a pole (a time constant above 2e6 s at 50 Hz) is an integrator (the PI's)
+    blurred by the rounding of the finite-difference Jacobians and of the lifting
+    product (1 - 1.7e-10 on slip_avoidance). Left there it makes L finite at
+    z = 1 and drags python-control's default Bode range down to 1e-9 rad/s. Each
+    one is moved by a rank-one change ``(1 - λ) v w^T / (w^T v)`` (right and left
+    eigenvectors), which leaves every other eigenvalue where it is.
+    """
+    if A.ndim != 2 or A.shape[0] == 0:
+        return A
+    lam, wl, vr = scipy.linalg.eig(A, left=True, right=True)
+    out = A.astype(float).copy()
+    for i, li in enumerate(lam):
+        if abs(li.imag) < tol and 0 < abs(1.0 - li.real) < tol:
+            v, w = vr[:, i:i + 1], wl[:, i:i + 1]
+            out = out + ((1.0 - li) * (v @ w.conj().T) / (w.conj().T @ v)[0, 0]).real
+    return out
 
 
 def _zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:

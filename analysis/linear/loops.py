@@ -95,6 +95,18 @@ def _freqresp(L: control.StateSpace, w: np.ndarray) -> np.ndarray:
     return (C @ X)[:, 0, 0] + D[0, 0]
 
 
+def _is_frd(L) -> bool:
+    return isinstance(L, control.FrequencyResponseData)
+
+
+def _at_z(L: control.StateSpace, z: complex) -> complex:
+    """L at one point ``z`` of the complex plane (``s`` for a continuous L)."""
+    A, B, C, D = L.A, L.B, L.C, L.D
+    if A.shape[0] == 0:
+        return complex(D[0, 0])
+    return complex((C @ np.linalg.solve(z * np.eye(A.shape[0]) - A, B))[0, 0] + D[0, 0])
+
+
 def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str, Any]:
     """Classical and disk margins of a SISO loop transfer ``L`` (negative feedback).
 
@@ -118,7 +130,7 @@ def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str,
     else:
         mx = float(np.max(acl.real)) if acl.size else -np.inf
         stable = mx < -1e-9
-    Lny = complex(_freqresp(L, np.array([math.pi / L.dt]))[0]) if L.dt else None
+    Lny = _at_z(L, -1.0) if L.dt else None
     out = response_margins(w, Ljw, dt=float(L.dt or 0.0), nyquist=Lny, stable=stable, max_cl_pole=mx,
                            evaluate=lambda ww: _freqresp(L, ww))
     if not out["zero_loop"] and stable:
@@ -287,6 +299,32 @@ class LoopResult:
         """Complementary sensitivity L/(1+L)."""
         return control.feedback(self.L, 1)
 
+    def frd(self, n: int = 4000, w_min: float = 1e-3) -> control.FrequencyResponseData:
+        """L as a python-control FRD on which ``control.stability_margins``,
+        ``bode_plot`` and ``nyquist_plot`` give this result's margins.
+
+        Why not the ``StateSpace``: python-control's margins of a discrete system
+        solve polynomial equations in z, which are ill-conditioned for a lifted
+        loop (poles clustered near z = 1: a spurious |z| = 1.004 root gives PM
+        124° at 2.7 rad/s instead of 112.4° at 1.5 rad/s), and both of its
+        methods skip the Nyquist frequency (``_z_filter`` keeps arg z < π, the FRD
+        grid stops below π/dt), where a sampled loop's gain margin often lies.
+        This FRD has ``n`` log-spaced points from ``w_min`` rad/s, the crossovers
+        of :attr:`margins` and the Nyquist frequency itself (L exactly real
+        there), with ``smooth=True`` for python-control's root finding.
+        """
+        if _is_frd(self.L):
+            return self.L
+        L = self.L
+        top = math.pi / L.dt if L.dt else 1e4
+        w = np.logspace(math.log10(w_min), math.log10(top), n)
+        extra = [self.margins.get(k, math.nan) for k in ("w_c", "w_pc")] + list(self.margins.get("crossovers", []))
+        w = np.unique(np.concatenate([w, [x for x in extra if np.isfinite(x) and w_min < x <= top]]))
+        H = _freqresp(L, w)
+        if L.dt:
+            H[-1] = _at_z(L, -1.0).real  # exactly real at z = -1
+        return control.frd(H, w, dt=L.dt, smooth=True)
+
     def as_dict(self) -> dict[str, Any]:
         return {"name": self.name, "opening": self.opening, "kind": self.kind, "kinks": self.kinks,
                 "nstates": int(getattr(self.L, "nstates", 0) or 0), **self.margins, **self.info}
@@ -304,9 +342,16 @@ def analyze_loop(
     """Open ``ld`` at ``opening`` and compute L and its margins.
 
     ``kind``: ``"sampled"`` (exact multi-rate lifting; ZOH-held injection at a
-    fast opening), ``"harmonic"`` (fundamental-harmonic response of the multi-rate
-    loop, exact at any opening, an FRD), ``"d2d"`` (Simulink-style per-block rate
-    conversion), ``"continuous"`` (``ld`` must hold continuous forms).
+    fast opening), ``"harmonic"`` (fundamental-harmonic response L_00 of the
+    multi-rate loop, an FRD: what a sinusoid test measures at any opening; at a
+    fast opening its margins are not the loop's, whose gain margin is
+    ``info["gm_exact"]``), ``"d2d"`` (Simulink-style per-block rate conversion),
+    ``"continuous"`` (``ld`` must hold continuous forms).
+
+    The result's ``L`` is a ``StateSpace`` (or an FRD for ``"harmonic"``);
+    ``result.frd()`` is the same loop as a python-control FRD on which
+    ``control.stability_margins``, ``bode_plot`` and ``nyquist_plot`` give
+    these margins (see :meth:`LoopResult.frd`).
     """
     name = opening
     if types is not None and opening in OPENINGS:
@@ -325,11 +370,21 @@ def analyze_loop(
         H, Tr = ld.harmonic_response(opening, w)
         Phi, _ = ld.monodromy()
         rad = float(np.max(np.abs(np.linalg.eigvals(Phi)))) if Phi.size else 0.0
-        L = control.frd(H, w, dt=Tr)
-        m = response_margins(w, H, dt=Tr, stable=rad < 1.0, max_cl_pole=rad)
+        Hny = complex(ld.harmonic_response(opening, np.array([math.pi / Tr]))[0][0])
+        m = response_margins(w, H, dt=Tr, nyquist=Hny, stable=rad < 1.0, max_cl_pole=rad,
+                             evaluate=lambda ww: ld.harmonic_response(opening, ww)[0])
+        if abs(Hny.imag) <= 1e-9 * abs(Hny) + 1e-15 and w[-1] < math.pi / Tr:
+            # the reader's Nyquist frequency, where L_00 is real, closes the FRD
+            w, H = np.append(w, math.pi / Tr), np.append(H, Hny.real)
+        L = control.frd(H, w, dt=Tr, smooth=True)
+        k_high = ld.gain_margin_exact(opening)[1]
         return LoopResult(name, opening, kind, kinks, L, m,
-                          {"note": "fundamental-harmonic response L_00 of the multi-rate loop (exact at any "
-                                   "opening; a FrequencyResponseData)"})
+                          {"note": "fundamental-harmonic response L_00 of the multi-rate loop (a "
+                                   "FrequencyResponseData): exactly what a sinusoid test measures, but the loop "
+                                   "is periodically time varying here, so margins read from L_00 are not the "
+                                   "loop's; the loop's gain margin is gm_exact (closed-loop monodromy)",
+                           "gm_exact": k_high,
+                           "gm_exact_db": 20 * math.log10(k_high) if 0 < k_high < math.inf else k_high})
     else:
         raise ValueError(f"kind must be 'sampled', 'harmonic', 'd2d' or 'continuous', got {kind!r}")
     res = LoopResult(name, opening, kind, kinks, L, margins(L, omega))

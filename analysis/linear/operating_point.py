@@ -32,6 +32,7 @@ import numpy as np
 import scipy.optimize
 
 __all__ = [
+    "NoHoldError",
     "OperatingPoint",
     "evaluate",
     "residual",
@@ -48,6 +49,20 @@ Key = tuple[str, str]
 
 #: Block types that take the contact parameter set (object, mu, beta_a, ...).
 CONTACT_BLOCK_TYPES = ("slider", "cor_estimator", "observer", "slip_indicator")
+
+
+class NoHoldError(ValueError):
+    """The diagram has no hold (steady state with the object at rest) near the guess.
+
+    A finding, not a malfunction: e.g. a plant whose real friction is below the
+    controller's model slips at the force the controller settles at. ``residual``
+    is the steady-state residual left, ``where`` the state it is largest at.
+    """
+
+    def __init__(self, message: str, residual: float = math.nan, where: str = "") -> None:
+        super().__init__(message)
+        self.residual = float(residual)
+        self.where = where
 
 
 # --------------------------------------------------------------------------- #
@@ -278,7 +293,7 @@ def solve(
 
     Raises
     ------
-    ValueError
+    NoHoldError
         When no steady state is found (the residual stays above ``1e-6``).
     """
     x0 = {n: np.asarray(x_guess.get(n, b.x0), dtype=float).copy() for n, b in blocks.items()}
@@ -327,10 +342,8 @@ def solve(
     if not np.isfinite(res) or res > 1e-6:
         worst = max(((n, i, abs(v[i])) for n, v in r.items() for i in range(v.size) if (n, i) not in clocks),
                     key=lambda a: a[2])
-        raise ValueError(
-            f"no steady state found near the guess: residual {res:.3g} at "
-            f"{worst[0]}.{blocks[worst[0]].state_labels[worst[1]]}"
-        )
+        where = f"{worst[0]}.{blocks[worst[0]].state_labels[worst[1]]}"
+        raise NoHoldError(f"no steady state found near the guess: residual {res:.3g} at {where}", res, where)
     u, y = evaluate(blocks, connections, x, t)
     return OperatingPoint(
         t=float(t), x=x, u=u, y=y, names=_names(blocks), residual=res,
@@ -517,7 +530,7 @@ def mass_for_force(diagram: Any, f_n: float, t: float) -> float:
 
     lo, hi = math.log(1e-4), math.log(50.0)
     if gap(lo) > 0 or gap(hi) < 0:
-        raise ValueError(f"f_n = {f_n:g} N is out of reach with masses 1e-4..50 kg for this load")
+        raise NoHoldError(f"f_n = {f_n:g} N is out of reach with masses 1e-4..50 kg for this load")
     return math.exp(scipy.optimize.brentq(gap, lo, hi, xtol=1e-12))
 
 

@@ -44,6 +44,7 @@ __all__ = [
     "envelope",
     "uncertainty",
     "rate_comparison",
+    "equivalent_delay",
     "start_at_hold",
     "sinusoid_check",
     "types_of",
@@ -77,9 +78,16 @@ class Progress:
         sys.stderr.flush()
 
     def close(self) -> None:
-        if self.enabled:
+        if self.enabled and not getattr(self, "_closed", False):
             sys.stderr.write("\n")
             sys.stderr.flush()
+        self._closed = True
+
+    def __enter__(self) -> "Progress":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()  # also on an error: the message starts on a line of its own
 
 
 # --------------------------------------------------------------------------- #
@@ -259,7 +267,8 @@ def gain_map(
     dict
         ``kp``, ``ki`` (1-D), and 2-D arrays ``[i_kp, j_ki]``: ``radius`` (spectral
         radius of the closed-loop monodromy; < 1 stable), ``stable``, ``pm`` (deg),
-        ``gm`` (factor), ``w_c`` (rad/s), ``Ms``; ``seconds`` (wall time),
+        ``gm`` (factor), ``w_c``, ``w_pc`` (gain and phase crossovers, rad/s),
+        ``Ms`` (NaN where unstable); ``seconds`` (wall time),
         ``points``, ``paper`` (the diagram's own gains).
     """
     t0 = time.perf_counter()
@@ -280,7 +289,7 @@ def gain_map(
     pts = np.column_stack([KP.ravel(), KI.ravel()])
     aff = _affine_pi(diagram, op, name, kp0, ki0)
     base = ld.blocks[name]
-    res = {k: np.empty(len(pts)) for k in ("radius", "pm", "gm", "w_c", "Ms")}
+    res = {k: np.empty(len(pts)) for k in ("radius", "pm", "gm", "w_c", "w_pc", "Ms")}
     bar = Progress(len(pts), "sweep (k_p, k_i)", progress)
     w = None
     for s in range(0, len(pts), chunk):
@@ -300,13 +309,14 @@ def gain_map(
         if w is None:
             w = np.logspace(-2, math.log10(0.999 * math.pi / T), n_freq)
         bm = batched_loop_margins(A, B, C, D, T, w)
-        for k in ("pm", "gm", "w_c", "Ms"):
+        for k in ("pm", "gm", "w_c", "w_pc", "Ms"):
             res[k][s:s + len(P)] = bm[k]
         bar.update(len(P))
     bar.close()
     shape = (kp.size, ki.size)
     out = {k: v.reshape(shape) for k, v in res.items()}
     out["stable"] = out["radius"] < 1.0
+    out["Ms"] = np.where(out["stable"], out["Ms"], np.nan)  # no sensitivity peak for an unstable loop
     out.update(kp=kp, ki=ki, opening=opening_s, paper=(kp0, ki0), points=len(pts),
                seconds=time.perf_counter() - t0, affine=aff is not None, period=T)
     return out
@@ -378,14 +388,14 @@ def cd_map(
 # --------------------------------------------------------------------------- #
 # envelope, uncertainty, rates
 # --------------------------------------------------------------------------- #
-def _loops_at(d, op, openings, kinds=("sampled", "continuous")):
+def _loops_at(d, op, openings, kinds=("sampled", "continuous"), kinks: str = "regularized"):
     types = types_of(d)
     out = {}
-    ld = linearize_diagram(d, op) if "sampled" in kinds or "d2d" in kinds else None
-    ldc = linearize_diagram(d, op, continuous=True) if "continuous" in kinds else None
+    ld = linearize_diagram(d, op, kinks=kinks)
+    ldc = linearize_diagram(d, op, continuous=True, kinks=kinks) if "continuous" in kinds else None
     for o in openings:
         for k in kinds:
-            r = analyze_loop(ldc if k == "continuous" else ld, o, types=types, kind=k)
+            r = analyze_loop(ldc if k == "continuous" else ld, o, types=types, kind=k, kinks=kinks)
             out[(o, k)] = r
     return out, ld, ldc
 
@@ -399,6 +409,7 @@ def envelope(
     t: float | None = None,
     openings: Sequence[str] = ("f_ref",),
     progress: bool = True,
+    kinks: str = "regularized",
 ) -> list[dict[str, Any]]:
     """Margins at holds across the force envelope and the objects.
 
@@ -408,23 +419,30 @@ def envelope(
     the static loop sensitivity ``dS/df_n`` at the hold.
     """
     rows = []
-    bar = Progress(len(forces) * len(objects), "envelope", progress)
-    for obj in objects:
-        for fn in forces:
-            d, op = opm.hold_point(diagram, obj=obj, f_n=fn, l_cog=l_cog, t=t)
-            loops, ld, _ = _loops_at(d, op, openings)
-            row = {"object": obj or "diagram", "f_n": float(op.info["f_n"]), "mass": op.info["mass"],
-                   "c_tilde": _get(op, d, "cor_estimator", "c_tilde"), "dS_dfn": _dS_dfn(d, op)}
-            for (o, k), r in loops.items():
-                m = r.margins
-                for key in ("gm", "gm_db", "pm", "w_c", "delay_margin", "disk_alpha", "Ms", "stable"):
-                    row[f"{o}.{k}.{key}"] = m[key]
-            o = resolve_opening(ld, types_of(d), openings[0]) if openings[0] in OPENINGS else openings[0]
-            row["gm_exact"] = ld.gain_margin_exact(o)[1]
-            rows.append(row)
-            bar.update()
-    bar.close()
+    with Progress(len(forces) * len(objects), "envelope", progress) as bar:
+        for obj in objects:
+            for fn in forces:
+                rows.append(_envelope_row(diagram, obj, fn, l_cog, t, openings, kinks))
+                bar.update()
     return rows
+
+
+def _envelope_row(diagram, obj, fn, l_cog, t, openings, kinks) -> dict[str, Any]:
+    """One envelope point; a force with no hold is a row with ``hold`` False."""
+    try:
+        d, op = opm.hold_point(diagram, obj=obj, f_n=fn, l_cog=l_cog, t=t)
+    except opm.NoHoldError as e:
+        return {"object": obj or "diagram", "f_n": float(fn), "hold": False, "reason": str(e)}
+    loops, ld, ldc = _loops_at(d, op, openings, kinks=kinks)
+    row = {"kinks": kinks, "object": obj or "diagram", "f_n": float(op.info["f_n"]), "hold": True, "mass": op.info["mass"],
+           "c_tilde": _get(op, d, "cor_estimator", "c_tilde"), "dS_dfn": _dS_dfn(d, op, ldc)}
+    for (o, k), r in loops.items():
+        m = r.margins
+        for key in ("gm", "gm_db", "pm", "w_c", "delay_margin", "disk_alpha", "Ms", "stable"):
+            row[f"{o}.{k}.{key}"] = m[key]
+    o = resolve_opening(ld, types_of(d), openings[0]) if openings[0] in OPENINGS else openings[0]
+    row["gm_exact"] = ld.gain_margin_exact(o)[1]
+    return row
 
 
 def _get(op, d, btype, sig):
@@ -434,15 +452,19 @@ def _get(op, d, btype, sig):
         return float("nan")
 
 
-def _dS_dfn(d, op) -> float:
-    """Static sensitivity dS/df_n (1/N) of the indicator (37) at the hold (its f_n input)."""
+def _dS_dfn(d, op, ldc: LinearDiagram | None = None) -> float:
+    """Total static gain dS/df_n (1/N) of the loop at the hold: S's steady change
+    per newton of grasp force, through every path (sensor, CoR estimate (13),
+    observer (21)-(22), indicator (37)), the finger's output cut from all it drives
+    (continuous idealisation, at a frequency 1e-6 rad/s: a neutral state such as
+    the object's angle makes the exact DC singular)."""
     try:
-        name = _first(d, "slip_indicator")
+        ind, fin = _first(d, "slip_indicator"), _first(d, "finger")
     except ValueError:
         return float("nan")
-    b = d.blocks[name]
-    lb = linearize_block(b, op.x[name], op.u[name], op.t)
-    return float(lb.D[0, b.input_labels.index("f_n")])
+    if ldc is None:
+        ldc = linearize_diagram(d, op, continuous=True)
+    return float(ldc.static_gain((fin, "f_n"), (ind, "S")))
 
 
 def uncertainty(
@@ -457,6 +479,7 @@ def uncertainty(
     mass: Sequence[float] = (0.8, 1.0, 1.2),
     opening: str = "f_ref",
     progress: bool = True,
+    kinks: str = "regularized",
 ) -> dict[str, Any]:
     """Margins when the real object differs from the controller's model.
 
@@ -464,8 +487,14 @@ def uncertainty(
     of ``obj``; the plant (``slider``) gets μ and β_A scaled by the factors given,
     and the load's mass is scaled (nominal mass: the one whose hold needs
     ``f_n``). Each corner gets its own hold. Returns the rows, the worst case of
-    each margin, and the true slippage indicator at each hold (S_true >= 1: the
-    real object slips although the controller sees S = S̄_a).
+    each margin over the corners that hold, and the true slippage indicator at
+    the force the controller settles at.
+
+    A corner without a hold is a finding, not an error: where the real object's
+    indicator ``S_true >= 1`` (e.g. μ 20 % below the model with S̄_a = 0.8: the
+    object is at breakaway) it slips although the controller sees S = S̄_a; such
+    rows have ``hold`` False, a ``reason``, NaN margins, and are listed in
+    ``worst["no_hold"]``.
     """
     from slipsim.blocks.paper.contact import slippage_indicator_static
 
@@ -477,41 +506,85 @@ def uncertainty(
     cmax = d0.blocks[slider].param_values.get("c_tilde_max")
     rows = []
     combos = [(a, b, c) for a in mu for b in beta_a for c in mass]
-    bar = Progress(len(combos), "uncertainty", progress)
-    for a, b, c in combos:
-        ch = {f"{slider}.mu": c0.mu * a, f"{slider}.beta_a": c0.beta_a * b, f"{load}.mass": m0 * c}
-        d, op = opm.hold_point(d0, params=ch, t=op0.t)
-        loops, ld, _ = _loops_at(d, op, [opening], kinds=("sampled",))
-        r = loops[(opening, "sampled")]
-        f_t, tau = opm.load_at_rest(d, op.t)
-        true_c = opm.contact_of(d)
-        s_true = float(slippage_indicator_static(f_t, tau, op.info["f_n"], true_c, cmax))
-        rows.append({"mu_factor": a, "beta_a_factor": b, "mass_factor": c, "f_n": op.info["f_n"],
-                     "S_true": s_true, **{k: r.margins[k] for k in ("gm_db", "pm", "w_c", "delay_margin",
-                                                                    "disk_alpha", "Ms", "stable")}})
-        bar.update()
-    bar.close()
-    worst = {
-        "pm": min(r["pm"] for r in rows),
-        "gm_db": min(r["gm_db"] for r in rows),
-        "delay_margin": min(r["delay_margin"] for r in rows),
-        "disk_alpha": min(r["disk_alpha"] for r in rows),
-        "Ms": max(r["Ms"] for r in rows),
-        "all_stable": all(r["stable"] for r in rows),
+    keys = ("gm_db", "pm", "w_c", "delay_margin", "disk_alpha", "Ms", "stable")
+    with Progress(len(combos), "uncertainty", progress) as bar:
+        for a, b, c in combos:
+            ch = {f"{slider}.mu": c0.mu * a, f"{slider}.beta_a": c0.beta_a * b, f"{load}.mass": m0 * c}
+            dc = d0.with_params(ch)
+            # the real object at the force the controller settles at (its own model)
+            f_star = opm.quasi_static_force(dc, op0.t)
+            f_t, tau = opm.load_at_rest(dc, op0.t)
+            s_true = float(slippage_indicator_static(f_t, tau, f_star, opm.contact_of(dc), cmax))
+            row = {"mu_factor": a, "beta_a_factor": b, "mass_factor": c, "f_n": f_star, "S_true": s_true}
+            try:
+                if s_true >= 1.0:  # past breakaway (LuGre: sigma0 |z| would exceed g): no rest state
+                    raise opm.NoHoldError("it slips: the real object's S >= 1 at the force the controller "
+                                          "settles at")
+                d, op = opm.hold_point(d0, params=ch, t=op0.t)
+            except opm.NoHoldError as e:
+                why = str(e)
+                rows.append({**row, "hold": False, "reason": f"no hold ({why})",
+                             **{k: (False if k == "stable" else math.nan) for k in keys}})
+                bar.update()
+                continue
+            loops, ld, _ = _loops_at(d, op, [opening], kinds=("sampled",), kinks=kinks)
+            r = loops[(opening, "sampled")]
+            rows.append({**row, "f_n": op.info["f_n"], "hold": True, **{k: r.margins[k] for k in keys}})
+            bar.update()
+    held = [r for r in rows if r["hold"]]
+
+    def worst(key, fun):
+        vals = [r[key] for r in held if r["stable"] and not math.isnan(r[key])]
+        return fun(vals) if vals else math.nan
+
+    summary = {
+        "pm": worst("pm", min),
+        "gm_db": worst("gm_db", min),
+        "delay_margin": worst("delay_margin", min),
+        "disk_alpha": worst("disk_alpha", min),
+        "Ms": worst("Ms", max),
+        "all_stable": all(r["stable"] for r in held),
+        "all_hold": len(held) == len(rows),
+        "no_hold": [{k: r[k] for k in ("mu_factor", "beta_a_factor", "mass_factor", "S_true", "reason")}
+                    for r in rows if not r["hold"]],
         "S_true_max": max(r["S_true"] for r in rows),
     }
-    return {"rows": rows, "worst": worst, "nominal_mass": m0, "object": obj or "diagram", "f_n": f_n}
+    return {"rows": rows, "worst": summary, "nominal_mass": m0, "object": obj or "diagram", "f_n": f_n,
+            "opening": opening, "kinks": kinks}
 
 
 def _has(d, btype) -> bool:
     return btype in types_of(d).values()
 
 
+def equivalent_delay(ld: LinearDiagram, ldc: LinearDiagram, opening: str, *, kind: str = "sampled",
+                     omega: np.ndarray | None = None, n: int = 60) -> dict[str, list[float]]:
+    """The delay the sampled-data loop adds to the continuous idealisation, as a
+    function of frequency: ``τ(ω) = (∠L_cont(jω) - ∠L_sampled(e^{jωT})) / ω``
+    (s), with ``phase_lost_deg`` the phase difference (deg) at the same ω. A
+    sample-and-hold is a delay of T/2 only at low frequency; the sampled inner
+    loops change their poles too, so τ varies with ω. ``kind``: ``"sampled"``
+    (lifted) or ``"harmonic"`` (L_00, at a fast opening). Default grid: ``n``
+    log-spaced points from 0.1 rad/s to 0.9 x the Nyquist frequency.
+    """
+    Ls = ld.sampled_loop(opening)
+    Lc = ldc.continuous_loop(opening)
+    if omega is None:
+        omega = np.logspace(-1, math.log10(0.9 * math.pi / Ls.dt), n)
+    w = np.asarray(omega, dtype=float)
+    hs = ld.harmonic_response(opening, w)[0] if kind == "harmonic" else Ls(np.exp(1j * w * Ls.dt))
+    hc = Lc(1j * w)
+    dphi = np.angle(np.asarray(hc) / np.asarray(hs))  # wrapped to (-pi, pi]
+    return {"w": w.tolist(), "phase_lost_deg": np.degrees(dphi).tolist(), "delay_s": (dphi / w).tolist()}
+
+
 def rate_comparison(diagram: Any, op: Any, openings: Sequence[str] = ("f_ref", "S")) -> dict[str, Any]:
     """Sampled-data vs continuous margins, and the delay the rates explain.
 
-    The phase lost at crossover ``Δφ = PM_cont - PM_sampled`` corresponds to a
-    delay ``Δφ / w_c``. The rates explain, per sample-and-hold stage on the loop,
+    The phase the rates cost, ``Δφ(ω) = ∠L_cont - ∠L_sampled`` at one frequency,
+    corresponds to a delay ``τ(ω) = Δφ(ω) / ω`` that depends on the frequency
+    (:func:`equivalent_delay`; reported on a grid and at the sampled loop's
+    gain crossover). The rates explain, per sample-and-hold stage on the loop,
     half a sample (ZOH): the 50 Hz gripper command (10 ms) and each 500 Hz stage
     (1 ms), plus the one-sample computational delays of chained discrete blocks.
     Both are reported (the sampled gripper's inner force loop also changes its
@@ -529,15 +602,20 @@ def rate_comparison(diagram: Any, op: Any, openings: Sequence[str] = ("f_ref", "
             rs = analyze_loop(ld, o, types=types, kind="harmonic")
         rc = analyze_loop(ldc, o, types=types, kind="continuous")
         rd = analyze_loop(ld, o, types=types, kind="d2d")
-        dpm = rc.margins["pm"] - rs.margins["pm"]
         wc = rs.margins["w_c"]
+        delay = equivalent_delay(ld, ldc, rs.opening, kind=rs.kind)
+        at_wc = equivalent_delay(ld, ldc, rs.opening, kind=rs.kind, omega=np.array([wc])) if np.isfinite(wc) else None
+        keys = ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")
         out["openings"][o] = {
             "sampled_kind": rs.kind,
-            "sampled": {k: rs.margins[k] for k in ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")},
-            "d2d": {k: rd.margins[k] for k in ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")},
-            "continuous": {k: rc.margins[k] for k in ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")},
-            "phase_lost_deg": dpm,
-            "equivalent_delay_s": math.radians(dpm) / wc if wc and np.isfinite(wc) else math.nan,
+            "sampled": {k: rs.margins[k] for k in keys},
+            "d2d": {k: rd.margins[k] for k in keys},
+            "continuous": {k: rc.margins[k] for k in keys},
+            # both phases at the sampled loop's crossover (one frequency), not the
+            # difference of two margins read at two crossovers
+            "phase_lost_deg": float(at_wc["phase_lost_deg"][0]) if at_wc else math.nan,
+            "equivalent_delay_s": float(at_wc["delay_s"][0]) if at_wc else math.nan,
+            "equivalent_delay_vs_frequency": delay,
             "gm_exact": ld.gain_margin_exact(rs.opening)[1],
         }
     # the delays the rates explain at the f_ref loop

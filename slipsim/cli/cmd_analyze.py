@@ -98,106 +98,146 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _clean(v):
+    """JSON-ready copy (strict JSON: see :mod:`slipsim.analysis.linear.report`)."""
+    from slipsim.analysis.linear.report import json_ready
+
+    return json_ready(v)
+
+
+def _worst(results):
+    """The worst kink rule's sampled result: an unstable one first, else the
+    smallest disk margin (an identically zero loop has an infinite one)."""
     import math
 
-    import numpy as np
+    def key(r):
+        a = r.margins.get("disk_alpha", math.nan)
+        return (bool(r.margins["stable"]), a if not math.isnan(a) else -math.inf)
 
-    if isinstance(v, dict):
-        return {str(k): _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, (np.floating, float)):
-        f = float(v)
-        return f if math.isfinite(f) else ("inf" if f > 0 else "-inf") if math.isinf(f) else None
-    if isinstance(v, (np.integer,)):
-        return int(v)
-    if isinstance(v, np.bool_):
-        return bool(v)
-    return v
+    return min((r for r in results if r.kind == "sampled"), key=key)
 
 
-def run(args: argparse.Namespace) -> int:
-    import json
-    import re
-    import warnings
-    from pathlib import Path
-
-    from slipsim.analysis.linear import fig_analysis as fa
+def _loops(d, op, openings, rules, types):
+    """Per opening and kink rule, the loop results; the report's ``loops``."""
     from slipsim.analysis.linear.linearize import linearize_diagram
-    from slipsim.analysis.linear.loops import analyze_loop, loop_table
-    from slipsim.analysis.linear.robustness import types_of
+    from slipsim.analysis.linear.loops import analyze_loop
 
-    warnings.simplefilter("ignore")
-    d, op = operating_point_from_args(args)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    types = types_of(d)
-    rules = ("regularized", "plus", "minus") if args.kinks == "all" else (args.kinks,)
-    openings = args.open or ["f_ref"]
     lds = {k: (linearize_diagram(d, op, kinks=k), linearize_diagram(d, op, continuous=True, kinks=k)) for k in rules}
-    report = {"file": str(args.file), "operating_point": op.as_dict(),
-              "sign_convention": "L = -dv/dw at the opening src.out -> dst.in (negative feedback: w = -L w)",
-              "removed_states": lds[rules[0]][0].removed_states,
-              "nonsmooth": [e.as_dict() for e in lds[rules[0]][0].nonsmooth], "loops": {}}
-    jumps = sorted({f"{e.block}.{e.row}/{e.col}" for e in lds[rules[0]][0].nonsmooth if e.kind == "jump"})
-    if jumps:
-        report["warnings"] = [
-            "the hold sits on a discontinuity (a sign that flips with the perturbation, e.g. the CoR sign "
-            "of (13) at zero torque): the linear model holds only for perturbations that keep that sign; "
-            "jumps at " + ", ".join(jumps)]
-    all_results = []
+    per_open, loops = {}, {}
     for o in openings:
         per = {}
         for k in rules:
             ld, ldc = lds[k]
             rs = [analyze_loop(ld, o, types=types, kinks=k), analyze_loop(ld, o, types=types, kind="d2d", kinks=k),
                   analyze_loop(ldc, o, types=types, kind="continuous", kinks=k)]
-            if "note" in rs[0].info:  # a fast opening: add the exact fundamental-harmonic loop
+            if "note" in rs[0].info:  # a fast opening: add the fundamental-harmonic loop
                 rs.insert(1, analyze_loop(ld, o, types=types, kind="harmonic", kinks=k))
             k_low, k_high = ld.gain_margin_exact(rs[0].opening)
             rs[0].info["gm_exact_high"] = k_high
             rs[0].info["gm_exact_low"] = k_low
             per[k] = rs
-            all_results += rs
-        worst = min((r for k in rules for r in per[k] if r.kind == "sampled"),
-                    key=lambda r: (r.margins["stable"], r.margins["disk_alpha"]))
-        report["loops"][o] = {"opening": per[rules[0]][0].opening,
-                              "by_rule": {k: [r.as_dict() for r in per[k]] for k in rules},
-                              "worst_rule": worst.kinks}
-        tag = re.sub(r"[^A-Za-z0-9_]+", "_", o).strip("_")
-        main = per[rules[0]]
-        title = (f"{Path(args.file).stem}: opening {main[0].opening}, hold f_n = "
-                 f"{_fn(op):.3g} N, |.| slope: {rules[0]}")
-        fa.bode_figure(main, out / f"bode_{tag}.png", title=title)
-        fa.nyquist_figure(main, out / f"nyquist_{tag}.png", title=title)
-        fa.sensitivity_figure(main, out / f"sensitivity_{tag}.png", title=title)
-    from slipsim.analysis.linear.robustness import envelope, rate_comparison, uncertainty
+        worst = _worst([r for k in rules for r in per[k]])
+        per_open[o] = (per, worst)
+        loops[o] = {"opening": per[rules[0]][0].opening, "by_rule": {k: [r.as_dict() for r in per[k]] for k in rules},
+                    "worst_rule": worst.kinks}
+    return lds, per_open, loops
 
+
+def run(args: argparse.Namespace) -> int:
+    import re
+    import warnings
+    from pathlib import Path
+
+    from slipsim.analysis.linear import fig_analysis as fa
+    from slipsim.analysis.linear.loops import loop_table
+    from slipsim.analysis.linear.operating_point import NoHoldError
+    from slipsim.analysis.linear.report import write_json
+    from slipsim.analysis.linear.robustness import envelope, rate_comparison, types_of, uncertainty
+
+    warnings.simplefilter("ignore")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        d, op = operating_point_from_args(args)
+    except NoHoldError as e:  # a finding: the diagram's object cannot be held
+        write_json(out / "margins.json", {"file": str(args.file), "hold": False, "reason": str(e)})
+        print(f"no hold: {e}; nothing to linearise (wrote {out}/margins.json)")
+        return 0
+    types = types_of(d)
+    rules = ("regularized", "plus", "minus") if args.kinks == "all" else (args.kinks,)
+    openings = args.open or ["f_ref"]
+    lds, per_open, loops = _loops(d, op, openings, rules, types)
+    ld0 = lds[rules[0]][0]
+    report = {"file": str(args.file), "hold": True, "operating_point": op.as_dict(),
+              "sign_convention": "L = -dv/dw at the opening src.out -> dst.in (negative feedback: w = -L w)",
+              "removed_states": ld0.removed_states, "nonsmooth": [e.as_dict() for e in ld0.nonsmooth],
+              "loops": loops}
+    jumps = sorted({f"{e.block}.{e.row}/{e.col}" for e in ld0.nonsmooth if e.kind == "jump"})
+    if jumps:
+        report["warnings"] = [
+            "the hold sits on a discontinuity (a sign that flips with the perturbation, e.g. the CoR sign "
+            "of (13) at zero torque): the linear model holds only for perturbations that keep that sign; "
+            "jumps at " + ", ".join(jumps)]
+    write_json(out / "margins.json", report)  # the results first; figures and extras follow
+    print(f"hold: f_n = {_fn(op):.4g} N (residual {op.residual:.1e}); "
+          f"removed decoupled states: {', '.join(report['removed_states']) or 'none'}")
+    print(loop_table([r for o in openings for k in rules for r in per_open[o][0][k]]))
+    for o in openings:
+        per, worst = per_open[o]
+        tag = re.sub(r"[^A-Za-z0-9_]+", "_", o).strip("_")
+        shown = per[worst.kinks]
+        title = (f"{Path(args.file).stem}: opening {shown[0].opening}, hold f_n = {_fn(op):.3g} N, "
+                 f"|.| slope: {worst.kinks}" + (" (the worst rule)" if len(rules) > 1 else ""))
+        fa.bode_figure(shown, out / f"bode_{tag}.png", title=title)
+        fa.nyquist_figure(shown, out / f"nyquist_{tag}.png", title=title)
+        fa.sensitivity_figure(shown, out / f"sensitivity_{tag}.png", title=title)
     report["rates"] = rate_comparison(d, op, openings=[o for o in openings if o != "omega_hat"] or ["f_ref"])
+    write_json(out / "margins.json", report)
     if args.envelope:
         try:
             forces = [float(x) for x in args.envelope.split(",") if x.strip()]
         except ValueError:
             raise ValueError(f"--envelope expects forces in N separated by commas, got {args.envelope!r}") from None
-        rows = envelope(d, forces=forces, l_cog=args.l_cog, t=op.t, openings=[openings[0]])
-        (out / "envelope.json").write_text(json.dumps(_clean(rows), indent=2))
+        rows = envelope(d, forces=forces, l_cog=args.l_cog, t=op.t, openings=[openings[0]],
+                        kinks=per_open[openings[0]][1].kinks)
+        write_json(out / "envelope.json", rows)
         fa.envelope_figure(rows, out / "envelope.png", opening=openings[0])
+        missing = [r for r in rows if not r["hold"]]
+        print(f"envelope: {len(rows)} holds sought, {len(missing)} without a hold"
+              + "".join(f"\n  no hold: {r['object']} at {r['f_n']:g} N ({r['reason']})" for r in missing))
     if args.uncertainty:
-        u = uncertainty(d, obj=args.object, f_n=float(_fn(op)), l_cog=args.l_cog, t=op.t,
-                        opening=openings[0])
-        (out / "uncertainty.json").write_text(json.dumps(_clean(u), indent=2))
-        w = u["worst"]
-        print(f"uncertainty ({len(u['rows'])} corners): worst PM {w['pm']:.1f} deg, GM {w['gm_db']:.1f} dB, "
-              f"disk alpha {w['disk_alpha']:.2f}, Ms {w['Ms']:.2f}, all stable {w['all_stable']}, "
-              f"true S up to {w['S_true_max']:.2f}")
-    (out / "margins.json").write_text(json.dumps(_clean(report), indent=2))
-    print(f"hold: f_n = {_fn(op):.4g} N (residual {op.residual:.1e}); "
-          f"removed decoupled states: {', '.join(report['removed_states']) or 'none'}")
-    print(loop_table(all_results))
+        u = uncertainty(d, obj=args.object, f_n=float(_fn(op)), l_cog=args.l_cog, t=op.t, opening=openings[0],
+                        kinks=per_open[openings[0]][1].kinks)
+        write_json(out / "uncertainty.json", u)
+        fa.uncertainty_figure(u, out / "uncertainty.png")
+        print(uncertainty_table(u))
+    report["figures"] = sorted(p.name for p in out.glob("*.png"))
+    write_json(out / "margins.json", report)
     for w in report.get("warnings", []):
         print(f"warning: {w}")
     print(f"wrote {out}/margins.json and Bode/Nyquist/sensitivity PNGs")
     return 0
+
+
+def uncertainty_table(u) -> str:
+    """Plain-text table of the uncertainty corners; a corner without a hold says so."""
+    import math
+
+    rows = [f"uncertainty: real object off the model ({len(u['rows'])} corners, opening {u['opening']}, "
+            f"|.| slope {u.get('kinks', 'regularized')})",
+            f"{'mu x':>5s} {'beta x':>6s} {'mass x':>6s} {'f_n N':>7s} {'S_true':>7s} {'GM dB':>7s} {'PM deg':>7s} "
+            f"{'disk a':>7s} {'Ms':>6s}  result"]
+    for r in u["rows"]:
+        def f(v, fmt):
+            return format(v, fmt) if isinstance(v, float) and not math.isnan(v) else "-"
+        res = ("stable" if r["stable"] else "UNSTABLE") if r["hold"] else r["reason"]
+        rows.append(f"{r['mu_factor']:5.2f} {r['beta_a_factor']:6.2f} {r['mass_factor']:6.2f} {r['f_n']:7.3f} "
+                    f"{r['S_true']:7.3f} {f(r['gm_db'], '7.2f'):>7s} {f(r['pm'], '7.1f'):>7s} "
+                    f"{f(r['disk_alpha'], '7.3f'):>7s} {f(r['Ms'], '6.2f'):>6s}  {res}")
+    w = u["worst"]
+    rows.append(f"worst over the {len(u['rows']) - len(w['no_hold'])} corners that hold: PM {w['pm']:.1f} deg, "
+                f"GM {w['gm_db']:.1f} dB, disk alpha {w['disk_alpha']:.2f}, Ms {w['Ms']:.2f}, "
+                f"all stable {w['all_stable']}; {len(w['no_hold'])} corners without a hold")
+    return "\n".join(rows)
 
 
 def _fn(op) -> float:

@@ -49,38 +49,50 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
     import warnings
     from pathlib import Path
 
     import numpy as np
 
     from slipsim.analysis.linear import fig_analysis as fa
-    from slipsim.cli.cmd_analyze import _clean
     from slipsim.analysis.linear.robustness import cd_map, gain_map
 
     warnings.simplefilter("ignore")
     kp, ki = _range(args.kp), _range(args.ki)
-    d, op = operating_point_from_args(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    from slipsim.analysis.linear.operating_point import NoHoldError
+    from slipsim.analysis.linear.report import write_json
+
+    try:
+        d, op = operating_point_from_args(args)
+    except NoHoldError as e:  # a finding: no hold to map around
+        write_json(out / "map_kp_ki.json", {"file": str(args.file), "hold": False, "reason": str(e)})
+        print(f"no hold: {e}; no map (wrote {out}/map_kp_ki.json)")
+        return 0
     m = gain_map(d, op, kp, ki, opening=args.open, progress=not args.no_progress)
     from slipsim.cli.cmd_analyze import _fn
 
     f_star = _fn(op)
+    data = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in m.items()}
+    data["f_n"] = f_star
+    data["null_means"] = {"gm": "no phase crossover: infinite gain margin",
+                          "pm": "no gain crossover (|L| < 1 everywhere: infinite; > 1 to Nyquist: undefined)",
+                          "w_c": "no gain crossover", "w_pc": "no phase crossover",
+                          "Ms": "closed loop unstable (a sensitivity peak of an unstable loop means nothing)"}
+    write_json(out / "map_kp_ki.json", data, indent=None)  # the results first, then the figure
     fa.map_figure(m, out / "map_kp_ki.png",
                   title=f"{Path(args.file).stem}: (k_p, k_i) map at the hold f_n = {f_star:.3g} N, "
                         f"opening {m['opening']} ({m['points']} points, {m['seconds']:.1f} s)")
-    data = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in m.items()}
-    data["f_n"] = f_star
-    (out / "map_kp_ki.json").write_text(json.dumps(_clean(data)))
     print(f"(k_p, k_i) map: {m['points']} points in {m['seconds']:.2f} s; stable {int(m['stable'].sum())}; "
           f"diagram's gains {m['paper']}")
     if args.cd:
         c = cd_map(d, op, _range(args.kcd), _range(args.zcd), _range(args.pcd), progress=not args.no_progress)
-        fa.cd_map_figure(c, out / "map_cd.png")
         cdata = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in c.items()}
-        (out / "map_cd.json").write_text(json.dumps(_clean(cdata)))
+        cdata["null_means"] = {"radius": "z_cd <= p_cd (not the paper's lag network): not computed",
+                               "gm": "no phase crossover (infinite) or not computed", "pm": "no gain crossover"}
+        write_json(out / "map_cd.json", cdata, indent=None)
+        fa.cd_map_figure(c, out / "map_cd.png")
         print(f"C_d map: {c['points']} points in {c['seconds']:.2f} s; stable {int(np.nansum(c['stable']))}")
     print(f"wrote {out}/map_kp_ki.png/json" + (" and map_cd.png/json" if args.cd else ""))
     return 0
