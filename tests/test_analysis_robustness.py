@@ -69,7 +69,8 @@ def test_harmonic_response_is_exact_where_lifting_is_and_fixes_fast_openings(hol
     L = ld.sampled_loop("ref_filter.y -> gripper.f_ref")
     H, Tr = ld.harmonic_response("ref_filter.y -> gripper.f_ref", w)
     assert Tr == pytest.approx(0.02)
-    np.testing.assert_allclose(H, L(np.exp(1j * w * L.dt)), rtol=1e-9)
+    # (the returned L has its PI integrator snapped to z = 1 from 1 - 1.7e-10: 1e-8 at 1 rad/s)
+    np.testing.assert_allclose(H, L(np.exp(1j * w * L.dt)), rtol=1e-7)
     # at S (read at 500 Hz) the loop is periodic: the measured fundamental follows L_00
     r = rb.sinusoid_check(d, op, [42.0], opening="S", settle=1.0, periods=3, amplitude=0.002)[0]
     assert abs(r["gain_err"]) < 0.10 and abs(r["phase_err"]) < 10.0

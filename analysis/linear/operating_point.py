@@ -42,6 +42,7 @@ __all__ = [
     "noiseless",
     "with_object",
     "diagram_connections",
+    "iosys_point",
     "CONTACT_BLOCK_TYPES",
 ]
 
@@ -625,3 +626,50 @@ def hold_point(
     op.info["mass"] = float(blocks[load].param_values["mass"]) if load else float("nan")
     op.info["object"] = obj or "diagram"
     return d, op
+
+
+# --------------------------------------------------------------------------- #
+# bridge to python-control's interconnection of the diagram
+# --------------------------------------------------------------------------- #
+def iosys_point(diagram: Any, op: OperatingPoint, sys: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The hold ``op`` as ``(x, u)`` vectors of ``sys = slipsim.diagrams.to_iosys(diagram, ...)``.
+
+    ``to_iosys`` interconnects the blocks' continuous forms, whose states at rest
+    are not always a discrete block's (a discretised filter's state is scaled
+    differently): each block's continuous state is solved at rest for the hold's
+    inputs and outputs, as :func:`analysis.linear.linearize.linearize_diagram`
+    does for the continuous idealisation, and stacked in the order of
+    ``sys.state_labels``. ``u`` holds, for each external input of ``sys`` (a cut
+    ``"block.signal"``), the hold's value of that input. With these,
+    ``control.linearize(sys, x, u)`` is the continuous idealisation at the hold.
+
+    Raises
+    ------
+    ValueError
+        ``sys`` does not come from ``to_iosys(diagram)`` (state or input names
+        that are not the diagram's).
+    """
+    blocks = diagram.build_blocks(continuous=True)
+    xs: dict[str, np.ndarray] = {}
+    for name, b in blocks.items():
+        x = np.asarray(op.x[name], dtype=float)
+        if not b.nstates:
+            x = np.zeros(0)
+        else:
+            targets = dict(zip(op.names[name]["outputs"], op.y[name]))
+            guess = x if b.nstates == x.size else None
+            x = block_steady_state(b, op.u[name], op.t, guess, targets)
+        xs[name] = x
+    x_vec = np.concatenate([xs[n] for n in blocks]) if blocks else np.zeros(0)
+    if x_vec.size != sys.nstates:
+        raise ValueError(f"iosys_point: the system has {sys.nstates} states, the diagram's continuous blocks "
+                         f"{x_vec.size}: pass the system to_iosys built from this diagram")
+    back = {v: k for k, v in getattr(sys, "signal_names", {}).items()}
+    u_vec = []
+    for lab in sys.input_labels:
+        key = back.get(lab)
+        if key is None or "." not in key:
+            raise ValueError(f"iosys_point: input '{lab}' of the system is not a cut 'block.signal' of the diagram")
+        blk, sig = key.split(".", 1)
+        u_vec.append(float(op.u[blk][op.names[blk]["inputs"].index(sig)]))
+    return x_vec, np.asarray(u_vec, dtype=float)
