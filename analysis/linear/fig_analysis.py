@@ -62,23 +62,25 @@ def _hz_axis(ax) -> None:
     top.set_xlabel("frequency (Hz)")
 
 
-def _mark_margins(ax1, ax2, r: LoopResult, color) -> None:
+def _mark_margins(ax1, ax2, r: LoopResult, color, text: bool = True) -> None:
     """Gain margin (arrow at the phase crossover, |L| up to 0 dB) and phase margin
     (arrow at the gain crossover, -180 deg up to the phase), as a Bode plot shows
-    them."""
+    them; ``text``: also write the values (the other curves' are in the legend)."""
     m = r.margins
     wpc, gm_db = m.get("w_pc", math.nan), m.get("gm_db", math.nan)
     if np.isfinite(wpc) and np.isfinite(gm_db):
         ax1.annotate("", xy=(wpc, 0.0), xytext=(wpc, -gm_db),
                      arrowprops=dict(arrowstyle="<->", color=color, lw=1.2))
-        ax1.text(wpc, -0.5 * gm_db, f" GM {gm_db:.1f} dB\n at {wpc:.3g} rad/s", color=color, fontsize=7,
-                 va="center", ha="right" if wpc > 0 else "left")
+        if text:
+            ax1.text(wpc, -0.5 * gm_db, f"GM {gm_db:.1f} dB \nat {wpc:.3g} rad/s ", color=color, fontsize=7,
+                     va="center", ha="right")
     wc, pm = m.get("w_c", math.nan), m.get("pm", math.nan)
     if np.isfinite(wc) and np.isfinite(pm):
         ax2.annotate("", xy=(wc, -180.0 + pm), xytext=(wc, -180.0),
                      arrowprops=dict(arrowstyle="<->", color=color, lw=1.2))
-        ax2.text(wc, -180.0 + 0.5 * pm, f" PM {pm:.1f}°\n at {wc:.3g} rad/s", color=color, fontsize=7,
-                 va="center")
+        if text:
+            ax2.text(wc, -180.0 + 0.5 * pm, f" PM {pm:.1f}°\n at {wc:.3g} rad/s", color=color, fontsize=7,
+                     va="center")
         ax1.plot([wc], [0.0], "o", color=color, ms=4)
 
 
@@ -88,7 +90,7 @@ def bode_figure(results: Sequence[LoopResult], path: str | Path, title: str = ""
     w = _grid(results)
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 7.5), sharex=True)
     zero = []
-    for r in results:
+    for n, r in enumerate(results):
         ww, L = _resp(r, w)
         c, ls = _STYLE.get(r.kind, ("k", "-"))
         lab = _label(r)
@@ -104,7 +106,7 @@ def bode_figure(results: Sequence[LoopResult], path: str | Path, title: str = ""
             lab += " (closed loop UNSTABLE)"
         ax1.semilogx(ww, 20 * np.log10(np.abs(L)), color=c, ls=ls, label=lab)
         ax2.semilogx(ww, np.degrees(np.unwrap(np.angle(L))), color=c, ls=ls)
-        _mark_margins(ax1, ax2, r, c)
+        _mark_margins(ax1, ax2, r, c, text=n == 0)
         if r.L.dt and not _is_frd(r.L):
             for ax in (ax1, ax2):
                 ax.axvline(math.pi / r.L.dt, color=c, lw=0.6, alpha=0.5)

@@ -518,6 +518,20 @@ def quasi_static_force(diagram: Any, t: float) -> float:
     return float(quasi_static_grasp_force(f_t, tau, contact, s_ref=s_ref, c_tilde_max=cmax))
 
 
+def plant_indicator(diagram: Any, f_n: float, t: float) -> float:
+    """The *plant's* slippage indicator S = σ0|z|/g (37) for the diagram's load at
+    rest under the grasp force ``f_n`` (N): the slider's own contact (which may
+    differ from the controller's in uncertainty studies) and its c~_max.
+    S >= 1: the object cannot stay at rest. NaN without a slider."""
+    from slipsim.blocks.paper.contact import slippage_indicator_static
+
+    if _first(diagram, "slider") is None or _first(diagram, "load") is None:
+        return math.nan
+    f_t, tau = load_at_rest(diagram, t)
+    cmax = diagram.blocks[_first(diagram, "slider")].param_values.get("c_tilde_max")
+    return float(slippage_indicator_static(f_t, tau, f_n, contact_of(diagram), cmax))
+
+
 def mass_for_force(diagram: Any, f_n: float, t: float) -> float:
     """Object mass (kg) of the diagram's load block for which the hold needs ``f_n`` (N)."""
     if not (isinstance(f_n, (int, float)) and f_n > 0 and math.isfinite(f_n)):
@@ -590,7 +604,14 @@ def hold_point(
     -------
     (Diagram, OperatingPoint)
         The modified diagram the point belongs to, and the point (``info``
-        carries ``f_star`` the quasi-static force, ``mass``).
+        carries ``f_star`` the quasi-static force, ``mass``, ``S_plant`` the
+        plant's own indicator at the hold).
+
+    Raises
+    ------
+    NoHoldError
+        No steady state, no mass for ``f_n``, or the plant's own indicator is
+        >= 1 at the force the controller settles at (the real object slips).
     """
     d = noiseless(diagram)
     if params:
@@ -623,6 +644,13 @@ def hold_point(
     op.info["f_star"] = f_star
     fin = _first(d, "finger")
     op.info["f_n"] = float(op[f"{fin}.f_n"]) if fin else f_star
+    s_plant = plant_indicator(d, op.info["f_n"], t_op)
+    op.info["S_plant"] = s_plant
+    if s_plant >= 1.0:
+        # the solver can meet its tolerance at breakaway (sliding that slow is
+        # below it), but the real object is past its limit surface: no rest state
+        raise NoHoldError(f"it slips: the plant's slippage indicator is {s_plant:.4f} >= 1 at the "
+                          f"{op.info['f_n']:.4g} N the controller settles at (the object is past breakaway)")
     op.info["mass"] = float(blocks[load].param_values["mass"]) if load else float("nan")
     op.info["object"] = obj or "diagram"
     return d, op

@@ -496,14 +496,11 @@ def uncertainty(
     rows have ``hold`` False, a ``reason``, NaN margins, and are listed in
     ``worst["no_hold"]``.
     """
-    from slipsim.blocks.paper.contact import slippage_indicator_static
-
     d0, op0 = opm.hold_point(diagram, obj=obj, f_n=f_n, l_cog=l_cog, t=t)
     c0 = opm.contact_of(d0)
     m0 = op0.info["mass"]
     slider = _first(d0, "slider")
     load = _first(d0, "load")
-    cmax = d0.blocks[slider].param_values.get("c_tilde_max")
     rows = []
     combos = [(a, b, c) for a in mu for b in beta_a for c in mass]
     keys = ("gm_db", "pm", "w_c", "delay_margin", "disk_alpha", "Ms", "stable")
@@ -513,14 +510,10 @@ def uncertainty(
             dc = d0.with_params(ch)
             # the real object at the force the controller settles at (its own model)
             f_star = opm.quasi_static_force(dc, op0.t)
-            f_t, tau = opm.load_at_rest(dc, op0.t)
-            s_true = float(slippage_indicator_static(f_t, tau, f_star, opm.contact_of(dc), cmax))
+            s_true = opm.plant_indicator(dc, f_star, op0.t)
             row = {"mu_factor": a, "beta_a_factor": b, "mass_factor": c, "f_n": f_star, "S_true": s_true}
             try:
-                if s_true >= 1.0:  # past breakaway (LuGre: sigma0 |z| would exceed g): no rest state
-                    raise opm.NoHoldError("it slips: the real object's S >= 1 at the force the controller "
-                                          "settles at")
-                d, op = opm.hold_point(d0, params=ch, t=op0.t)
+                d, op = opm.hold_point(d0, params=ch, t=op0.t)  # NoHoldError where S_true >= 1
             except opm.NoHoldError as e:
                 why = str(e)
                 rows.append({**row, "hold": False, "reason": f"no hold ({why})",
