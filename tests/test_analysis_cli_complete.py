@@ -48,7 +48,7 @@ def test_json_ready_round_trip():
 
 def test_analyze_every_option_reports_no_hold_corners(tmp_path, capsys):
     rc = main(["analyze", "slip_avoidance", "--open", "f_ref", "--open", "omega_hat", "--uncertainty",
-               "--envelope", "0.5", "-o", str(tmp_path)])
+               "-o", str(tmp_path)])
     assert rc == 0
     out = capsys.readouterr().out
     m = _strict(tmp_path / "margins.json")
@@ -59,7 +59,7 @@ def test_analyze_every_option_reports_no_hold_corners(tmp_path, capsys):
     reg = m["loops"]["omega_hat"]["by_rule"]["regularized"][0]
     assert reg["zero_loop"] and reg["gm"] is None and reg["infinite"]["gm"] == "+inf"
     for name in ("bode_f_ref.png", "bode_omega_hat.png", "nyquist_omega_hat.png", "sensitivity_omega_hat.png",
-                 "uncertainty.png", "envelope.png"):
+                 "uncertainty.png"):
         assert (tmp_path / name).stat().st_size > 5000, name
     assert "bode_omega_hat.png" in m["figures"]
     u = _strict(tmp_path / "uncertainty.json")
@@ -69,11 +69,6 @@ def test_analyze_every_option_reports_no_hold_corners(tmp_path, capsys):
     assert all(r["hold"] and r["S_true"] < 1.0 for r in u["rows"] if r["mu_factor"] > 0.8)
     assert len(u["worst"]["no_hold"]) == len(no_hold) and not u["worst"]["all_hold"]
     assert "no hold (it slips" in out and "corners without a hold" in out
-    env = _strict(tmp_path / "envelope.json")
-    assert len(env) == 4 and all(r["hold"] for r in env)
-    # the envelope's dS/df_n is the loop's total static gain: close to, not equal to, -(1 + gamma) S_a / f_n
-    r = next(r for r in env if abs(r["f_n"] - 0.5) < 1e-6)
-    assert -1.1 * 1.254 * 0.8 / 0.5 < r["dS_dfn"] < -0.8 * 1.254 * 0.8 / 0.5
 
 
 def test_analyze_writes_margins_before_figures(tmp_path, monkeypatch):
@@ -113,6 +108,19 @@ def test_sweep_log_grid_and_strict_json(tmp_path):
     import numpy as np
 
     assert _scale(np.geomspace(0.5, 40, 5)) == "log" and _scale(np.linspace(1, 200, 4)) == "linear"
+
+
+@pytest.mark.slow
+def test_envelope_rows_and_total_static_gain(tmp_path):
+    assert main(["analyze", "slip_avoidance", "--envelope", "0.5,16", "--kinks", "regularized",
+                 "-o", str(tmp_path)]) == 0
+    env = _strict(tmp_path / "envelope.json")
+    assert len(env) == 8 and all(r["hold"] for r in env)
+    assert (tmp_path / "envelope.png").stat().st_size > 5000
+    # dS/df_n is the loop's total static gain: near, not equal to, the partial -(1 + gamma) S_a / f_n
+    r = next(r for r in env if abs(r["f_n"] - 0.5) < 1e-6)
+    assert -1.1 * 1.254 * 0.8 / 0.5 < r["dS_dfn"] < -0.8 * 1.254 * 0.8 / 0.5
+    assert abs(r["dS_dfn"] / (-1.254 * 0.8 / 0.5) - 1) > 1e-3
 
 
 def _every_option(f, tmp_path, extra=()):

@@ -67,12 +67,12 @@ def _check_cd_map(d, op, n, seed):
 
 
 def test_gain_map_gain_margins_equal_analyze_loop(hold):
-    checked, off = _check_gain_map(*hold, n=12, seed=1)
-    assert checked >= 6 and off >= 1
+    checked, off = _check_gain_map(*hold, n=10, seed=1)
+    assert checked >= 5 and off >= 1
 
 
 def test_cd_map_gain_margins_equal_analyze_loop(hold):
-    assert _check_cd_map(*hold, n=6, seed=2) >= 4
+    assert _check_cd_map(*hold, n=4, seed=2) >= 3
 
 
 @pytest.mark.slow

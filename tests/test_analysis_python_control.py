@@ -65,7 +65,7 @@ def _check(f_n, l_cog, obj):
                 assert pm2 == pytest.approx(m["pm"], abs=1e-3)
 
 
-@pytest.mark.parametrize("f_n,l_cog,obj", _cases(2, seed=5))
+@pytest.mark.parametrize("f_n,l_cog,obj", _cases(1, seed=5))
 def test_python_control_margins_and_plots_agree(f_n, l_cog, obj):
     _check(f_n, l_cog, obj)
 

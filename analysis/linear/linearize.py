@@ -386,6 +386,7 @@ class LinearDiagram:
                 raise ValueError(f"connection -> {d[0]}.{d[1]}: block '{d[0]}' has no input '{d[1]}'")
             self.driver[d] = s
         self.removed_states: list[str] = []
+        self._cache: dict[tuple, Any] = {}  # schedules of the base blocks (never of an override)
         self._prune()
 
     def _graph(self) -> dict[tuple, set]:
@@ -869,6 +870,9 @@ class LinearDiagram:
         Returns ``(L_00 at omega, reader sample time)``.
         """
         src, dst = self._parse_opening(opening)
+        key = ("harmonic", src, dst, h) if override is None else None
+        if key is not None and key in self._cache:
+            return self._harmonic_eval(*self._cache[key], omega)
         names = self.loop_blocks(src, dst)
         over = self._merge(names, self.path_override(src, dst, names), override)
         dts = [over.get(n, self.blocks[n]).dt for n in names]
@@ -903,9 +907,16 @@ class LinearDiagram:
                     Dl[a, b] = float((R[r] @ prod(k + 1, r) @ Q[k])[0, 0])
                 elif k == r:
                     Dl[a, b] = float(S[r][0, 0])
+        lifted = (Phi, Bl, Cl, Dl, N * h, np.array(hits) * h, nr * h)
+        if key is not None:
+            self._cache[key] = lifted
+        return self._harmonic_eval(*lifted, omega)
+
+    @staticmethod
+    def _harmonic_eval(Phi, Bl, Cl, Dl, T, t, reader_dt, omega) -> tuple[np.ndarray, float]:
+        """L_00 at ``omega`` from the lifted system (see :meth:`harmonic_response`)."""
         w = np.asarray(omega, dtype=float)
-        T = N * h
-        t = np.array(hits) * h
+        nX, M = Phi.shape[0], Dl.shape[0]
         out = np.empty(w.size, dtype=complex)
         eye = np.eye(nX)
         for i, wi in enumerate(w):
@@ -913,7 +924,7 @@ class LinearDiagram:
             G = Dl + (Cl @ np.linalg.solve(z * eye - Phi, Bl) if nX else 0.0)
             e = np.exp(1j * wi * t)
             out[i] = -(np.conj(e) @ G @ e) / M
-        return out, nr * h
+        return out, reader_dt
 
     def _d2d_loop(self, names, src, dst, h, over):
         blocks = [over.get(n, self.blocks[n]) for n in names]
@@ -984,15 +995,23 @@ class LinearDiagram:
         """Closed-loop state transition over one period ``(Phi, T)``: the sampled-data
         loop is stable iff every eigenvalue of ``Phi`` lies inside the unit circle."""
         names = list(names or self.blocks)
-        idx = self.cycle_override(names)
-        # blocks with no state on a cycle and no output on one add nothing
-        onc = self._cycle_blocks()
-        names = [n for n in names if n in onc]
-        over = self._merge(names, {k: v for k, v in idx.items() if k in names}, override)
-        dts = [over.get(n, self.blocks[n]).dt for n in names]
-        if h is None:
-            h = base_step(dts)
-        groups = self._groups(names, h, over)
+        # the schedule (and the ZOH of the continuous aggregate, an expm) does not
+        # depend on ``gains``: cached for the base blocks (gain_margin_exact's search)
+        key = ("monodromy", tuple(names), h) if override is None else None
+        if key is not None and key in self._cache:
+            groups, h = self._cache[key]
+        else:
+            idx = self.cycle_override(names)
+            # blocks with no state on a cycle and no output on one add nothing
+            onc = self._cycle_blocks()
+            names = [n for n in names if n in onc]
+            over = self._merge(names, {k: v for k, v in idx.items() if k in names}, override)
+            dts = [over.get(n, self.blocks[n]).dt for n in names]
+            if h is None:
+                h = base_step(dts)
+            groups = self._groups(names, h, over)
+            if key is not None:
+                self._cache[key] = (groups, h)
         N = self._period(groups)
         maps, nX = self._phase_maps(groups, None, None, N, batch, gains=gains)
         Phi = np.broadcast_to(np.eye(nX), batch + (nX, nX)).copy()

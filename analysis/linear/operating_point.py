@@ -404,6 +404,8 @@ def block_steady_state(b: Any, u: Sequence[float], t: float, x_guess: Sequence[f
     # a clipped output (PI at its lower clamp) is flat: if the first guess lands
     # there, restart from the block's initial state and from the target value
     starts = [x[free] / sc, np.asarray(b.x0, dtype=float)[free] / sc]
+    if np.max(np.abs(F(starts[0])), initial=0.0) < 1e-14:
+        return x  # already at rest for these inputs (a later Gauss-Seidel sweep)
     if tg:
         starts.append(np.full(len(free), tg[0][1]) / sc)
     best = None
@@ -630,6 +632,13 @@ def hold_point(
     if f_n is not None:
         d = d.with_params({f"{load}.mass": mass_for_force(d, float(f_n), t_op)})
     f_star = quasi_static_force(d, t_op)
+    # the controller settles at f*; if the *plant* is past its limit surface there
+    # the object cannot rest (the solver may still meet its tolerance at
+    # breakaway, where the sliding is that slow, or fail on it): no hold
+    s_plant = plant_indicator(d, f_star, t_op)
+    if s_plant >= 1.0:
+        raise NoHoldError(f"it slips: the plant's slippage indicator is {s_plant:.4f} >= 1 at the "
+                          f"{f_star:.4g} N the controller settles at (the object is past breakaway)")
     blocks = d.blocks
     conns = diagram_connections(d)
     x = {n: b.x0.copy() for n, b in blocks.items()}
@@ -644,13 +653,7 @@ def hold_point(
     op.info["f_star"] = f_star
     fin = _first(d, "finger")
     op.info["f_n"] = float(op[f"{fin}.f_n"]) if fin else f_star
-    s_plant = plant_indicator(d, op.info["f_n"], t_op)
-    op.info["S_plant"] = s_plant
-    if s_plant >= 1.0:
-        # the solver can meet its tolerance at breakaway (sliding that slow is
-        # below it), but the real object is past its limit surface: no rest state
-        raise NoHoldError(f"it slips: the plant's slippage indicator is {s_plant:.4f} >= 1 at the "
-                          f"{op.info['f_n']:.4g} N the controller settles at (the object is past breakaway)")
+    op.info["S_plant"] = plant_indicator(d, op.info["f_n"], t_op)
     op.info["mass"] = float(blocks[load].param_values["mass"]) if load else float("nan")
     op.info["object"] = obj or "diagram"
     return d, op
