@@ -146,3 +146,10 @@ def test_every_command_completes_on_every_shipped_diagram(f, tmp_path):
 @pytest.mark.parametrize("mass", [0.02, 2.0])
 def test_every_command_completes_with_a_lighter_and_a_heavier_object(mass, tmp_path):
     _every_option("slip_avoidance", tmp_path, extra=("--mass", str(mass)))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("obj", ["big_resin_block", "small_resin_block", "plastic_bottle", "aluminum_can"])
+def test_analyze_completes_for_every_table2_object(obj, tmp_path):
+    assert main(["analyze", "exp2_small_resin", "--object", obj, "--open", "S", "-o", str(tmp_path)]) == 0
+    assert _strict(tmp_path / "margins.json")["hold"] in (True, False)

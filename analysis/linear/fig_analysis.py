@@ -353,15 +353,18 @@ def uncertainty_figure(u: dict[str, Any], path: str | Path, title: str = "") -> 
     fig, axs = plt.subplots(3, 1, figsize=(max(8, 0.42 * len(rows) + 2), 8), sharex=True)
     for ax, key, lab in ((axs[0], "pm", "phase margin (deg)"), (axs[1], "gm_db", "gain margin (dB)")):
         v = np.array([r[key] for r in rows], dtype=float)
-        ax.bar(x[held & stable], v[held & stable], color="C0", label="holds, closed loop stable")
-        ax.bar(x[held & ~stable], np.nan_to_num(v[held & ~stable]), color="C3", label="holds, closed loop UNSTABLE")
+        for sel, col, lab in ((held & stable, "C0", "holds, closed loop stable"),
+                              (held & ~stable, "C3", "holds, closed loop UNSTABLE")):
+            if sel.any():
+                ax.bar(x[sel], np.nan_to_num(v[sel]), color=col, label=lab)
         top = np.nanmax(np.where(np.isfinite(v), v, np.nan)) if np.isfinite(v).any() else 1.0
         for i in x[~held]:
             ax.axvspan(i - 0.45, i + 0.45, color="0.85")
             ax.text(i, 0.5 * top, "no hold:\nslips", ha="center", va="center", fontsize=6, rotation=90)
         ax.set_ylabel(lab)
         ax.grid(True, axis="y", alpha=0.3)
-    axs[0].legend(fontsize=7, loc="upper right")
+    if axs[0].get_legend_handles_labels()[0]:
+        axs[0].legend(fontsize=7, loc="lower right", framealpha=0.9)
     s = np.array([r["S_true"] for r in rows], dtype=float)
     axs[2].bar(x, s, color=np.where(s >= 1.0, "C3", "C2"))
     axs[2].axhline(1.0, color="k", lw=0.8, ls="--")

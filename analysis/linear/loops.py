@@ -25,7 +25,10 @@ computed with the injection held over the slow period (ZOH toward the slowest ra
 as Simulink's rate conversion does), which is conservative; the exact gain margin at
 any opening comes from the multi-rate closed loop itself
 (:meth:`analysis.linearize.LinearDiagram.gain_margin_exact`) and is the same at every
-break point of a single loop.
+break point of a single loop. The fundamental-harmonic response L_00
+(``kind="harmonic"``) is what a sinusoid test measures at a fast opening, but the
+margins read from it are not the loop's (slip_avoidance at its 7.4 N hold, opening
+S: 27.9 dB from L_00, 29.3 dB for the loop, equal to the lifted loop's at f_ref).
 
 Margins reported (:func:`margins`): gain margin (absolute and dB) and its phase
 crossover, phase margin (deg) and the gain crossover ``w_c``, the delay margin

@@ -1,9 +1,11 @@
 """``slipsim analyze``: linearise a diagram at a hold and report its loop margins.
 
-Writes, per loop opening, ``bode_<open>.png``, ``nyquist_<open>.png``,
-``sensitivity_<open>.png``, and one ``margins.json`` with the operating point, the
-margins of the sampled-data loop (exact multi-rate lifting), of the Simulink-style
-d2d conversion and of the continuous idealisation, and the non-smooth points met.
+Writes first one ``margins.json`` with the operating point, the margins of the
+sampled-data loop (exact multi-rate lifting), of the Simulink-style d2d conversion
+and of the continuous idealisation, and the non-smooth points met; then, per loop
+opening, ``bode_<open>.png``, ``nyquist_<open>.png``, ``sensitivity_<open>.png``
+(the worst kink rule); with ``--envelope`` / ``--uncertainty`` their JSON, PNG and
+table, corners without a hold included as such.
 """
 
 from __future__ import annotations
@@ -22,7 +24,12 @@ and crossover of the sampled-data loop (each block at its rate), of the Simulink
 style rate conversion and of the continuous idealisation. Sign convention: L is the
 negative-feedback loop transfer (-1 is the critical point). At the hold the |.| of
 eq. (35) sits on its kink: margins are given for the regularised slope (0) and for
-slopes +1/-1 (--kinks all, the default), the worse is flagged."""
+slopes +1/-1 (--kinks all, the default); the figures draw the worst rule, with the
+gain and phase margins marked. margins.json is written before any figure; JSON is
+strict (a margin that does not exist is null, listed under "infinite" when it is
+infinite). A hold that does not exist (e.g. a plant past breakaway at the force the
+controller settles at) is a result: reported as "no hold" in the table, the JSON
+and the uncertainty figure, never an abort."""
 
 
 def add_op_arguments(parser: argparse.ArgumentParser) -> None:
