@@ -290,29 +290,28 @@ def gain_map(
     aff = _affine_pi(diagram, op, name, kp0, ki0)
     base = ld.blocks[name]
     res = {k: np.empty(len(pts)) for k in ("radius", "pm", "gm", "w_c", "w_pc", "Ms")}
-    bar = Progress(len(pts), "sweep (k_p, k_i)", progress)
-    w = None
-    for s in range(0, len(pts), chunk):
-        P = pts[s:s + chunk]
-        if aff is not None:
-            L00, d = aff
-            mats = {m: d[m][0][None] + (P[:, 0] - kp0)[:, None, None] * d[m][1][None]
-                    + (P[:, 1] - ki0)[:, None, None] * d[m][2][None] for m in "ABCD"}
-            blk = LinearBlock(name, base.type, base.dt, mats["A"], mats["B"], mats["C"], mats["D"],
-                              base.inputs, base.outputs, L00.states)
-        else:  # not affine (e.g. a saturated PI): rebuild every point
-            blk = _stack([_relinearize(diagram, op, name, {"k_p": a, "k_i": b}) for a, b in P])
-        over = {name: blk}
-        Phi, _ = ld.monodromy(override=over, batch=(len(P),))
-        res["radius"][s:s + len(P)] = np.max(np.abs(np.linalg.eigvals(Phi)), axis=1)
-        A, B, C, D, T = ld.sampled_loop(opening_s, override=over, batch=(len(P),), raw=True)
-        if w is None:
-            w = np.logspace(-2, math.log10(0.999 * math.pi / T), n_freq)
-        bm = batched_loop_margins(A, B, C, D, T, w)
-        for k in ("pm", "gm", "w_c", "w_pc", "Ms"):
-            res[k][s:s + len(P)] = bm[k]
-        bar.update(len(P))
-    bar.close()
+    with Progress(len(pts), "sweep (k_p, k_i)", progress) as bar:  # closed on errors too
+        w = None
+        for s in range(0, len(pts), chunk):
+            P = pts[s:s + chunk]
+            if aff is not None:
+                L00, d = aff
+                mats = {m: d[m][0][None] + (P[:, 0] - kp0)[:, None, None] * d[m][1][None]
+                        + (P[:, 1] - ki0)[:, None, None] * d[m][2][None] for m in "ABCD"}
+                blk = LinearBlock(name, base.type, base.dt, mats["A"], mats["B"], mats["C"], mats["D"],
+                                  base.inputs, base.outputs, L00.states)
+            else:  # not affine (e.g. a saturated PI): rebuild every point
+                blk = _stack([_relinearize(diagram, op, name, {"k_p": a, "k_i": b}) for a, b in P])
+            over = {name: blk}
+            Phi, _ = ld.monodromy(override=over, batch=(len(P),))
+            res["radius"][s:s + len(P)] = np.max(np.abs(np.linalg.eigvals(Phi)), axis=1)
+            A, B, C, D, T = ld.sampled_loop(opening_s, override=over, batch=(len(P),), raw=True)
+            if w is None:
+                w = np.logspace(-2, math.log10(0.999 * math.pi / T), n_freq)
+            bm = batched_loop_margins(A, B, C, D, T, w)
+            for k in ("pm", "gm", "w_c", "w_pc", "Ms"):
+                res[k][s:s + len(P)] = bm[k]
+            bar.update(len(P))
     shape = (kp.size, ki.size)
     out = {k: v.reshape(shape) for k, v in res.items()}
     out["stable"] = out["radius"] < 1.0
@@ -361,12 +360,11 @@ def cd_map(
     gm = np.full(shape, np.nan)
     idx = [(i, j, l) for i in range(shape[0]) for j in range(shape[1]) for l in range(shape[2])
            if z_cd[j] > p_cd[l]]
-    bar = Progress(len(idx), "sweep C_d", progress)
-    blocks = []
-    for i, j, l in idx:
-        blocks.append(_relinearize(diagram, op, name, {"k_cd": k_cd[i], "z_cd": z_cd[j], "p_cd": p_cd[l]}))
-        bar.update()
-    bar.close()
+    with Progress(len(idx), "sweep C_d", progress) as bar:  # closed on errors too
+        blocks = []
+        for i, j, l in idx:
+            blocks.append(_relinearize(diagram, op, name, {"k_cd": k_cd[i], "z_cd": z_cd[j], "p_cd": p_cd[l]}))
+            bar.update()
     if idx:
         blk = _stack(blocks)
         r_all, pm_all, gm_all = [], [], []
