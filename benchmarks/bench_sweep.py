@@ -3,8 +3,10 @@
 Linearises slip_avoidance once at a 1 N hold, then maps 50 x 50 = 2,500 gain pairs
 (batched substitution of the PI's affine linear model into the lifted 50 Hz loop),
 and compares with the naive way (re-linearise the whole diagram and rebuild the
-loop for every point) timed on a few points and extrapolated. Prints wall times and
-the ratio; no assertion (speed is reported, not tested).
+loop for every point) timed on a few points and extrapolated, and with the same
+map whose crossovers are left at the grid's brackets (the cost and the accuracy of
+solving them on the exact response). Prints wall times and ratios; no assertion
+(speed is reported, not tested).
 
     /work/venv/bin/python benchmarks/bench_sweep.py [n_kp n_ki]
 """
@@ -46,7 +48,21 @@ def main(argv: list[str]) -> int:
         np.max(np.abs(np.linalg.eigvals(Phi)))
         analyze_loop(ld, "f_ref", types=rb.types_of(dd))
     t_naive = (time.perf_counter() - t2) / n_naive
+    # the crossovers solved on the exact response (bisection) against the grid's
+    # brackets alone (no bisection step: the bracket's midpoint), same grid
+    exact_bisect = rb._batched_bisect
+    rb._batched_bisect = lambda *a, **k: exact_bisect(*a, **{**k, "iters": 0})
+    try:
+        t3 = time.perf_counter()
+        m0 = rb.gain_map(d, op, kp, ki, progress=False)
+        t_grid = time.perf_counter() - t3
+    finally:
+        rb._batched_bisect = exact_bisect
+    both = np.isfinite(m["gm"]) & np.isfinite(m0["gm"])
+    gm_err = np.abs(m0["gm"][both] / m["gm"][both] - 1)
     print(f"hold solve: {t_op:.2f} s")
+    print(f"exact crossovers cost x{t_map / t_grid:.2f} the grid-bracket-only map; the grid alone is off by up to "
+          f"{100 * gm_err.max():.2f} % in GM ({int((gm_err > 0.005).sum())} of {both.sum()} points > 0.5 %)")
     print(f"sweep: {m['points']} points in {t_map:.2f} s ({1e3 * t_map / m['points']:.2f} ms/point), "
           f"stable {int(m['stable'].sum())}/{m['points']}, PI substitution affine: {m['affine']}")
     print(f"naive per-point linearisation: {1e3 * t_naive:.0f} ms/point -> {t_naive * m['points']:.0f} s "
