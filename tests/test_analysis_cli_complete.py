@@ -153,3 +153,21 @@ def test_every_command_completes_with_a_lighter_and_a_heavier_object(mass, tmp_p
 def test_analyze_completes_for_every_table2_object(obj, tmp_path):
     assert main(["analyze", "exp2_small_resin", "--object", obj, "--open", "S", "-o", str(tmp_path)]) == 0
     assert _strict(tmp_path / "margins.json")["hold"] in (True, False)
+
+
+def test_hold_from_simulation_has_a_neutral_mode_not_an_instability():
+    """At the end of a run the object has turned (theta != 0), so the load depends
+    on theta: any angle is a hold, a closed-loop eigenvalue at z = 1 that the
+    loop cannot move. Stable (the other modes), with margins, not 'unstable'."""
+    from slipsim.analysis.linear.linearize import linearize_diagram
+    from slipsim.analysis.linear.loops import analyze_loop
+    from slipsim.analysis.linear.robustness import types_of
+
+    d = opm.noiseless(diagrams.load("slip_avoidance"))
+    op = opm.from_simulation(d)
+    assert abs(op["slider.theta"]) > 1e-4
+    ld = linearize_diagram(d, op)
+    r = analyze_loop(ld, "f_ref", types=types_of(d))
+    assert r.margins["neutral_modes"] == 1 and r.margins["stable"] and math.isfinite(r.margins["disk_alpha"])
+    k_low, k_high = ld.gain_margin_exact(r.opening)
+    assert k_high == pytest.approx(r.margins["gm"], rel=1e-3)

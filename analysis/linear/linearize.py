@@ -76,6 +76,8 @@ __all__ = [
     "linearize_block",
     "KINK_BLOCK_TYPES",
     "KINK_RULES",
+    "NEUTRAL_TOL",
+    "spectral_radius",
 ]
 
 #: Block types whose kink at 0 follows the caller's ``kinks`` rule; every other
@@ -958,7 +960,7 @@ class LinearDiagram:
 
         def radius(k):
             Phi, _ = self.monodromy(gains={dst: k})
-            return float(np.max(np.abs(np.linalg.eigvals(Phi)))) if Phi.size else 0.0
+            return float(spectral_radius(Phi))
 
         if radius(1.0) >= 1.0:
             return math.nan, math.nan
@@ -1018,6 +1020,24 @@ class LinearDiagram:
         for (P, Q, R, S) in maps:
             Phi = P @ Phi
         return Phi, N * h
+
+
+#: A closed-loop eigenvalue this close to z = 1 is *neutral*: a direction along a
+#: family of equilibria (the object's angle θ at a hold from a simulation, where
+#: the load depends on it: any angle is a hold), not an instability.
+NEUTRAL_TOL = 1e-9
+
+
+def spectral_radius(Phi: np.ndarray) -> np.ndarray:
+    """Largest |eigenvalue| of the (batched) monodromy ``Phi`` over the modes that
+    are not neutral (within :data:`NEUTRAL_TOL` of z = 1); < 1: asymptotically
+    stable apart from the neutral directions, which the loop cannot move."""
+    Phi = np.asarray(Phi)
+    if Phi.shape[-1] == 0:
+        return np.zeros(Phi.shape[:-2]) if Phi.ndim > 2 else np.float64(0.0)
+    ev = np.linalg.eigvals(Phi)
+    mag = np.where(np.abs(ev - 1.0) < NEUTRAL_TOL, 0.0, np.abs(ev))
+    return mag.max(axis=-1)
 
 
 def _snap_integrators(A: np.ndarray, tol: float = 1e-8) -> np.ndarray:

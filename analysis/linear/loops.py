@@ -50,7 +50,7 @@ from typing import Any, Mapping
 import control
 import numpy as np
 
-from slipsim.analysis.linear.linearize import KINK_RULES, LinearDiagram
+from slipsim.analysis.linear.linearize import KINK_RULES, NEUTRAL_TOL, LinearDiagram, spectral_radius
 
 __all__ = ["OPENINGS", "resolve_opening", "LoopResult", "margins", "response_margins", "analyze_loop",
            "frequency_grid", "loop_table"]
@@ -127,15 +127,20 @@ def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str,
         acl = np.array([np.inf])
     else:
         acl = np.linalg.eigvals(A - B @ C / d) if A.size else np.zeros(0)
+    # neutral closed-loop modes (z = 1 / s = 0 within NEUTRAL_TOL: a family of
+    # equilibria, e.g. the object's angle) are not instabilities: counted apart
+    neutral = np.abs(acl - (1.0 if L.dt else 0.0)) < NEUTRAL_TOL
+    live = acl[~neutral]
     if L.dt:
-        mx = float(np.max(np.abs(acl))) if acl.size else 0.0
+        mx = float(np.max(np.abs(live))) if live.size else 0.0
         stable = mx < 1.0 - 1e-9
     else:
-        mx = float(np.max(acl.real)) if acl.size else -np.inf
+        mx = float(np.max(live.real)) if live.size else -np.inf
         stable = mx < -1e-9
     Lny = _at_z(L, -1.0) if L.dt else None
     out = response_margins(w, Ljw, dt=float(L.dt or 0.0), nyquist=Lny, stable=stable, max_cl_pole=mx,
                            evaluate=lambda ww: _freqresp(L, ww))
+    out["neutral_modes"] = int(neutral.sum())
     if not out["zero_loop"] and stable:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -372,7 +377,7 @@ def analyze_loop(
         w = np.logspace(-2, math.log10(0.999 * math.pi / reader_dt), 800) if omega is None else np.asarray(omega)
         H, Tr = ld.harmonic_response(opening, w)
         Phi, _ = ld.monodromy()
-        rad = float(np.max(np.abs(np.linalg.eigvals(Phi)))) if Phi.size else 0.0
+        rad = float(spectral_radius(Phi))
         Hny = complex(ld.harmonic_response(opening, np.array([math.pi / Tr]))[0][0])
         m = response_margins(w, H, dt=Tr, nyquist=Hny, stable=rad < 1.0, max_cl_pole=rad,
                              evaluate=lambda ww: ld.harmonic_response(opening, ww)[0])

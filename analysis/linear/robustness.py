@@ -32,7 +32,8 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from slipsim.analysis.linear.linearize import LinearBlock, LinearDiagram, linearize_block, linearize_diagram
+from slipsim.analysis.linear.linearize import (LinearBlock, LinearDiagram, linearize_block, linearize_diagram,
+                                               spectral_radius)
 from slipsim.analysis.linear.loops import OPENINGS, analyze_loop, margins, resolve_opening
 from slipsim.analysis.linear import operating_point as opm
 
@@ -304,7 +305,7 @@ def gain_map(
                 blk = _stack([_relinearize(diagram, op, name, {"k_p": a, "k_i": b}) for a, b in P])
             over = {name: blk}
             Phi, _ = ld.monodromy(override=over, batch=(len(P),))
-            res["radius"][s:s + len(P)] = np.max(np.abs(np.linalg.eigvals(Phi)), axis=1)
+            res["radius"][s:s + len(P)] = spectral_radius(Phi)
             A, B, C, D, T = ld.sampled_loop(opening_s, override=over, batch=(len(P),), raw=True)
             if w is None:
                 w = np.logspace(-2, math.log10(0.999 * math.pi / T), n_freq)
@@ -370,7 +371,7 @@ def cd_map(
         r_all, pm_all, gm_all = [], [], []
         for k, ld in lds.items():
             Phi, _ = ld.monodromy(override={name: blk}, batch=(len(idx),))
-            r_all.append(np.max(np.abs(np.linalg.eigvals(Phi)), axis=1))
+            r_all.append(spectral_radius(Phi))
             A, B, C, D, T = ld.sampled_loop(opening_s, override={name: blk}, batch=(len(idx),), raw=True)
             bm = batched_loop_margins(A, B, C, D, T, np.logspace(-2, math.log10(0.999 * math.pi / T), 240))
             pm_all.append(bm["pm"]); gm_all.append(bm["gm"])

@@ -219,6 +219,11 @@ def run(args: argparse.Namespace) -> int:
         print(uncertainty_table(u))
     report["figures"] = sorted(p.name for p in out.glob("*.png"))
     write_json(out / "margins.json", report)
+    neutral = max((r.margins.get("neutral_modes", 0) for o in openings for k in rules for r in per_open[o][0][k]),
+                  default=0)
+    if neutral:
+        print(f"note: {neutral} neutral closed-loop mode(s) at z = 1 (a family of holds, e.g. the object's angle: "
+              f"any angle is a hold); not counted as instability")
     for w in report.get("warnings", []):
         print(f"warning: {w}")
     print(f"wrote {out}/margins.json and Bode/Nyquist/sensitivity PNGs")
