@@ -175,6 +175,48 @@ def _refine(evaluate, a: float, b: float, g) -> float:
     return math.exp(scipy.optimize.brentq(f, la, lb, xtol=1e-13, rtol=1e-13))
 
 
+def _gain_crossovers(w, mag, ph, evaluate) -> tuple[list[float], list[float]]:
+    """Phase margins (deg) and gain crossovers (rad/s) where |L| = 1: bracketed on
+    the grid, interpolated, and solved on ``evaluate`` (the exact L) when given."""
+    pms, wcs = [], []
+    for i in np.nonzero(np.diff(np.sign(mag - 1.0)) != 0)[0]:
+        f = math.log(mag[i]) / (math.log(mag[i]) - math.log(mag[i + 1]))
+        wc = math.exp(math.log(w[i]) + f * (math.log(w[i + 1]) - math.log(w[i])))
+        phc = ph[i] + f * (ph[i + 1] - ph[i])
+        if evaluate is not None:
+            we = _refine(evaluate, w[i], w[i + 1], lambda L: math.log(abs(L)))
+            if math.isfinite(we):
+                wc, phc = we, float(np.angle(evaluate(np.array([we]))[0]))
+        pm = math.degrees((phc + math.pi) % (2 * math.pi))  # 180 deg + phase, wrapped
+        pms.append(pm - 360.0 if pm > 180.0 else pm)
+        wcs.append(wc)
+    return pms, wcs
+
+
+def _phase_crossovers(w, mag, ph, evaluate) -> tuple[list[float], list[float]]:
+    """Gain margins (factors) and phase crossovers (rad/s) where the phase crosses
+    an odd multiple of -180 deg; solved on ``evaluate`` when given."""
+    gms, wpcs = [], []
+    for i in range(w.size - 1):
+        a, b = ph[i], ph[i + 1]
+        ka, kb = math.floor((a - math.pi) / (2 * math.pi)), math.floor((b - math.pi) / (2 * math.pi))
+        if ka == kb:
+            continue
+        target = (max(ka, kb)) * 2 * math.pi + math.pi
+        f = (target - a) / (b - a)
+        wpc = math.exp(math.log(w[i]) + f * (math.log(w[i + 1]) - math.log(w[i])))
+        m = math.exp(math.log(mag[i]) + f * (math.log(mag[i + 1]) - math.log(mag[i])))
+        if evaluate is not None:
+            # angle(-L) is 0 at a crossing of the negative real axis and
+            # continuous there (its branch cut lies on the positive axis)
+            we = _refine(evaluate, w[i], w[i + 1], lambda L: np.angle(-L))
+            if math.isfinite(we):
+                wpc, m = we, float(abs(evaluate(np.array([we]))[0]))
+        gms.append(1.0 / m)
+        wpcs.append(wpc)
+    return gms, wpcs
+
+
 def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist: complex | None = None,
                      stable: bool | None = None, max_cl_pole: float = math.nan,
                      evaluate=None) -> dict[str, Any]:
@@ -206,39 +248,8 @@ def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist
         return out
     out["zero_loop"] = False
     mag, ph = np.abs(Ljw), np.unwrap(np.angle(Ljw))
-    # gain crossovers |L| = 1 (interpolated on the grid), phase margin and delay margin
-    pms, wcs = [], []
-    for i in np.nonzero(np.diff(np.sign(mag - 1.0)) != 0)[0]:
-        f = math.log(mag[i]) / (math.log(mag[i]) - math.log(mag[i + 1]))
-        wc = math.exp(math.log(w[i]) + f * (math.log(w[i + 1]) - math.log(w[i])))
-        phc = ph[i] + f * (ph[i + 1] - ph[i])
-        if evaluate is not None:
-            we = _refine(evaluate, w[i], w[i + 1], lambda L: math.log(abs(L)))
-            if math.isfinite(we):
-                wc, phc = we, float(np.angle(evaluate(np.array([we]))[0]))
-        pm = math.degrees((phc + math.pi) % (2 * math.pi))  # 180 deg + phase, wrapped
-        pm = pm - 360.0 if pm > 180.0 else pm
-        pms.append(pm)
-        wcs.append(wc)
-    # phase crossovers (phase = -180 mod 360), gain margin
-    gms, wpcs = [], []
-    for i in range(w.size - 1):
-        a, b = ph[i], ph[i + 1]
-        # crossing of any odd multiple of pi
-        ka, kb = math.floor((a - math.pi) / (2 * math.pi)), math.floor((b - math.pi) / (2 * math.pi))
-        if ka != kb:
-            target = (max(ka, kb)) * 2 * math.pi + math.pi
-            f = (target - a) / (b - a)
-            wpc = math.exp(math.log(w[i]) + f * (math.log(w[i + 1]) - math.log(w[i])))
-            m = math.exp(math.log(mag[i]) + f * (math.log(mag[i + 1]) - math.log(mag[i])))
-            if evaluate is not None:
-                # angle(-L) is 0 at a crossing of the negative real axis and
-                # continuous there (its branch cut lies on the positive axis)
-                we = _refine(evaluate, w[i], w[i + 1], lambda L: np.angle(-L))
-                if math.isfinite(we):
-                    wpc, m = we, float(abs(evaluate(np.array([we]))[0]))
-            gms.append(1.0 / m)
-            wpcs.append(wpc)
+    pms, wcs = _gain_crossovers(w, mag, ph, evaluate)
+    gms, wpcs = _phase_crossovers(w, mag, ph, evaluate)
     if pms:
         k = int(np.argmin(np.abs(pms)))
         out["pm"], out["w_c"] = float(pms[k]), float(wcs[k])
