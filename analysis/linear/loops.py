@@ -110,8 +110,12 @@ def _at_z(L: control.StateSpace, z: complex) -> complex:
     return complex((C @ np.linalg.solve(z * np.eye(A.shape[0]) - A, B))[0, 0] + D[0, 0])
 
 
-def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str, Any]:
+def margins(L: control.StateSpace, omega: np.ndarray | None = None, *,
+            stable: bool | None = None, max_cl_pole: float | None = None) -> dict[str, Any]:
     """Classical and disk margins of a SISO loop transfer ``L`` (negative feedback).
+
+    ``stable`` / ``max_cl_pole``: the closed loop's stability when known better
+    than from ``feedback(L)`` (the multi-rate monodromy, for an approximate L).
 
     Returns a dict (JSON-ready floats; ``inf`` where a margin does not exist):
     ``gm`` (abs), ``gm_db``, ``w_pc`` (rad/s), ``pm`` (deg), ``w_c`` (gain
@@ -131,7 +135,9 @@ def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str,
     # equilibria, e.g. the object's angle) are not instabilities: counted apart
     neutral = np.abs(acl - (1.0 if L.dt else 0.0)) < NEUTRAL_TOL
     live = acl[~neutral]
-    if L.dt:
+    if stable is not None:
+        mx = math.nan if max_cl_pole is None else float(max_cl_pole)
+    elif L.dt:
         mx = float(np.max(np.abs(live))) if live.size else 0.0
         stable = mx < 1.0 - 1e-9
     else:
@@ -406,17 +412,20 @@ def analyze_loop(
                            "gm_exact_db": 20 * math.log10(k_high) if 0 < k_high < math.inf else k_high})
     else:
         raise ValueError(f"kind must be 'sampled', 'harmonic', 'd2d' or 'continuous', got {kind!r}")
-    res = LoopResult(name, opening, kind, kinks, L, margins(L, omega))
-    if kind == "sampled":
-        dst = opening.split("->")[1].strip().split(".")[0]
-        dt_dst = ld.blocks[dst].dt
-        if L.dt and 0 < dt_dst < L.dt - 1e-12:
-            # the reader runs faster than the loop's period: L is not time invariant
-            # there; the injection is held over the slow period (Simulink-style)
-            res.info["note"] = (f"opening read at {1 / dt_dst:g} Hz inside a {1 / L.dt:g} Hz loop: injection "
-                                f"held over {L.dt:g} s (ZOH toward the slowest rate), an approximation; "
-                                f"use gain_margin_exact for the exact gain margin")
-    return res
+    dst = opening.split("->")[1].strip().split(".")[0]
+    dt_dst = ld.blocks[dst].dt
+    if kind == "sampled" and L.dt and 0 < dt_dst < L.dt - 1e-12:
+        # the reader runs faster than the loop's period: L is not time invariant
+        # there; the injection is held over the slow period (Simulink-style). The
+        # closed loop's stability is not feedback(L)'s but the monodromy's
+        rad = float(spectral_radius(ld.monodromy()[0]))
+        res = LoopResult(name, opening, kind, kinks, L, margins(L, omega, stable=rad < 1.0, max_cl_pole=rad))
+        res.info["note"] = (f"opening read at {1 / dt_dst:g} Hz inside a {1 / L.dt:g} Hz loop: injection "
+                            f"held over {L.dt:g} s (ZOH toward the slowest rate), an approximation; "
+                            f"stability from the multi-rate closed loop; use gain_margin_exact for the "
+                            f"exact gain margin")
+        return res
+    return LoopResult(name, opening, kind, kinks, L, margins(L, omega))
 
 
 def loop_table(results: list[LoopResult]) -> str:
