@@ -164,7 +164,7 @@ def test_hold_from_simulation_has_a_neutral_mode_not_an_instability():
     from slipsim.analysis.linear.robustness import types_of
 
     d = opm.noiseless(diagrams.load("slip_avoidance"))
-    op = opm.from_simulation(d)
+    op = opm.from_simulation(d, duration=12.0)  # after the lift, before the pushes
     assert abs(op["slider.theta"]) > 1e-4
     ld = linearize_diagram(d, op)
     r = analyze_loop(ld, "f_ref", types=types_of(d))

@@ -49,7 +49,10 @@ def _check(f_n, l_cog, obj):
             else:
                 assert not math.isfinite(gm)
             assert pm == pytest.approx(m["pm"], abs=1e-3) and wc == pytest.approx(m["w_c"], rel=1e-4)
-            assert 1 / sm == pytest.approx(m["Ms"], rel=2e-3)
+            if m["stable"]:
+                assert 1 / sm == pytest.approx(m["Ms"], rel=2e-3)
+            else:  # no sensitivity peak or disk margin for an unstable closed loop
+                assert math.isnan(m["Ms"]) and math.isnan(m["disk_alpha"])
             if kind == "harmonic":
                 continue
             # the StateSpace itself: integrators exactly at z = 1, a Bode range
