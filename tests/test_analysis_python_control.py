@@ -16,7 +16,7 @@ import pytest
 from slipsim import diagrams
 from slipsim.analysis.linear import operating_point as opm
 from slipsim.analysis.linear.linearize import linearize_diagram
-from slipsim.analysis.linear.loops import analyze_loop
+from slipsim.analysis.linear.loops import analyze_loop, margins
 from slipsim.analysis.linear.robustness import types_of
 
 warnings.simplefilter("ignore")
@@ -66,7 +66,10 @@ def _check(f_n, l_cog, obj):
             nr = control.nyquist_response(r.L)
             # python-control's own count of open-loop poles outside (indent "right": |p| > 1 strictly)
             unstable_ol = sum((abs(p) > 1) if r.L.dt else (p.real > 0) for p in r.L.poles())
-            assert (nr.count + unstable_ol == 0) == m["stable"]
+            # the criterion on this L's own feedback loop (at a fast opening the
+            # ZOH-held L is an approximation; the result's "stable" is the monodromy's)
+            own = margins(r.L)["stable"] if "note" in r.info else m["stable"]
+            assert (nr.count + unstable_ol == 0) == own
             if kind == "continuous":  # no sampling: python-control's polynomial margins work here
                 gm2, pm2, *_ = control.stability_margins(r.L)
                 assert pm2 == pytest.approx(m["pm"], abs=1e-3)
