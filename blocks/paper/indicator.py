@@ -16,7 +16,7 @@ from __future__ import annotations
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, PACK_SIZE, contact_pack
+from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, MODEL_SIDE, PACK_SIZE, contact_pack
 from slipsim.blocks.paper.contact import PC_SIGMA0, nb_g
 from slipsim.blocks.core import Signal
 from slipsim.blocks import roles
@@ -77,5 +77,6 @@ SLIP_INDICATOR = declare(
     layout=(("contact", PACK_SIZE),),
     default_dt=TACTILE_DT,
     feedthrough=("S",),
+    consistent=MODEL_SIDE,  # one contact model per diagram (diagrams check it)
     roles={roles.CONTACT: True, roles.CONTROLLER_MODEL: True},
 )

@@ -81,7 +81,7 @@ import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, PACK_SIZE, contact_from, contact_pack
+from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, MODEL_SIDE, PACK_SIZE, contact_from, contact_pack
 from slipsim.blocks.paper.contact import (
     BRISTLE_RELAX_RATE,
     PC_SIGMA0,
@@ -431,5 +431,6 @@ OBSERVER = declare(
     layout=("l", "substeps", "dt", "g_min", "max_substeps", "relax_rate", ("contact", PACK_SIZE)),
     default_dt=TACTILE_DT,
     feedthrough=(),
+    consistent=MODEL_SIDE,  # one contact model per diagram (diagrams check it)
     roles={roles.CONTACT: True},
 )
