@@ -32,7 +32,8 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from slipsim.analysis.linear.linearize import LinearBlock, LinearDiagram, linearize_block, linearize_diagram
+from slipsim.analysis.linear.linearize import (LinearBlock, LinearDiagram, linearize_block, linearize_diagram,
+                                               spectral_radius)
 from slipsim.analysis.linear.loops import OPENINGS, analyze_loop, margins, resolve_opening
 from slipsim.analysis.linear import operating_point as opm
 from slipsim.blocks import roles
@@ -46,6 +47,7 @@ __all__ = [
     "envelope",
     "uncertainty",
     "rate_comparison",
+    "equivalent_delay",
     "start_at_hold",
     "sinusoid_check",
     "types_of",
@@ -79,27 +81,64 @@ class Progress:
         sys.stderr.flush()
 
     def close(self) -> None:
-        if self.enabled:
+        if self.enabled and not getattr(self, "_closed", False):
             sys.stderr.write("\n")
             sys.stderr.flush()
+        self._closed = True
+
+    def __enter__(self) -> "Progress":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()  # also on an error: the message starts on a line of its own
 
 
 # --------------------------------------------------------------------------- #
 # batched margins
 # --------------------------------------------------------------------------- #
+def _batched_response(A, B, C, D, T: float, idx: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``L_k(e^{jω_k T})`` for the batch members ``idx`` at one frequency each."""
+    n = A.shape[-1]
+    z = np.exp(1j * w * T)
+    M = z[:, None, None] * np.eye(n) - A[idx]
+    X = np.linalg.solve(M, B[idx].astype(complex))
+    return (C[idx].reshape(-1, 1, n) @ X)[:, 0, 0] + D[idx].reshape(-1)
+
+
+def _batched_bisect(A, B, C, D, T, idx, lo, hi, g, iters: int = 48) -> tuple[np.ndarray, np.ndarray]:
+    """Per batch member ``idx[k]``, the root of ``g(L)`` in ``[lo_k, hi_k]`` (rad/s),
+    bisected on log-frequency with the exact response; returns (w, L there)."""
+    la, lb = np.log(lo), np.log(hi)
+    ga = g(_batched_response(A, B, C, D, T, idx, lo))
+    for _ in range(iters):
+        lm = 0.5 * (la + lb)
+        gm = g(_batched_response(A, B, C, D, T, idx, np.exp(lm)))
+        left = np.sign(gm) == np.sign(ga)
+        la, ga = np.where(left, lm, la), np.where(left, gm, ga)
+        lb = np.where(left, lb, lm)
+    w = np.exp(0.5 * (la + lb))
+    return w, _batched_response(A, B, C, D, T, idx, w)
+
+
 def batched_loop_margins(A, B, C, D, T: float, w: np.ndarray) -> dict[str, np.ndarray]:
     """Margins of a batch of discrete SISO loops ``L_k`` (matrices with a leading
     batch axis; ``L = C (zI - A)^-1 B + D``, ``z = e^{jωT}``).
 
+    The grid ``w`` (rad/s) only brackets the crossovers; each is then solved on
+    the exact response (bisection on log-frequency, batched over the loops), as
+    :func:`analysis.linear.loops.margins` does for one loop.
+
     Returns arrays ``pm`` (deg, at the first gain crossover), ``w_c`` (rad/s),
     ``gm`` (factor; from every phase crossover of -180 deg including the Nyquist
-    frequency, the smallest increase), ``Ms``, and the frequency response ``L``.
+    frequency, the smallest increase), ``w_pc`` (rad/s), ``Ms``, and the
+    frequency response ``L`` on the grid.
     """
     A = np.asarray(A); B = np.asarray(B); C = np.asarray(C); D = np.asarray(D)
     m, n = A.shape[0], A.shape[-1]
     w = np.asarray(w, dtype=float)
     wn = np.concatenate([w, [math.pi / T]])
     z = np.exp(1j * wn * T)
+    z[-1] = -1.0  # exactly: L is real at the Nyquist frequency
     Lf = np.empty((m, wn.size), dtype=complex)
     eye = np.eye(n)
     for j0 in range(0, wn.size, 64):
@@ -114,28 +153,42 @@ def batched_loop_margins(A, B, C, D, T: float, w: np.ndarray) -> dict[str, np.nd
     mag = np.abs(L)
     ph = np.unwrap(np.angle(L), axis=1)
     out: dict[str, np.ndarray] = {}
-    # first gain crossover (|L| falls through 1)
+    r = np.arange(m)
+    # first gain crossover (|L| falls through 1), solved exactly
     cross = (mag[:, :-1] >= 1.0) & (mag[:, 1:] < 1.0)
     has = cross.any(axis=1)
     i = np.argmax(cross, axis=1)
-    r = np.arange(m)
-    lm0, lm1 = np.log(np.maximum(mag[r, i], 1e-300)), np.log(np.maximum(mag[r, i + 1], 1e-300))
-    f = np.where(has, lm0 / np.where(lm0 - lm1 == 0, 1, lm0 - lm1), 0.0)
-    lw = np.log(w)
-    wc = np.exp(lw[i] + f * (lw[i + 1] - lw[i]))
-    phc = ph[r, i] + f * (ph[r, i + 1] - ph[r, i])
-    pm = np.degrees(np.mod(phc + math.pi, 2 * math.pi))
-    pm = np.where(pm > 180.0, pm - 360.0, pm)
+    pm = np.full(m, np.nan)
+    wc = np.full(m, np.nan)
+    if has.any():
+        k = r[has]
+        wk, Lk = _batched_bisect(A, B, C, D, T, k, w[i[has]], w[i[has] + 1], lambda x: np.log(np.abs(x)))
+        p = np.degrees(np.mod(np.angle(Lk) + math.pi, 2 * math.pi))
+        pm[has] = np.where(p > 180.0, p - 360.0, p)
+        wc[has] = wk
     out["pm"] = np.where(has, pm, np.where(mag[:, -1] > 1.0, np.nan, np.inf))  # nan: |L| > 1 to Nyquist
-    out["w_c"] = np.where(has, wc, np.nan)
-    # phase crossovers of any odd multiple of -180 deg
-    k = np.floor((ph - math.pi) / (2 * math.pi))
-    pc = k[:, 1:] != k[:, :-1]
-    magc = np.where(pc, np.sqrt(mag[:, 1:] * mag[:, :-1]), 0.0)
+    out["w_c"] = wc
+    # phase crossovers of any odd multiple of -180 deg, each solved exactly:
+    # angle(-L) is 0 there and continuous (its branch cut is on the positive axis)
+    kk = np.floor((ph - math.pi) / (2 * math.pi))
+    pr, pi_ = np.nonzero(kk[:, 1:] != kk[:, :-1])
+    # the reported crossover is the one whose |L| is closest to 1 in log (the
+    # smallest destabilising gain change, up or down), as analyze_loop reports
+    inv_gm = np.zeros(m)
+    wpc = np.full(m, np.nan)
+    if pr.size:
+        wk, Lk = _batched_bisect(A, B, C, D, T, pr, w[pi_], w[pi_ + 1], lambda x: np.angle(-x))
+        for row, val, ww in zip(pr, np.abs(Lk), wk):
+            if inv_gm[row] == 0 or abs(math.log(val)) < abs(math.log(inv_gm[row])):
+                inv_gm[row], wpc[row] = val, ww
     ny = (Lny.real < 0) & (np.abs(Lny.imag) <= 1e-9 * np.abs(Lny) + 1e-15)
-    magc_max = np.maximum(magc.max(axis=1), np.where(ny, np.abs(Lny), 0.0))
     with np.errstate(divide="ignore"):
-        out["gm"] = np.where(magc_max > 0, 1.0 / np.where(magc_max > 0, magc_max, 1.0), np.inf)
+        ny &= (inv_gm == 0) | (np.abs(np.log(np.abs(Lny))) < np.abs(np.log(np.where(inv_gm > 0, inv_gm, 1.0))))
+    wpc = np.where(ny, math.pi / T, wpc)
+    inv_gm = np.where(ny, np.abs(Lny), inv_gm)
+    with np.errstate(divide="ignore"):
+        out["gm"] = np.where(inv_gm > 0, 1.0 / np.where(inv_gm > 0, inv_gm, 1.0), np.inf)
+    out["w_pc"] = wpc
     out["Ms"] = np.max(1.0 / np.abs(1.0 + L), axis=1)
     out["L"] = L
     return out
@@ -218,7 +271,8 @@ def gain_map(
     dict
         ``kp``, ``ki`` (1-D), and 2-D arrays ``[i_kp, j_ki]``: ``radius`` (spectral
         radius of the closed-loop monodromy; < 1 stable), ``stable``, ``pm`` (deg),
-        ``gm`` (factor), ``w_c`` (rad/s), ``Ms``; ``seconds`` (wall time),
+        ``gm`` (factor), ``w_c``, ``w_pc`` (gain and phase crossovers, rad/s),
+        ``Ms`` (NaN where unstable); ``seconds`` (wall time),
         ``points``, ``paper`` (the diagram's own gains).
     """
     t0 = time.perf_counter()
@@ -239,33 +293,33 @@ def gain_map(
     pts = np.column_stack([KP.ravel(), KI.ravel()])
     aff = _affine_pi(diagram, op, name, kp0, ki0)
     base = ld.blocks[name]
-    res = {k: np.empty(len(pts)) for k in ("radius", "pm", "gm", "w_c", "Ms")}
-    bar = Progress(len(pts), "sweep (k_p, k_i)", progress)
-    w = None
-    for s in range(0, len(pts), chunk):
-        P = pts[s:s + chunk]
-        if aff is not None:
-            L00, d = aff
-            mats = {m: d[m][0][None] + (P[:, 0] - kp0)[:, None, None] * d[m][1][None]
-                    + (P[:, 1] - ki0)[:, None, None] * d[m][2][None] for m in "ABCD"}
-            blk = LinearBlock(name, base.type, base.dt, mats["A"], mats["B"], mats["C"], mats["D"],
-                              base.inputs, base.outputs, L00.states)
-        else:  # not affine (e.g. a saturated PI): rebuild every point
-            blk = _stack([_relinearize(diagram, op, name, {"k_p": a, "k_i": b}) for a, b in P])
-        over = {name: blk}
-        Phi, _ = ld.monodromy(override=over, batch=(len(P),))
-        res["radius"][s:s + len(P)] = np.max(np.abs(np.linalg.eigvals(Phi)), axis=1)
-        A, B, C, D, T = ld.sampled_loop(opening_s, override=over, batch=(len(P),), raw=True)
-        if w is None:
-            w = np.logspace(-2, math.log10(0.999 * math.pi / T), n_freq)
-        bm = batched_loop_margins(A, B, C, D, T, w)
-        for k in ("pm", "gm", "w_c", "Ms"):
-            res[k][s:s + len(P)] = bm[k]
-        bar.update(len(P))
-    bar.close()
+    res = {k: np.empty(len(pts)) for k in ("radius", "pm", "gm", "w_c", "w_pc", "Ms")}
+    with Progress(len(pts), "sweep (k_p, k_i)", progress) as bar:  # closed on errors too
+        w = None
+        for s in range(0, len(pts), chunk):
+            P = pts[s:s + chunk]
+            if aff is not None:
+                L00, d = aff
+                mats = {m: d[m][0][None] + (P[:, 0] - kp0)[:, None, None] * d[m][1][None]
+                        + (P[:, 1] - ki0)[:, None, None] * d[m][2][None] for m in "ABCD"}
+                blk = LinearBlock(name, base.type, base.dt, mats["A"], mats["B"], mats["C"], mats["D"],
+                                  base.inputs, base.outputs, L00.states)
+            else:  # not affine (e.g. a saturated PI): rebuild every point
+                blk = _stack([_relinearize(diagram, op, name, {"k_p": a, "k_i": b}) for a, b in P])
+            over = {name: blk}
+            Phi, _ = ld.monodromy(override=over, batch=(len(P),))
+            res["radius"][s:s + len(P)] = spectral_radius(Phi)
+            A, B, C, D, T = ld.sampled_loop(opening_s, override=over, batch=(len(P),), raw=True)
+            if w is None:
+                w = np.logspace(-2, math.log10(0.999 * math.pi / T), n_freq)
+            bm = batched_loop_margins(A, B, C, D, T, w)
+            for k in ("pm", "gm", "w_c", "w_pc", "Ms"):
+                res[k][s:s + len(P)] = bm[k]
+            bar.update(len(P))
     shape = (kp.size, ki.size)
     out = {k: v.reshape(shape) for k, v in res.items()}
     out["stable"] = out["radius"] < 1.0
+    out["Ms"] = np.where(out["stable"], out["Ms"], np.nan)  # no sensitivity peak for an unstable loop
     out.update(kp=kp, ki=ki, opening=opening_s, paper=(kp0, ki0), points=len(pts),
                seconds=time.perf_counter() - t0, affine=aff is not None, period=T)
     return out
@@ -310,18 +364,17 @@ def cd_map(
     gm = np.full(shape, np.nan)
     idx = [(i, j, l) for i in range(shape[0]) for j in range(shape[1]) for l in range(shape[2])
            if z_cd[j] > p_cd[l]]
-    bar = Progress(len(idx), "sweep C_d", progress)
-    blocks = []
-    for i, j, l in idx:
-        blocks.append(_relinearize(diagram, op, name, {"k_cd": k_cd[i], "z_cd": z_cd[j], "p_cd": p_cd[l]}))
-        bar.update()
-    bar.close()
+    with Progress(len(idx), "sweep C_d", progress) as bar:  # closed on errors too
+        blocks = []
+        for i, j, l in idx:
+            blocks.append(_relinearize(diagram, op, name, {"k_cd": k_cd[i], "z_cd": z_cd[j], "p_cd": p_cd[l]}))
+            bar.update()
     if idx:
         blk = _stack(blocks)
         r_all, pm_all, gm_all = [], [], []
         for k, ld in lds.items():
             Phi, _ = ld.monodromy(override={name: blk}, batch=(len(idx),))
-            r_all.append(np.max(np.abs(np.linalg.eigvals(Phi)), axis=1))
+            r_all.append(spectral_radius(Phi))
             A, B, C, D, T = ld.sampled_loop(opening_s, override={name: blk}, batch=(len(idx),), raw=True)
             bm = batched_loop_margins(A, B, C, D, T, np.logspace(-2, math.log10(0.999 * math.pi / T), 240))
             pm_all.append(bm["pm"]); gm_all.append(bm["gm"])
@@ -337,14 +390,14 @@ def cd_map(
 # --------------------------------------------------------------------------- #
 # envelope, uncertainty, rates
 # --------------------------------------------------------------------------- #
-def _loops_at(d, op, openings, kinds=("sampled", "continuous")):
+def _loops_at(d, op, openings, kinds=("sampled", "continuous"), kinks: str = "regularized"):
     types = types_of(d)
     out = {}
-    ld = linearize_diagram(d, op) if "sampled" in kinds or "d2d" in kinds else None
-    ldc = linearize_diagram(d, op, continuous=True) if "continuous" in kinds else None
+    ld = linearize_diagram(d, op, kinks=kinks)
+    ldc = linearize_diagram(d, op, continuous=True, kinks=kinks) if "continuous" in kinds else None
     for o in openings:
         for k in kinds:
-            r = analyze_loop(ldc if k == "continuous" else ld, o, types=types, kind=k)
+            r = analyze_loop(ldc if k == "continuous" else ld, o, types=types, kind=k, kinks=kinks)
             out[(o, k)] = r
     return out, ld, ldc
 
@@ -358,6 +411,7 @@ def envelope(
     t: float | None = None,
     openings: Sequence[str] = ("f_ref",),
     progress: bool = True,
+    kinks: str = "regularized",
 ) -> list[dict[str, Any]]:
     """Margins at holds across the force envelope and the objects.
 
@@ -367,23 +421,30 @@ def envelope(
     the static loop sensitivity ``dS/df_n`` at the hold.
     """
     rows = []
-    bar = Progress(len(forces) * len(objects), "envelope", progress)
-    for obj in objects:
-        for fn in forces:
-            d, op = opm.hold_point(diagram, obj=obj, f_n=fn, l_cog=l_cog, t=t)
-            loops, ld, _ = _loops_at(d, op, openings)
-            row = {"object": obj or "diagram", "f_n": float(op.info["f_n"]), "mass": op.info["mass"],
-                   "c_tilde": _get(op, d, roles.COR, "c_tilde"), "dS_dfn": _dS_dfn(d, op)}
-            for (o, k), r in loops.items():
-                m = r.margins
-                for key in ("gm", "gm_db", "pm", "w_c", "delay_margin", "disk_alpha", "Ms", "stable"):
-                    row[f"{o}.{k}.{key}"] = m[key]
-            o = resolve_opening(ld, types_of(d), openings[0]) if openings[0] in OPENINGS else openings[0]
-            row["gm_exact"] = ld.gain_margin_exact(o)[1]
-            rows.append(row)
-            bar.update()
-    bar.close()
+    with Progress(len(forces) * len(objects), "envelope", progress) as bar:
+        for obj in objects:
+            for fn in forces:
+                rows.append(_envelope_row(diagram, obj, fn, l_cog, t, openings, kinks))
+                bar.update()
     return rows
+
+
+def _envelope_row(diagram, obj, fn, l_cog, t, openings, kinks) -> dict[str, Any]:
+    """One envelope point; a force with no hold is a row with ``hold`` False."""
+    try:
+        d, op = opm.hold_point(diagram, obj=obj, f_n=fn, l_cog=l_cog, t=t)
+    except opm.NoHoldError as e:
+        return {"object": obj or "diagram", "f_n": float(fn), "hold": False, "reason": str(e)}
+    loops, ld, ldc = _loops_at(d, op, openings, kinks=kinks)
+    row = {"kinks": kinks, "object": obj or "diagram", "f_n": float(op.info["f_n"]), "hold": True, "mass": op.info["mass"],
+           "c_tilde": _get(op, d, roles.COR, "c_tilde"), "dS_dfn": _dS_dfn(d, op, ldc)}
+    for (o, k), r in loops.items():
+        m = r.margins
+        for key in ("gm", "gm_db", "pm", "w_c", "delay_margin", "disk_alpha", "Ms", "stable"):
+            row[f"{o}.{k}.{key}"] = m[key]
+    o = resolve_opening(ld, types_of(d), openings[0]) if openings[0] in OPENINGS else openings[0]
+    row["gm_exact"] = ld.gain_margin_exact(o)[1]
+    return row
 
 
 def _get(op, d, role, sig):
@@ -393,15 +454,19 @@ def _get(op, d, role, sig):
         return float("nan")
 
 
-def _dS_dfn(d, op) -> float:
-    """Static sensitivity dS/df_n (1/N) of the indicator (37) at the hold (its f_n input)."""
+def _dS_dfn(d, op, ldc: LinearDiagram | None = None) -> float:
+    """Total static gain dS/df_n (1/N) of the loop at the hold: S's steady change
+    per newton of grasp force, through every path (sensor, CoR estimate (13),
+    observer (21)-(22), indicator (37)), the finger's output cut from all it drives
+    (continuous idealisation, at a frequency 1e-6 rad/s: a neutral state such as
+    the object's angle makes the exact DC singular)."""
     try:
-        name = _first(d, roles.CONTROLLER_MODEL)
+        ind, fin = _first(d, roles.CONTROLLER_MODEL), _first(d, roles.GRASP_FORCE)
     except ValueError:
         return float("nan")
-    b = d.blocks[name]
-    lb = linearize_block(b, op.x[name], op.u[name], op.t)
-    return float(lb.D[0, b.input_labels.index("f_n")])
+    if ldc is None:
+        ldc = linearize_diagram(d, op, continuous=True)
+    return float(ldc.static_gain((fin, role_of(d.blocks[fin], roles.GRASP_FORCE)), (ind, "S")))
 
 
 def uncertainty(
@@ -416,6 +481,7 @@ def uncertainty(
     mass: Sequence[float] = (0.8, 1.0, 1.2),
     opening: str = "f_ref",
     progress: bool = True,
+    kinks: str = "regularized",
 ) -> dict[str, Any]:
     """Margins when the real object differs from the controller's model.
 
@@ -423,54 +489,97 @@ def uncertainty(
     of ``obj``; the plant (``slider``) gets μ and β_A scaled by the factors given,
     and the load's mass is scaled (nominal mass: the one whose hold needs
     ``f_n``). Each corner gets its own hold. Returns the rows, the worst case of
-    each margin, and the true slippage indicator at each hold (S_true >= 1: the
-    real object slips although the controller sees S = S̄_a).
-    """
-    from slipsim.blocks.paper.contact import slippage_indicator_static
+    each margin over the corners that hold, and the true slippage indicator at
+    the force the controller settles at.
 
+    A corner without a hold is a finding, not an error: where the real object's
+    indicator ``S_true >= 1`` (e.g. μ 20 % below the model with S̄_a = 0.8: the
+    object is at breakaway) it slips although the controller sees S = S̄_a; such
+    rows have ``hold`` False, a ``reason``, NaN margins, and are listed in
+    ``worst["no_hold"]``.
+    """
     d0, op0 = opm.hold_point(diagram, obj=obj, f_n=f_n, l_cog=l_cog, t=t)
     c0 = opm.contact_of(d0)
     m0 = op0.info["mass"]
     slider = _first(d0, roles.PLANT)
     load = _first(d0, roles.LOAD)
-    cmax = d0.blocks[slider].param_values.get("c_tilde_max")
     rows = []
     combos = [(a, b, c) for a in mu for b in beta_a for c in mass]
-    bar = Progress(len(combos), "uncertainty", progress)
-    for a, b, c in combos:
-        ch = {f"{slider}.mu": c0.mu * a, f"{slider}.beta_a": c0.beta_a * b, f"{load}.mass": m0 * c}
-        d, op = opm.hold_point(d0, params=ch, t=op0.t)
-        loops, ld, _ = _loops_at(d, op, [opening], kinds=("sampled",))
-        r = loops[(opening, "sampled")]
-        f_t, tau = opm.load_at_rest(d, op.t)
-        true_c = opm.contact_of(d)
-        s_true = float(slippage_indicator_static(f_t, tau, op.info["f_n"], true_c, cmax))
-        rows.append({"mu_factor": a, "beta_a_factor": b, "mass_factor": c, "f_n": op.info["f_n"],
-                     "S_true": s_true, **{k: r.margins[k] for k in ("gm_db", "pm", "w_c", "delay_margin",
-                                                                    "disk_alpha", "Ms", "stable")}})
-        bar.update()
-    bar.close()
-    worst = {
-        "pm": min(r["pm"] for r in rows),
-        "gm_db": min(r["gm_db"] for r in rows),
-        "delay_margin": min(r["delay_margin"] for r in rows),
-        "disk_alpha": min(r["disk_alpha"] for r in rows),
-        "Ms": max(r["Ms"] for r in rows),
-        "all_stable": all(r["stable"] for r in rows),
+    keys = ("gm_db", "pm", "w_c", "delay_margin", "disk_alpha", "Ms", "stable")
+    with Progress(len(combos), "uncertainty", progress) as bar:
+        for a, b, c in combos:
+            ch = {f"{slider}.mu": c0.mu * a, f"{slider}.beta_a": c0.beta_a * b, f"{load}.mass": m0 * c}
+            dc = d0.with_params(ch)
+            # the real object at the force the controller settles at (its own model)
+            f_star = opm.quasi_static_force(dc, op0.t)
+            s_true = opm.plant_indicator(dc, f_star, op0.t)
+            row = {"mu_factor": a, "beta_a_factor": b, "mass_factor": c, "f_n": f_star, "S_true": s_true}
+            try:
+                d, op = opm.hold_point(d0, params=ch, t=op0.t)  # NoHoldError where S_true >= 1
+            except opm.NoHoldError as e:
+                why = str(e)
+                rows.append({**row, "hold": False, "reason": f"no hold ({why})",
+                             **{k: (False if k == "stable" else math.nan) for k in keys}})
+                bar.update()
+                continue
+            loops, ld, _ = _loops_at(d, op, [opening], kinds=("sampled",), kinks=kinks)
+            r = loops[(opening, "sampled")]
+            rows.append({**row, "f_n": op.info["f_n"], "hold": True, **{k: r.margins[k] for k in keys}})
+            bar.update()
+    held = [r for r in rows if r["hold"]]
+
+    def worst(key, fun):
+        vals = [r[key] for r in held if r["stable"] and not math.isnan(r[key])]
+        return fun(vals) if vals else math.nan
+
+    summary = {
+        "pm": worst("pm", min),
+        "gm_db": worst("gm_db", min),
+        "delay_margin": worst("delay_margin", min),
+        "disk_alpha": worst("disk_alpha", min),
+        "Ms": worst("Ms", max),
+        "all_stable": all(r["stable"] for r in held),
+        "all_hold": len(held) == len(rows),
+        "no_hold": [{k: r[k] for k in ("mu_factor", "beta_a_factor", "mass_factor", "S_true", "reason")}
+                    for r in rows if not r["hold"]],
         "S_true_max": max(r["S_true"] for r in rows),
     }
-    return {"rows": rows, "worst": worst, "nominal_mass": m0, "object": obj or "diagram", "f_n": f_n}
+    return {"rows": rows, "worst": summary, "nominal_mass": m0, "object": obj or "diagram", "f_n": f_n,
+            "opening": opening, "kinks": kinks}
 
 
 def _has(d, role) -> bool:
     return any(role_of(t, role) is not None for t in types_of(d).values())
 
 
+def equivalent_delay(ld: LinearDiagram, ldc: LinearDiagram, opening: str, *, kind: str = "sampled",
+                     omega: np.ndarray | None = None, n: int = 60) -> dict[str, list[float]]:
+    """The delay the sampled-data loop adds to the continuous idealisation, as a
+    function of frequency: ``τ(ω) = (∠L_cont(jω) - ∠L_sampled(e^{jωT})) / ω``
+    (s), with ``phase_lost_deg`` the phase difference (deg) at the same ω. A
+    sample-and-hold is a delay of T/2 only at low frequency; the sampled inner
+    loops change their poles too, so τ varies with ω. ``kind``: ``"sampled"``
+    (lifted) or ``"harmonic"`` (L_00, at a fast opening). Default grid: ``n``
+    log-spaced points from 0.1 rad/s to 0.9 x the Nyquist frequency.
+    """
+    Ls = ld.sampled_loop(opening)
+    Lc = ldc.continuous_loop(opening)
+    if omega is None:
+        omega = np.logspace(-1, math.log10(0.9 * math.pi / Ls.dt), n)
+    w = np.asarray(omega, dtype=float)
+    hs = ld.harmonic_response(opening, w)[0] if kind == "harmonic" else Ls(np.exp(1j * w * Ls.dt))
+    hc = Lc(1j * w)
+    dphi = np.angle(np.asarray(hc) / np.asarray(hs))  # wrapped to (-pi, pi]
+    return {"w": w.tolist(), "phase_lost_deg": np.degrees(dphi).tolist(), "delay_s": (dphi / w).tolist()}
+
+
 def rate_comparison(diagram: Any, op: Any, openings: Sequence[str] = ("f_ref", "S")) -> dict[str, Any]:
     """Sampled-data vs continuous margins, and the delay the rates explain.
 
-    The phase lost at crossover ``Δφ = PM_cont - PM_sampled`` corresponds to a
-    delay ``Δφ / w_c``. The rates explain, per sample-and-hold stage on the loop,
+    The phase the rates cost, ``Δφ(ω) = ∠L_cont - ∠L_sampled`` at one frequency,
+    corresponds to a delay ``τ(ω) = Δφ(ω) / ω`` that depends on the frequency
+    (:func:`equivalent_delay`; reported on a grid and at the sampled loop's
+    gain crossover). The rates explain, per sample-and-hold stage on the loop,
     half a sample (ZOH): the 50 Hz gripper command (10 ms) and each 500 Hz stage
     (1 ms), plus the one-sample computational delays of chained discrete blocks.
     Both are reported (the sampled gripper's inner force loop also changes its
@@ -488,15 +597,20 @@ def rate_comparison(diagram: Any, op: Any, openings: Sequence[str] = ("f_ref", "
             rs = analyze_loop(ld, o, types=types, kind="harmonic")
         rc = analyze_loop(ldc, o, types=types, kind="continuous")
         rd = analyze_loop(ld, o, types=types, kind="d2d")
-        dpm = rc.margins["pm"] - rs.margins["pm"]
         wc = rs.margins["w_c"]
+        delay = equivalent_delay(ld, ldc, rs.opening, kind=rs.kind)
+        at_wc = equivalent_delay(ld, ldc, rs.opening, kind=rs.kind, omega=np.array([wc])) if np.isfinite(wc) else None
+        keys = ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")
         out["openings"][o] = {
             "sampled_kind": rs.kind,
-            "sampled": {k: rs.margins[k] for k in ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")},
-            "d2d": {k: rd.margins[k] for k in ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")},
-            "continuous": {k: rc.margins[k] for k in ("pm", "gm_db", "w_c", "delay_margin", "disk_alpha", "Ms")},
-            "phase_lost_deg": dpm,
-            "equivalent_delay_s": math.radians(dpm) / wc if wc and np.isfinite(wc) else math.nan,
+            "sampled": {k: rs.margins[k] for k in keys},
+            "d2d": {k: rd.margins[k] for k in keys},
+            "continuous": {k: rc.margins[k] for k in keys},
+            # both phases at the sampled loop's crossover (one frequency), not the
+            # difference of two margins read at two crossovers
+            "phase_lost_deg": float(at_wc["phase_lost_deg"][0]) if at_wc else math.nan,
+            "equivalent_delay_s": float(at_wc["delay_s"][0]) if at_wc else math.nan,
+            "equivalent_delay_vs_frequency": delay,
             "gm_exact": ld.gain_margin_exact(rs.opening)[1],
         }
     # the delays the rates explain at the f_ref loop
