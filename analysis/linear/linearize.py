@@ -78,6 +78,8 @@ __all__ = [
     "block_jacobians",
     "linearize_block",
     "KINK_RULES",
+    "NEUTRAL_TOL",
+    "spectral_radius",
 ]
 
 # Blocks whose kink at 0 follows the caller's ``kinks`` rule declare the role
@@ -387,6 +389,7 @@ class LinearDiagram:
                 raise ValueError(f"connection -> {d[0]}.{d[1]}: block '{d[0]}' has no input '{d[1]}'")
             self.driver[d] = s
         self.removed_states: list[str] = []
+        self._cache: dict[tuple, Any] = {}  # schedules of the base blocks (never of an override)
         self._prune()
 
     def _graph(self) -> dict[tuple, set]:
@@ -645,6 +648,39 @@ class LinearDiagram:
                        inputs=["w"], outputs=["v"], name="L")
         return L
 
+    def static_gain(self, source: Key, read: Key, *, omega: float = 1e-6) -> float:
+        """Total static gain d(read)/d(source) of the continuous idealisation, with
+        the output ``source`` (``(block, signal)``) cut from every input it drives
+        and replaced by one injected signal: every path counts, the loop through
+        ``source`` is open. Evaluated at ``omega`` (rad/s) rather than at 0, where a
+        neutral state (the object's angle) can make the DC matrix singular; the
+        real part is returned.
+        """
+        source, read = tuple(source), tuple(read)
+        dsts = [d for d, s in self.driver.items() if s == source]
+        if not dsts:
+            raise ValueError(f"static_gain: {source[0]}.{source[1]} drives no input")
+        succ: dict[str, set[str]] = {n: set() for n in self.blocks}
+        pred: dict[str, set[str]] = {n: set() for n in self.blocks}
+        for s_, d_ in self.connections:
+            if s_ != source:
+                succ[s_[0]].add(d_[0])
+                pred[d_[0]].add(s_[0])
+        fwd = self._closure([d[0] for d in dsts], succ)
+        bwd = self._closure([read[0]], pred)
+        names = [n for n in self.blocks if n in fwd and n in bwd]
+        if read[0] not in names:
+            return 0.0
+        A, B, C, D, out_keys, allw = self._continuous(names, [d for d in dsts if d[0] in names], [read],
+                                                      cut=set(dsts))
+        ncol = sum(1 for d in dsts if d[0] in names)
+        r = out_keys.index(read)
+        b = B[:, :ncol].sum(axis=1)
+        g = D[r, :ncol].sum()
+        if A.size:
+            g = g + C[r] @ np.linalg.solve(1j * omega * np.eye(A.shape[0]) - A, b)
+        return float(np.real(g))
+
     def continuous_closed_loop_poles(self) -> np.ndarray:
         """Eigenvalues (1/s) of the whole closed loop, continuous idealisation."""
         names = list(self.blocks)
@@ -816,7 +852,7 @@ class LinearDiagram:
             raise ValueError(f"method must be 'lifted' or 'd2d', got {method!r}")
         if raw:
             return A, -B, C, -D, T
-        return control.ss(A, -B, C, -D, dt=T, inputs=["w"], outputs=["v"], name="L")
+        return control.ss(_snap_integrators(A), -B, C, -D, dt=T, inputs=["w"], outputs=["v"], name="L")
 
     def harmonic_response(self, opening: str | tuple[Key, Key], omega: np.ndarray, *, h: float | None = None,
                           override: Mapping[str, LinearBlock] | None = None) -> tuple[np.ndarray, float]:
@@ -837,6 +873,9 @@ class LinearDiagram:
         Returns ``(L_00 at omega, reader sample time)``.
         """
         src, dst = self._parse_opening(opening)
+        key = ("harmonic", src, dst, h) if override is None else None
+        if key is not None and key in self._cache:
+            return self._harmonic_eval(*self._cache[key], omega)
         names = self.loop_blocks(src, dst)
         over = self._merge(names, self.path_override(src, dst, names), override)
         dts = [over.get(n, self.blocks[n]).dt for n in names]
@@ -871,9 +910,16 @@ class LinearDiagram:
                     Dl[a, b] = float((R[r] @ prod(k + 1, r) @ Q[k])[0, 0])
                 elif k == r:
                     Dl[a, b] = float(S[r][0, 0])
+        lifted = (Phi, Bl, Cl, Dl, N * h, np.array(hits) * h, nr * h)
+        if key is not None:
+            self._cache[key] = lifted
+        return self._harmonic_eval(*lifted, omega)
+
+    @staticmethod
+    def _harmonic_eval(Phi, Bl, Cl, Dl, T, t, reader_dt, omega) -> tuple[np.ndarray, float]:
+        """L_00 at ``omega`` from the lifted system (see :meth:`harmonic_response`)."""
         w = np.asarray(omega, dtype=float)
-        T = N * h
-        t = np.array(hits) * h
+        nX, M = Phi.shape[0], Dl.shape[0]
         out = np.empty(w.size, dtype=complex)
         eye = np.eye(nX)
         for i, wi in enumerate(w):
@@ -881,7 +927,7 @@ class LinearDiagram:
             G = Dl + (Cl @ np.linalg.solve(z * eye - Phi, Bl) if nX else 0.0)
             e = np.exp(1j * wi * t)
             out[i] = -(np.conj(e) @ G @ e) / M
-        return out, nr * h
+        return out, reader_dt
 
     def _d2d_loop(self, names, src, dst, h, over):
         blocks = [over.get(n, self.blocks[n]) for n in names]
@@ -915,7 +961,7 @@ class LinearDiagram:
 
         def radius(k):
             Phi, _ = self.monodromy(gains={dst: k})
-            return float(np.max(np.abs(np.linalg.eigvals(Phi)))) if Phi.size else 0.0
+            return float(spectral_radius(Phi))
 
         if radius(1.0) >= 1.0:
             return math.nan, math.nan
@@ -952,21 +998,68 @@ class LinearDiagram:
         """Closed-loop state transition over one period ``(Phi, T)``: the sampled-data
         loop is stable iff every eigenvalue of ``Phi`` lies inside the unit circle."""
         names = list(names or self.blocks)
-        idx = self.cycle_override(names)
-        # blocks with no state on a cycle and no output on one add nothing
-        onc = self._cycle_blocks()
-        names = [n for n in names if n in onc]
-        over = self._merge(names, {k: v for k, v in idx.items() if k in names}, override)
-        dts = [over.get(n, self.blocks[n]).dt for n in names]
-        if h is None:
-            h = base_step(dts)
-        groups = self._groups(names, h, over)
+        # the schedule (and the ZOH of the continuous aggregate, an expm) does not
+        # depend on ``gains``: cached for the base blocks (gain_margin_exact's search)
+        key = ("monodromy", tuple(names), h) if override is None else None
+        if key is not None and key in self._cache:
+            groups, h = self._cache[key]
+        else:
+            idx = self.cycle_override(names)
+            # blocks with no state on a cycle and no output on one add nothing
+            onc = self._cycle_blocks()
+            names = [n for n in names if n in onc]
+            over = self._merge(names, {k: v for k, v in idx.items() if k in names}, override)
+            dts = [over.get(n, self.blocks[n]).dt for n in names]
+            if h is None:
+                h = base_step(dts)
+            groups = self._groups(names, h, over)
+            if key is not None:
+                self._cache[key] = (groups, h)
         N = self._period(groups)
         maps, nX = self._phase_maps(groups, None, None, N, batch, gains=gains)
         Phi = np.broadcast_to(np.eye(nX), batch + (nX, nX)).copy()
         for (P, Q, R, S) in maps:
             Phi = P @ Phi
         return Phi, N * h
+
+
+#: A closed-loop eigenvalue this close to z = 1 is *neutral*: a direction along a
+#: family of equilibria (the object's angle θ at a hold from a simulation, where
+#: the load depends on it: any angle is a hold), not an instability.
+NEUTRAL_TOL = 1e-9
+
+
+def spectral_radius(Phi: np.ndarray) -> np.ndarray:
+    """Largest |eigenvalue| of the (batched) monodromy ``Phi`` over the modes that
+    are not neutral (within :data:`NEUTRAL_TOL` of z = 1); < 1: asymptotically
+    stable apart from the neutral directions, which the loop cannot move."""
+    Phi = np.asarray(Phi)
+    if Phi.shape[-1] == 0:
+        return np.zeros(Phi.shape[:-2]) if Phi.ndim > 2 else np.float64(0.0)
+    ev = np.linalg.eigvals(Phi)
+    mag = np.where(np.abs(ev - 1.0) < NEUTRAL_TOL, 0.0, np.abs(ev))
+    return mag.max(axis=-1)
+
+
+def _snap_integrators(A: np.ndarray, tol: float = 1e-8) -> np.ndarray:
+    """``A`` with its real eigenvalues within ``tol`` of z = 1 moved to exactly 1.
+
+    Such a pole (a time constant above 2e6 s at 50 Hz) is an integrator (the PI's)
+    blurred by the rounding of the finite-difference Jacobians and of the lifting
+    product (1 - 1.7e-10 on slip_avoidance). Left there it makes L finite at
+    z = 1 and drags python-control's default Bode range down to 1e-9 rad/s. Each
+    one is moved by a rank-one change ``(1 - λ) v w^T / (w^T v)`` (right and left
+    eigenvectors), which leaves every other eigenvalue where it is.
+    """
+    if A.ndim != 2 or A.shape[0] == 0:
+        return A
+    lam, wl, vr = scipy.linalg.eig(A, left=True, right=True)
+    out = A.astype(float).copy()
+    for i, li in enumerate(lam):
+        if abs(li.imag) < tol and 0 < abs(1.0 - li.real) < tol:
+            v, w = vr[:, i:i + 1], wl[:, i:i + 1]
+            out = out + ((1.0 - li) * (v @ w.conj().T) / (w.conj().T @ v)[0, 0]).real
+    return out
 
 
 def _zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:

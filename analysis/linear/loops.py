@@ -26,7 +26,10 @@ computed with the injection held over the slow period (ZOH toward the slowest ra
 as Simulink's rate conversion does), which is conservative; the exact gain margin at
 any opening comes from the multi-rate closed loop itself
 (:meth:`analysis.linearize.LinearDiagram.gain_margin_exact`) and is the same at every
-break point of a single loop.
+break point of a single loop. The fundamental-harmonic response L_00
+(``kind="harmonic"``) is what a sinusoid test measures at a fast opening, but the
+margins read from it are not the loop's (slip_avoidance at its 7.4 N hold, opening
+S: 27.9 dB from L_00, 29.3 dB for the loop, equal to the lifted loop's at f_ref).
 
 Margins reported (:func:`margins`): gain margin (absolute and dB) and its phase
 crossover, phase margin (deg) and the gain crossover ``w_c``, the delay margin
@@ -48,7 +51,7 @@ from typing import Any, Mapping
 import control
 import numpy as np
 
-from slipsim.analysis.linear.linearize import KINK_RULES, LinearDiagram
+from slipsim.analysis.linear.linearize import KINK_RULES, NEUTRAL_TOL, LinearDiagram, spectral_radius
 from slipsim.blocks import roles
 from slipsim.blocks.core import registry
 from slipsim.blocks.roles import role_of
@@ -117,8 +120,24 @@ def _freqresp(L: control.StateSpace, w: np.ndarray) -> np.ndarray:
     return (C @ X)[:, 0, 0] + D[0, 0]
 
 
-def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str, Any]:
+def _is_frd(L) -> bool:
+    return isinstance(L, control.FrequencyResponseData)
+
+
+def _at_z(L: control.StateSpace, z: complex) -> complex:
+    """L at one point ``z`` of the complex plane (``s`` for a continuous L)."""
+    A, B, C, D = L.A, L.B, L.C, L.D
+    if A.shape[0] == 0:
+        return complex(D[0, 0])
+    return complex((C @ np.linalg.solve(z * np.eye(A.shape[0]) - A, B))[0, 0] + D[0, 0])
+
+
+def margins(L: control.StateSpace, omega: np.ndarray | None = None, *,
+            stable: bool | None = None, max_cl_pole: float | None = None) -> dict[str, Any]:
     """Classical and disk margins of a SISO loop transfer ``L`` (negative feedback).
+
+    ``stable`` / ``max_cl_pole``: the closed loop's stability when known better
+    than from ``feedback(L)`` (the multi-rate monodromy, for an approximate L).
 
     Returns a dict (JSON-ready floats; ``inf`` where a margin does not exist):
     ``gm`` (abs), ``gm_db``, ``w_pc`` (rad/s), ``pm`` (deg), ``w_c`` (gain
@@ -134,15 +153,23 @@ def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict[str,
         acl = np.array([np.inf])
     else:
         acl = np.linalg.eigvals(A - B @ C / d) if A.size else np.zeros(0)
-    if L.dt:
-        mx = float(np.max(np.abs(acl))) if acl.size else 0.0
+    # neutral closed-loop modes (z = 1 / s = 0 within NEUTRAL_TOL: a family of
+    # equilibria, e.g. the object's angle) are not instabilities: counted apart
+    neutral = np.abs(acl - (1.0 if L.dt else 0.0)) < NEUTRAL_TOL
+    live = acl[~neutral]
+    if stable is not None:
+        mx = math.nan if max_cl_pole is None else float(max_cl_pole)
+    elif L.dt:
+        mx = float(np.max(np.abs(live))) if live.size else 0.0
         stable = mx < 1.0 - 1e-9
     else:
-        mx = float(np.max(acl.real)) if acl.size else -np.inf
+        mx = float(np.max(live.real)) if live.size else -np.inf
         stable = mx < -1e-9
-    Lny = complex(_freqresp(L, np.array([math.pi / L.dt]))[0]) if L.dt else None
-    out = response_margins(w, Ljw, dt=float(L.dt or 0.0), nyquist=Lny, stable=stable, max_cl_pole=mx)
-    if not out["zero_loop"]:
+    Lny = _at_z(L, -1.0) if L.dt else None
+    out = response_margins(w, Ljw, dt=float(L.dt or 0.0), nyquist=Lny, stable=stable, max_cl_pole=mx,
+                           evaluate=lambda ww: _freqresp(L, ww))
+    out["neutral_modes"] = int(neutral.sum())
+    if not out["zero_loop"] and stable:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             dm, dgm, dpm = control.disk_margins(L, w, skew=0.0)
@@ -162,15 +189,78 @@ def _disk(alpha: float) -> tuple[float, float]:
     return dgm, (math.degrees(math.acos(c)) if abs(c) < 1 else math.inf)
 
 
+def _refine(evaluate, a: float, b: float, g) -> float:
+    """Root in ``[a, b]`` (rad/s) of ``g(L(w))`` (a sign change), by Brent's method
+    on log-frequency with the exact response ``evaluate`` (array -> L)."""
+    import scipy.optimize
+
+    def f(lw):
+        return float(g(complex(evaluate(np.array([math.exp(lw)]))[0])))
+
+    la, lb = math.log(a), math.log(b)
+    if f(la) * f(lb) > 0:  # the grid's bracket does not hold on the exact curve
+        return math.nan
+    return math.exp(scipy.optimize.brentq(f, la, lb, xtol=1e-13, rtol=1e-13))
+
+
+def _gain_crossovers(w, mag, ph, evaluate) -> tuple[list[float], list[float]]:
+    """Phase margins (deg) and gain crossovers (rad/s) where |L| = 1: bracketed on
+    the grid, interpolated, and solved on ``evaluate`` (the exact L) when given."""
+    pms, wcs = [], []
+    for i in np.nonzero(np.diff(np.sign(mag - 1.0)) != 0)[0]:
+        f = math.log(mag[i]) / (math.log(mag[i]) - math.log(mag[i + 1]))
+        wc = math.exp(math.log(w[i]) + f * (math.log(w[i + 1]) - math.log(w[i])))
+        phc = ph[i] + f * (ph[i + 1] - ph[i])
+        if evaluate is not None:
+            we = _refine(evaluate, w[i], w[i + 1], lambda L: math.log(abs(L)))
+            if math.isfinite(we):
+                wc, phc = we, float(np.angle(evaluate(np.array([we]))[0]))
+        pm = math.degrees((phc + math.pi) % (2 * math.pi))  # 180 deg + phase, wrapped
+        pms.append(pm - 360.0 if pm > 180.0 else pm)
+        wcs.append(wc)
+    return pms, wcs
+
+
+def _phase_crossovers(w, mag, ph, evaluate) -> tuple[list[float], list[float]]:
+    """Gain margins (factors) and phase crossovers (rad/s) where the phase crosses
+    an odd multiple of -180 deg; solved on ``evaluate`` when given."""
+    gms, wpcs = [], []
+    for i in range(w.size - 1):
+        a, b = ph[i], ph[i + 1]
+        ka, kb = math.floor((a - math.pi) / (2 * math.pi)), math.floor((b - math.pi) / (2 * math.pi))
+        if ka == kb:
+            continue
+        target = (max(ka, kb)) * 2 * math.pi + math.pi
+        f = (target - a) / (b - a)
+        wpc = math.exp(math.log(w[i]) + f * (math.log(w[i + 1]) - math.log(w[i])))
+        m = math.exp(math.log(mag[i]) + f * (math.log(mag[i + 1]) - math.log(mag[i])))
+        if evaluate is not None:
+            # angle(-L) is 0 at a crossing of the negative real axis and
+            # continuous there (its branch cut lies on the positive axis)
+            we = _refine(evaluate, w[i], w[i + 1], lambda L: np.angle(-L))
+            if math.isfinite(we):
+                wpc, m = we, float(abs(evaluate(np.array([we]))[0]))
+        gms.append(1.0 / m)
+        wpcs.append(wpc)
+    return gms, wpcs
+
+
 def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist: complex | None = None,
-                     stable: bool | None = None, max_cl_pole: float = math.nan) -> dict[str, Any]:
+                     stable: bool | None = None, max_cl_pole: float = math.nan,
+                     evaluate=None) -> dict[str, Any]:
     """Margins from a frequency response ``L(jω)`` on the grid ``w`` (rad/s).
 
     ``nyquist``: L at the Nyquist frequency of a discrete loop (a real negative
     value there is a phase crossover); ``stable``: the closed loop's stability
     when known from elsewhere (poles, monodromy). The disk margin is the symmetric
     one, ``alpha = 1 / max|S - 1/2|`` (skew 0, SISO), with its disk gain and
-    phase margins.
+    phase margins. ``evaluate`` (frequencies -> exact L): the crossovers the grid
+    brackets are then solved exactly (Brent) instead of interpolated.
+
+    Disk margin, ``Ms`` and ``Mt`` describe a stable closed loop; for a loop known
+    to be unstable (``stable=False``) they are NaN (a robustness margin of an
+    unstable loop means nothing), and the classical margins say how far the gain
+    or phase is from the boundary on the wrong side.
     """
     w = np.asarray(w, dtype=float)
     Ljw = np.asarray(Ljw, dtype=complex)
@@ -186,29 +276,8 @@ def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist
         return out
     out["zero_loop"] = False
     mag, ph = np.abs(Ljw), np.unwrap(np.angle(Ljw))
-    # gain crossovers |L| = 1 (interpolated on the grid), phase margin and delay margin
-    pms, wcs = [], []
-    for i in np.nonzero(np.diff(np.sign(mag - 1.0)) != 0)[0]:
-        f = math.log(mag[i]) / (math.log(mag[i]) - math.log(mag[i + 1]))
-        wc = math.exp(math.log(w[i]) + f * (math.log(w[i + 1]) - math.log(w[i])))
-        phc = ph[i] + f * (ph[i + 1] - ph[i])
-        pm = math.degrees((phc + math.pi) % (2 * math.pi))  # 180 deg + phase, wrapped
-        pm = pm - 360.0 if pm > 180.0 else pm
-        pms.append(pm)
-        wcs.append(wc)
-    # phase crossovers (phase = -180 mod 360), gain margin
-    gms, wpcs = [], []
-    for i in range(w.size - 1):
-        a, b = ph[i], ph[i + 1]
-        # crossing of any odd multiple of pi
-        ka, kb = math.floor((a - math.pi) / (2 * math.pi)), math.floor((b - math.pi) / (2 * math.pi))
-        if ka != kb:
-            target = (max(ka, kb)) * 2 * math.pi + math.pi
-            f = (target - a) / (b - a)
-            wpc = math.exp(math.log(w[i]) + f * (math.log(w[i + 1]) - math.log(w[i])))
-            m = math.exp(math.log(mag[i]) + f * (math.log(mag[i + 1]) - math.log(mag[i])))
-            gms.append(1.0 / m)
-            wpcs.append(wpc)
+    pms, wcs = _gain_crossovers(w, mag, ph, evaluate)
+    gms, wpcs = _phase_crossovers(w, mag, ph, evaluate)
     if pms:
         k = int(np.argmin(np.abs(pms)))
         out["pm"], out["w_c"] = float(pms[k]), float(wcs[k])
@@ -238,6 +307,10 @@ def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist
         out["gm_db"] = 20.0 * math.log10(gms[k])
     else:
         out.update(gm=math.inf, gm_db=math.inf, w_pc=math.nan)
+    if stable is False:
+        out.update(Ms=math.nan, w_Ms=math.nan, Mt=math.nan, stability_margin=math.nan, disk_alpha=math.nan,
+                   disk_gm_db=math.nan, disk_pm=math.nan)
+        return out
     Sjw = 1.0 / (1.0 + Ljw)
     Tjw = Ljw * Sjw
     i = int(np.argmax(np.abs(Sjw)))
@@ -273,6 +346,32 @@ class LoopResult:
         """Complementary sensitivity L/(1+L)."""
         return control.feedback(self.L, 1)
 
+    def frd(self, n: int = 4000, w_min: float = 1e-3) -> control.FrequencyResponseData:
+        """L as a python-control FRD on which ``control.stability_margins``,
+        ``bode_plot`` and ``nyquist_plot`` give this result's margins.
+
+        Why not the ``StateSpace``: python-control's margins of a discrete system
+        solve polynomial equations in z, which are ill-conditioned for a lifted
+        loop (poles clustered near z = 1: a spurious |z| = 1.004 root gives PM
+        124° at 2.7 rad/s instead of 112.4° at 1.5 rad/s), and both of its
+        methods skip the Nyquist frequency (``_z_filter`` keeps arg z < π, the FRD
+        grid stops below π/dt), where a sampled loop's gain margin often lies.
+        This FRD has ``n`` log-spaced points from ``w_min`` rad/s, the crossovers
+        of :attr:`margins` and the Nyquist frequency itself (L exactly real
+        there), with ``smooth=True`` for python-control's root finding.
+        """
+        if _is_frd(self.L):
+            return self.L
+        L = self.L
+        top = math.pi / L.dt if L.dt else 1e4
+        w = np.logspace(math.log10(w_min), math.log10(top), n)
+        extra = [self.margins.get(k, math.nan) for k in ("w_c", "w_pc")] + list(self.margins.get("crossovers", []))
+        w = np.unique(np.concatenate([w, [x for x in extra if np.isfinite(x) and w_min < x <= top]]))
+        H = _freqresp(L, w)
+        if L.dt:
+            H[-1] = _at_z(L, -1.0).real  # exactly real at z = -1
+        return control.frd(H, w, dt=L.dt, smooth=True)
+
     def as_dict(self) -> dict[str, Any]:
         return {"name": self.name, "opening": self.opening, "kind": self.kind, "kinks": self.kinks,
                 "nstates": int(getattr(self.L, "nstates", 0) or 0), **self.margins, **self.info}
@@ -290,9 +389,16 @@ def analyze_loop(
     """Open ``ld`` at ``opening`` and compute L and its margins.
 
     ``kind``: ``"sampled"`` (exact multi-rate lifting; ZOH-held injection at a
-    fast opening), ``"harmonic"`` (fundamental-harmonic response of the multi-rate
-    loop, exact at any opening, an FRD), ``"d2d"`` (Simulink-style per-block rate
-    conversion), ``"continuous"`` (``ld`` must hold continuous forms).
+    fast opening), ``"harmonic"`` (fundamental-harmonic response L_00 of the
+    multi-rate loop, an FRD: what a sinusoid test measures at any opening; at a
+    fast opening its margins are not the loop's, whose gain margin is
+    ``info["gm_exact"]``), ``"d2d"`` (Simulink-style per-block rate conversion),
+    ``"continuous"`` (``ld`` must hold continuous forms).
+
+    The result's ``L`` is a ``StateSpace`` (or an FRD for ``"harmonic"``);
+    ``result.frd()`` is the same loop as a python-control FRD on which
+    ``control.stability_margins``, ``bode_plot`` and ``nyquist_plot`` give
+    these margins (see :meth:`LoopResult.frd`).
     """
     name = opening
     if types is not None and opening in OPENINGS:
@@ -310,25 +416,38 @@ def analyze_loop(
         w = np.logspace(-2, math.log10(0.999 * math.pi / reader_dt), 800) if omega is None else np.asarray(omega)
         H, Tr = ld.harmonic_response(opening, w)
         Phi, _ = ld.monodromy()
-        rad = float(np.max(np.abs(np.linalg.eigvals(Phi)))) if Phi.size else 0.0
-        L = control.frd(H, w, dt=Tr)
-        m = response_margins(w, H, dt=Tr, stable=rad < 1.0, max_cl_pole=rad)
+        rad = float(spectral_radius(Phi))
+        Hny = complex(ld.harmonic_response(opening, np.array([math.pi / Tr]))[0][0])
+        m = response_margins(w, H, dt=Tr, nyquist=Hny, stable=rad < 1.0, max_cl_pole=rad,
+                             evaluate=lambda ww: ld.harmonic_response(opening, ww)[0])
+        if abs(Hny.imag) <= 1e-9 * abs(Hny) + 1e-15 and w[-1] < math.pi / Tr:
+            # the reader's Nyquist frequency, where L_00 is real, closes the FRD
+            w, H = np.append(w, math.pi / Tr), np.append(H, Hny.real)
+        L = control.frd(H, w, dt=Tr, smooth=True)
+        k_high = ld.gain_margin_exact(opening)[1]
         return LoopResult(name, opening, kind, kinks, L, m,
-                          {"note": "fundamental-harmonic response L_00 of the multi-rate loop (exact at any "
-                                   "opening; a FrequencyResponseData)"})
+                          {"note": "fundamental-harmonic response L_00 of the multi-rate loop (a "
+                                   "FrequencyResponseData): exactly what a sinusoid test measures, but the loop "
+                                   "is periodically time varying here, so margins read from L_00 are not the "
+                                   "loop's; the loop's gain margin is gm_exact (closed-loop monodromy)",
+                           "gm_exact": k_high,
+                           "gm_exact_db": 20 * math.log10(k_high) if 0 < k_high < math.inf else k_high})
     else:
         raise ValueError(f"kind must be 'sampled', 'harmonic', 'd2d' or 'continuous', got {kind!r}")
-    res = LoopResult(name, opening, kind, kinks, L, margins(L, omega))
-    if kind == "sampled":
-        dst = opening.split("->")[1].strip().split(".")[0]
-        dt_dst = ld.blocks[dst].dt
-        if L.dt and 0 < dt_dst < L.dt - 1e-12:
-            # the reader runs faster than the loop's period: L is not time invariant
-            # there; the injection is held over the slow period (Simulink-style)
-            res.info["note"] = (f"opening read at {1 / dt_dst:g} Hz inside a {1 / L.dt:g} Hz loop: injection "
-                                f"held over {L.dt:g} s (ZOH toward the slowest rate), an approximation; "
-                                f"use gain_margin_exact for the exact gain margin")
-    return res
+    dst = opening.split("->")[1].strip().split(".")[0]
+    dt_dst = ld.blocks[dst].dt
+    if kind == "sampled" and L.dt and 0 < dt_dst < L.dt - 1e-12:
+        # the reader runs faster than the loop's period: L is not time invariant
+        # there; the injection is held over the slow period (Simulink-style). The
+        # closed loop's stability is not feedback(L)'s but the monodromy's
+        rad = float(spectral_radius(ld.monodromy()[0]))
+        res = LoopResult(name, opening, kind, kinks, L, margins(L, omega, stable=rad < 1.0, max_cl_pole=rad))
+        res.info["note"] = (f"opening read at {1 / dt_dst:g} Hz inside a {1 / L.dt:g} Hz loop: injection "
+                            f"held over {L.dt:g} s (ZOH toward the slowest rate), an approximation; "
+                            f"stability from the multi-rate closed loop; use gain_margin_exact for the "
+                            f"exact gain margin")
+        return res
+    return LoopResult(name, opening, kind, kinks, L, margins(L, omega))
 
 
 def loop_table(results: list[LoopResult]) -> str:
