@@ -249,7 +249,11 @@ def distributed_slider(*, name=None, dt=None, **given):
     grid : {"square", "polar"}
         Grid shape; default square.
     substeps : int
-        Implicit substeps per block step (>= 1); default 2 (h = 0.5 ms).
+        Implicit substeps per block step (>= 1); default 8 (h = 0.125 ms). At 2 the
+        closed loops of exp. 1 and the full can hunt in stick-slip and the full and
+        empty cans stop with a NaN: the loop with the light can's mass is not stable
+        at that step. At 4 exp. 1 holds but the full can still stops; at 8 every
+        paper experiment holds at the reduced model's force (issue #11 note).
     J, mass : float
         Inertia about the contact centre (kg·m², > 0; default 7.4e-4, the
         slider's) and translating mass (kg, >= 0; default 0).
@@ -336,7 +340,8 @@ DISTRIBUTED_SLIDER = declare(
     params=(
         Param("cells", 21, "1", "cells across the contact diameter (odd)", low=3, kind="int"),
         Param("grid", "square", "-", "grid shape", kind="choice", choices=GRID_SHAPES),
-        Param("substeps", 2, "1", "implicit substeps per block step", low=1, kind="int"),
+        Param("substeps", 8, "1", "implicit substeps per block step (8: every paper experiment stable)", low=1,
+              kind="int"),
         Param("J", 7.4e-4, "kg*m^2", "inertia about the contact centre (authors' ROS code I_o)", low=0.0,
               low_open=True),
         Param("mass", 0.0, "kg", "translating mass (object mass x share); 0 = quasi-static translation",
