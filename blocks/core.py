@@ -104,26 +104,26 @@ class Param:
         if self.kind == "bool":
             if isinstance(value, (bool, np.bool_)):
                 return bool(value)
-            raise ValueError(f"{where} must be true or false, got {value!r}")
+            raise ValueError(f"{where} must be true or false, got {_short(value)}")
         if self.kind == "table":
             return self._check_table(value, where)
         if self.kind == "choice":
             if isinstance(value, str) and value in self.choices:
                 return value
-            raise ValueError(f"{where} must be one of {', '.join(self.choices)}, got {value!r}")
+            raise ValueError(f"{where} must be one of {', '.join(self.choices)}, got {_short(value)}")
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise ValueError(f"{where} must be a number ({self.unit}), got {value!r}")
-        v = float(value)
-        if not math.isfinite(v):
-            raise ValueError(f"{where} must be finite, got {value!r}")
+            raise ValueError(f"{where} must be a number ({self.unit}), got {_short(value)}")
+        v = _finite_float(value)
+        if v is None:
+            raise ValueError(f"{where} must be finite, got {_short(value)}")
         if self.kind == "int":
             if v != int(v):
-                raise ValueError(f"{where} must be an integer, got {value!r}")
+                raise ValueError(f"{where} must be an integer, got {_short(value)}")
         bad_low = v < self.low or (self.low_open and v == self.low)
         bad_high = v > self.high or (self.high_open and v == self.high)
         if bad_low or bad_high:
             raise ValueError(
-                f"{where} = {value!r} is outside its range {self.range_text()} {self.unit}".rstrip()
+                f"{where} = {_short(value)} is outside its range {self.range_text()} {self.unit}".rstrip()
             )
         return int(v) if self.kind == "int" else v
 
@@ -131,22 +131,41 @@ class Param:
         if value is None:
             value = []
         if not isinstance(value, (list, tuple, np.ndarray)):
-            raise ValueError(f"{where} must be a list of rows {list(self.columns)}, got {value!r}")
+            raise ValueError(f"{where} must be a list of rows {list(self.columns)}, got {_short(value)}")
         rows = []
         for i, row in enumerate(value):
             if not isinstance(row, (list, tuple, np.ndarray)) or len(row) != len(self.columns):
                 raise ValueError(
-                    f"{where} row {i} must have {len(self.columns)} numbers {list(self.columns)}, got {row!r}"
+                    f"{where} row {i} must have {len(self.columns)} numbers {list(self.columns)}, got {_short(row)}"
                 )
             out = []
             for c, x in zip(self.columns, row):
                 if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
-                    raise ValueError(f"{where} row {i} column '{c}' must be a number, got {x!r}")
-                if not math.isfinite(float(x)):
-                    raise ValueError(f"{where} row {i} column '{c}' must be finite, got {x!r}")
+                    raise ValueError(f"{where} row {i} column '{c}' must be a number, got {_short(x)}")
+                if _finite_float(x) is None:
+                    raise ValueError(f"{where} row {i} column '{c}' must be finite, got {_short(x)}")
                 out.append(float(x))
             rows.append(out)
         return np.asarray(rows, dtype=float).reshape(len(rows), len(self.columns))
+
+
+def _finite_float(value: Any) -> float | None:
+    """``float(value)``, or None when it is not finite (an int beyond float range too)."""
+    try:
+        v = float(value)
+    except OverflowError:
+        return None
+    return v if math.isfinite(v) else None
+
+
+def _short(value: Any) -> str:
+    """repr of a (possibly huge) value, cut to about 60 characters for a message."""
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxstring = r.maxother = 60
+    text = r.repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,9 @@ Diagram
     each return a new validated Diagram.
 simulate(diagram, *, duration=None, continuous=False, progress=False) -> Result
     The compiled multi-rate simulator (:mod:`diagrams.engine`); raises
-    :class:`SimulationError` (time, block, signal) on NaN/Inf. The integrator
+    :class:`SimulationError` (time, block, signal) on NaN/Inf; its subclass
+    :class:`LogTooLarge` before the run when the log would exceed the memory
+    limit (``SLIPSIM_MAX_LOG_GIB``, default 4 GiB). The integrator
     of the continuous part is set by the diagram's ``solver`` (:class:`SolverOptions`).
 Result
     ``.t``, ``result["block.signal"]``, ``.signals``, ``.units``, ``.meta``,
@@ -31,7 +33,7 @@ diagrams.figure.plot_result(diagram, result, path), diagrams.figure.summary(diag
     The multi-panel PNG and the final/peak values that ``slipsim run`` writes.
 """
 
-from slipsim.diagrams.engine import Result, SimulationError, simulate
+from slipsim.diagrams.engine import LogTooLarge, Result, SimulationError, simulate
 from slipsim.diagrams.iosys import to_iosys
 from slipsim.diagrams.model import BlockSpec, Connection, Diagram, DiagramError, Panel, SolverOptions, list_shipped, load, shipped, validate
 
@@ -46,6 +48,7 @@ __all__ = [
     "DiagramError",
     "Result",
     "SimulationError",
+    "LogTooLarge",
     "BlockSpec",
     "Connection",
     "Panel",

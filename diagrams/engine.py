@@ -61,7 +61,7 @@ import numpy as np
 
 from slipsim.diagrams.model import Diagram, _order_groups
 
-__all__ = ["simulate", "Result", "SimulationError", "cache_dir", "TABLEAUS"]
+__all__ = ["simulate", "Result", "SimulationError", "LogTooLarge", "cache_dir", "TABLEAUS", "MAX_LOG_BYTES"]
 
 
 class SimulationError(RuntimeError):
@@ -74,6 +74,26 @@ class SimulationError(RuntimeError):
     def __init__(self, message: str, t: float, block: str = "", signal: str = "") -> None:
         super().__init__(message)
         self.t, self.block, self.signal = t, block, signal
+
+
+class LogTooLarge(SimulationError):
+    """Refused before the run: the log would not fit the memory limit
+    (``SLIPSIM_MAX_LOG_GIB``, default :data:`MAX_LOG_BYTES`)."""
+
+
+MAX_LOG_BYTES = 4 * 2**30  # the log array is allocated whole, before the run
+
+
+def _check_log_size(nlog: int, nsig: int, diagram: Diagram) -> None:
+    """Refuse a log that needs more than the limit, naming the figure and the way out."""
+    limit = float(os.environ.get("SLIPSIM_MAX_LOG_GIB", MAX_LOG_BYTES / 2**30)) * 2**30
+    need = 8.0 * nlog * max(nsig, 1)
+    if need > limit:
+        raise LogTooLarge(
+            f"{diagram.source}: the log would need {need / 2**30:.3g} GiB ({nlog:.4g} samples x {nsig} signals x 8 bytes), "
+            f"above the {limit / 2**30:g} GiB limit (SLIPSIM_MAX_LOG_GIB): log less often (log_step), "
+            f"fewer signals (log) or a shorter duration", 0.0,
+        )
 
 
 # ---------------------------------------------------------------------------
@@ -563,6 +583,7 @@ def simulate(
     nlog = nsteps // log_every + 1
     log_names = list(diagram.log)
     log_idx = np.array([plan.y_index[n] for n in log_names], dtype=np.int64)
+    _check_log_size(nlog, log_idx.size, diagram)
     LOG = np.zeros((nlog, log_idx.size))
 
     X = plan.X0.copy()

@@ -40,7 +40,7 @@ import numpy as np
 
 from slipsim.blocks.core import BlockType, SlipBlock, registry
 
-from slipsim.diagrams._yaml import LineDict, LineList, YamlError, parse
+from slipsim.diagrams._yaml import MAX_CHARS, LineDict, LineList, YamlError, clip, parse
 
 __all__ = [
     "DiagramError",
@@ -76,6 +76,14 @@ SOLVER_METHODS = ("auto", "bs23", "dopri5", "ros23")
 # integrated adaptively inside it, so it only sets how often outputs are refreshed.
 DEFAULT_CONTINUOUS_STEP = 1e-3
 _TICK = 1e-9  # s: time resolution used to test "multiple of the base step"
+MAX_TIME = 1e9  # s: the longest duration or sample time (1e18 ticks of 1 ns fit an int64)
+# sizes: a Figure-6 diagram has 16 blocks and 25 connections; the caps bound validation time
+MAX_BLOCKS = 500
+MAX_CONNECTIONS = 5000  # connections after fan-out; also log entries
+MAX_PANELS = 50
+MAX_SEED = 2**52  # seeds are < 2**52, so seed + block index stays exact in a float64 parameter
+# integer solver options: far above useful values, below what overflows the loop's int64
+SOLVER_INT_MAX = {"max_substeps": 10**9, "stiff_substeps": 10**6, "jacobian_age": 10**6}
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _SIG = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\s*$")
 
@@ -90,12 +98,18 @@ class DiagramError(ValueError):
         self.file = file
         self.line = line
         # one line whatever a (mistyped) key contains
-        self.field = " ".join(str(fld).split())
-        self.problem = " ".join(str(problem).split())
+        self.field = _one_line(fld, 100)
+        self.problem = _one_line(problem, 300)
         fld = self.field
         where = f"{file}:{line}" if line else f"{file}"
         text = f"{where}: {fld}: {self.problem}" if fld else f"{where}: {self.problem}"
         super().__init__(text)
+
+
+def _one_line(text: object, limit: int) -> str:
+    """``text`` on one line, at most ``limit`` characters (the end cut with '...')."""
+    s = " ".join(str(text).split())
+    return s if len(s) <= limit else s[: limit - 3] + "..."
 
 
 @dataclass(frozen=True)
@@ -206,34 +220,61 @@ class _Ctx:
         return DiagramError(self.file, line, fld, problem)
 
 
-def _number(ctx: _Ctx, value: Any, line: int, fld: str, *, positive=False, nonneg=False, integer=False) -> float:
+def _number(
+    ctx: _Ctx, value: Any, line: int | None, fld: str, *, positive=False, nonneg=False, integer=False, high=math.inf,
+) -> float:
     if not _is_number(value):
-        raise ctx.err(line, fld, f"must be a number, got {value!r}")
-    v = float(value)
+        raise ctx.err(line, fld, f"must be a number, got {clip(value)}")
+    try:
+        v = float(value)
+    except OverflowError:
+        raise ctx.err(line, fld, f"is too large, got {clip(value)}") from None
     if not math.isfinite(v):
-        raise ctx.err(line, fld, f"must be finite, got {value!r}")
+        raise ctx.err(line, fld, f"must be finite, got {clip(value)}")
     if positive and v <= 0:
-        raise ctx.err(line, fld, f"must be > 0, got {value!r}")
+        raise ctx.err(line, fld, f"must be > 0, got {clip(value)}")
     if nonneg and v < 0:
-        raise ctx.err(line, fld, f"must be >= 0, got {value!r}")
+        raise ctx.err(line, fld, f"must be >= 0, got {clip(value)}")
     if integer and v != int(v):
-        raise ctx.err(line, fld, f"must be an integer, got {value!r}")
+        raise ctx.err(line, fld, f"must be an integer, got {clip(value)}")
+    if v > high:
+        raise ctx.err(line, fld, f"must be at most {high:g}, got {clip(value)}")
+    return v
+
+
+def _cap(ctx: _Ctx, items: Any, line: int | None, fld: str, limit: int) -> None:
+    if len(items) > limit:
+        raise ctx.err(line, fld, f"more than {limit} entries (the limit of a diagram), got {len(items)}")
+
+
+def _seed(ctx: _Ctx, value: Any, line: int | None) -> int:
+    v = _number(ctx, value, line, "seed", nonneg=True, integer=True)
+    if v >= MAX_SEED:
+        raise ctx.err(line, "seed", f"must be an integer in [0, 2^52), got {clip(value)}")
+    return int(v)
+
+
+def _time(ctx: _Ctx, value: Any, line: int | None, fld: str, *, positive: bool = True) -> float:
+    """A time in s: finite, > 0 (or >= 0), at most MAX_TIME (the 1 ns tick count fits 64 bits)."""
+    v = _number(ctx, value, line, fld, positive=positive, nonneg=not positive)
+    if v > MAX_TIME:
+        raise ctx.err(line, fld, f"{v:g} s is above the {MAX_TIME:g} s a diagram can represent (1 ns ticks)")
     return v
 
 
 def _parse_signal(ctx: _Ctx, text: Any, line: int, fld: str) -> tuple[str, str]:
     if not isinstance(text, str):
-        raise ctx.err(line, fld, f"expected 'block.signal', got {text!r}")
+        raise ctx.err(line, fld, f"expected 'block.signal', got {clip(text)}")
     m = _SIG.match(text)
     if not m:
-        raise ctx.err(line, fld, f"expected 'block.signal', got {text!r}")
+        raise ctx.err(line, fld, f"expected 'block.signal', got {clip(text)}")
     return m.group(1), m.group(2)
 
 
 def parse_connection(ctx: _Ctx, text: Any, line: int, fld: str) -> list[Connection]:
     """``"a.y -> b.u"`` or ``"a.y -> b.u, c.u"`` into connections."""
     if not isinstance(text, str) or text.count("->") != 1:
-        raise ctx.err(line, fld, f"expected 'src.signal -> dst.signal', got {text!r}")
+        raise ctx.err(line, fld, f"expected 'src.signal -> dst.signal', got {clip(text)}")
     left, right = text.split("->")
     src, ssig = _parse_signal(ctx, left, line, fld)
     dests = [d for d in right.split(",")]
@@ -264,15 +305,15 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
     out["description"] = raw.get("description", "")
     if not isinstance(out["description"], str):
         raise ctx.err(raw.line_of("description"), "description", "must be text")
-    out["duration"] = _number(ctx, raw["duration"], raw.line_of("duration"), "duration", positive=True)
+    out["duration"] = _time(ctx, raw["duration"], raw.line_of("duration"), "duration")
     out["duration_line"] = raw.line_of("duration")
     out["base_step"] = None
     out["base_step_line"] = raw.line_of("base_step") if "base_step" in raw else raw.line
     if raw.get("base_step") is not None:
-        out["base_step"] = _number(ctx, raw["base_step"], raw.line_of("base_step"), "base_step", positive=True)
+        out["base_step"] = _time(ctx, raw["base_step"], raw.line_of("base_step"), "base_step")
     out["seed"] = 0
     if "seed" in raw:
-        out["seed"] = int(_number(ctx, raw["seed"], raw.line_of("seed"), "seed", nonneg=True, integer=True))
+        out["seed"] = _seed(ctx, raw["seed"], raw.line_of("seed"))
     out["seed_line"] = raw.line_of("seed") if "seed" in raw else raw.line
 
     # solver
@@ -281,28 +322,28 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
         s = raw["solver"]
         sl = raw.line_of("solver")
         if not isinstance(s, LineDict):
-            raise ctx.err(sl, "solver", f"must be a mapping ({', '.join(SOLVER_KEYS)}), got {s!r}")
+            raise ctx.err(sl, "solver", f"must be a mapping ({', '.join(SOLVER_KEYS)}), got {clip(s)}")
         for k in s:
             if k not in SOLVER_KEYS:
                 raise ctx.err(s.line_of(k), f"solver.{k}", f"unknown solver option (known: {', '.join(SOLVER_KEYS)})")
         kw: dict[str, Any] = {}
         if "method" in s:
             if s["method"] not in SOLVER_METHODS:
-                raise ctx.err(s.line_of("method"), "solver.method", f"must be one of {', '.join(SOLVER_METHODS)}, got {s['method']!r}")
+                raise ctx.err(s.line_of("method"), "solver.method", f"must be one of {', '.join(SOLVER_METHODS)}, got {clip(s['method'])}")
             kw["method"] = s["method"]
         for k in ("rtol", "atol"):
             if k in s:
                 kw[k] = _number(ctx, s[k], s.line_of(k), f"solver.{k}", positive=True)
         if "rtol" in kw and kw["rtol"] >= 1:
-            raise ctx.err(s.line_of("rtol"), "solver.rtol", f"must be < 1, got {kw['rtol']!r}")
+            raise ctx.err(s.line_of("rtol"), "solver.rtol", f"must be < 1, got {clip(kw['rtol'])}")
         for k in ("max_substeps", "stiff_substeps"):
             if k in s:
-                kw[k] = int(_number(ctx, s[k], s.line_of(k), f"solver.{k}", positive=True, integer=True))
+                kw[k] = int(_number(ctx, s[k], s.line_of(k), f"solver.{k}", positive=True, integer=True, high=SOLVER_INT_MAX[k]))
         if "jacobian_age" in s:
-            kw["jacobian_age"] = int(_number(ctx, s["jacobian_age"], s.line_of("jacobian_age"), "solver.jacobian_age", nonneg=True, integer=True))
+            kw["jacobian_age"] = int(_number(ctx, s["jacobian_age"], s.line_of("jacobian_age"), "solver.jacobian_age", nonneg=True, integer=True, high=SOLVER_INT_MAX["jacobian_age"]))
         if "auto_stiff" in s:
             if not isinstance(s["auto_stiff"], bool):
-                raise ctx.err(s.line_of("auto_stiff"), "solver.auto_stiff", f"must be true or false, got {s['auto_stiff']!r}")
+                raise ctx.err(s.line_of("auto_stiff"), "solver.auto_stiff", f"must be true or false, got {clip(s['auto_stiff'])}")
             kw["auto_stiff"] = s["auto_stiff"]
         solver = SolverOptions(**kw)
     out["solver"] = solver
@@ -312,6 +353,7 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
     bl = raw.line_of("blocks")
     if not isinstance(blocks_raw, LineDict) or not blocks_raw:
         raise ctx.err(bl, "blocks", "must be a non-empty mapping of block name -> {type, params, dt}")
+    _cap(ctx, blocks_raw, bl, "blocks", MAX_BLOCKS)
     specs: dict[str, BlockSpec] = {}
     for name, b in blocks_raw.items():
         line = blocks_raw.line_of(name)
@@ -319,28 +361,28 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
         if not isinstance(name, str) or not _NAME.match(name):
             raise ctx.err(line, f"blocks.{name}", "a block name must be an identifier (letters, digits, _; not starting with a digit)")
         if not isinstance(b, LineDict):
-            raise ctx.err(line, fld, f"must be a mapping with 'type' (and optional 'params', 'dt'), got {b!r}")
+            raise ctx.err(line, fld, f"must be a mapping with 'type' (and optional 'params', 'dt'), got {clip(b)}")
         for k in b:
             if k not in BLOCK_KEYS:
                 raise ctx.err(b.line_of(k), f"{fld}.{k}", f"unknown block field (known: {', '.join(BLOCK_KEYS)})")
         if "type" not in b:
             raise ctx.err(b.line or line, f"{fld}.type", "missing (required)")
         if not isinstance(b["type"], str):
-            raise ctx.err(b.line_of("type"), f"{fld}.type", f"must be a block type name, got {b['type']!r}")
+            raise ctx.err(b.line_of("type"), f"{fld}.type", f"must be a block type name, got {clip(b['type'])}")
         dt = None
         dt_line = b.line_of("dt") if "dt" in b else line
         if b.get("dt") is not None:
-            dt = _number(ctx, b["dt"], dt_line, f"{fld}.dt", nonneg=True)
+            dt = _time(ctx, b["dt"], dt_line, f"{fld}.dt", positive=False)
         params = b.get("params")
         pl = b.line_of("params") if "params" in b else line
         if params is None:
             params = LineDict()
             params.line, params.key_lines = pl, {}
         if not isinstance(params, LineDict):
-            raise ctx.err(pl, f"{fld}.params", f"must be a mapping of parameter name -> value, got {params!r}")
+            raise ctx.err(pl, f"{fld}.params", f"must be a mapping of parameter name -> value, got {clip(params)}")
         for k in params:
             if not isinstance(k, str):
-                raise ctx.err(params.line_of(k), f"{fld}.params", f"a parameter name must be text, got {k!r}")
+                raise ctx.err(params.line_of(k), f"{fld}.params", f"a parameter name must be text, got {clip(k)}")
         specs[name] = BlockSpec(
             name=name,
             type=b["type"],
@@ -361,6 +403,7 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
             raise ctx.err(cl, "connections", "must be a list of 'src.signal -> dst.signal'")
         for i, text in enumerate(c):
             conns.extend(parse_connection(ctx, text, c.line_of(i), f"connections[{i}]"))
+            _cap(ctx, conns, c.line_of(i), "connections", MAX_CONNECTIONS)
     out["connections"] = conns
 
     # log
@@ -371,15 +414,16 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
         ll = raw.line_of("log")
         if not isinstance(lg, LineList):
             raise ctx.err(ll, "log", "must be a list of 'block.signal' or 'block'")
+        _cap(ctx, lg, ll, "log", MAX_CONNECTIONS)
         for i, item in enumerate(lg):
             if not isinstance(item, str):
-                raise ctx.err(lg.line_of(i), f"log[{i}]", f"expected 'block.signal' or 'block', got {item!r}")
+                raise ctx.err(lg.line_of(i), f"log[{i}]", f"expected 'block.signal' or 'block', got {clip(item)}")
         out["log"] = [s.strip() for s in lg]
         out["log_lines"] = [lg.line_of(i) for i in range(len(lg))]
     out["log_step"] = None
     out["log_step_line"] = raw.line_of("log_step") if "log_step" in raw else raw.line
     if raw.get("log_step") is not None:
-        out["log_step"] = _number(ctx, raw["log_step"], out["log_step_line"], "log_step", positive=True)
+        out["log_step"] = _time(ctx, raw["log_step"], out["log_step_line"], "log_step")
 
     # plots
     panels: list[Panel] = []
@@ -388,6 +432,7 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
         pl = raw.line_of("plots")
         if not isinstance(pr, LineList):
             raise ctx.err(pl, "plots", "must be a list of panels {title, signals}")
+        _cap(ctx, pr, pl, "plots", MAX_PANELS)
         for i, pan in enumerate(pr):
             line = pr.line_of(i)
             fld = f"plots[{i}]"
@@ -537,13 +582,13 @@ class Diagram:
         for n, d in dts.items():
             if d > 0 and _ticks(d) == 0:
                 s = f.specs[n]
-                raise self._err(s.dt_line, f"blocks.{n}.dt", f"{d!r} s is below the time resolution {_TICK:g} s")
+                raise self._err(s.dt_line, f"blocks.{n}.dt", f"{clip(d)} s is below the time resolution {_TICK:g} s")
         has_cont = any(d == 0 for d in dts.values())
         if f.base_step_given is not None:
             h = f.base_step_given
             ht = _ticks(h)
             if ht == 0 or abs(ht * _TICK - h) > 1e-6 * h:
-                raise self._err(f.lines["base_step"], "base_step", f"{h!r} s is not a multiple of the time resolution {_TICK:g} s")
+                raise self._err(f.lines["base_step"], "base_step", f"{clip(h)} s is not a multiple of the time resolution {_TICK:g} s")
             for n, d in dts.items():
                 if d > 0 and _ticks(d) % ht != 0:
                     s = f.specs[n]
@@ -623,7 +668,7 @@ class Diagram:
             return [f"{item}.{s}" for s in self.blocks[item].output_labels]
         m = _SIG.match(item)
         if not m:
-            raise self._err(line, fld, f"expected 'block.signal', got {item!r}")
+            raise self._err(line, fld, f"expected 'block.signal', got {clip(item)}")
         blk, sig = m.group(1), m.group(2)
         if blk not in self.blocks:
             raise self._err(line, fld, f"no block named '{blk}' in '{item}'")
@@ -728,7 +773,8 @@ class Diagram:
                 raise self._err(None, str(key), f"no block named '{blk}'")
             s = specs[blk]
             if pname == "dt":
-                specs[blk] = dc_replace(s, dt=v)
+                dt = None if v is None else _time(_Ctx(self._f.file), v, None, f"blocks.{blk}.dt", positive=False)
+                specs[blk] = dc_replace(s, dt=dt)
             else:
                 p = dict(s.params)
                 p[pname] = v
@@ -746,17 +792,17 @@ class Diagram:
         kw: dict[str, Any] = {}
         for k, v in changes.items():
             if k == "duration":
-                kw["duration"] = _number(_Ctx(f.file), v, None, "duration", positive=True)
+                kw["duration"] = _time(_Ctx(f.file), v, None, "duration")
             elif k == "base_step":
-                kw["base_step_given"] = None if v is None else _number(_Ctx(f.file), v, None, "base_step", positive=True)
+                kw["base_step_given"] = None if v is None else _time(_Ctx(f.file), v, None, "base_step")
             elif k == "seed":
-                kw["seed"] = int(_number(_Ctx(f.file), v, None, "seed", nonneg=True, integer=True))
+                kw["seed"] = _seed(_Ctx(f.file), v, None)
             elif k == "solver":
                 kw["solver"] = v if isinstance(v, SolverOptions) else dc_replace(f.solver, **dict(v))
             elif k == "log":
                 kw["log_given"] = None if v is None else tuple(v)
             elif k == "log_step":
-                kw["log_step_given"] = None if v is None else _number(_Ctx(f.file), v, None, "log_step", positive=True)
+                kw["log_step_given"] = None if v is None else _time(_Ctx(f.file), v, None, "log_step")
             elif k == "plots":
                 kw["plots"] = tuple(v)
             elif k == "description":
@@ -839,7 +885,7 @@ class Diagram:
             reg = registry()
             t = block.get("type") if isinstance(block, Mapping) else None
             if t not in reg:
-                raise self._err(None, f"blocks.{name}.type", f"unknown block type {t!r}")
+                raise self._err(None, f"blocks.{name}.type", f"unknown block type {clip(t)}")
             ins = [s.name for s in reg[t].inputs]
             outs = [s.name for s in reg[t].outputs]
         if not ins or not outs:
@@ -1058,41 +1104,82 @@ def load(source: str | os.PathLike, *, name: str | None = None) -> Diagram:
     ----------
     source : str or path
         A file path, the name of a shipped diagram (``"slip_avoidance"``), or
-        YAML text (any string containing a newline, or that is not an existing
-        file and does not end in ``.yaml``/``.yml``).
+        YAML text (a string containing a newline, or a one-line mapping such
+        as ``"{duration: 1, ...}"``). The file must be a regular file of at
+        most 256 KiB (``diagrams._yaml.MAX_CHARS``).
     name : str, optional
-        File name used in error messages for YAML text (default ``"<string>"``).
+        File name used in error messages for YAML text (default ``"<string>"``);
+        given, a string ``source`` is always YAML text.
 
     Raises
     ------
     DiagramError
         One line ``FILE:LINE: field: what is wrong``.
     OSError
-        The file cannot be read.
+        No such file or shipped diagram, a directory or other non-regular
+        file, or the file cannot be read.
     """
-    path: Path | None = None
-    if isinstance(source, os.PathLike):
-        path = Path(source)
-    elif isinstance(source, str) and "\n" not in source:
-        if os.path.exists(source) or source.strip().endswith((".yaml", ".yml")):
-            path = Path(source)
-        elif _NAME.match(source.replace("paper/", "", 1)):
-            try:
-                path = shipped(source.replace("paper/", "", 1))
-            except OSError:
-                path = None  # not a shipped name: read it as YAML text
+    path = None if (name is not None and isinstance(source, str)) else _source_path(source)
     if path is not None:
-        if path.is_dir():
-            raise OSError(f"{path}: is a directory, not a diagram file")
-        raw_bytes = path.read_bytes()
-        try:
-            text = raw_bytes.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise DiagramError(str(path), None, "", f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
-        return Diagram(_fields_from_text(text, str(path)))
+        return Diagram(_fields_from_text(read_text(path), str(path)))
     if not isinstance(source, str):
         raise TypeError(f"load() takes a path or YAML text, got {type(source).__name__}")
     return Diagram(_fields_from_text(source, name or "<string>"))
+
+
+def _source_path(source: Any) -> Path | None:
+    """The file ``source`` names (a path or a shipped name), or None for YAML text.
+
+    A one-line string is YAML text only if it holds a ':' (a mapping); any other
+    one-line string names a file or a shipped diagram, and a missing one is an
+    error (never read as YAML text).
+    """
+    if isinstance(source, os.PathLike):
+        return Path(source)
+    if not isinstance(source, str) or "\n" in source or not source.strip():
+        return None
+    if os.path.lexists(source) or source.strip().endswith((".yaml", ".yml")):
+        return Path(source)
+    stem = source.replace("paper/", "", 1)
+    if _NAME.match(stem):
+        try:
+            return shipped(stem)
+        except OSError:
+            pass
+    if ":" in source:
+        return None
+    raise FileNotFoundError(
+        f"{source}: no such file or shipped diagram (shipped: {', '.join(list_shipped())})"
+    )
+
+
+def read_text(path: Path) -> str:
+    """The text of a diagram file: a regular file of at most MAX_CHARS bytes, UTF-8.
+
+    Raises OSError for a missing, unreadable or non-regular file (a directory,
+    a FIFO, a device: never opened, so a FIFO cannot block), and
+    :class:`DiagramError` (with the line) for a file too large or not UTF-8.
+    """
+    import stat
+
+    st = os.stat(path)  # follows symlinks: the target must be a regular file
+    if stat.S_ISDIR(st.st_mode):
+        raise IsADirectoryError(f"{path}: is a directory, not a diagram file")
+    if not stat.S_ISREG(st.st_mode):
+        raise OSError(f"{path}: not a regular file (a device, FIFO or socket), not a diagram file")
+    with open(path, "rb") as fh:
+        data = fh.read(MAX_CHARS + 1)  # never more, whatever the file grows to
+    if len(data) > MAX_CHARS:
+        line = data.count(b"\n") + 1
+        raise DiagramError(
+            str(path), line, "",
+            f"file larger than the {MAX_CHARS // 2**10} KiB limit of a diagram (reached on line {line}; a diagram is a small text file)",
+        )
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise DiagramError(str(path), line, "", f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
 
 
 def validate(source: str | os.PathLike) -> Diagram:

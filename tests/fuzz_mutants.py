@@ -675,8 +675,17 @@ def _where(exc: BaseException) -> str:
 # the harness: one worker process per core, each mutant bounded in time and memory
 # ---------------------------------------------------------------------------
 
-def _worker(conn, tmpdir, mem_bytes, simulate):
+class _Hang(BaseException):
+    """Raised by the worker's alarm: a mutant took longer than the time limit."""
+
+
+def _alarm(signum, frame):
+    raise _Hang()
+
+
+def _worker(conn, tmpdir, mem_bytes, simulate, timeout):
     import resource
+    import signal
     import warnings
 
     warnings.simplefilter("ignore")
@@ -688,6 +697,7 @@ def _worker(conn, tmpdir, mem_bytes, simulate):
     diagrams.simulate(diagrams.load("slip_avoidance"), duration=0.01)
     diagrams.simulate(diagrams.load("slip_avoidance"), duration=0.01, continuous=True)
     conn.send("ready")
+    signal.signal(signal.SIGALRM, _alarm)
 
     while True:
         job = conn.recv()
@@ -699,16 +709,21 @@ def _worker(conn, tmpdir, mem_bytes, simulate):
         with open(path, "wb") as fh:
             fh.write(data)
         t0 = time.perf_counter()
+        signal.setitimer(signal.ITIMER_REAL, timeout)  # interrupts Python code; the parent kills a stuck C call
         try:
             outcome, detail = classify(path, simulate=simulate)
         except MemoryError:
             outcome, detail = "crash", "MemoryError"
+        except _Hang:
+            outcome, detail = "hang", f"no answer in {timeout:g} s"
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
         os.unlink(path)
         conn.send((index, cls, src, outcome, detail, time.perf_counter() - t0))
 
 
 def run_fuzz(n: int, seed: int = 0, jobs: int = 2, timeout: float = 20.0, mem_gib: float = 3.0,
-             simulate: bool = True, start: int = 0, progress=None) -> list[tuple]:
+             simulate: bool = True, start: int = 0, progress=None, log=None) -> list[tuple]:
     """Classify mutants ``start .. start+n-1`` in ``jobs`` worker processes; rows per mutant."""
     import tempfile
 
@@ -720,7 +735,7 @@ def run_fuzz(n: int, seed: int = 0, jobs: int = 2, timeout: float = 20.0, mem_gi
 
     def spawn():
         a, b = ctx.Pipe()
-        p = ctx.Process(target=_worker, args=(b, tmpdir, int(mem_gib * 2 ** 30), simulate), daemon=True)
+        p = ctx.Process(target=_worker, args=(b, tmpdir, int(mem_gib * 2 ** 30), simulate, timeout), daemon=True)
         p.start()
         if not a.poll(600) or a.recv() != "ready":
             raise RuntimeError("fuzz worker did not start")
@@ -737,6 +752,9 @@ def run_fuzz(n: int, seed: int = 0, jobs: int = 2, timeout: float = 20.0, mem_gi
                 if w["c"].poll(0.01):
                     try:
                         rows.append(w["c"].recv())
+                        if log:
+                            log.write(json.dumps(rows[-1]) + "\n")
+                            log.flush()
                     except EOFError:  # the worker died (e.g. the memory limit in C code)
                         cls, src, _ = mutant(seed, w["job"])
                         rows.append((w["job"], cls, src, "crash", "worker died", 0.0))
@@ -745,7 +763,7 @@ def run_fuzz(n: int, seed: int = 0, jobs: int = 2, timeout: float = 20.0, mem_gi
                     w["job"] = None
                     if progress and len(rows) % 250 == 0:
                         progress(len(rows))
-                elif time.perf_counter() - w["t"] > timeout or not w["p"].is_alive():
+                elif time.perf_counter() - w["t"] > timeout + 30 or not w["p"].is_alive():
                     cls, src, _ = mutant(seed, w["job"])
                     what = "hang" if w["p"].is_alive() else "crash"
                     rows.append((w["job"], cls, src, what, f"no answer in {timeout:g} s" if what == "hang" else "worker died", timeout))
@@ -780,9 +798,11 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=20.0)
     ap.add_argument("--no-sim", action="store_true")
     ap.add_argument("--json", default=None, help="write every row here")
+    ap.add_argument("--rows", default=None, help="append each row (JSON lines) as it comes")
     a = ap.parse_args(argv)
     t0 = time.perf_counter()
-    rows = run_fuzz(a.n, a.seed, a.jobs, a.timeout, simulate=not a.no_sim,
+    log = open(a.rows, "a") if a.rows else None
+    rows = run_fuzz(a.n, a.seed, a.jobs, a.timeout, simulate=not a.no_sim, log=log,
                     progress=lambda k: print(f"  {k} mutants, {time.perf_counter() - t0:.0f} s", file=sys.stderr))
     print(table(rows))
     bad = [r for r in rows if r[3] in ("crash", "hang", "bad_message")]

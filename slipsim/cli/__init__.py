@@ -4,8 +4,10 @@ Each subcommand lives in its own module ``slipsim.cli.cmd_<name>`` exposing ``HE
 (one line), ``DESCRIPTION`` (the ``--help`` text), ``add_arguments(parser)`` and
 ``run(args) -> int``. Modules keep heavy imports inside ``run`` so that
 ``slipsim --help`` stays quick. User errors (bad files, bad parameters) are
-``ValueError``/``OSError``: they print one line and exit with status 2; ``--debug``
-shows the traceback instead.
+``ValueError``/``OSError``: they print one line and exit with status 2 (a bad
+option too: argparse's errors are one line); ``--debug`` shows the traceback
+instead. Anything else is a bug: one line ``internal error`` and status 70.
+Outputs are all-or-nothing (:mod:`slipsim.cli._output`).
 """
 
 from __future__ import annotations
@@ -38,8 +40,16 @@ def _load(name: str):
         raise
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (``slipsim CMD: error: ...``), status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        msg = " ".join(message.split())
+        self.exit(2, f"{self.prog}: error: {msg} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="slipsim",
         description=(
             "Model-based robotic slip control (Costanzo, De Maria, Natale, Appl. Sci. 2023): "
@@ -72,9 +82,24 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as exc:
         if args.debug:
             raise
-        msg = " ".join(str(exc).split())
-        print(f"slipsim {args.command}: error: {msg}", file=sys.stderr)
+        print(f"slipsim {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except MemoryError:
+        if args.debug:
+            raise
+        print(f"slipsim {args.command}: error: out of memory (a smaller problem: shorter run, fewer signals or points)", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug: still one line for the user, the traceback with --debug
+        if args.debug:
+            raise
+        print(f"slipsim {args.command}: internal error: {type(exc).__name__}: {_one_line(exc)} "
+              f"(run with --debug for the traceback)", file=sys.stderr)
+        return 70
+
+
+def _one_line(exc: BaseException, limit: int = 500) -> str:
+    msg = " ".join(str(exc).split()) or type(exc).__name__
+    return msg if len(msg) <= limit else msg[: limit - 3] + "..."
 
 
 if __name__ == "__main__":  # pragma: no cover

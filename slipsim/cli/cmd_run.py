@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from slipsim.cli._args import integer, number
+
 HELP = "simulate a diagram: signals (CSV, NPZ), a figure and summary.json"
 DESCRIPTION = """\
 Simulate the closed loop of a YAML diagram FILE (a path, or the name of a shipped
@@ -20,6 +22,10 @@ torques in N*mm) and summary.json (final and peak value of each logged signal).
 --continuous runs the continuous idealisation instead (every block dt = 0, the
 system that `diagrams.to_iosys` hands to python-control).
 
+Nothing is written unless the run and every output succeed: the files are written
+to a temporary folder next to DIR and moved into DIR at the end. A log that would
+not fit in memory is refused before the run, with its size and the way out.
+
 Exit status: 0 done, 2 bad file or option (one line), 3 the run stopped (a NaN or
 Inf appeared, or the integrator gave up: one line with time, block and signal)."""
 
@@ -27,8 +33,9 @@ Inf appeared, or the integrator gave up: one line with time, block and signal)."
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", metavar="FILE", help="diagram YAML file, or a shipped diagram name")
     parser.add_argument("-o", "--out", metavar="DIR", default=None, help="output directory (default slipsim-run/<name>)")
-    parser.add_argument("--duration", type=float, default=None, metavar="T", help="simulated time (s), overrides the file")
-    parser.add_argument("--seed", type=int, default=None, metavar="S", help="noise seed, overrides the file")
+    parser.add_argument("--duration", type=number(0, 1e9, low_open=True), default=None, metavar="T",
+                        help="simulated time (s), overrides the file")
+    parser.add_argument("--seed", type=integer(0, 2**52 - 1), default=None, metavar="S", help="noise seed, overrides the file")
     parser.add_argument("--continuous", action="store_true", help="all blocks continuous (dt = 0): the continuous idealisation")
     parser.add_argument("--no-figure", action="store_true", help="skip figure.png")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary lines")
@@ -43,6 +50,8 @@ def run(args: argparse.Namespace) -> int:
     from slipsim import diagrams
     from slipsim.diagrams.figure import plot_result, summary
 
+    from slipsim.cli._output import check_out_dir, staged_dir
+
     t0 = time.perf_counter()
     d = diagrams.load(_resolve(args.file))
     changes = {}
@@ -52,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         changes["seed"] = args.seed
     if changes:
         d = d.replace(**changes)
-    out = Path(args.out) if args.out else Path("slipsim-run") / Path(d.source).stem
+    out = check_out_dir(args.out if args.out else Path("slipsim-run") / Path(d.source).stem)
     try:
         result = diagrams.simulate(d, continuous=args.continuous, progress=not args.quiet)
     except diagrams.SimulationError as exc:
@@ -62,11 +71,12 @@ def run(args: argparse.Namespace) -> int:
             raise
         print(f"slipsim run: simulation stopped: {' '.join(str(exc).split())}", file=sys.stderr)
         return 3
-    result.save(out)
     summ = summary(d, result)
-    (out / "summary.json").write_text(json.dumps(summ, indent=2))
-    if not args.no_figure:
-        plot_result(d, result, out / "figure.png")
+    with staged_dir(out, stale=("figure.png",)) as tmp:
+        result.save(tmp)
+        (tmp / "summary.json").write_text(json.dumps(summ, indent=2))
+        if not args.no_figure:
+            plot_result(d, result, tmp / "figure.png")
     if not args.quiet:
         rt = result.meta["timing_s"]["run"]
         print(
