@@ -98,8 +98,8 @@ class DiagramError(ValueError):
         self.file = file
         self.line = line
         # one line whatever a (mistyped) key contains
-        self.field = _one_line(fld, 100)
-        self.problem = _one_line(problem, 300)
+        self.field = _one_line(fld, 80)
+        self.problem = _one_line(problem, 260)
         fld = self.field
         where = f"{file}:{line}" if line else f"{file}"
         text = f"{where}: {fld}: {self.problem}" if fld else f"{where}: {self.problem}"

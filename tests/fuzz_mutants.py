@@ -636,8 +636,12 @@ def message_ok(msg: str, file: str) -> str:
     return ""
 
 
-def classify(path: str, simulate: bool = True, horizon: float = SIM_HORIZON) -> tuple[str, str]:
-    """(outcome, detail) for the diagram file at ``path`` (see the module docstring)."""
+def classify(path: str, simulate: bool = True, horizon: float = SIM_HORIZON, on_loaded=None) -> tuple[str, str]:
+    """(outcome, detail) for the diagram file at ``path`` (see the module docstring).
+
+    ``on_loaded()`` is called between validation and simulation (the harness
+    gives the run, which may compile a new set of kernels, its own time limit).
+    """
     from slipsim import diagrams
 
     try:
@@ -649,6 +653,8 @@ def classify(path: str, simulate: bool = True, horizon: float = SIM_HORIZON) -> 
         return "crash", _where(exc)
     if not simulate:
         return "accepted_ran", ""
+    if on_loaded:
+        on_loaded()
     try:
         h = min(d.duration, max(horizon, d.base_step))
         r = diagrams.simulate(d, duration=h)
@@ -683,7 +689,7 @@ def _alarm(signum, frame):
     raise _Hang()
 
 
-def _worker(conn, tmpdir, mem_bytes, simulate, timeout):
+def _worker(conn, tmpdir, mem_bytes, simulate, timeout, sim_timeout):
     import resource
     import signal
     import warnings
@@ -710,19 +716,27 @@ def _worker(conn, tmpdir, mem_bytes, simulate, timeout):
             fh.write(data)
         t0 = time.perf_counter()
         signal.setitimer(signal.ITIMER_REAL, timeout)  # interrupts Python code; the parent kills a stuck C call
+        stage = ["load + validate", timeout]
+
+        def loaded():  # the run (and a first compile of its kernel set) gets its own limit
+            stage[:] = ["simulation", sim_timeout]
+            signal.setitimer(signal.ITIMER_REAL, sim_timeout)
+
         try:
-            outcome, detail = classify(path, simulate=simulate)
+            outcome, detail = classify(path, simulate=simulate, on_loaded=loaded)
         except MemoryError:
             outcome, detail = "crash", "MemoryError"
         except _Hang:
-            outcome, detail = "hang", f"no answer in {timeout:g} s"
+            outcome, detail = "hang", f"{stage[0]}: no answer in {stage[1]:g} s"
         finally:
             signal.setitimer(signal.ITIMER_REAL, 0)
         os.unlink(path)
         conn.send((index, cls, src, outcome, detail, time.perf_counter() - t0))
+        if outcome == "hang":
+            return  # an interrupted compile leaves numba unusable: the harness starts a fresh worker
 
 
-def run_fuzz(n: int, seed: int = 0, jobs: int = 2, timeout: float = 20.0, mem_gib: float = 3.0,
+def run_fuzz(n: int, seed: int = 0, jobs: int = 2, timeout: float = 10.0, mem_gib: float = 3.0, sim_timeout: float = 300.0,
              simulate: bool = True, start: int = 0, progress=None, log=None) -> list[tuple]:
     """Classify mutants ``start .. start+n-1`` in ``jobs`` worker processes; rows per mutant."""
     import tempfile
@@ -735,7 +749,7 @@ def run_fuzz(n: int, seed: int = 0, jobs: int = 2, timeout: float = 20.0, mem_gi
 
     def spawn():
         a, b = ctx.Pipe()
-        p = ctx.Process(target=_worker, args=(b, tmpdir, int(mem_gib * 2 ** 30), simulate, timeout), daemon=True)
+        p = ctx.Process(target=_worker, args=(b, tmpdir, int(mem_gib * 2 ** 30), simulate, timeout, sim_timeout), daemon=True)
         p.start()
         if not a.poll(600) or a.recv() != "ready":
             raise RuntimeError("fuzz worker did not start")
@@ -761,9 +775,12 @@ def run_fuzz(n: int, seed: int = 0, jobs: int = 2, timeout: float = 20.0, mem_gi
                         workers[k] = spawn()
                         continue
                     w["job"] = None
+                    if rows[-1][3] == "hang":
+                        w["p"].join(5)
+                        workers[k] = spawn()
                     if progress and len(rows) % 250 == 0:
                         progress(len(rows))
-                elif time.perf_counter() - w["t"] > timeout + 30 or not w["p"].is_alive():
+                elif time.perf_counter() - w["t"] > timeout + sim_timeout + 30 or not w["p"].is_alive():
                     cls, src, _ = mutant(seed, w["job"])
                     what = "hang" if w["p"].is_alive() else "crash"
                     rows.append((w["job"], cls, src, what, f"no answer in {timeout:g} s" if what == "hang" else "worker died", timeout))
@@ -795,14 +812,15 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--timeout", type=float, default=20.0)
+    ap.add_argument("--timeout", type=float, default=10.0, help="s per load + validate")
+    ap.add_argument("--sim-timeout", type=float, default=300.0, help="s per short simulation (may compile)")
     ap.add_argument("--no-sim", action="store_true")
     ap.add_argument("--json", default=None, help="write every row here")
     ap.add_argument("--rows", default=None, help="append each row (JSON lines) as it comes")
     a = ap.parse_args(argv)
     t0 = time.perf_counter()
     log = open(a.rows, "a") if a.rows else None
-    rows = run_fuzz(a.n, a.seed, a.jobs, a.timeout, simulate=not a.no_sim, log=log,
+    rows = run_fuzz(a.n, a.seed, a.jobs, a.timeout, sim_timeout=a.sim_timeout, simulate=not a.no_sim, log=log,
                     progress=lambda k: print(f"  {k} mutants, {time.perf_counter() - t0:.0f} s", file=sys.stderr))
     print(table(rows))
     bad = [r for r in rows if r[3] in ("crash", "hang", "bad_message")]

@@ -303,6 +303,9 @@ def _parse(text: str, where: str) -> Campaign:
     if np.any(man != np.round(man)):
         k = int(np.argmax(man != np.round(man)))
         raise ValueError(f"{where}:{rows_lineno[k]}: column 'manoeuvre' must be an integer id, got {man[k]!r}")
+    if np.any(np.abs(man) > 2.0**53):  # beyond that an id is not exact (and int64 would wrap)
+        k = int(np.argmax(np.abs(man) > 2.0**53))
+        raise ValueError(f"{where}:{rows_lineno[k]}: column 'manoeuvre' must be an integer id below 2^53, got {man[k]:g}")
     man = man.astype(np.int64)
     change = np.flatnonzero(np.diff(man) != 0) + 1
     starts = np.concatenate([[0], change, [man.size]]).astype(np.int64)

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import argparse
 
+from slipsim.cli._args import number
+
 HELP = "linearise a diagram at a hold: Bode/Nyquist figures and margins.json"
 DESCRIPTION = """\
 Find the hold of FILE (the steady state with the object sticking and S = S_a; solved
@@ -28,11 +30,11 @@ slopes +1/-1 (--kinks all, the default), the worse is flagged."""
 def add_op_arguments(parser: argparse.ArgumentParser) -> None:
     """Options that choose the operating point (shared with ``slipsim sweep``)."""
     parser.add_argument("file", metavar="FILE", help="diagram YAML file (or a shipped name)")
-    parser.add_argument("--f-n", type=float, default=None, help="grasp force at the hold (N): the load's mass is solved for it")
+    parser.add_argument("--f-n", type=number(0, low_open=True), default=None, help="grasp force at the hold (N): the load's mass is solved for it")
     parser.add_argument("--object", default=None, help="contact preset for every contact block (e.g. aluminum_can)")
-    parser.add_argument("--mass", type=float, default=None, help="object mass (kg)")
-    parser.add_argument("--l-cog", type=float, default=None, help="CoG distance from the grasp axis (m)")
-    parser.add_argument("--t", type=float, default=None, help="time (s) at which sources are evaluated (default: end of the run, or just before a scheduled pivot)")
+    parser.add_argument("--mass", type=number(0, low_open=True), default=None, help="object mass (kg)")
+    parser.add_argument("--l-cog", type=number(0), default=None, help="CoG distance from the grasp axis (m)")
+    parser.add_argument("--t", type=number(0, 1e9), default=None, help="time (s) at which sources are evaluated (default: end of the run, or just before a scheduled pivot)")
     parser.add_argument("--set", action="append", default=[], metavar="BLOCK.PARAM=VALUE",
                         help="change a block parameter (repeatable), e.g. pi.k_p=2")
     parser.add_argument("--from-sim", action="store_true", help="operating point from the end of a noiseless run")
@@ -117,9 +119,33 @@ def _clean(v):
 
 
 def run(args: argparse.Namespace) -> int:
+    import warnings
+
+    from slipsim.cli._output import check_out_dir, staged_dir
+
+    warnings.simplefilter("ignore")
+    forces = _envelope_forces(args.envelope)  # every option checked before any work
+    out = check_out_dir(args.out)
+    d, op = operating_point_from_args(args)
+    with staged_dir(out) as tmp:
+        return _analyze(args, d, op, tmp, out, forces)
+
+
+def _envelope_forces(text):
+    if not text:
+        return None
+    try:
+        forces = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ValueError(f"--envelope expects forces in N separated by commas, got {text!r}") from None
+    if not forces or not all(0 < f < float("inf") for f in forces):
+        raise ValueError(f"--envelope expects positive finite forces in N, got {text!r}")
+    return forces
+
+
+def _analyze(args, d, op, out, final, forces) -> int:
     import json
     import re
-    import warnings
     from pathlib import Path
 
     from slipsim.analysis.linear import fig_analysis as fa
@@ -127,10 +153,6 @@ def run(args: argparse.Namespace) -> int:
     from slipsim.analysis.linear.loops import analyze_loop, loop_table
     from slipsim.analysis.linear.robustness import types_of
 
-    warnings.simplefilter("ignore")
-    d, op = operating_point_from_args(args)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     types = types_of(d)
     rules = ("regularized", "plus", "minus") if args.kinks == "all" else (args.kinks,)
     openings = args.open or ["f_ref"]
@@ -174,11 +196,7 @@ def run(args: argparse.Namespace) -> int:
     from slipsim.analysis.linear.robustness import envelope, rate_comparison, uncertainty
 
     report["rates"] = rate_comparison(d, op, openings=[o for o in openings if o != "omega_hat"] or ["f_ref"])
-    if args.envelope:
-        try:
-            forces = [float(x) for x in args.envelope.split(",") if x.strip()]
-        except ValueError:
-            raise ValueError(f"--envelope expects forces in N separated by commas, got {args.envelope!r}") from None
+    if forces:
         rows = envelope(d, forces=forces, l_cog=args.l_cog, t=op.t, openings=[openings[0]])
         (out / "envelope.json").write_text(json.dumps(_clean(rows), indent=2))
         fa.envelope_figure(rows, out / "envelope.png", opening=openings[0])
@@ -196,7 +214,7 @@ def run(args: argparse.Namespace) -> int:
     print(loop_table(all_results))
     for w in report.get("warnings", []):
         print(f"warning: {w}")
-    print(f"wrote {out}/margins.json and Bode/Nyquist/sensitivity PNGs")
+    print(f"wrote {final}/margins.json and Bode/Nyquist/sensitivity PNGs")
     return 0
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from slipsim.cli._args import number
+
 HELP = "benchmark the simulator against python-control (times, ratios, differences)"
 DESCRIPTION = """\
 Run benchmarks/bench_sim.py: the same diagram (default slip_avoidance) simulated
@@ -18,8 +20,8 @@ warm compile times. LSODA runs over the whole duration (about a minute), RK45 ov
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--diagram", default="slip_avoidance", help="diagram file or shipped name")
-    parser.add_argument("--horizon", type=float, default=None, help="LSODA horizon (s), default the whole duration")
-    parser.add_argument("--rk45-horizon", type=float, default=5.0, help="RK45 horizon (s), default 5")
+    parser.add_argument("--horizon", type=number(0, 1e6, low_open=True), default=None, help="LSODA horizon (s), default the whole duration")
+    parser.add_argument("--rk45-horizon", type=number(0, 1e6, low_open=True), default=5.0, help="RK45 horizon (s), default 5")
     parser.add_argument("--full", action="store_true", help="python-control over the whole duration (slow)")
     parser.add_argument("--no-cold", action="store_true", help="skip the cold-compile measurements")
     parser.add_argument("--json", default=None, help="also write the numbers to this JSON file")
@@ -38,7 +40,13 @@ def _load(path):
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1] / "benchmarks"
+    from slipsim import diagrams
+    from slipsim.cli._output import check_out_file
+
+    diagrams.load(args.diagram)  # a bad name or file: one line, before any work
+    if args.json:
+        check_out_file(args.json)
+    root = Path(__file__).resolve().parents[2] / "benchmarks"
     main = root / "bench_sim.py"
     if not main.is_file():
         raise OSError(f"{main}: not found (slipsim bench needs a source checkout with benchmarks/)")

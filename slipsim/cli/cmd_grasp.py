@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 import math
 
+from slipsim.cli._args import number
+
 HELP = "limit-surface table and quasi-static grasp forces of the paper's objects"
 DESCRIPTION = """\
 Print the normalised limit surface f*(c~), tau*(c~) (paper eqs. 5-6) and the
@@ -24,15 +26,15 @@ ones the paper diagrams use), and each row says what fixed it. With
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", default=None, help="object of Table 2 for --f-t/--tau (default: all four)")
-    parser.add_argument("--f-t", type=float, default=None, help="tangential load f_t (N) for a custom load")
-    parser.add_argument("--tau", type=float, default=None, help="torsional load tau (N·m) for a custom load")
-    parser.add_argument("--s-ref", type=float, default=0.8, help="target slippage indicator S_a (default 0.8)")
+    parser.add_argument("--f-t", type=number(), default=None, help="tangential load f_t (N) for a custom load")
+    parser.add_argument("--tau", type=number(), default=None, help="torsional load tau (N·m) for a custom load")
+    parser.add_argument("--s-ref", type=number(0, 1, low_open=True), default=0.8, help="target slippage indicator S_a (default 0.8)")
     parser.add_argument(
-        "--c-max", type=float, default=1.5, help="saturation of |c~| (paper: 1.5; 0 for none)"
+        "--c-max", type=number(0), default=1.5, help="saturation of |c~| (paper: 1.5; 0 for none)"
     )
     shape = parser.add_mutually_exclusive_group()
-    shape.add_argument("--zeta", type=float, default=None, help="pressure shape zeta in [3pi/16, 2/3] (default 0.6354)")
-    shape.add_argument("--k", type=float, default=None, help="pressure exponent k >= 2 (2 Hertz, inf uniform)")
+    shape.add_argument("--zeta", type=number(), default=None, help="pressure shape zeta in [3pi/16, 2/3] (default 0.6354)")
+    shape.add_argument("--k", type=number(), default=None, help="pressure exponent k >= 2 (2 Hertz, inf uniform)")
     parser.add_argument("--no-table", action="store_true", help="do not print the limit-surface table")
 
 
@@ -44,6 +46,10 @@ def run(args: argparse.Namespace) -> int:
 
     from slipsim.blocks.paper import contact as C
 
+    if args.object is not None and args.object not in C.OBJECTS:
+        raise ValueError(f"--object: unknown object {args.object!r} (known: {', '.join(C.OBJECTS)})")
+    if args.object is not None and args.f_t is None and args.tau is None:
+        raise ValueError("--object chooses the object of a custom load: give --f-t and/or --tau with it")
     cmax = None if (args.c_max is None or args.c_max <= 0 or math.isinf(args.c_max)) else args.c_max
     overrides = {}
     if args.zeta is not None:

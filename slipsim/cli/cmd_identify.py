@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from slipsim.cli._args import integer, number
+
 HELP = "identify mu, beta_a, sigma0, sigma_z, delta, gamma from a sliding campaign CSV (eqs. 32-33)"
 DESCRIPTION = """\
 Fit the parameters of the sliding-velocity observer (paper Section 4, eqs. 32-33) to
@@ -24,18 +26,18 @@ and profiles.png (cost along each parameter, +-30 %)."""
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", metavar="FILE", help="campaign CSV file")
     parser.add_argument("-o", "--out", default="slipsim-identify", metavar="DIR", help="output directory (default slipsim-identify)")
-    parser.add_argument("--guess-offset", type=float, default=None, metavar="F",
+    parser.add_argument("--guess-offset", type=number(-1, 1, low_open=True, high_open=True), default=None, metavar="F",
                         help="start from the file's truth moved by F on every parameter (e.g. 0.3)")
     parser.add_argument("--method", choices=("trust-constr", "SLSQP"), default="trust-constr", help="SQP method (default trust-constr)")
-    parser.add_argument("--maxiter", type=int, default=100, help="iteration limit (default 100)")
-    parser.add_argument("--bound-factor", type=float, default=10.0,
+    parser.add_argument("--maxiter", type=integer(1, 10**6), default=100, help="iteration limit (default 100)")
+    parser.add_argument("--bound-factor", type=number(1, 1e6, low_open=True), default=10.0,
                         help="bounds: guess divided/multiplied by this, within the physical bounds (default 10)")
     parser.add_argument("--fix", action="append", default=[], metavar="NAME",
                         help="keep a parameter at its guess (repeatable), e.g. --fix sigma0")
     parser.add_argument("--no-scan", action="store_true", help="skip the +-30 %% cost profiles")
-    parser.add_argument("--l", type=float, default=None, help="observer gain l (default: the observer block's, 1/J)")
-    parser.add_argument("--substeps", type=int, default=None, help="observer RK4 substeps (default: the block's, 10)")
-    parser.add_argument("--c-tilde-max", type=float, default=None, help="CoR saturation (default: the CoR estimator's, 1.5)")
+    parser.add_argument("--l", type=number(0, low_open=True), default=None, help="observer gain l (default: the observer block's, 1/J)")
+    parser.add_argument("--substeps", type=integer(1, 100000), default=None, help="observer RK4 substeps (default: the block's, 10)")
+    parser.add_argument("--c-tilde-max", type=number(0, low_open=True), default=None, help="CoR saturation (default: the CoR estimator's, 1.5)")
 
 
 def _yaml_text(params: dict, source: str, rmse: float, n_samples: int, n_man: int) -> str:
@@ -52,25 +54,36 @@ def _yaml_text(params: dict, source: str, rmse: float, n_samples: int, n_man: in
 
 
 def run(args: argparse.Namespace) -> int:
+    import time
+
+    from slipsim.analysis.paper.campaign import load_campaign
+    from slipsim.analysis.paper.identification import PARAM_NAMES
+
+    from slipsim.cli._args import input_file
+    from slipsim.cli._output import check_out_dir, staged_dir
+
+    t_all = time.perf_counter()
+    bad = [k for k in args.fix if k not in PARAM_NAMES]
+    if bad:
+        raise ValueError(f"--fix: unknown parameter(s) {', '.join(bad)} (known: {', '.join(PARAM_NAMES)})")
+    final = check_out_dir(args.out)
+    campaign = load_campaign(input_file(args.file))
+    with staged_dir(final, stale=("profiles.png",)) as out:
+        return _identify(args, campaign, out, final, t_all)
+
+
+def _identify(args, campaign, out, final, t_all) -> int:
     import json
     import math
     import time
     from pathlib import Path
 
-    from slipsim.analysis.paper.campaign import load_campaign
     from slipsim.analysis.paper.fig_identification import figure5, profile_figure
     from slipsim.analysis.paper.identification import (
         PARAM_NAMES, ObserverCost, gauss_newton_summary, identify, initial_guess, offset_guess,
         profile_scan, stderr_progress,
     )
 
-    t_all = time.perf_counter()
-    campaign = load_campaign(args.file)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    bad = [k for k in args.fix if k not in PARAM_NAMES]
-    if bad:
-        raise ValueError(f"--fix: unknown parameter(s) {', '.join(bad)} (known: {', '.join(PARAM_NAMES)})")
     cost = ObserverCost(campaign, l=args.l, substeps=args.substeps, c_tilde_max=args.c_tilde_max)
     truth = campaign.truth()
     truth = {k: truth[k] for k in PARAM_NAMES} if truth and all(k in truth for k in PARAM_NAMES) else None
@@ -145,5 +158,5 @@ def run(args: argparse.Namespace) -> int:
             line += "   (at its bound)"
         print(line)
     print(f"{res.n_evals} cost evaluations, {res.seconds:.1f} s of optimisation, total {time.perf_counter() - t_all:.1f} s; "
-          f"wrote {out}/params.yaml, identification.json, figure5.png" + ("" if args.no_scan else ", profiles.png"))
+          f"wrote {final}/params.yaml, identification.json, figure5.png" + ("" if args.no_scan else ", profiles.png"))
     return 0

@@ -25,7 +25,7 @@ the relative difference. The Markdown table is printed at the end."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("-o", "--output", default="slipsim-out", metavar="DIR",
+    parser.add_argument("-o", "--out", "--output", dest="output", default="slipsim-out", metavar="DIR",
                         help="output folder (default: slipsim-out)")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument("--save-signals", action="store_true",
@@ -42,8 +42,16 @@ def run(args: argparse.Namespace) -> int:
 
     from slipsim.analysis.paper import experiments as E
 
-    out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
+    from slipsim.cli._output import check_out_dir, staged_dir
+
+    final = check_out_dir(args.output)
+    with staged_dir(final) as out:
+        return _reproduce(args, E, out, final)
+
+
+def _reproduce(args, E, out, final) -> int:
+    from pathlib import Path
+
     t0 = time.perf_counter()
 
     def progress(msg: str) -> None:
@@ -78,7 +86,8 @@ def run(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t0
     if not args.quiet:
         for num, p in sorted(figs.items()):
-            print(f"  wrote {p} (paper Figure {num})", file=sys.stderr)
-        print(f"  wrote {paths['json']} and {paths['md']}; {wall:.1f} s in all", file=sys.stderr)
+            print(f"  wrote {final / Path(p).name} (paper Figure {num})", file=sys.stderr)
+        print(f"  wrote {final / Path(paths['json']).name} and {final / Path(paths['md']).name}; {wall:.1f} s in all",
+              file=sys.stderr)
     print(E.markdown_table(E.summary_rows(measures, errors)))
     return 1 if errors else 0

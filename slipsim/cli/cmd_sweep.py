@@ -17,7 +17,13 @@ eq. (36), stable only if stable for both slopes of |.| (35) at the hold.
 Ranges are a:b:n (n points, linear) or a:b:n:log."""
 
 
+MAX_AXIS_POINTS = 2000  # points per axis
+MAX_MAP_POINTS = 250_000  # points of one map (each a closed-loop eigenvalue problem)
+
+
 def _range(text: str):
+    import math
+
     import numpy as np
 
     parts = text.split(":")
@@ -27,8 +33,12 @@ def _range(text: str):
         a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
         raise ValueError(f"range must be a:b:n with numbers, got {text!r}") from None
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise ValueError(f"range {text!r}: a and b must be finite")
     if n < 1 or b < a:
         raise ValueError(f"range {text!r}: need n >= 1 and b >= a")
+    if n > MAX_AXIS_POINTS:
+        raise ValueError(f"range {text!r}: {n} points, above the limit of {MAX_AXIS_POINTS} per axis")
     if len(parts) == 4:
         if parts[3] != "log" or a <= 0:
             raise ValueError(f"range {text!r}: the 4th field must be 'log' with a > 0")
@@ -49,21 +59,39 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
     import warnings
+
+    from slipsim.cli._output import check_out_dir, staged_dir
+
+    warnings.simplefilter("ignore")
+    # every option checked before any work
+    kp, ki = _range(args.kp), _range(args.ki)
+    _cap_points(kp.size * ki.size, "--kp x --ki")
+    cd_axes = None
+    if args.cd:
+        cd_axes = (_range(args.kcd), _range(args.zcd), _range(args.pcd))
+        _cap_points(cd_axes[0].size * cd_axes[1].size * cd_axes[2].size, "--kcd x --zcd x --pcd")
+    final = check_out_dir(args.out)
+    d, op = operating_point_from_args(args)
+    with staged_dir(final, stale=("map_cd.png", "map_cd.json")) as out:
+        return _maps(args, d, op, kp, ki, cd_axes, out, final)
+
+
+def _cap_points(n: int, what: str) -> None:
+    if n > MAX_MAP_POINTS:
+        raise ValueError(f"{what}: {n:,} grid points, above the limit of {MAX_MAP_POINTS:,} per map")
+
+
+def _maps(args, d, op, kp, ki, cd_axes, out, final) -> int:
+    import json
     from pathlib import Path
 
     import numpy as np
 
     from slipsim.analysis.linear import fig_analysis as fa
-    from slipsim.cli.cmd_analyze import _clean
     from slipsim.analysis.linear.robustness import cd_map, gain_map
+    from slipsim.cli.cmd_analyze import _clean
 
-    warnings.simplefilter("ignore")
-    kp, ki = _range(args.kp), _range(args.ki)
-    d, op = operating_point_from_args(args)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     m = gain_map(d, op, kp, ki, opening=args.open, progress=not args.no_progress)
     from slipsim.cli.cmd_analyze import _fn
 
@@ -77,10 +105,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"(k_p, k_i) map: {m['points']} points in {m['seconds']:.2f} s; stable {int(m['stable'].sum())}; "
           f"diagram's gains {m['paper']}")
     if args.cd:
-        c = cd_map(d, op, _range(args.kcd), _range(args.zcd), _range(args.pcd), progress=not args.no_progress)
+        c = cd_map(d, op, *cd_axes, progress=not args.no_progress)
         fa.cd_map_figure(c, out / "map_cd.png")
         cdata = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in c.items()}
         (out / "map_cd.json").write_text(json.dumps(_clean(cdata)))
         print(f"C_d map: {c['points']} points in {c['seconds']:.2f} s; stable {int(np.nansum(c['stable']))}")
-    print(f"wrote {out}/map_kp_ki.png/json" + (" and map_cd.png/json" if args.cd else ""))
+    print(f"wrote {final}/map_kp_ki.png/json" + (" and map_cd.png/json" if args.cd else ""))
     return 0
