@@ -634,12 +634,18 @@ def simulate(
     while k <= nsteps:
         k1 = min(nsteps + 1, k + chunk)
         tc = time.perf_counter()
-        code = mod.run_chunk(
-            k, k1, nsteps, h, plan.order, plan.rorder, plan.B, X, XN, U, plan.P, Y, DX, plan.usrc,
-            plan.dblocks, plan.cidx, plan.cblocks, xc, hsug, A, bw, bh, c, float(order_low),
-            rtol, atol, max_sub, K, xs, xn, RJ, RL, piv, RV, x_save, method, hidx, hprev, fsal, jac,
-            log_idx, log_every, LOG, stats, fail,
-        )
+        try:
+            code = mod.run_chunk(
+                k, k1, nsteps, h, plan.order, plan.rorder, plan.B, X, XN, U, plan.P, Y, DX, plan.usrc,
+                plan.dblocks, plan.cidx, plan.cblocks, xc, hsug, A, bw, bh, c, float(order_low),
+                rtol, atol, max_sub, K, xs, xn, RJ, RL, piv, RV, x_save, method, hidx, hprev, fsal, jac,
+                log_idx, log_every, LOG, stats, fail,
+            )
+        except ZeroDivisionError:  # numba's float division checks (e.g. a duration**2 that underflows)
+            raise SimulationError(
+                f"{diagram.source}: between t = {k * h:.6g} s and {min(k1, nsteps) * h:.6g} s: a block's equations "
+                f"divided by zero (a parameter extremely small or large?)", k * h,
+            ) from None
         if first_call is None:
             first_call = time.perf_counter() - tc
         if code != 0:
