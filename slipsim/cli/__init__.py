@@ -26,6 +26,7 @@ COMMANDS = (
     "sweep",
     "campaign",
     "identify",
+    "observe",
     "bench",
     "grasp",
 )
