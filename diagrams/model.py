@@ -242,6 +242,17 @@ def _number(
     return v
 
 
+def _kind(value: Any) -> str:
+    """What a YAML value is, in the file's terms (not Python's class names)."""
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, str):
+        return f"the text {clip(value, 40)}"
+    return f"the value {clip(value, 40)}"
+
+
 def _cap(ctx: _Ctx, items: Any, line: int | None, fld: str, limit: int) -> None:
     if len(items) > limit:
         raise ctx.err(line, fld, f"more than {limit} entries (the limit of a diagram), got {len(items)}")
@@ -294,7 +305,7 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
     if raw is None:
         raise ctx.err(1, "", "empty diagram (expected a mapping with 'duration', 'blocks', 'connections')")
     if not isinstance(raw, LineDict):
-        raise ctx.err(getattr(raw, "line", 1), "", f"a diagram must be a mapping of keys (duration, blocks, ...), got {type(raw).__name__}")
+        raise ctx.err(getattr(raw, "line", 1), "", f"a diagram must be a mapping of keys (duration, blocks, ...), got {_kind(raw)}")
     for k in raw:
         if k not in TOP_KEYS:
             raise ctx.err(raw.line_of(k), str(k), f"unknown top-level key (known: {', '.join(TOP_KEYS)})")
@@ -758,6 +769,8 @@ class Diagram:
                 msg = " ".join(str(exc).split())
                 if not isinstance(exc, ValueError):
                     msg = f"{bt.name} rejected its parameters: {type(exc).__name__}: {msg}"
+                elif "parameter" not in msg and bt.name not in msg:  # e.g. numpy's "Array must not contain infs"
+                    msg = f"{bt.name} could not be built from its parameters: {msg}"
                 line, fld = s.line, f"blocks.{name}"
                 m = re.search(r"parameter '([A-Za-z_0-9]+)'", msg)
                 if m and m.group(1) == "dt":

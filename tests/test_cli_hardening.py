@@ -200,3 +200,15 @@ def test_out_means_the_same_in_every_command():
         if "-o" in opts:
             assert "--out" in opts[opts["-o"].option_strings[0]].option_strings, name
             assert opts["-o"] is opts["--out"], name
+
+
+@pytest.mark.parametrize("content", [b"", b"t [s],manoeuvre\n", b"\xff\xfe\x00garbage\n",
+                                     b"t [s],manoeuvre,f_n [N],f_t [N],tau [N*m],omega [rad/s]\n0,1,x,0,0,0\n",
+                                     b"t [s],manoeuvre,f_n [N],f_t [N],tau [N*m],omega [rad/s]\n0,1,nan,0,0,0\n"],
+                         ids=["empty", "header-only", "binary", "text-cell", "nan"])
+def test_bad_csv_one_line(capsys, tmp_path, monkeypatch, content):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bad.csv").write_bytes(content)
+    err = _fails(capsys, ["identify", "bad.csv", "-o", "ident"])
+    assert "bad.csv" in err
+    assert not (tmp_path / "ident").exists()

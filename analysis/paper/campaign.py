@@ -252,7 +252,10 @@ def load_campaign(path: str | Path) -> Campaign:
     """
     path = Path(path)
     where = str(path)
-    text = path.read_text(encoding="utf-8-sig")
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{where}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
     return _parse(text, where)
 
 
