@@ -198,12 +198,12 @@ _HASH = textwrap.dedent("""\
     import hashlib, sys
     import numpy as np
     from slipsim import diagrams
-    d = diagrams.load(sys.argv[1]).replace(seed=int(sys.argv[2]))
-    r = diagrams.simulate(d, duration=0.3)
-    h = hashlib.sha256(r.t.tobytes())
-    for n in sorted(r.signals):
-        h.update(n.encode()); h.update(np.ascontiguousarray(r.signals[n]).tobytes())
-    print(h.hexdigest())
+    for seed in sys.argv[2:]:
+        r = diagrams.simulate(diagrams.load(sys.argv[1]).replace(seed=int(seed)), duration=0.3)
+        h = hashlib.sha256(r.t.tobytes())
+        for n in sorted(r.signals):
+            h.update(n.encode()); h.update(np.ascontiguousarray(r.signals[n]).tobytes())
+        print(h.hexdigest())
 """)
 
 
@@ -216,19 +216,15 @@ def _digest(r) -> str:
 
 
 def test_same_file_and_seed_bit_identical_across_processes(tmp_path):
-    """A noisy-sensor diagram (the default sensor noise) and a mutant, seeds 3 and 7."""
+    """A noisy-sensor diagram (the sensor's own noise levels), seeds 3 and 7, here and in a new process."""
     noisy = diagrams.load("slip_avoidance").with_params({"sensor.std_f_t": 0.033, "sensor.std_tau": 6.7e-4})
     path = tmp_path / "noisy.yaml"
     path.write_text(noisy.to_yaml())
-    env = dict(os.environ)
-    out = {}
-    for seed in (3, 7):
-        here = _digest(diagrams.simulate(diagrams.load(path).replace(seed=seed), duration=0.3))
-        there = subprocess.run([sys.executable, "-c", _HASH, str(path), str(seed)], capture_output=True,
-                               text=True, env=env, check=True).stdout.strip()
-        assert here == there
-        out[seed] = here
-    assert out[3] != out[7]  # the seed does reach the noise
+    here = [_digest(diagrams.simulate(diagrams.load(path).replace(seed=s), duration=0.3)) for s in (3, 7)]
+    there = subprocess.run([sys.executable, "-c", _HASH, str(path), "3", "7"], capture_output=True,
+                           text=True, check=True).stdout.split()
+    assert here == there
+    assert here[0] != here[1]  # the seed does reach the noise
 
 
 @pytest.mark.slow

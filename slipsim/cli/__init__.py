@@ -71,7 +71,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # a bad option (its one line printed): a status, as from a command
+        if exc.code in (0, None):  # --help
+            raise
+        return int(exc.code)
     if not getattr(args, "_run", None):
         parser.print_help()
         return 0
