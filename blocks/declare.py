@@ -219,6 +219,7 @@ def declare(
     default_dt: float = 0.0,
     feedthrough: Iterable[str] = (),
     roles: Mapping[str, Any] | None = None,
+    consistent: Iterable[str] = (),
 ) -> BlockType:
     """Declare, document and register a block type (see the module docstring).
 
@@ -245,6 +246,9 @@ def declare(
         Outputs that may read an input at the same instant.
     roles : mapping, optional
         Role -> value for analysis (:mod:`blocks.roles`).
+    consistent : iterable of str
+        Parameters that must take one value across the blocks of a diagram that
+        declare them here (one shared model; ``diagrams.model.check_consistent``).
 
     Returns
     -------
@@ -269,6 +273,7 @@ def declare(
         feedthrough=tuple(feedthrough),
         layout=None if layout is None else Layout.of(layout),
         roles=dict(roles or {}),
+        consistent=tuple(consistent),
     )
     factory.__signature__ = _signature(params, bt.default_dt)
     factory.__doc__ = _with_parameters(factory.__doc__, parameters_section(params, bt.default_dt), name, params)
