@@ -35,6 +35,7 @@ from slipsim.blocks import roles
 from slipsim.blocks.roles import role_of
 
 __all__ = [
+    "NoHoldError",
     "OperatingPoint",
     "evaluate",
     "residual",
@@ -44,12 +45,28 @@ __all__ = [
     "noiseless",
     "with_object",
     "diagram_connections",
+    "iosys_point",
+    "plant_indicator",
 ]
 
 Key = tuple[str, str]
 
 # Blocks that take the contact parameter set (object, mu, beta_a, ...) declare
 # the role ``blocks.roles.CONTACT``; analysis finds every block by its roles.
+
+
+class NoHoldError(ValueError):
+    """The diagram has no hold (steady state with the object at rest) near the guess.
+
+    A finding, not a malfunction: e.g. a plant whose real friction is below the
+    controller's model slips at the force the controller settles at. ``residual``
+    is the steady-state residual left, ``where`` the state it is largest at.
+    """
+
+    def __init__(self, message: str, residual: float = math.nan, where: str = "") -> None:
+        super().__init__(message)
+        self.residual = float(residual)
+        self.where = where
 
 
 # --------------------------------------------------------------------------- #
@@ -280,7 +297,7 @@ def solve(
 
     Raises
     ------
-    ValueError
+    NoHoldError
         When no steady state is found (the residual stays above ``1e-6``).
     """
     x0 = {n: np.asarray(x_guess.get(n, b.x0), dtype=float).copy() for n, b in blocks.items()}
@@ -329,10 +346,8 @@ def solve(
     if not np.isfinite(res) or res > 1e-6:
         worst = max(((n, i, abs(v[i])) for n, v in r.items() for i in range(v.size) if (n, i) not in clocks),
                     key=lambda a: a[2])
-        raise ValueError(
-            f"no steady state found near the guess: residual {res:.3g} at "
-            f"{worst[0]}.{blocks[worst[0]].state_labels[worst[1]]}"
-        )
+        where = f"{worst[0]}.{blocks[worst[0]].state_labels[worst[1]]}"
+        raise NoHoldError(f"no steady state found near the guess: residual {res:.3g} at {where}", res, where)
     u, y = evaluate(blocks, connections, x, t)
     return OperatingPoint(
         t=float(t), x=x, u=u, y=y, names=_names(blocks), residual=res,
@@ -392,6 +407,8 @@ def block_steady_state(b: Any, u: Sequence[float], t: float, x_guess: Sequence[f
     # a clipped output (PI at its lower clamp) is flat: if the first guess lands
     # there, restart from the block's initial state and from the target value
     starts = [x[free] / sc, np.asarray(b.x0, dtype=float)[free] / sc]
+    if np.max(np.abs(F(starts[0])), initial=0.0) < 1e-14:
+        return x  # already at rest for these inputs (a later Gauss-Seidel sweep)
     if tg:
         starts.append(np.full(len(free), tg[0][1]) / sc)
     best = None
@@ -507,6 +524,21 @@ def quasi_static_force(diagram: Any, t: float) -> float:
     return float(quasi_static_grasp_force(f_t, tau, contact, s_ref=s_ref, c_tilde_max=cmax))
 
 
+def plant_indicator(diagram: Any, f_n: float, t: float) -> float:
+    """The *plant's* slippage indicator S = σ0|z|/g (37) for the diagram's load at
+    rest under the grasp force ``f_n`` (N): the slider's own contact (which may
+    differ from the controller's in uncertainty studies) and its c~_max.
+    S >= 1: the object cannot stay at rest. NaN without a contact plant (role ``PLANT``) or a load."""
+    from slipsim.blocks.paper.contact import slippage_indicator_static
+
+    plant = _first(diagram, roles.PLANT)
+    if plant is None or _first(diagram, roles.LOAD) is None:
+        return math.nan
+    f_t, tau = load_at_rest(diagram, t)
+    cmax = diagram.blocks[plant].param_values.get("c_tilde_max")  # the plant's CoR bound, if it has one
+    return float(slippage_indicator_static(f_t, tau, f_n, contact_of(diagram), cmax))
+
+
 def mass_for_force(diagram: Any, f_n: float, t: float) -> float:
     """Object mass (kg) of the diagram's load block for which the hold needs ``f_n`` (N)."""
     if not (isinstance(f_n, (int, float)) and f_n > 0 and math.isfinite(f_n)):
@@ -521,7 +553,7 @@ def mass_for_force(diagram: Any, f_n: float, t: float) -> float:
 
     lo, hi = math.log(1e-4), math.log(50.0)
     if gap(lo) > 0 or gap(hi) < 0:
-        raise ValueError(f"f_n = {f_n:g} N is out of reach with masses 1e-4..50 kg for this load")
+        raise NoHoldError(f"f_n = {f_n:g} N is out of reach with masses 1e-4..50 kg for this load")
     return math.exp(scipy.optimize.brentq(gap, lo, hi, xtol=1e-12))
 
 
@@ -580,7 +612,14 @@ def hold_point(
     -------
     (Diagram, OperatingPoint)
         The modified diagram the point belongs to, and the point (``info``
-        carries ``f_star`` the quasi-static force, ``mass``).
+        carries ``f_star`` the quasi-static force, ``mass``, ``S_plant`` the
+        plant's own indicator at the hold).
+
+    Raises
+    ------
+    NoHoldError
+        No steady state, no mass for ``f_n``, or the plant's own indicator is
+        >= 1 at the force the controller settles at (the real object slips).
     """
     d = noiseless(diagram)
     if params:
@@ -600,6 +639,13 @@ def hold_point(
     if f_n is not None:
         d = d.with_params({f"{load}.{lr['mass']}": mass_for_force(d, float(f_n), t_op)})
     f_star = quasi_static_force(d, t_op)
+    # the controller settles at f*; if the *plant* is past its limit surface there
+    # the object cannot rest (the solver may still meet its tolerance at
+    # breakaway, where the sliding is that slow, or fail on it): no hold
+    s_plant = plant_indicator(d, f_star, t_op)
+    if s_plant >= 1.0:
+        raise NoHoldError(f"it slips: the plant's slippage indicator is {s_plant:.4f} >= 1 at the "
+                          f"{f_star:.4g} N the controller settles at (the object is past breakaway)")
     blocks = d.blocks
     conns = diagram_connections(d)
     x = {n: b.x0.copy() for n, b in blocks.items()}
@@ -614,6 +660,54 @@ def hold_point(
     op.info["f_star"] = f_star
     fin = _first(d, roles.GRASP_FORCE)
     op.info["f_n"] = float(op[f"{fin}.{role_of(types[fin], roles.GRASP_FORCE)}"]) if fin else f_star
+    op.info["S_plant"] = plant_indicator(d, op.info["f_n"], t_op)
     op.info["mass"] = float(blocks[load].param_values[lr["mass"]]) if load else float("nan")
     op.info["object"] = obj or "diagram"
     return d, op
+
+
+# --------------------------------------------------------------------------- #
+# bridge to python-control's interconnection of the diagram
+# --------------------------------------------------------------------------- #
+def iosys_point(diagram: Any, op: OperatingPoint, sys: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The hold ``op`` as ``(x, u)`` vectors of ``sys = slipsim.diagrams.to_iosys(diagram, ...)``.
+
+    ``to_iosys`` interconnects the blocks' continuous forms, whose states at rest
+    are not always a discrete block's (a discretised filter's state is scaled
+    differently): each block's continuous state is solved at rest for the hold's
+    inputs and outputs, as :func:`analysis.linear.linearize.linearize_diagram`
+    does for the continuous idealisation, and stacked in the order of
+    ``sys.state_labels``. ``u`` holds, for each external input of ``sys`` (a cut
+    ``"block.signal"``), the hold's value of that input. With these,
+    ``control.linearize(sys, x, u)`` is the continuous idealisation at the hold.
+
+    Raises
+    ------
+    ValueError
+        ``sys`` does not come from ``to_iosys(diagram)`` (state or input names
+        that are not the diagram's).
+    """
+    blocks = diagram.build_blocks(continuous=True)
+    xs: dict[str, np.ndarray] = {}
+    for name, b in blocks.items():
+        x = np.asarray(op.x[name], dtype=float)
+        if not b.nstates:
+            x = np.zeros(0)
+        else:
+            targets = dict(zip(op.names[name]["outputs"], op.y[name]))
+            guess = x if b.nstates == x.size else None
+            x = block_steady_state(b, op.u[name], op.t, guess, targets)
+        xs[name] = x
+    x_vec = np.concatenate([xs[n] for n in blocks]) if blocks else np.zeros(0)
+    if x_vec.size != sys.nstates:
+        raise ValueError(f"iosys_point: the system has {sys.nstates} states, the diagram's continuous blocks "
+                         f"{x_vec.size}: pass the system to_iosys built from this diagram")
+    back = {v: k for k, v in getattr(sys, "signal_names", {}).items()}
+    u_vec = []
+    for lab in sys.input_labels:
+        key = back.get(lab)
+        if key is None or "." not in key:
+            raise ValueError(f"iosys_point: input '{lab}' of the system is not a cut 'block.signal' of the diagram")
+        blk, sig = key.split(".", 1)
+        u_vec.append(float(op.u[blk][op.names[blk]["inputs"].index(sig)]))
+    return x_vec, np.asarray(u_vec, dtype=float)

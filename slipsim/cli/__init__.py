@@ -24,6 +24,7 @@ COMMANDS = (
     "blocks",
     "analyze",
     "sweep",
+    "montecarlo",
     "campaign",
     "identify",
     "observe",
