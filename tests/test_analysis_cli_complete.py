@@ -78,9 +78,11 @@ def test_analyze_writes_margins_before_figures(tmp_path, monkeypatch):
         raise OSError("figure failed")
 
     monkeypatch.setattr(fig_analysis, "bode_figure", broken)
-    rc = main(["analyze", "slip_avoidance", "--kinks", "regularized", "-o", str(tmp_path)])
+    rc = main(["analyze", "slip_avoidance", "--kinks", "regularized", "-o", str(tmp_path / "out")])
     assert rc == 2  # the figure's error is reported ...
-    m = _strict(tmp_path / "margins.json")  # ... but the margins were written before it
+    assert not (tmp_path / "out").exists()  # ... nothing that looks complete where the result goes (#19) ...
+    (kept,) = tmp_path.glob("out.incomplete-*")
+    m = _strict(kept / "margins.json")  # ... but the margins, written before it, are kept aside
     assert m["loops"]["f_ref"]["by_rule"]["regularized"][0]["stable"]
 
 

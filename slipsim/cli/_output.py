@@ -73,10 +73,13 @@ def _umask() -> int:
 
 
 @contextlib.contextmanager
-def staged_dir(path: str | os.PathLike, *, stale: Iterable[str] = ()) -> Iterator[Path]:
+def staged_dir(path: str | os.PathLike, *, stale: Iterable[str] = (), keep_partial: bool = False) -> Iterator[Path]:
     """Yield an empty folder to write results into; on success they replace ``path``'s.
 
-    On an exception the staged folder is deleted and ``path`` is left untouched.
+    On an exception ``path`` is left untouched and the staged folder deleted, or
+    with ``keep_partial`` (results that are worth having even when a later step,
+    such as a figure, fails) renamed ``NAME.incomplete-*`` beside ``path``, named
+    in the error's one line: never where a complete result would be.
     ``stale`` names files an earlier run may have left in ``path`` that must go
     if this run does not write them.
     """
@@ -87,6 +90,13 @@ def staged_dir(path: str | os.PathLike, *, stale: Iterable[str] = ()) -> Iterato
     os.chmod(tmp, 0o777 & ~_umask())  # as a plain mkdir would make it
     try:
         yield tmp
+    except (ValueError, OSError) as exc:
+        if keep_partial and any(tmp.iterdir()):
+            kept = Path(tempfile.mkdtemp(prefix=f"{out.name}.incomplete-", dir=parent))
+            os.replace(tmp, kept)
+            raise type(exc)(f"{exc} (what was written before the failure is in {kept}/)") from exc
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

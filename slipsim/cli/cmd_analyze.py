@@ -159,7 +159,8 @@ def run(args: argparse.Namespace) -> int:
     warnings.simplefilter("ignore")
     forces = _envelope_forces(args.envelope)  # every option checked before any work
     final = check_out_dir(args.out)
-    with staged_dir(final) as out:  # all or nothing: moved into place when complete
+    # all or nothing: moved into place when complete; the margins survive a failed figure, aside
+    with staged_dir(final, keep_partial=True) as out:
         return _analyze(args, out, final, forces)
 
 
