@@ -36,6 +36,7 @@ compiled once per machine and kept in slipsim's private cache
 
 from __future__ import annotations
 
+import os
 import time
 from typing import Any, Mapping
 
@@ -50,7 +51,7 @@ from slipsim.diagrams.plan import Plan, build_plan, link, new_signals, new_work,
 from slipsim.diagrams.progress import Progress
 from slipsim.diagrams.result import Result, _plain, versions
 
-__all__ = ["simulate", "run", "failure", "Result", "SimulationError", "cache_dir", "TABLEAUS"]
+__all__ = ["simulate", "run", "failure", "Result", "SimulationError", "LogTooLarge", "cache_dir", "TABLEAUS", "MAX_LOG_BYTES"]
 
 
 class SimulationError(RuntimeError):
@@ -63,6 +64,26 @@ class SimulationError(RuntimeError):
     def __init__(self, message: str, t: float, block: str = "", signal: str = "") -> None:
         super().__init__(message)
         self.t, self.block, self.signal = t, block, signal
+
+
+class LogTooLarge(SimulationError):
+    """Refused before the run: the log would not fit the memory limit
+    (``SLIPSIM_MAX_LOG_GIB``, default :data:`MAX_LOG_BYTES`)."""
+
+
+MAX_LOG_BYTES = 4 * 2**30  # the log array is allocated whole, before the run
+
+
+def _check_log_size(nlog: int, nsig: int, diagram: Diagram) -> None:
+    """Refuse a log that needs more than the limit, naming the figure and the way out."""
+    limit = float(os.environ.get("SLIPSIM_MAX_LOG_GIB", MAX_LOG_BYTES / 2**30)) * 2**30
+    need = 8.0 * nlog * max(nsig, 1)
+    if need > limit:
+        raise LogTooLarge(
+            f"{diagram.source}: the log would need {need / 2**30:.3g} GiB ({nlog:.4g} samples x {nsig} signals x 8 bytes), "
+            f"above the {limit / 2**30:g} GiB limit (SLIPSIM_MAX_LOG_GIB): log less often (log_step), "
+            f"fewer signals (log) or a shorter duration", 0.0,
+        )
 
 
 def run(layout: Layout, sig: Signals, work: Work, s: Settings,
@@ -78,7 +99,13 @@ def run(layout: Layout, sig: Signals, work: Work, s: Settings,
     while k <= s.nsteps:
         k1 = min(s.nsteps + 1, k + chunk)
         tc = time.perf_counter()
-        code = run_chunk(k, k1, layout, sig, work, s)
+        try:
+            code = run_chunk(k, k1, layout, sig, work, s)
+        except ZeroDivisionError:  # numba's float division checks (e.g. a duration**2 that underflows)
+            raise SimulationError(
+                f"between t = {k * s.h:.6g} s and {min(k1, s.nsteps) * s.h:.6g} s: a block's equations divided "
+                f"by zero (a parameter extremely small or large?)", k * s.h,
+            ) from None
         if first is None:
             first = time.perf_counter() - tc
         if code != 0:
@@ -143,6 +170,7 @@ def simulate(
     plan = build_plan(diagram, continuous=continuous)
     s = settings(diagram)
     log_names = list(diagram.log)
+    _check_log_size(s.nsteps // s.log_every + 1, len(log_names), diagram)
     sig = new_signals(plan)
     work = new_work(plan, diagram, (s.nsteps // s.log_every + 1, len(log_names)))
     log_idx = np.array([plan.y_index[n] for n in log_names], dtype=np.int64)
@@ -156,7 +184,11 @@ def simulate(
     run_chunk(0, 0, layout, sig, work, s)  # loads (or compiles) the loop, runs no step
     compile_s = bar.start_simulating()
     t_run = time.perf_counter()
-    code, first = run(layout, sig, work, s, bar)
+    try:
+        code, first = run(layout, sig, work, s, bar)
+    except SimulationError as exc:
+        bar.close()
+        raise SimulationError(f"{diagram.source}: {exc}", exc.t) from None
     bar.close()
     t_end = time.perf_counter()
     if code != 0:

@@ -293,7 +293,10 @@ def load_campaign(path: str | Path) -> Campaign:
     """
     path = Path(path)
     where = str(path)
-    text = path.read_text(encoding="utf-8-sig")
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{where}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
     return _parse(text, where)
 
 
@@ -345,6 +348,9 @@ def _parse(text: str, where: str) -> Campaign:
     if np.any(man != np.round(man)):
         k = int(np.argmax(man != np.round(man)))
         raise ValueError(f"{where}:{rows_lineno[k]}: column 'manoeuvre' must be an integer id, got {man[k]!r}")
+    if np.any(np.abs(man) > 2.0**53):  # beyond that an id is not exact (and int64 would wrap)
+        k = int(np.argmax(np.abs(man) > 2.0**53))
+        raise ValueError(f"{where}:{rows_lineno[k]}: column 'manoeuvre' must be an integer id below 2^53, got {man[k]:g}")
     man = man.astype(np.int64)
     change = np.flatnonzero(np.diff(man) != 0) + 1
     starts = np.concatenate([[0], change, [man.size]]).astype(np.int64)

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import argparse
 
+from slipsim.cli._args import number
+
 HELP = "linearise a diagram at a hold: Bode/Nyquist figures and margins.json"
 DESCRIPTION = """\
 Find the hold of FILE (the steady state with the object sticking and S = S_a; solved
@@ -35,11 +37,11 @@ and the uncertainty figure, never an abort."""
 def add_op_arguments(parser: argparse.ArgumentParser) -> None:
     """Options that choose the operating point (shared with ``slipsim sweep``)."""
     parser.add_argument("file", metavar="FILE", help="diagram YAML file (or a shipped name)")
-    parser.add_argument("--f-n", type=float, default=None, help="grasp force at the hold (N): the load's mass is solved for it")
+    parser.add_argument("--f-n", type=number(0, low_open=True), default=None, help="grasp force at the hold (N): the load's mass is solved for it")
     parser.add_argument("--object", default=None, help="contact preset for every contact block (e.g. aluminum_can)")
-    parser.add_argument("--mass", type=float, default=None, help="object mass (kg)")
-    parser.add_argument("--l-cog", type=float, default=None, help="CoG distance from the grasp axis (m)")
-    parser.add_argument("--t", type=float, default=None, help="time (s) at which sources are evaluated (default: end of the run, or just before a scheduled pivot)")
+    parser.add_argument("--mass", type=number(0, low_open=True), default=None, help="object mass (kg)")
+    parser.add_argument("--l-cog", type=number(0), default=None, help="CoG distance from the grasp axis (m)")
+    parser.add_argument("--t", type=number(0, 1e9), default=None, help="time (s) at which sources are evaluated (default: end of the run, or just before a scheduled pivot)")
     parser.add_argument("--set", action="append", default=[], metavar="BLOCK.PARAM=VALUE",
                         help="change a block parameter (repeatable), e.g. pi.k_p=2")
     parser.add_argument("--from-sim", action="store_true", help="operating point from the end of a noiseless run")
@@ -150,8 +152,32 @@ def _loops(d, op, openings, rules, types):
 
 
 def run(args: argparse.Namespace) -> int:
-    import re
     import warnings
+
+    from slipsim.cli._output import check_out_dir, staged_dir
+
+    warnings.simplefilter("ignore")
+    forces = _envelope_forces(args.envelope)  # every option checked before any work
+    final = check_out_dir(args.out)
+    # all or nothing: moved into place when complete; the margins survive a failed figure, aside
+    with staged_dir(final, keep_partial=True) as out:
+        return _analyze(args, out, final, forces)
+
+
+def _envelope_forces(text):
+    if not text:
+        return None
+    try:
+        forces = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ValueError(f"--envelope expects forces in N separated by commas, got {text!r}") from None
+    if not forces or not all(0 < f < float("inf") for f in forces):
+        raise ValueError(f"--envelope expects positive finite forces in N, got {text!r}")
+    return forces
+
+
+def _analyze(args, out, final, forces) -> int:
+    import re
     from pathlib import Path
 
     from slipsim.analysis.linear import fig_analysis as fa
@@ -160,14 +186,11 @@ def run(args: argparse.Namespace) -> int:
     from slipsim.analysis.linear.report import write_json
     from slipsim.analysis.linear.robustness import envelope, rate_comparison, types_of, uncertainty
 
-    warnings.simplefilter("ignore")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     try:
         d, op = operating_point_from_args(args)
     except NoHoldError as e:  # a finding: the diagram's object cannot be held
         write_json(out / "margins.json", {"file": str(args.file), "hold": False, "reason": str(e)})
-        print(f"no hold: {e}; nothing to linearise (wrote {out}/margins.json)")
+        print(f"no hold: {e}; nothing to linearise (wrote {final}/margins.json)")
         return 0
     types = types_of(d)
     rules = ("regularized", "plus", "minus") if args.kinks == "all" else (args.kinks,)
@@ -199,11 +222,7 @@ def run(args: argparse.Namespace) -> int:
         fa.sensitivity_figure(shown, out / f"sensitivity_{tag}.png", title=title)
     report["rates"] = rate_comparison(d, op, openings=[o for o in openings if o != "omega_hat"] or ["f_ref"])
     write_json(out / "margins.json", report)
-    if args.envelope:
-        try:
-            forces = [float(x) for x in args.envelope.split(",") if x.strip()]
-        except ValueError:
-            raise ValueError(f"--envelope expects forces in N separated by commas, got {args.envelope!r}") from None
+    if forces:
         rows = envelope(d, forces=forces, l_cog=args.l_cog, t=op.t, openings=[openings[0]],
                         kinks=per_open[openings[0]][1].kinks)
         write_json(out / "envelope.json", rows)
@@ -226,7 +245,7 @@ def run(args: argparse.Namespace) -> int:
               f"any angle is a hold); not counted as instability")
     for w in report.get("warnings", []):
         print(f"warning: {w}")
-    print(f"wrote {out}/margins.json and Bode/Nyquist/sensitivity PNGs")
+    print(f"wrote {final}/margins.json and Bode/Nyquist/sensitivity PNGs")
     return 0
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from slipsim.cli._args import integer, number
+
 HELP = "identify mu, beta_a, sigma0, sigma_z, delta, gamma from a sliding campaign CSV (eqs. 32-33)"
 DESCRIPTION = """\
 Fit the parameters of the sliding-velocity observer (paper Section 4, eqs. 32-33) to
@@ -28,29 +30,29 @@ profiles.png."""
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", metavar="FILE", help="campaign CSV file")
     parser.add_argument("-o", "--out", default="slipsim-identify", metavar="DIR", help="output directory (default slipsim-identify)")
-    parser.add_argument("--guess-offset", type=float, default=None, metavar="F",
+    parser.add_argument("--guess-offset", type=number(-1, 1, low_open=True, high_open=True), default=None, metavar="F",
                         help="start from the file's truth moved by the relative offset F (dimensionless) on every parameter (e.g. 0.3)")
     parser.add_argument("--method", choices=("least_squares", "trust-constr", "SLSQP"), default="least_squares",
                         help="solver (default least_squares; trust-constr and SLSQP are the paper's SQP)")
-    parser.add_argument("--restarts", type=int, default=2,
+    parser.add_argument("--restarts", type=integer(0, 100), default=2,
                         help="refits from a profile point below the optimum, at most (default 2)")
-    parser.add_argument("--maxiter", type=int, default=100, help="iteration limit (default 100)")
-    parser.add_argument("--bound-factor", type=float, default=10.0,
+    parser.add_argument("--maxiter", type=integer(1, 10**6), default=100, help="iteration limit (default 100)")
+    parser.add_argument("--bound-factor", type=number(1, 1e6, low_open=True), default=10.0,
                         help="bounds: guess divided/multiplied by this dimensionless factor, within the physical bounds (default 10)")
     parser.add_argument("--fix", action="append", default=[], metavar="NAME",
                         help="keep a parameter at its guess (repeatable), e.g. --fix sigma0")
     parser.add_argument("--no-scan", action="store_true", help="skip the +-30 %% cost profiles")
-    parser.add_argument("--l", type=float, default=None,
+    parser.add_argument("--l", type=number(0, low_open=True), default=None,
                         help="observer gain l of the fit, in 1/(kg*m^2) (default: the observer block's, 1/J); a "
                              "larger l lags less, so the minimum of (32) sits closer to the plant's parameters")
-    parser.add_argument("--relax-rate", type=float, default=None,
+    parser.add_argument("--relax-rate", type=number(0, low_open=True), default=None,
                         help="observer bristle-bound relaxation rate r in 1/s (default: the block's 1000, or l if --l is "
                              "given: r must outrun the sigma_z feedback beyond the bound, which grows with l)")
-    parser.add_argument("--prefilter", type=float, default=0.0, metavar="HZ",
+    parser.add_argument("--prefilter", type=number(0), default=0.0, metavar="HZ",
                         help="zero-phase low-pass of f_t, tau, f_n and omega before the fit (Hz; 0 = none, the default; "
                              "20 removes most sensor noise, which otherwise biases the fit)")
-    parser.add_argument("--substeps", type=int, default=None, help="observer RK4 substeps (default: the block's, 10)")
-    parser.add_argument("--c-tilde-max", type=float, default=None, help="CoR saturation |c~|, dimensionless (default: the CoR estimator's, 1.5)")
+    parser.add_argument("--substeps", type=integer(1, 100000), default=None, help="observer RK4 substeps (default: the block's, 10)")
+    parser.add_argument("--c-tilde-max", type=number(0, low_open=True), default=None, help="CoR saturation |c~|, dimensionless (default: the CoR estimator's, 1.5)")
 
 
 def _yaml_text(params: dict, source: str, rmse: float, n_samples: int, n_man: int) -> str:
@@ -118,32 +120,43 @@ def _fit(cost, guess: dict, free: tuple, args: argparse.Namespace, say):
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
-    import math
     import time
     from pathlib import Path
 
     from slipsim.analysis.paper.campaign_io import load_campaign
-    from slipsim.analysis.paper.fig_identification import figure5, profile_figure
-    from slipsim.analysis.paper.identification import (
-        PARAM_NAMES, ObserverCost, check_conventions, gauss_newton_summary, identify, initial_guess,
-        offset_guess, prefilter, profile_scan, stderr_progress,
-    )
+    from slipsim.analysis.paper.identification import PARAM_NAMES, stderr_progress
+
+    from slipsim.cli._args import input_file
+    from slipsim.cli._output import check_out_dir, staged_dir
 
     t_all = time.perf_counter()
 
     def say(msg: str) -> None:
         stderr_progress(f"[{time.perf_counter() - t_all:6.1f} s] {msg}")
 
-    say(f"reading {args.file} ...")
-    campaign = load_campaign(args.file)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    # every option checked before any work; the results land in OUT only when complete
     bad = [k for k in args.fix if k not in PARAM_NAMES]
     if bad:
         raise ValueError(f"--fix: unknown parameter(s) {', '.join(bad)} (known: {', '.join(PARAM_NAMES)})")
-    if args.restarts < 0:
-        raise ValueError(f"--restarts must be >= 0, got {args.restarts}")
+    final = check_out_dir(args.out)
+    say(f"reading {args.file} ...")
+    campaign = load_campaign(input_file(args.file))
+    with staged_dir(final, stale=("profiles.png",)) as out:
+        return _identify(args, campaign, Path(out), final, say, t_all)
+
+
+def _identify(args, campaign, out, final, say, t_all) -> int:
+    import json
+    import math
+    import time
+    from pathlib import Path
+
+    from slipsim.analysis.paper.fig_identification import figure5, profile_figure
+    from slipsim.analysis.paper.identification import (
+        PARAM_NAMES, ObserverCost, check_conventions, gauss_newton_summary, initial_guess,
+        offset_guess, prefilter,
+    )
+
     if args.prefilter:
         say(f"zero-phase low-pass at {args.prefilter:g} Hz ...")
         campaign = prefilter(campaign, args.prefilter)
@@ -237,5 +250,5 @@ def run(args: argparse.Namespace) -> int:
     for w in warn:
         print(f"WARNING: {w}")
     print(f"{res.n_evals} cost evaluations, {res.seconds:.1f} s of optimisation, total {report['total_seconds']:.1f} s; "
-          f"wrote {out}/params.yaml, identification.json, figure5.png" + ("" if args.no_scan else ", profiles.png"))
+          f"wrote {final}/params.yaml, identification.json, figure5.png" + ("" if args.no_scan else ", profiles.png"))
     return 0

@@ -17,7 +17,18 @@ eq. (36), stable only if stable for both slopes of |.| (35) at the hold.
 Ranges are a:b:n (n points, linear) or a:b:n:log."""
 
 
+MAX_AXIS_POINTS = 2000  # points per axis
+MAX_MAP_POINTS = 250_000  # points of one map (each a closed-loop eigenvalue problem)
+
+
+def _cap_points(n: int, what: str) -> None:
+    if n > MAX_MAP_POINTS:
+        raise ValueError(f"{what}: {n:,} grid points, above the limit of {MAX_MAP_POINTS:,} per map")
+
+
 def _range(text: str):
+    import math
+
     import numpy as np
 
     parts = text.split(":")
@@ -27,8 +38,12 @@ def _range(text: str):
         a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
         raise ValueError(f"range must be a:b:n with numbers, got {text!r}") from None
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise ValueError(f"range {text!r}: a and b must be finite")
     if n < 1 or b < a:
         raise ValueError(f"range {text!r}: need n >= 1 and b >= a")
+    if n > MAX_AXIS_POINTS:
+        raise ValueError(f"range {text!r}: {n} points, above the limit of {MAX_AXIS_POINTS} per axis")
     if len(parts) == 4:
         if parts[3] != "log" or a <= 0:
             raise ValueError(f"range {text!r}: the 4th field must be 'log' with a > 0")
@@ -50,17 +65,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import warnings
+
+    from slipsim.cli._output import check_out_dir, staged_dir
+
+    warnings.simplefilter("ignore")
+    # every option checked before any work
+    kp, ki = _range(args.kp), _range(args.ki)
+    _cap_points(kp.size * ki.size, "--kp x --ki")
+    cd_axes = None
+    if args.cd:
+        cd_axes = (_range(args.kcd), _range(args.zcd), _range(args.pcd))
+        _cap_points(cd_axes[0].size * cd_axes[1].size * cd_axes[2].size, "--kcd x --zcd x --pcd")
+    final = check_out_dir(args.out)
+    with staged_dir(final, stale=("map_cd.png", "map_cd.json")) as out:  # moved into place when complete
+        return _maps(args, kp, ki, cd_axes, out, final)
+
+
+def _maps(args, kp, ki, cd_axes, out, final) -> int:
     from pathlib import Path
 
     import numpy as np
 
     from slipsim.analysis.linear import fig_analysis as fa
     from slipsim.analysis.linear.robustness import cd_map, gain_map
-
-    warnings.simplefilter("ignore")
-    kp, ki = _range(args.kp), _range(args.ki)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     from slipsim.analysis.linear.operating_point import NoHoldError
     from slipsim.analysis.linear.report import write_json
 
@@ -68,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         d, op = operating_point_from_args(args)
     except NoHoldError as e:  # a finding: no hold to map around
         write_json(out / "map_kp_ki.json", {"file": str(args.file), "hold": False, "reason": str(e)})
-        print(f"no hold: {e}; no map (wrote {out}/map_kp_ki.json)")
+        print(f"no hold: {e}; no map (wrote {final}/map_kp_ki.json)")
         return 0
     m = gain_map(d, op, kp, ki, opening=args.open, progress=not args.no_progress)
     from slipsim.cli.cmd_analyze import _fn
@@ -87,12 +114,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"(k_p, k_i) map: {m['points']} points in {m['seconds']:.2f} s; stable {int(m['stable'].sum())}; "
           f"diagram's gains {m['paper']}")
     if args.cd:
-        c = cd_map(d, op, _range(args.kcd), _range(args.zcd), _range(args.pcd), progress=not args.no_progress)
+        c = cd_map(d, op, *cd_axes, progress=not args.no_progress)
         cdata = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in c.items()}
         cdata["null_means"] = {"radius": "z_cd <= p_cd (not the paper's lag network): not computed",
                                "gm": "no phase crossover (infinite) or not computed", "pm": "no gain crossover"}
         write_json(out / "map_cd.json", cdata, indent=None)
         fa.cd_map_figure(c, out / "map_cd.png")
         print(f"C_d map: {c['points']} points in {c['seconds']:.2f} s; stable {int(np.nansum(c['stable']))}")
-    print(f"wrote {out}/map_kp_ki.png/json" + (" and map_cd.png/json" if args.cd else ""))
+    print(f"wrote {final}/map_kp_ki.png/json" + (" and map_cd.png/json" if args.cd else ""))
     return 0
