@@ -139,8 +139,8 @@ def run(args: argparse.Namespace) -> int:
     if bad:
         raise ValueError(f"--fix: unknown parameter(s) {', '.join(bad)} (known: {', '.join(PARAM_NAMES)})")
     final = check_out_dir(args.out)
-    say(f"reading {args.file} ...")
-    campaign = load_campaign(input_file(args.file))
+    campaign = load_campaign(input_file(args.file))  # errors stay one line: progress starts after the read
+    say(f"read {args.file}")
     with staged_dir(final, stale=("profiles.png",)) as out:
         return _identify(args, campaign, Path(out), final, say, t_all)
 
