@@ -24,13 +24,18 @@ from numba.extending import intrinsic
 
 __all__ = ["KERNEL_SIGNATURE", "call_kernel", "inlined", "internal", "kernel_address"]
 
+# Every kernel and loop function is compiled with error_model="numpy": a float
+# division by zero gives inf/nan (which the loop's finite check reports, naming the
+# block and signal) instead of a Python exception, which a kernel called through
+# its C wrapper cannot raise: numba would print "Exception ignored" and the run
+# would go on with half-written outputs.
 #: Decorator of the loop's internal functions: compiled and cached, called only
 #: from compiled code, so numba builds neither a CPython nor a C wrapper for
 #: them (those wrappers, unboxing tuples of ~20 arrays, were half the compile time).
-internal = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+internal = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
 #: The same for a few-line helper: inlined into its callers by numba itself (no
 #: separate compilation at all).
-inlined = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+inlined = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always", error_model="numpy")
 
 _ARRAY = types.Array(types.float64, 1, "C")
 KERNEL_SIGNATURE = types.none(types.float64, _ARRAY, _ARRAY, _ARRAY, _ARRAY)

@@ -31,13 +31,13 @@ def _voidptr(typingctx, addr):
     return sig, codegen
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def view(a, offset, n):
     """``a[offset:offset + n]`` of a 1-D contiguous float64 array, borrowed."""
     return carray(_voidptr(a.ctypes.data + 8 * offset), n, dtype=np.float64)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def row(a, i):
     """``a[i]`` of a 2-D C-contiguous float64 array, borrowed."""
     n = a.shape[1]

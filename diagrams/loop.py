@@ -136,7 +136,7 @@ def _continuous_step(k, L, V, W, S):
     return code
 
 
-@njit(cache=True)  # the one entry point called from Python
+@njit(cache=True, error_model="numpy")  # the one entry point called from Python
 def run_chunk(k0, k1, L, V, W, S):
     """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs).
 

@@ -53,7 +53,7 @@ METHODS = ("matched", "tustin", "zoh", "foh")
 _HEAD = 3  # p[0:3] = nx, nu, ny
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lti_output(t, x, u, p, y):
     """``y = C x + D u`` from the packed parameter vector ``p`` (see :func:`pack_ss`)."""
     nx = int(p[0])
@@ -70,7 +70,7 @@ def lti_output(t, x, u, p, y):
         y[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lti_step(t, x, u, p, out):
     """``out = A x + B u``: dx/dt of a continuous block, x[k+1] of a discrete one."""
     nx = int(p[0])
@@ -321,7 +321,7 @@ LTI = declare(
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _cd_reset_output(t, x, u, p, y):
     """C_d with a ``mode`` input: 0 while mode != 0 (the filter is out of the loop)."""
     if u[1] != 0.0:
@@ -330,7 +330,7 @@ def _cd_reset_output(t, x, u, p, y):
         lti_output(t, x, u, p, y)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _cd_reset_step(t, x, u, p, out):
     """C_d with a ``mode`` input: the state is reset (held at 0) while mode != 0."""
     if u[1] != 0.0:

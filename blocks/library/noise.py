@@ -32,7 +32,7 @@ _S11 = np.uint64(11)
 _TWO_M53 = 1.0 / 9007199254740992.0  # 2**-53
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def splitmix64(x):
     """SplitMix64 finaliser of ``x`` (uint64 -> uint64, wrapping arithmetic)."""
     z = np.uint64(x) + _GOLDEN
@@ -41,7 +41,7 @@ def splitmix64(x):
     return z ^ (z >> _S31)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def uniform01(seed, k, channel, j):
     """Uniform number in the open interval (0, 1) for (seed, sample k, channel, draw j).
 
@@ -54,7 +54,7 @@ def uniform01(seed, k, channel, j):
     return (float(h >> _S11) + 0.5) * _TWO_M53
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def gauss(seed, k, channel):
     """Standard normal sample N(0, 1) for (seed, sample index k, channel).
 

@@ -48,7 +48,7 @@ __all__ = ["recorded", "RECORDED"]
 _HEAD = 4  # p[0:4] = n samples, m signals, linear flag, time tolerance (s)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _recorded_output(t, x, u, p, y):
     n = int(p[0])
     m = int(p[1])

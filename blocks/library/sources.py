@@ -50,7 +50,7 @@ _Y = (Signal("y", "=", "output, in the unit of the signal it drives"),)
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _constant_output(t, x, u, p, y):
     y[0] = p[0]
 
@@ -83,7 +83,7 @@ CONSTANT = declare(
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _step_output(t, x, u, p, y):
     # p = [t_step, initial, final]
     y[0] = p[2] if t >= p[0] else p[1]
@@ -121,7 +121,7 @@ STEP = declare(
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sine_output(t, x, u, p, y):
     # p = [amplitude, frequency (Hz), phase (rad), offset, start (s)]
     if t < p[4]:
@@ -168,7 +168,7 @@ SINE = declare(
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _add_output(t, x, u, p, y):
     y[0] = p[0] * u[0] + p[1] * u[1]
 
@@ -208,12 +208,12 @@ ADD = declare(
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _state_output(t, x, u, p, y):
     y[0] = x[0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _integrator_step(t, x, u, p, out):
     # p = [k, dt]; dt == 0: out = dx/dt, dt > 0: forward Euler x[k+1]
     if p[1] == 0.0:
@@ -256,7 +256,7 @@ INTEGRATOR = declare(
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _lag_step(t, x, u, p, out):
     # p = [k, tau, dt, a = exp(-dt/tau)]
     if p[2] == 0.0:

@@ -54,7 +54,7 @@ a cubic Hermite of ``ln c~`` against ``ln w`` (round trip ~1e-9 relative). Outsi
 
 Two layers, one formula each:
 
-- a numba layer (``nb_*``): module-level ``@njit(cache=True)`` kernels on scalars and
+- a numba layer (``nb_*``): module-level ``@njit(cache=True, error_model="numpy")`` kernels on scalars and
   a packed float64 parameter vector ``pc = pack(contact)`` (fixed length
   ``PACK_SIZE``; index constants ``PC_*``), for block kernels;
 - a numpy layer (``ls_functions``, ``estimate_cor``, ``max_friction_torque``, ...),
@@ -578,7 +578,7 @@ def pack(contact: ContactParams) -> np.ndarray:
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _hermite(pc, x, base_v, base_d):
     """Cubic Hermite value and d/du at c~ = x (0 <= x < C_TAB) from the u-grid tables."""
     du = pc[PC_DU]
@@ -599,7 +599,7 @@ def _hermite(pc, x, base_v, base_d):
     return val, der
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_ls(c_tilde, pc):
     """Normalised LS magnitudes (f*, τ*) of (5), (6) at c~ (even in c~).
 
@@ -626,7 +626,7 @@ def nb_ls(c_tilde, pc):
     return f, t
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_ls_d(c_tilde, pc):
     """(f*, τ*, df*/d|c~|, dτ*/d|c~|) at c~ (derivatives w.r.t. |c~|)."""
     x = abs(c_tilde)
@@ -650,28 +650,28 @@ def nb_ls_d(c_tilde, pc):
     return f, t, dfu * dudx, dtu * dudx
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_radius(f_n, pc):
     """Contact radius ρ = δ f_n^γ (m); f_n below ``FN_FLOOR`` is raised to it."""
     fn = f_n if f_n > FN_FLOOR else FN_FLOOR
     return pc[PC_DELTA] * fn ** pc[PC_GAMMA]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_ftmax(f_n, pc):
     """f_tmax = μ f_n (3) (N); f_n floored at ``FN_FLOOR``."""
     fn = f_n if f_n > FN_FLOOR else FN_FLOOR
     return pc[PC_MU] * fn
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_taumax(f_n, pc):
     """τ_max = μ ζ δ f_n^(γ+1) (4) (N·m); f_n floored at ``FN_FLOOR``."""
     fn = f_n if f_n > FN_FLOOR else FN_FLOOR
     return pc[PC_MU] * pc[PC_ZETA] * pc[PC_DELTA] * fn ** (pc[PC_GAMMA] + 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_g(f_n, c_tilde, pc):
     """Maximum friction torque about the CoR, g of (18) (N·m), c = c~ ρ(f_n).
 
@@ -683,14 +683,14 @@ def nb_g(f_n, c_tilde, pc):
     return t * nb_taumax(f_n, pc) + abs(c_tilde) * rho * f * nb_ftmax(f_n, pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_sigma1(f_n, c_tilde, pc):
     """Viscous coefficient σ1 = π ρ⁴ β_A (c~² + 1/2) of (17) (N·m·s/rad)."""
     rho = nb_radius(f_n, pc)
     return math.pi * rho**4 * pc[PC_BETA_A] * (c_tilde * c_tilde + 0.5)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_bristle_relax(z, z_max, rate):
     """Relaxation of a bristle deflection beyond its bound, −r (z − clip(z, −z_max, z_max)) (rad/s).
 
@@ -722,7 +722,7 @@ def nb_bristle_relax(z, z_max, rate):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_cor_direction(f_n, c_tilde, pc):
     """Unit-torque direction (d_f, d_τ) of the friction wrench of a rotation about c~.
 
@@ -748,7 +748,7 @@ def nb_cor_direction(f_n, c_tilde, pc):
     return -sg * f * nb_ftmax(f_n, pc) / g, t * nb_taumax(f_n, pc) / g
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _inv_lnw(lw, pc):
     """|c~| >= 0 with ln σ(c~)^(1/(γ+1)) = lw (inverse table of (14), no iteration)."""
     if lw <= _LN_ZERO:
@@ -805,7 +805,7 @@ def _inv_lnw(lw, pc):
     return math.exp(L)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_cor_inside(f_t, tau, pc):
     """|c~| of the virtual CoR inside the LS, (13) first line with σ of (14).
 
@@ -824,7 +824,7 @@ def nb_cor_inside(f_t, tau, pc):
     return x if x < CTILDE_INF else CTILDE_INF  # also catches overflow to inf
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _cor_outside(ft_n, tau_n, x_start, xmax, pc):
     """|c~| outside the LS: (13) second line in magnitudes.
 
@@ -867,7 +867,7 @@ def _cor_outside(ft_n, tau_n, x_start, xmax, pc):
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _classify(f_t, tau, f_n, pc):
     """(|c~| inside, |f~|, |tau~|, inside?) by (11), (12), (14), (15); needs tau != 0."""
     x = nb_cor_inside(f_t, tau, pc)
@@ -877,7 +877,7 @@ def _classify(f_t, tau, f_n, pc):
     return x, ft_n, tau_n, ft_n * ft_n + tau_n * tau_n < f * f + t * t
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_in_lv(f_t, tau, f_n, pc):
     """True when the wrench (f_t, τ) at normal force f_n lies inside the limit volume.
 
@@ -892,7 +892,7 @@ def nb_in_lv(f_t, tau, f_n, pc):
     return inside
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_cor(f_t, tau, f_n, c_prev, c_tilde_max, pc):
     """Signed normalised (virtual) CoR c~ from the friction wrench, (13)–(15).
 
@@ -941,7 +941,7 @@ def nb_cor(f_t, tau, f_n, c_prev, c_tilde_max, pc):
     return sgn * x
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _indicator(f_t, tau, f_n, c_tilde_max, pc):
     """Static slippage indicator S = |τ - c f_t| / g(f_n, c) with the estimated c~ (37)."""
     ct = nb_cor(f_t, tau, f_n, 0.0, c_tilde_max, pc)
@@ -949,7 +949,7 @@ def _indicator(f_t, tau, f_n, c_tilde_max, pc):
     return abs(tau - c * f_t) / nb_g(f_n, ct, pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_grasp_force(f_t, tau, s_ref, c_tilde_max, pc):
     """Quasi-static grasp force: f_n with S = σ0|z|/g(f_n, c) = s_ref (37).
 
@@ -1013,67 +1013,67 @@ def nb_grasp_force(f_t, tau, s_ref, c_tilde_max, pc):
 # vectorised drivers (flat arrays in, flat arrays out) -------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _v_ls(c, pc, f, t):
     for i in range(c.size):
         f[i], t[i] = nb_ls(c[i], pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _v_in_lv(ft, tau, fn, pc, out):
     for i in range(ft.size):
         out[i] = nb_in_lv(ft[i], tau[i], fn[i], pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _v_radius(fn, pc, out):
     for i in range(fn.size):
         out[i] = nb_radius(fn[i], pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _v_ftmax(fn, pc, out):
     for i in range(fn.size):
         out[i] = nb_ftmax(fn[i], pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _v_taumax(fn, pc, out):
     for i in range(fn.size):
         out[i] = nb_taumax(fn[i], pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _v_g(fn, ct, pc, out):
     for i in range(fn.size):
         out[i] = nb_g(fn[i], ct[i], pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _v_sigma1(fn, ct, pc, out):
     for i in range(fn.size):
         out[i] = nb_sigma1(fn[i], ct[i], pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _v_cor_direction(fn, ct, pc, df, dt):
     for i in range(fn.size):
         df[i], dt[i] = nb_cor_direction(fn[i], ct[i], pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _v_cor(ft, tau, fn, cmax, pc, out):
     for i in range(ft.size):
         out[i] = nb_cor(ft[i], tau[i], fn[i], 0.0, cmax, pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _v_grasp(ft, tau, s_ref, cmax, pc, out):
     for i in range(ft.size):
         out[i] = nb_grasp_force(ft[i], tau[i], s_ref, cmax, pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _v_indicator(ft, tau, fn, cmax, pc, out):
     for i in range(ft.size):
         out[i] = _indicator(ft[i], tau[i], fn[i], cmax, pc)

@@ -99,7 +99,7 @@ __all__ = ["COR_ESTIMATOR", "cor_estimator", "cor_outputs", "side_band_for_noise
 _OFF = 4
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cor_outputs(f_t, tau, f_n, c_prev, tau_f, p):
     """(c~, c, y, τ_s) of (13)–(15), c = c~ρ and (20) for one sample.
 
@@ -127,7 +127,7 @@ def cor_outputs(f_t, tau, f_n, c_prev, tau_f, p):
     return ct, c, tau - c * f_t, ts
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _output_d(t, x, u, p, y):
     # the side filter's state exists only when it is on (alpha < 1)
     ct, c, yy, ts = cor_outputs(u[0], u[1], u[2], x[0], x[1] if p[2] < 1.0 else u[1], p)
@@ -136,7 +136,7 @@ def _output_d(t, x, u, p, y):
     y[2] = yy
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _step_d(t, x, u, p, out):
     ct, c, yy, ts = cor_outputs(u[0], u[1], u[2], x[0], x[1] if p[2] < 1.0 else u[1], p)
     out[0] = ct
@@ -144,7 +144,7 @@ def _step_d(t, x, u, p, out):
         out[1] = ts
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _output_c(t, x, u, p, y):
     ct, c, yy, ts = cor_outputs(u[0], u[1], u[2], 0.0, u[1], p)
     y[0] = ct

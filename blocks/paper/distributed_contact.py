@@ -239,7 +239,7 @@ def cell_coefficients(grid: np.ndarray, f_n: float, mu: float, sigma0: float, si
             "F_c": out[:, 5]}
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_cell_coefficients(grid, f_n, mu, sigma0, sigma_z, beta_a, delta, gamma, out):
     """Fill ``out[i] = (x_i, y_i, K_i, D_i, B_i, F_c,i)`` (SI) and return ρ (m).
 
@@ -264,7 +264,7 @@ def nb_cell_coefficients(grid, f_n, mu, sigma0, sigma_z, beta_a, delta, gamma, o
     return rho
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _steady_wrench(grid, c_tilde, out):
     """Coulomb wrench (per μ f_n; torque per μ f_n ρ) of steady sliding about (c~, 0),
     ω > 0: every cell at its Coulomb level against its velocity."""
@@ -327,7 +327,7 @@ def ls_grid(grid: np.ndarray, c_tilde, zeta: float):
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _solve3(a, b, x):
     """x = a⁻¹ b for a 3 × 3 matrix (Cramer; the matrix is symmetric positive definite)."""
     c00 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]
@@ -345,7 +345,7 @@ def _solve3(a, b, x):
     x[2] = (c02 * b[0] + c12 * b[1] + c22 * b[2]) / det
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _exp_coeffs(a, h):
     """(e, φ) of the exact solution z⁺ = e z + φ v of ż = v − a z over h (a >= 0)."""
     ah = a * h
@@ -357,7 +357,7 @@ def _exp_coeffs(a, h):
     return e, (1.0 - e) / a
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def _cells_implicit(V, w, rho, cc, h, W, G, final):
     """Friction wrench W (3,) on the object after one substep ending at velocity V,
     and its Jacobian G = ∂W/∂V (3 × 3), with every cell advanced by the exact
@@ -432,7 +432,7 @@ NEWTON_MAX = 6
 NEWTON_TOL = 1e-12
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_substep(V, w, rho, cc, m, J, load, h, relax, wrench, mat, rhs, vnew):
     """One implicit substep (module docstring) of the object and its cells, in place.
 
@@ -513,7 +513,7 @@ def nb_substep(V, w, rho, cc, m, J, load, h, relax, wrench, mat, rhs, vnew):
     return it
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_wrench(V, w, rho, cc, relax, out):
     """Instantaneous friction wrench on the object and the state's derivatives.
 
@@ -564,7 +564,7 @@ def nb_wrench(V, w, rho, cc, relax, out):
     out[5] = slide / fsum if fsum > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_dissipation(V, w, rho, cc, relax):
     """Dissipated power (W) of the continuous model at (V, w): load power minus the
     rate of stored bristle energy, Σ K (a + r_over)|z|² + D ż_L·v + B |v|²."""
@@ -573,7 +573,7 @@ def nb_dissipation(V, w, rho, cc, relax):
     return out[3]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nb_rhs(V, w, rho, cc, m, J, load, relax, dV, dw):
     """Continuous right-hand side at constant ρ: dV/dt (needs m, J > 0) and dw/dt.
 

@@ -132,7 +132,7 @@ def cells_of(block, x: np.ndarray) -> np.ndarray:
     return np.asarray(x)[N_FIXED_STATES:].reshape(-1, 2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _output(t, x, u, p, out):
     cmax = p[_P_CMAX]
     ct = x[_X_C]
@@ -161,7 +161,7 @@ def _output(t, x, u, p, out):
     out[15] = x[_X_RHO]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _step(t, x, u, p, out):
     n = int(p[_P_N])
     grid = p[_P_GRID:_P_GRID + 4 * n].reshape(n, 4)

@@ -47,19 +47,19 @@ V_MAX = 0.42  # m/s, WSG50 finger speed limit (DESIGN §4.7)
 F_MAX = 80.0  # N, WSG50 rated maximum grip force
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pad_force(x, k2):
     """Pad force f = k2 x² for compression x > 0, 0 otherwise (N)."""
     return k2 * x * x if x > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pad_compression(f, k2):
     """Compression x = √(f/k2) giving pad force f (m); 0 for f <= 0."""
     return math.sqrt(f / k2) if f > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _clip(v, lo, hi):
     return lo if v < lo else (hi if v > hi else v)
 
@@ -69,7 +69,7 @@ def _clip(v, lo, hi):
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _controller_output(t, x, u, p, y):
     k_f, k2, v_max = p[0], p[1], p[2]
     v = k_f * (pad_compression(u[0], k2) - pad_compression(u[1], k2))
@@ -151,14 +151,14 @@ GRIPPER_CONTROLLER = declare(
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _finger_output(t, x, u, p, y):
     k2, f_max = p[1], p[3]
     x_max = math.sqrt(f_max / k2)
     y[0] = pad_force(x[0] if x[0] < x_max else x_max, k2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _finger_step(t, x, u, p, out):
     dt, k2, v_max, f_max, tau_a = p[0], p[1], p[2], p[3], p[4]
     x_max = math.sqrt(f_max / k2)

@@ -26,13 +26,13 @@ from slipsim.blocks.rates import TACTILE_DT
 __all__ = ["SLIP_INDICATOR", "slip_indicator", "indicator_value"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def indicator_value(z_hat, f_n, c_tilde, pc):
     """S = σ0 |ẑ| / g(f_n, c~) (37)."""
     return pc[PC_SIGMA0] * abs(z_hat) / nb_g(f_n, c_tilde, pc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _output(t, x, u, p, y):
     y[0] = indicator_value(u[0], u[1], u[2], p)
 

@@ -30,7 +30,7 @@ from slipsim.blocks.rates import ROBOT_DT
 __all__ = ["LIFT", "lift", "min_jerk"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def min_jerk(tau):
     """Minimum-jerk unit step and its first two derivatives w.r.t. ``tau``.
 
@@ -48,7 +48,7 @@ def min_jerk(tau):
     return s, ds, dds
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _output(t, x, u, p, y):
     t0, h, T = p[0], p[1], p[2]
     s, ds, dds = min_jerk((t - t0) / T)

@@ -59,7 +59,7 @@ __all__ = ["LOAD", "load"]
 _NFIX = 9
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _output(t, x, u, p, y):
     a_lift, theta = u[0], u[1]
     m, l_cog, phi0, share, grav = p[0], p[1], p[2], p[3], p[4]

@@ -123,7 +123,7 @@ class ObserverStepWarning(UserWarning):
     """The observer's RK4 substep is outside RK4's stability region."""
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def observer_deriv(zh, wh, y, g, sigma1, sigma0, sigma_z, l, r=BRISTLE_RELAX_RATE):
     """Right-hand side of (21)–(22): returns (dẑ/dt, dω̂/dt).
 
@@ -150,7 +150,7 @@ def observer_deriv(zh, wh, y, g, sigma1, sigma0, sigma_z, l, r=BRISTLE_RELAX_RAT
     return dz, dw
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def observer_rk4(zh, wh, y, g, sigma1, sigma0, sigma_z, l, h, substeps, r=BRISTLE_RELAX_RATE):
     """Advance (21)–(22) over one sample of length ``h`` (s) by ``substeps`` RK4 steps.
 
@@ -172,7 +172,7 @@ def observer_rk4(zh, wh, y, g, sigma1, sigma0, sigma_z, l, h, substeps, r=BRISTL
     return zh, wh
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def observer_substeps(wh, g, sigma0, h, substeps, max_substeps, r=0.0):
     """RK4 substeps the block uses for a sample: ``substeps``, refined for fast ẑ.
 
@@ -190,7 +190,7 @@ def observer_substeps(wh, g, sigma0, h, substeps, max_substeps, r=0.0):
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _terms(u, p):
     pc = p[_OFF:]
     g = nb_g(u[1], u[2], pc)
@@ -200,13 +200,13 @@ def _terms(u, p):
     return g, s1, pc[PC_SIGMA0], pc[PC_SIGMA_Z]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _output(t, x, u, p, y):
     y[0] = x[0]
     y[1] = x[1]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _step_d(t, x, u, p, out):
     g, s1, s0, sz = _terms(u, p)
     h = p[2]
@@ -216,7 +216,7 @@ def _step_d(t, x, u, p, out):
     out[1] = wh
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _deriv_c(t, x, u, p, out):
     g, s1, s0, sz = _terms(u, p)
     dz, dw = observer_deriv(x[0], x[1], u[0], g, s1, s0, sz, p[0], p[5])

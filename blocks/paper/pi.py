@@ -54,19 +54,19 @@ __all__ = ["pi_s", "PI_S"]
 # p = [dt, k_p, k_i, S_a, f_max, t_aw, t_track]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _clip(v, lo, hi):
     return lo if v < lo else (hi if v > hi else v)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _pi_output(t, x, u, p, y):
     # u = [S, mode, f_track]
     v = p[1] * (u[0] - p[3]) + x[0]
     y[0] = _clip(v, 0.0, p[4])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _pi_step(t, x, u, p, out):
     dt, k_p, k_i, s_a, f_max, t_aw, t_track = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
     e = u[0] - s_a

@@ -55,12 +55,12 @@ _DT = TACTILE_DT  # controller rate, 500 Hz (paper §6)
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _pivot_output(t, x, u, p, y):
     y[0] = x[0] if x[0] > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _pivot_step(t, x, u, p, out):
     # u = [S, mode, f_track]
     dt, tau_p, s_p, t_track = p[0], p[1], p[2], p[3]
@@ -153,13 +153,13 @@ PIVOT_FILTER = declare(
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _supervisor_output(t, x, u, p, y):
     y[0] = x[0]
     y[1] = x[2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _supervisor_step(t, x, u, p, out):
     dt, t_pivot, c_end, t_min, t_confirm = p[0], p[1], p[2], p[3], p[4]
     eps = 1e-6 * dt  # sample times accumulate rounding

@@ -48,7 +48,7 @@ __all__ = ["SENSOR", "sensor"]
 # p: SENSOR.layout (alpha = 0: no filter)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _filtered(x, u, p, i):
     """Filter value at this hit for channel i (discrete form)."""
     a = p[4]
@@ -57,7 +57,7 @@ def _filtered(x, u, p, i):
     return x[1 + i] + a * (u[i] - x[1 + i])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _out_discrete(t, x, u, p, y):
     k = x[0]
     seed = p[3]
@@ -68,26 +68,26 @@ def _out_discrete(t, x, u, p, y):
         y[i] = v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _step_discrete(t, x, u, p, out):
     for i in range(3):
         out[1 + i] = _filtered(x, u, p, i)
     out[0] = x[0] + 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _out_pass(t, x, u, p, y):
     for i in range(3):
         y[i] = u[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _out_lp(t, x, u, p, y):
     for i in range(3):
         y[i] = x[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _deriv_lp(t, x, u, p, out):
     for i in range(3):
         out[i] = p[5] * (u[i] - x[i])

@@ -139,7 +139,7 @@ PLANT_C_TILDE_MAX = 10.0
 _OFF = 4
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def slider_terms(x, u, p):
     """Everything the slider's kernels need at (x, u).
 
@@ -165,7 +165,7 @@ def slider_terms(x, u, p):
     return ct, c, g, s1, te, zd, wd, y
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _output(t, x, u, p, out):
     ct, c, g, s1, te, zd, wd, y = slider_terms(x, u, p)
     # inertial wrench J_c ω̇ = τ_e − y along the LS point of the CoR (R2)
@@ -181,7 +181,7 @@ def _output(t, x, u, p, out):
     out[7] = x[3]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _deriv(t, x, u, p, out):
     ct, c, g, s1, te, zd, wd, y = slider_terms(x, u, p)
     out[0] = zd
@@ -190,7 +190,7 @@ def _deriv(t, x, u, p, out):
     out[3] = x[1] * c
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def slider_stiffness(x, u, p):
     """Fastest local rate (1/s) of the slider's (z, ω) dynamics at (x, u).
 

@@ -42,13 +42,13 @@ __all__ = ["abs_value", "is_pivoting", "abs_block", "grasp_sum", "mode_switch", 
 _DT = TACTILE_DT  # controller rate, 500 Hz (paper §6)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def abs_value(u):
     """|u|, eq. (35)."""
     return u if u >= 0.0 else -u
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def is_pivoting(mode):
     """True when a mode signal selects pivoting (mode >= 0.5; 0 = slipping avoidance)."""
     return mode >= 0.5
@@ -59,7 +59,7 @@ def is_pivoting(mode):
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _abs_output(t, x, u, p, y):
     y[0] = abs_value(u[0])
 
@@ -105,7 +105,7 @@ ABS = declare(
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _grasp_sum_output(t, x, u, p, y):
     f = u[0] + u[1]
     y[0] = f if f > p[0] else p[0]
@@ -163,7 +163,7 @@ GRASP_SUM = declare(
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _mode_switch_output(t, x, u, p, y):
     # u = [mode, f_pi, f_pivot, f_cd]; y = [f_ns, f_nd]
     if is_pivoting(u[0]):
