@@ -123,9 +123,6 @@ def read_log(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     import json
-    import os
-    import shutil
-    import tempfile
     import time
     from pathlib import Path
 
@@ -134,6 +131,7 @@ def run(args: argparse.Namespace) -> int:
     from slipsim.analysis.paper.fig_replay import plot_replay
     from slipsim.blocks.library.recordings import write_table
     from slipsim.analysis.paper.replay import observe
+    from slipsim.cli._output import check_out_dir, staged_dir
     from slipsim.cli.cmd_run import _resolve
 
     if args.rate is not None and not args.rate > 0:
@@ -141,9 +139,7 @@ def run(args: argparse.Namespace) -> int:
     if args.max_gap is not None and not args.max_gap > 0:
         raise ValueError(f"--max-gap must be > 0 s, got {args.max_gap}")
     overrides = {k: _number_or_text(v) for k, v in _pairs(args.set, "--set").items()}
-    out = Path(args.out) if args.out else Path("slipsim-observe") / Path(args.file).stem
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"{out}: output path exists and is not a directory")
+    out = check_out_dir(args.out if args.out else Path("slipsim-observe") / Path(args.file).stem)  # before the work
     from slipsim import diagrams
 
     t0 = time.perf_counter()
@@ -160,10 +156,8 @@ def run(args: argparse.Namespace) -> int:
     summ["timing_s"] = {"read": t_read, "simulate": rp.result.meta["timing_s"]["run"], "total": time.perf_counter() - t0}
     summ["units"] = rp.units
 
-    # all or nothing: write beside the target, move into place when complete
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    # all or nothing (the shared staging of every command's outputs)
+    with staged_dir(out, stale=("observe.png",)) as tmp:
         write_table(tmp / "observe.csv", rp.columns, rp.units)
         np.savez_compressed(tmp / "observe.npz", **rp.columns)
         (tmp / "summary.json").write_text(json.dumps(summ, indent=2))
@@ -171,12 +165,6 @@ def run(args: argparse.Namespace) -> int:
             s_ref = next((b.param_values.get("S_a") for b in rp.diagram.blocks.values() if b.block_type == "pi_s"), None)
             plot_replay(rp.columns, tmp / "observe.png", title=f"{Path(args.file).name} replayed through {Path(d.source).stem}",
                         s_ref=s_ref, summary=summ)
-        if out.exists():
-            shutil.rmtree(out)
-        os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     if not args.quiet:
         print(f"{args.file}: {summ['samples']} samples, {summ['duration_s']:.6g} s replayed in "
               f"{summ['timing_s']['simulate']:.2f} s (read {t_read:.2f} s, total {summ['timing_s']['total']:.1f} s)")
