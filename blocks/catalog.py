@@ -15,6 +15,7 @@ BLOCK_MODULES = (
     "paper.observer",
     "paper.indicator",
     "paper.pi",
+    "paper.cd_filter",
     "paper.static",
     "paper.pivot",
     "paper.gripper",

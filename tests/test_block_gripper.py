@@ -182,7 +182,7 @@ def test_bad_parameters(factory, kw, word):
 def test_controller_chain_interconnects_in_python_control():
     """pi_s, cd_filter, pivot_filter, mode_switch, grasp_sum, gripper_controller, finger
     (continuous forms) wired with control.interconnect, S, mode and ω̂ as inputs."""
-    from slipsim.blocks.library.lti import cd_filter
+    from slipsim.blocks.paper.cd_filter import cd_filter
     from slipsim.blocks.paper.pi import pi_s
     from slipsim.blocks.paper.pivot import pivot_filter
     from slipsim.blocks.paper.static import grasp_sum, mode_switch

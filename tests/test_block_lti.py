@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from slipsim.blocks import registry
-from slipsim.blocks.library.lti import cd_filter, cd_transfer_function, lti_block
+from slipsim.blocks.library.lti import lti_block
+from slipsim.blocks.paper.cd_filter import cd_filter, cd_transfer_function
 
 K, Z, P = 10.0, 250.0, 7.0
 T = 0.002  # 500 Hz
@@ -212,7 +213,7 @@ def test_cd_mode_input_resets_while_out_of_the_loop():
     when mode returns to 0, answers as a fresh filter (no state built while out)."""
     import numpy as np
 
-    from slipsim.blocks.library.lti import cd_filter
+    from slipsim.blocks.paper.cd_filter import cd_filter
 
     plain, reset = cd_filter(), cd_filter(mode_input=True)
     assert reset.input_labels == ["omega_hat", "mode"] and plain.input_labels == ["omega_hat"]
