@@ -34,6 +34,11 @@ role                value: meaning
 ``GRIPPER_RATE``    ``{"gain": p}``: its rate is the gripper command rate
 ``DYNAMIC_FILTER``  ``(p, ...)``: the filter of the dynamic contribution, its
                     parameters swept by ``sweep --cd``
+``QUASI_STATIC``    ``{"contact": f(block), "grasp_force": f(block, f_t, tau,
+                    s_ref, c_tilde_max), "indicator": f(block, f_t, tau, f_n)}``:
+                    the block's own quasi-static contact model (its contact, the
+                    grasp force holding a load at S = s_ref, the static S at a
+                    force); the hold and the uncertainty study call these
 ==================  ==========================================================
 """
 
@@ -45,7 +50,7 @@ from typing import Any
 __all__ = [
     "OPENING", "KINK", "CONTACT", "PLANT", "CONTROLLER_MODEL", "LOAD", "SLIP_REGULATOR", "COR", "SCHEDULE",
     "HOLD_FORCE", "GRASP_FORCE", "HOLD_COORDINATES", "INIT_FROM_OUTPUT", "AT_HOLD", "DEFERRABLE", "TACTILE_RATE",
-    "GRIPPER_RATE", "DYNAMIC_FILTER", "ROLES", "role_of", "with_role", "first_with_role",
+    "GRIPPER_RATE", "DYNAMIC_FILTER", "QUASI_STATIC", "ROLES", "role_of", "with_role", "first_with_role",
 ]
 
 OPENING = "opening"
@@ -66,9 +71,11 @@ DEFERRABLE = "deferrable"
 TACTILE_RATE = "tactile_rate"
 GRIPPER_RATE = "gripper_rate"
 DYNAMIC_FILTER = "dynamic_filter"
+QUASI_STATIC = "quasi_static"
 
 ROLES = (OPENING, KINK, CONTACT, PLANT, CONTROLLER_MODEL, LOAD, SLIP_REGULATOR, COR, SCHEDULE, HOLD_FORCE, GRASP_FORCE,
-         HOLD_COORDINATES, INIT_FROM_OUTPUT, AT_HOLD, DEFERRABLE, TACTILE_RATE, GRIPPER_RATE, DYNAMIC_FILTER)
+         HOLD_COORDINATES, INIT_FROM_OUTPUT, AT_HOLD, DEFERRABLE, TACTILE_RATE, GRIPPER_RATE, DYNAMIC_FILTER,
+         QUASI_STATIC)
 
 
 def role_of(type_or_block: Any, role: str, default: Any = None) -> Any:

@@ -22,7 +22,7 @@ from slipsim.blocks import registry, roles
 from slipsim.blocks._build import build_block, params
 from slipsim.blocks.core import Param, ParamError, Signal, _REGISTRY
 from slipsim.blocks.declare import Layout, declare, documented_names, param_error
-from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, PACK_SIZE, contact_pack
+from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, PACK_SIZE, QUASI_STATIC_CONTACT, contact_pack
 from slipsim.blocks.rates import TACTILE_DT
 
 REG = registry()
@@ -175,7 +175,8 @@ def _test_blocks():
                      inputs=(Signal("u", "1"),), outputs=(Signal("y", "1"),),
                      params=(Param("k", 1.0, "1", "gain"),) + CONTACT_PARAMS,
                      layout=("k", ("contact", PACK_SIZE)), default_dt=TACTILE_DT, feedthrough=("y",),
-                     roles={roles.CONTACT: True, roles.OPENING: {"S_probe": "u"}})
+                     roles={roles.CONTACT: True, roles.OPENING: {"S_probe": "u"},
+                            roles.QUASI_STATIC: QUASI_STATIC_CONTACT})
     yield
     for t in ("test_kinked_abs", "test_smooth_abs", "test_contact_probe"):
         _REGISTRY.pop(t, None)
@@ -222,3 +223,35 @@ def test_declaration_rejects_an_undeclared_documented_parameter():
 def test_param_error_helper():
     e = param_error("foo", "k", "must be > 0")
     assert isinstance(e, ValueError) and e.param == "k" and str(e) == "foo: parameter 'k' must be > 0"
+
+
+def test_the_hold_asks_the_blocks_quasi_static_role(monkeypatch):
+    """analysis.linear knows no contact mechanics: the hold force and the plant's S come
+    from the callables the blocks declare (roles.QUASI_STATIC)."""
+    from slipsim.blocks.core import registry
+    from slipsim.blocks.paper.contact import quasi_static_grasp_force, slippage_indicator_static
+
+    d = diagrams.load("slip_avoidance")
+    t = 12.0
+    f_t, tau = opm.load_at_rest(d, t)
+    ind_contact, plant_contact = opm.contact_of(d, "indicator"), opm.contact_of(d)
+    cmax = d.blocks["cor"].param_values["c_tilde_max"]
+    s_ref = d.blocks["pi"].param_values["S_a"]
+    f_star = opm.quasi_static_force(d, t)
+    assert f_star == pytest.approx(quasi_static_grasp_force(f_t, tau, ind_contact, s_ref=s_ref, c_tilde_max=cmax),
+                                   rel=1e-12)
+    s_plant = slippage_indicator_static(f_t, tau, f_star, plant_contact, d.blocks["slider"].param_values["c_tilde_max"])
+    assert opm.plant_indicator(d, f_star, t) == pytest.approx(s_plant, rel=1e-12)
+    # a block declaring another model is obeyed, with the loop's s_ref and c~_max handed to it
+    seen = []
+    model = {**registry()["slip_indicator"].roles[roles.QUASI_STATIC],
+             "grasp_force": lambda b, ft, tq, s, c: seen.append((b.name, ft, tq, s, c)) or 4.25}
+    monkeypatch.setitem(registry()["slip_indicator"].roles, roles.QUASI_STATIC, model)
+    assert opm.quasi_static_force(d, t) == 4.25
+    assert seen == [("indicator", f_t, tau, s_ref, cmax)]
+
+
+def test_a_block_without_the_quasi_static_role_is_a_clear_error():
+    d = diagrams.load("slip_avoidance")
+    with pytest.raises(ValueError, match=r"^block 'pi' \(pi_s\) declares no quasi-static contact model"):
+        opm.contact_of(d, "pi")

@@ -5,7 +5,8 @@ constant (DESIGN §7): the object sticks (ω = 0, ż = 0), the observer agrees
 (ω̂ = 0, ẑ = y/σ0), the PI has driven the slippage indicator to its reference
 (S = S̄_a, (37)), the C_d filter is at rest (f_nd = 0, (35)–(36)) and the gripper
 applies the reference force. The grasp force there is the quasi-static force of
-:func:`blocks.contact.quasi_static_grasp_force` for the load, which we check.
+:func:`blocks.contact.quasi_static_grasp_force` for the load, which we check; the
+blocks supply it (role ``QUASI_STATIC``), this module knows no contact mechanics.
 
 Two ways to get it, both returning an :class:`OperatingPoint` with every state,
 input and output of every block named (``"block.signal"``):
@@ -474,23 +475,34 @@ def from_simulation(diagram: Any, *, duration: float | None = None, result: Any 
 # --------------------------------------------------------------------------- #
 # direct solution at a chosen object, load and grasp force
 # --------------------------------------------------------------------------- #
+def _all(diagram: Any, role: str) -> list[str]:
+    """The blocks (file order) with ``role`` (``blocks.roles``)."""
+    return [n for n, s in diagram.specs.items() if role_of(s.type, role) is not None]
+
+
 def _first(diagram: Any, role: str) -> str | None:
     """The first block (file order) with ``role`` (``blocks.roles``), or None."""
-    for n, s in diagram.specs.items():
-        if role_of(s.type, role) is not None:
-            return n
-    return None
+    names = _all(diagram, role)
+    return names[0] if names else None
+
+
+def _quasi_static(diagram: Any, name: str | None, what: str) -> tuple[Any, Any]:
+    """(block, its ``roles.QUASI_STATIC`` callable ``what``); ValueError if it has none."""
+    if name is None:
+        raise ValueError("the diagram has no contact plant (role PLANT): no contact to read")
+    b = diagram.blocks[name]
+    qs = role_of(b, roles.QUASI_STATIC)
+    if not qs or what not in qs:
+        raise ValueError(f"block {name!r} ({b.block_type}) declares no quasi-static contact model "
+                         f"(role QUASI_STATIC with {what!r})")
+    return b, qs[what]
 
 
 def contact_of(diagram: Any, block: str | None = None):
-    """The :class:`~blocks.contact.ContactParams` of a diagram's slider (or ``block``)."""
-    from slipsim.blocks.paper._contact_params import contact_from
-
-    name = block or _first(diagram, roles.PLANT)
-    if name is None:
-        raise ValueError("the diagram has no slider block: no contact to read")
-    b = diagram.blocks[name]
-    return contact_from(b.param_values, diagram.specs[name].params)
+    """The contact model of a diagram's plant (or of ``block``), as its declaration's
+    ``roles.QUASI_STATIC["contact"]`` gives it (the paper's blocks: a ContactParams)."""
+    b, contact = _quasi_static(diagram, block or _first(diagram, roles.PLANT), "contact")
+    return contact(b)
 
 
 def load_at_rest(diagram: Any, t: float) -> tuple[float, float]:
@@ -507,36 +519,35 @@ def load_at_rest(diagram: Any, t: float) -> tuple[float, float]:
 
 
 def quasi_static_force(diagram: Any, t: float) -> float:
-    """The grasp force (N) holding the diagram's load at ``t`` with S = S̄_a
-    (:func:`blocks.contact.quasi_static_grasp_force`; S̄_a of the ``pi_s`` block,
-    c~_max of the CoR estimator, the contact model of the slippage indicator)."""
-    from slipsim.blocks.paper.contact import quasi_static_grasp_force
-
+    """The grasp force (N) holding the diagram's load at ``t`` with S = S̄_a: the
+    controller model's ``roles.QUASI_STATIC["grasp_force"]`` (the paper's indicator:
+    quasi-static grasp force of the contact mechanics), S̄_a of the slip regulator,
+    c~_max of the CoR estimate."""
     f_t, tau = load_at_rest(diagram, t)
     # the force the *controller* settles at: its own contact model (the
     # indicator's), which may differ from the plant's (uncertainty studies)
-    ind = _first(diagram, roles.CONTROLLER_MODEL)
+    model = next((n for n in _all(diagram, roles.CONTROLLER_MODEL) if role_of(diagram.blocks[n], roles.QUASI_STATIC)),
+                 None)
+    b, grasp_force = _quasi_static(diagram, model or _first(diagram, roles.PLANT), "grasp_force")
     pi = _first(diagram, roles.SLIP_REGULATOR)
     s_ref = diagram.blocks[pi].param_values[role_of(diagram.blocks[pi], roles.SLIP_REGULATOR)["reference"]] if pi else 0.8
     cor = _first(diagram, roles.COR)
     cmax = diagram.blocks[cor].param_values.get(role_of(diagram.blocks[cor], roles.COR)["limit"]) if cor else None
-    contact = contact_of(diagram, ind) if ind else contact_of(diagram)
-    return float(quasi_static_grasp_force(f_t, tau, contact, s_ref=s_ref, c_tilde_max=cmax))
+    return float(grasp_force(b, f_t, tau, s_ref, cmax))
 
 
 def plant_indicator(diagram: Any, f_n: float, t: float) -> float:
-    """The *plant's* slippage indicator S = σ0|z|/g (37) for the diagram's load at
-    rest under the grasp force ``f_n`` (N): the slider's own contact (which may
-    differ from the controller's in uncertainty studies) and its c~_max.
-    S >= 1: the object cannot stay at rest. NaN without a contact plant (role ``PLANT``) or a load."""
-    from slipsim.blocks.paper.contact import slippage_indicator_static
-
+    """The *plant's* slippage indicator S for the diagram's load at rest under the
+    grasp force ``f_n`` (N): ``roles.QUASI_STATIC["indicator"]`` of the plant (the
+    paper's slider: S = σ0|z|/g (37) with its own contact, which may differ from the
+    controller's in uncertainty studies, and its c~_max). S >= 1: the object cannot
+    stay at rest. NaN without a contact plant (role ``PLANT``) or a load."""
     plant = _first(diagram, roles.PLANT)
     if plant is None or _first(diagram, roles.LOAD) is None:
         return math.nan
+    b, indicator = _quasi_static(diagram, plant, "indicator")
     f_t, tau = load_at_rest(diagram, t)
-    cmax = diagram.blocks[plant].param_values.get("c_tilde_max")  # the plant's CoR bound, if it has one
-    return float(slippage_indicator_static(f_t, tau, f_n, contact_of(diagram), cmax))
+    return float(indicator(b, f_t, tau, f_n))
 
 
 def mass_for_force(diagram: Any, f_n: float, t: float) -> float:

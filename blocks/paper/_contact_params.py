@@ -31,10 +31,12 @@ from typing import Any
 
 import numpy as np
 
-from slipsim.blocks.paper.contact import OBJECTS, PACK_SIZE, ContactParams, contact_params, pack
+from slipsim.blocks.paper.contact import (OBJECTS, PACK_SIZE, ContactParams, contact_params, pack,
+                                          quasi_static_grasp_force, slippage_indicator_static)
 from slipsim.blocks.core import Param
 
-__all__ = ["CONTACT_PARAMS", "CONTACT_NAMES", "MODEL_SIDE", "contact_from", "contact_pack", "PACK_SIZE"]
+__all__ = ["CONTACT_PARAMS", "CONTACT_NAMES", "MODEL_SIDE", "contact_from", "contact_pack", "PACK_SIZE",
+           "block_contact", "QUASI_STATIC_CONTACT"]
 
 _T1 = ContactParams()
 
@@ -91,3 +93,34 @@ def contact_pack(values: dict[str, Any], given: Mapping[str, Any]) -> np.ndarray
     assert pc.size == PACK_SIZE
     values.update({k: float(getattr(cp, k)) for k in CONTACT_NAMES})
     return pc
+
+
+def block_contact(block: Any) -> ContactParams:
+    """The :class:`ContactParams` a built contact block's kernels use.
+
+    :func:`contact_pack` wrote the resolved values (a Table 2 object's μ, β_A
+    included) into the block's ``param_values``, so they are read back from there.
+    """
+    pv = block.param_values
+    missing = [k for k in CONTACT_NAMES if k not in pv]
+    if missing:
+        raise ValueError(f"block {block.name!r} has no contact parameters ({', '.join(missing)} missing)")
+    return ContactParams(**{k: float(pv[k]) for k in CONTACT_NAMES})
+
+
+def _hold_force(block: Any, f_t: float, tau: float, s_ref: float, c_tilde_max: float | None) -> float:
+    """Grasp force (N) holding the load (f_t N, tau N·m) at S = s_ref with this
+    block's contact (:func:`~slipsim.blocks.paper.contact.quasi_static_grasp_force`)."""
+    return float(quasi_static_grasp_force(f_t, tau, block_contact(block), s_ref=s_ref, c_tilde_max=c_tilde_max))
+
+
+def _static_indicator(block: Any, f_t: float, tau: float, f_n: float) -> float:
+    """S = σ0|z|/g (37) of the load at rest under ``f_n`` (N), with this block's
+    contact and its own c~ bound (``c_tilde_max``, when it has one)."""
+    cmax = block.param_values.get("c_tilde_max")
+    return float(slippage_indicator_static(f_t, tau, f_n, block_contact(block), cmax))
+
+
+#: Value of the role ``roles.QUASI_STATIC`` for a block taking ``CONTACT_PARAMS``:
+#: the hold and the uncertainty analysis ask the block, not the contact module.
+QUASI_STATIC_CONTACT = {"contact": block_contact, "grasp_force": _hold_force, "indicator": _static_indicator}

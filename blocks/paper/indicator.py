@@ -16,7 +16,7 @@ from __future__ import annotations
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, MODEL_SIDE, PACK_SIZE, contact_pack
+from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, QUASI_STATIC_CONTACT, MODEL_SIDE, PACK_SIZE, contact_pack
 from slipsim.blocks.paper.contact import PC_SIGMA0, nb_g
 from slipsim.blocks.core import Signal
 from slipsim.blocks import roles
@@ -78,5 +78,5 @@ SLIP_INDICATOR = declare(
     default_dt=TACTILE_DT,
     feedthrough=("S",),
     consistent=MODEL_SIDE,  # one contact model per diagram (diagrams check it)
-    roles={roles.CONTACT: True, roles.CONTROLLER_MODEL: True},
+    roles={roles.CONTACT: True, roles.CONTROLLER_MODEL: True, roles.QUASI_STATIC: QUASI_STATIC_CONTACT},
 )

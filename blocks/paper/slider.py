@@ -113,7 +113,7 @@ import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, PACK_SIZE, contact_pack
+from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, QUASI_STATIC_CONTACT, PACK_SIZE, contact_pack
 from slipsim.blocks.paper.contact import (
     BRISTLE_RELAX_RATE,
     PC_SIGMA0,
@@ -320,5 +320,6 @@ SLIDER = declare(
     layout=("J", "c_tilde_max", "mass", "relax_rate", ("contact", PACK_SIZE)),
     default_dt=0.0,
     feedthrough=("f_t", "tau", "c_tilde", "y"),
-    roles={roles.CONTACT: True, roles.PLANT: True, roles.HOLD_COORDINATES: ("theta", "slip")},
+    roles={roles.CONTACT: True, roles.PLANT: True, roles.HOLD_COORDINATES: ("theta", "slip"),
+           roles.QUASI_STATIC: QUASI_STATIC_CONTACT},
 )

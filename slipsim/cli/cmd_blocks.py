@@ -62,6 +62,15 @@ def _range_text(p) -> str:
     return p.range_text()
 
 
+def _role_value(v):
+    """A role's value as JSON/text: tuples as lists, functions by their dotted name."""
+    if callable(v):
+        return f"{v.__module__}.{v.__qualname__}"
+    if isinstance(v, dict):
+        return {k: _role_value(x) for k, x in v.items()}
+    return [_role_value(x) for x in v] if isinstance(v, (tuple, list)) else v
+
+
 def _as_dict(bt) -> dict:
     return {
         "type": bt.name,
@@ -87,7 +96,7 @@ def _as_dict(bt) -> dict:
             for p in bt.params
         ],
         "p_layout": [] if bt.layout is None else [[n, sz] for n, sz in bt.layout.slots],
-        "roles": {k: (list(v) if isinstance(v, tuple) else v) for k, v in bt.roles.items()},
+        "roles": {k: _role_value(v) for k, v in bt.roles.items()},
     }
 
 
@@ -120,7 +129,8 @@ def format_block(bt) -> str:
         slots = ", ".join(n if sz == 1 else f"{n}[{sz}]" for n, sz in bt.layout.slots)
         lines.append(f"  kernel p: [{slots}]")
     if bt.roles:
-        lines.append("  roles: " + "; ".join(f"{k} {v}" if v is not True else k for k, v in bt.roles.items()))
+        lines.append("  roles: " + "; ".join(f"{k} {_role_value(v)}" if v is not True else k
+                                             for k, v in bt.roles.items()))
     return "\n".join(lines)
 
 
