@@ -41,6 +41,7 @@ import sys
 import tempfile
 import warnings
 from pathlib import Path
+from typing import Iterator
 
 __all__ = ["CacheError", "cache_dir", "check_private_dir", "install", "numba_dir", "private_writer", "source_stamp",
            "write_private"]
@@ -248,7 +249,7 @@ def _imported_modules(path: str, module: str) -> tuple[str, ...]:
         tree = ast.parse(Path(path).read_bytes(), filename=path)
         package = module if path.endswith("__init__.py") else module.rpartition(".")[0]
         names: set[str] = set()
-        for node in ast.walk(tree):
+        for node in _import_statements(tree.body):
             if isinstance(node, ast.Import):
                 names.update(a.name for a in node.names)
             elif isinstance(node, ast.ImportFrom):
@@ -263,6 +264,20 @@ def _imported_modules(path: str, module: str) -> tuple[str, ...]:
                     names.add(sub if _module_file(sub) is not None else base)
         _IMPORTS[key] = tuple(sorted(n for n in names if n == "slipsim" or n.startswith("slipsim.")))
     return _IMPORTS[key]
+
+
+def _import_statements(body: list) -> Iterator[ast.stmt]:
+    """Every import statement in a statement list, at any depth (functions, ifs,
+    try blocks...). Statements only: ``ast.walk`` over every expression node cost
+    ~10x more, on each process's first import of the blocks."""
+    for node in body:
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            yield node
+            continue
+        for name in ("body", "orelse", "finalbody", "handlers", "cases"):
+            sub = getattr(node, name, None)
+            if sub:
+                yield from _import_statements(sub)
 
 
 def _file_digest(path: str) -> bytes:
