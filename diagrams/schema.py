@@ -337,6 +337,7 @@ def _import_modules(ctx: _Ctx, raw: LineDict) -> tuple[str, ...]:
 
 
 def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
+    """The YAML structure of a diagram checked key by key into plain values and specs."""
     if raw is None:
         raise ctx.err(1, "", "empty diagram (expected a mapping with 'duration', 'blocks', 'connections')")
     if not isinstance(raw, LineDict):
@@ -362,8 +363,16 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
     if "seed" in raw:
         out["seed"] = _seed(ctx, raw["seed"], raw.line_of("seed"))
     out["seed_line"] = raw.line_of("seed") if "seed" in raw else raw.line
+    out["solver"] = _parse_solver(ctx, raw)
+    out["specs"] = _parse_blocks(ctx, raw)
+    out["connections"] = _parse_connections(ctx, raw)
+    _parse_log(ctx, raw, out)
+    out["plots"] = _parse_plots(ctx, raw)
+    return out
 
-    # solver
+
+def _parse_solver(ctx: _Ctx, raw: LineDict) -> SolverOptions:
+    """The ``solver:`` options (SolverOptions defaults for what is not given)."""
     solver = SolverOptions()
     if raw.get("solver") is not None:
         s = raw["solver"]
@@ -393,55 +402,62 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
                 raise ctx.err(s.line_of("auto_stiff"), "solver.auto_stiff", f"must be true or false, got {clip(s['auto_stiff'])}")
             kw["auto_stiff"] = s["auto_stiff"]
         solver = SolverOptions(**kw)
-    out["solver"] = solver
+    return solver
 
-    # blocks
+
+def _parse_block(ctx: _Ctx, blocks_raw: LineDict, name: Any, b: Any) -> BlockSpec:
+    """One entry of ``blocks:`` (name, type, dt, params; the type is not looked up yet)."""
+    line = blocks_raw.line_of(name)
+    fld = f"blocks.{name}"
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ctx.err(line, f"blocks.{name}", "a block name must be an identifier (letters, digits, _; not starting with a digit)")
+    if not isinstance(b, LineDict):
+        raise ctx.err(line, fld, f"must be a mapping with 'type' (and optional 'params', 'dt'), got {clip(b)}")
+    for k in b:
+        if k not in BLOCK_KEYS:
+            raise ctx.err(b.line_of(k), f"{fld}.{k}", f"unknown block field (known: {', '.join(BLOCK_KEYS)})")
+    if "type" not in b:
+        raise ctx.err(b.line or line, f"{fld}.type", "missing (required)")
+    if not isinstance(b["type"], str):
+        raise ctx.err(b.line_of("type"), f"{fld}.type", f"must be a block type name, got {clip(b['type'])}")
+    dt = None
+    dt_line = b.line_of("dt") if "dt" in b else line
+    if b.get("dt") is not None:
+        dt = _time(ctx, b["dt"], dt_line, f"{fld}.dt", positive=False)
+    params = b.get("params")
+    pl = b.line_of("params") if "params" in b else line
+    if params is None:
+        params = LineDict()
+        params.line, params.key_lines = pl, {}
+    if not isinstance(params, LineDict):
+        raise ctx.err(pl, f"{fld}.params", f"must be a mapping of parameter name -> value, got {clip(params)}")
+    for k in params:
+        if not isinstance(k, str):
+            raise ctx.err(params.line_of(k), f"{fld}.params", f"a parameter name must be text, got {clip(k)}")
+    return BlockSpec(
+        name=name,
+        type=b["type"],
+        params=dict(params),
+        dt=dt,
+        line=line,
+        param_lines={k: params.line_of(k) for k in params},
+        dt_line=dt_line,
+    )
+
+
+def _parse_blocks(ctx: _Ctx, raw: LineDict) -> dict[str, BlockSpec]:
+    """The ``blocks:`` mapping, then the ``common:`` parameters folded in."""
     blocks_raw = raw["blocks"]
     bl = raw.line_of("blocks")
     if not isinstance(blocks_raw, LineDict) or not blocks_raw:
         raise ctx.err(bl, "blocks", "must be a non-empty mapping of block name -> {type, params, dt}")
     _cap(ctx, blocks_raw, bl, "blocks", MAX_BLOCKS)
-    specs: dict[str, BlockSpec] = {}
-    for name, b in blocks_raw.items():
-        line = blocks_raw.line_of(name)
-        fld = f"blocks.{name}"
-        if not isinstance(name, str) or not _NAME.match(name):
-            raise ctx.err(line, f"blocks.{name}", "a block name must be an identifier (letters, digits, _; not starting with a digit)")
-        if not isinstance(b, LineDict):
-            raise ctx.err(line, fld, f"must be a mapping with 'type' (and optional 'params', 'dt'), got {clip(b)}")
-        for k in b:
-            if k not in BLOCK_KEYS:
-                raise ctx.err(b.line_of(k), f"{fld}.{k}", f"unknown block field (known: {', '.join(BLOCK_KEYS)})")
-        if "type" not in b:
-            raise ctx.err(b.line or line, f"{fld}.type", "missing (required)")
-        if not isinstance(b["type"], str):
-            raise ctx.err(b.line_of("type"), f"{fld}.type", f"must be a block type name, got {clip(b['type'])}")
-        dt = None
-        dt_line = b.line_of("dt") if "dt" in b else line
-        if b.get("dt") is not None:
-            dt = _time(ctx, b["dt"], dt_line, f"{fld}.dt", positive=False)
-        params = b.get("params")
-        pl = b.line_of("params") if "params" in b else line
-        if params is None:
-            params = LineDict()
-            params.line, params.key_lines = pl, {}
-        if not isinstance(params, LineDict):
-            raise ctx.err(pl, f"{fld}.params", f"must be a mapping of parameter name -> value, got {clip(params)}")
-        for k in params:
-            if not isinstance(k, str):
-                raise ctx.err(params.line_of(k), f"{fld}.params", f"a parameter name must be text, got {clip(k)}")
-        specs[name] = BlockSpec(
-            name=name,
-            type=b["type"],
-            params=dict(params),
-            dt=dt,
-            line=line,
-            param_lines={k: params.line_of(k) for k in params},
-            dt_line=dt_line,
-        )
-    out["specs"] = _inherit_common(ctx, raw, specs)
+    specs = {name: _parse_block(ctx, blocks_raw, name, b) for name, b in blocks_raw.items()}
+    return _inherit_common(ctx, raw, specs)
 
-    # connections
+
+def _parse_connections(ctx: _Ctx, raw: LineDict) -> list[Connection]:
+    """The ``connections:`` list, fan-out expanded."""
     conns: list[Connection] = []
     if raw.get("connections") is not None:
         c = raw["connections"]
@@ -451,9 +467,11 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
         for i, text in enumerate(c):
             conns.extend(parse_connection(ctx, text, c.line_of(i), f"connections[{i}]"))
             _cap(ctx, conns, c.line_of(i), "connections", MAX_CONNECTIONS)
-    out["connections"] = conns
+    return conns
 
-    # log
+
+def _parse_log(ctx: _Ctx, raw: LineDict, out: dict[str, Any]) -> None:
+    """``log:`` and ``log_step:`` into ``out`` (values and their lines)."""
     out["log"] = None
     out["log_lines"] = []
     if raw.get("log") is not None:
@@ -472,7 +490,9 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
     if raw.get("log_step") is not None:
         out["log_step"] = _time(ctx, raw["log_step"], out["log_step_line"], "log_step")
 
-    # plots
+
+def _parse_plots(ctx: _Ctx, raw: LineDict) -> list[Panel]:
+    """The ``plots:`` panels."""
     panels: list[Panel] = []
     if raw.get("plots") is not None:
         pr = raw["plots"]
@@ -496,9 +516,7 @@ def _parse_raw(ctx: _Ctx, raw: Any) -> dict[str, Any]:
             if not isinstance(title, str) or not isinstance(ylabel, str):
                 raise ctx.err(line, fld, "title and ylabel must be text")
             panels.append(Panel(title=title, signals=tuple(s.strip() for s in sigs), ylabel=ylabel, line=line))
-    out["plots"] = panels
-    return out
-
+    return panels
 
 
 def _inherit_common(ctx: _Ctx, raw: LineDict, specs: dict[str, BlockSpec]) -> dict[str, BlockSpec]:

@@ -105,8 +105,17 @@ class _Validation:
         self.blocks: dict[str, SlipBlock] = self.build_blocks(continuous=False)
         check_consistent(self)
         self._check_time_spans()
+        self._check_rates()  # base_step, ticks
+        self._check_connections()
+        self.units = self._propagate_units()
+        # algebraic loops: the signal-level direct-feedthrough graph
+        self.output_groups = _order_groups(self.blocks, self.drivers, self._f.file)
+        self.output_order = [n for n, _ in self.output_groups]
+        self._check_log()
 
-        # rates and the base step
+    def _check_rates(self) -> None:
+        """Sample times on the time grid, the base step, each block's ticks."""
+        f = self._f
         dts = {n: b.kernel.dt for n, b in self.blocks.items()}
         disc = [_ticks(d) for d in dts.values() if d > 0]
         for n, d in dts.items():
@@ -128,12 +137,15 @@ class _Validation:
                     )
         else:
             ht = _gcd_ticks(disc + ([_ticks(DEFAULT_CONTINUOUS_STEP)] if has_cont or not disc else []))
+        self._base_ticks = ht
         self.base_step = ht * _TICK
         if self.base_step > f.duration * (1 + 1e-12):
             raise self._err(f.lines["base_step"], "base_step", f"the base step {self.base_step:g} s is longer than the duration {f.duration:g} s")
         self.ticks = {n: (_ticks(d) // ht if d > 0 else 0) for n, d in dts.items()}
 
-        # connections: names, directions, drivers
+    def _check_connections(self) -> None:
+        """Connection ends exist and point the right way; every input has one driver."""
+        f = self._f
         drivers: dict[tuple[str, str], Connection] = {}
         for c in f.connections:
             for blk, sig, kind in ((c.src, c.src_signal, "output"), (c.dst, c.dst_signal, "input")):
@@ -164,13 +176,11 @@ class _Validation:
                         f"input '{sig}' of block '{n}' ({b.block_type}) is not connected (add a connection '... -> {n}.{sig}')",
                     )
         self.drivers = drivers
-        self.units = self._propagate_units()
 
-        # algebraic loops: the signal-level direct-feedthrough graph
-        self.output_groups = _order_groups(self.blocks, drivers, self._f.file)
-        self.output_order = [n for n, _ in self.output_groups]
-
-        # logging
+    def _check_log(self) -> None:
+        """The logged signals, the log step, the plotted signals."""
+        f = self._f
+        ht = self._base_ticks
         if f.log_given is None:
             self.log = tuple(f"{n}.{s}" for n, b in self.blocks.items() for s in b.output_labels)
         else:
