@@ -37,7 +37,10 @@ def view(a, offset, n):
     return carray(_voidptr(a.ctypes.data + 8 * offset), n, dtype=np.float64)
 
 
-@njit(cache=True, error_model="numpy")
+# inlined: called with constant row numbers, a separate function would be
+# compiled once per constant (numba specialises on literal arguments): ten
+# copies, a quarter of the loop's compile time
+@njit(cache=True, inline="always", error_model="numpy")
 def row(a, i):
     """``a[i]`` of a 2-D C-contiguous float64 array, borrowed."""
     n = a.shape[1]

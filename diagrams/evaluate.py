@@ -8,6 +8,7 @@ tuples; kernels are called by address (:mod:`slipsim.diagrams._calls`).
 
 from __future__ import annotations
 
+import numpy as np
 
 from slipsim.diagrams._calls import call_kernel, inlined as _inlined, internal as _internal
 from slipsim.diagrams._views import view
@@ -62,7 +63,9 @@ def rhs(t, xc, dxc, L, V):
     cidx = L.cidx
     for i in range(cidx.size):
         V.X[cidx[i]] = xc[i]
-    outputs(t, 0, True, L.rorder, L, V)
+    # numpy scalars, not literals: numba compiles a function once per distinct
+    # literal argument, and outputs() is a large one (one copy, not two)
+    outputs(t, np.int64(0), np.bool_(True), L.rorder, L, V)
     for j in range(L.cblocks.size):
         b = L.cblocks[j]
         _gather(b, L, V)

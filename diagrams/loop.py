@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections import namedtuple
 
+import numpy as np
 from numba import njit
 
 from slipsim.diagrams._calls import inlined as _inlined, internal as _internal
@@ -151,7 +152,7 @@ def run_chunk(k0, k1, L, V, W, S):
     """
     for k in range(k0, k1):
         t = k * S.h
-        outputs(t, k, False, L.order, L, V)
+        outputs(t, k, np.bool_(False), L.order, L, V)  # not a literal: see evaluate.rhs
         bad = _first_nonfinite(V.Y)
         if bad >= 0:
             W.fail[0] = k

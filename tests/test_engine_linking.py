@@ -151,3 +151,34 @@ def test_quiet_progress_writes_nothing():
     bar.update(1.0)
     bar.close()
     assert out.getvalue() == ""
+
+
+@pytest.mark.slow
+def test_a_fresh_compile_specialises_no_function_on_constants(tmp_path):
+    """numba compiles a function once per distinct literal argument: the loop and the
+    contact kernels pass no constants to compiled functions (row() had 10 copies)."""
+    code = textwrap.dedent("""
+        import sys
+        from numba.core.registry import CPUDispatcher
+        import numpy as np
+        from slipsim import diagrams
+        from slipsim.diagrams import loop, plan as P
+        d = diagrams.load("slip_avoidance").replace(duration=0.01)
+        plan = P.build_plan(d)  # compiled here, not in simulate()'s second process
+        s, sig = P.settings(d), P.new_signals(plan)
+        work = P.new_work(plan, d, (s.nsteps // s.log_every + 1, len(d.log)))
+        lay = P.link(plan, np.array([plan.y_index[n] for n in d.log], dtype=np.int64))
+        loop.run_chunk(0, s.nsteps + 1, lay, sig, work, s)
+        assert len(loop.run_chunk.overloads) == 1
+        many = []
+        for name, m in list(sys.modules.items()):
+            if name.startswith(("slipsim.diagrams", "slipsim.blocks.paper.contact")):
+                for k, v in vars(m).items():
+                    if isinstance(v, CPUDispatcher) and v.__module__ == name and len(v.overloads) > 1:
+                        many.append(f"{name}.{k}: {len(v.overloads)}")
+        print("MANY", many)
+    """)
+    env = dict(os.environ, SLIPSIM_CACHE_DIR=str(tmp_path / "cache"))
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=1200)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().splitlines()[-1] == "MANY []"

@@ -17,7 +17,9 @@ from slipsim.blocks.paper.contact.layout import (
 )
 
 
-@njit(cache=True, error_model="numpy")
+# inlined: called with constant table offsets, a separate function would be
+# compiled once per pair of constants (numba specialises on literal arguments)
+@njit(cache=True, inline="always", error_model="numpy")
 def _hermite(pc, x, base_v, base_d):
     """Cubic Hermite value and d/du at c~ = x (0 <= x < C_TAB) from the u-grid tables."""
     du = pc[PC_DU]
