@@ -359,3 +359,47 @@ def test_relaxation_enters_the_rk4_checks():
     assert check_observer_step(DT, 10, f_n=FN, z_hat=1e-3).stable
     with pytest.warns(ObserverStepWarning):
         observer(relax_rate=1e4)
+
+
+def test_stiffness_is_the_jacobian_spectral_radius():
+    from slipsim.blocks.paper.observer import observer_jacobian, observer_stiffness
+    rng = np.random.default_rng(7)
+    l = 1 / 7.4e-4
+    for _ in range(300):
+        g = float(10 ** rng.uniform(-6, -2))
+        zh = float(rng.normal(0, 5 * g / T1.sigma0))  # inside and far beyond the bound
+        wh = float(rng.choice([0.0, rng.normal(0, 1.0)]))
+        s1 = float(10 ** rng.uniform(-8, 1))
+        lam = np.linalg.eigvals(observer_jacobian(zh, wh, g, s1, T1.sigma0, T1.sigma_z, l))
+        assert observer_stiffness(zh, wh, g, s1, T1.sigma0, T1.sigma_z, l) == pytest.approx(
+            np.max(np.abs(lam)), rel=1e-6)
+
+
+@pytest.mark.parametrize("obj", ["small_resin_block", "plastic_bottle", None])
+def test_no_contact_and_open_fingers_under_noise_stay_finite(obj):
+    """Issue #10: fingers at 0.03 N with the sensor's default noise (f_n std 0.033 N, so the
+    measured f_n is often <= 0; y std about 0.7 N*mm against g ~ 1e-5 N*m) made the observer NaN
+    (the RK4 refinement ignored the coupling l sigma_z (1 + S) beyond the bristle bound).
+    Stated behaviour: measured f_n <= 0 -> no contact, z_hat = omega_hat = 0; otherwise finite."""
+    kw = {} if obj is None else {"object": obj}
+    b = observer(**kw)
+    k = b.kernel
+    rng = np.random.default_rng(123)
+    x = np.zeros(2)
+    out = np.empty(2)
+    zeros = 0
+    for i in range(3000):
+        fn = 0.03 + rng.normal(0, 0.1 / 3)
+        y = rng.normal(0, 0.002 / 3) + (2e-3 if i > 2000 else 0.0)  # then a load the open grip cannot hold
+        k.step(0.0, x, np.array([y, fn, rng.normal(0, 1.0)]), k.p, out)
+        assert np.all(np.isfinite(out)), (i, x, fn, y)
+        if fn <= 0.0:
+            assert out[0] == 0.0 and out[1] == 0.0
+            zeros += 1
+        x = out.copy()
+    assert 300 < zeros < 1000  # about 18 % of the samples have no contact
+    # the continuous form relaxes to 0 without contact
+    d = np.empty(2)
+    k_c = observer(dt=0, **kw).kernel
+    k_c.step(0.0, np.array([1e-4, 0.5]), np.array([1e-3, 0.0, 0.3]), k_c.p, d)
+    assert d[0] < 0 and d[1] < 0

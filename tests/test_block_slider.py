@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 
 from slipsim.blocks.paper.contact import contact_params, estimate_cor, max_friction_torque, viscous_coefficient, \
     contact_radius, slippage_indicator_static, cor_direction, quasi_static_grasp_force
-from slipsim.blocks.paper.slider import slider, slider_stiffness, slider_terms
+from slipsim.blocks.paper.slider import rotation_share, slider, slider_stiffness, slider_terms
 
 CONTACT = contact_params()  # Table 1 (the slider's defaults)
 FN = 5.0
@@ -203,6 +203,10 @@ def test_output_wrench_identity_tau_minus_c_ft_is_y(mass):
         ctl, cc, g, s1, te, zd, wd, yy = slider_terms(x, u, b.kernel.p)
         Jc = 7.4e-4 + mass * cc**2
         df, dtau = cor_direction(u[2], ctl, contact)
+        k = rotation_share(ctl, u, b.kernel.p)  # R4: 1 unless the load's CoR is saturated
+        if k < 1.0:
+            dtau *= k
+            df = (dtau - 1.0) / cc
         assert y[0] == pytest.approx(u[0] - Jc * wd * df, rel=1e-12, abs=1e-12)
         assert y[1] == pytest.approx(u[1] - Jc * wd * dtau, rel=1e-12, abs=1e-15)
 
@@ -423,3 +427,65 @@ def test_coulomb_limit_in_time(obj, f_n):
     # sliding, settling from above on (2)'s rate (the bristles reach their bound at the
     # slow rate sigma0 |omega| / g), well above the decaying hold
     assert 0.95 * w_ss < w[-1] < 2.0 * w_ss and w[-1] > 2.0 * hold
+
+
+def _deriv(b, x, u):
+    out = np.empty(4)
+    b.kernel.step(0.0, np.asarray(x, float), np.asarray(u, float), b.kernel.p, out)
+    return out
+
+
+@pytest.mark.parametrize("obj", ["small_resin_block", "aluminum_can", None])
+def test_object_turns_about_the_true_cor(obj):
+    """R4 over generated loads (both signs, torques from 0 to beyond the LS): the object's
+    rotation rate theta' is omega c~_sat / c~_true (c~ of (13)-(15) unsaturated), the slip rate
+    omega c is unchanged; unsaturated loads give theta' = omega exactly; a pure force does not
+    turn the object; tau - c f_t = y holds (the sensed inertial torque shrinks by the same share)."""
+    kw = {} if obj is None else {"object": obj}
+    contact = contact_params(obj) if obj else CONTACT
+    b = slider(mass=0.3, **kw)
+    rng = np.random.default_rng(4)
+    n_sat = 0
+    for _ in range(300):
+        fn = float(np.exp(rng.uniform(np.log(0.2), np.log(20.0))))
+        f = float(rng.choice([-1, 1]) * rng.uniform(0.0, 1.2) * contact.mu * fn)
+        tau = float(rng.choice([-1, 1]) * 10 ** rng.uniform(-9, -2))
+        x = np.array([rng.normal(0, 2e-4), rng.normal(0, 0.3), 0.0, 0.0])
+        u = np.array([f, tau, fn])
+        ct_sat, c = slider_terms(x, u, b.kernel.p)[:2]
+        ct_true = estimate_cor(f, tau, fn, contact, c_tilde_max=np.inf)
+        d = _deriv(b, x, u)
+        assert d[3] == pytest.approx(x[1] * c, rel=1e-12, abs=1e-300)
+        if abs(ct_true) < 10.0:
+            assert d[2] == x[1]
+        else:
+            n_sat += 1
+            assert d[2] == pytest.approx(x[1] * ct_sat / ct_true, rel=1e-9, abs=1e-300)
+            assert 0.0 <= d[2] / x[1] <= 1.0
+        y = outputs(b, x, u)
+        assert y[1] - c * y[0] == pytest.approx(y[5], rel=1e-10, abs=1e-15)
+    assert 50 < n_sat < 250  # both regimes were drawn
+    d = _deriv(b, [1e-4, 0.2, 0.0, 0.0], [3.0, 0.0, 5.0])  # pure force: slides, does not turn
+    # tau = 0 is c~_true = CTILDE_INF (1e6, the contact module's finite "infinity"): 10/1e6 of omega
+    assert abs(d[2]) <= 1.0001e-5 * 0.2 and d[3] != 0.0
+
+
+def test_sliding_pendulum_settles_at_the_vertical():
+    """R4 regression (issue #10): a load sliding down with its CoG lever near the vertical.
+    Before R4 the saturated CoR (10) made it turn at omega (0.025 rad/s) while translating,
+    the torque crossed 0, the plant's c~ flipped between +-10 and the run stopped with more than
+    100000 substeps (exp. 2 loop, 0.80 kg small resin block on a 6.2 mm lever). Now the
+    rotation slows as the torque vanishes: phi -> 0 from one side, no sign chatter."""
+    w, lever, fn = 3.9, 6.2e-3, 5.2  # N per finger, m, N: S about 0.99 (slides slowly)
+    contact = contact_params("small_resin_block")
+    b = slider(object="small_resin_block", mass=0.4)
+
+    def f(t, x):
+        phi = 0.02 - x[2]
+        return _deriv(b, x, [w, w * lever * math.sin(phi), 0.97 * w / contact.mu])
+
+    sol = solve_ivp(f, (0.0, 3.0), np.zeros(4), method="Radau", rtol=1e-8, atol=1e-12)
+    assert sol.success and sol.nfev < 20000
+    phi = 0.02 - sol.y[2]
+    assert np.all(phi > 0.0)  # approaches the vertical, never crosses it
+    assert sol.y[3, -1] < -1e-4  # while the object keeps sliding down (m)

@@ -58,8 +58,17 @@ Defaults and why.
   that the ẑ rate σ0|ω̂|/g times the substep stays below 2.5
   (:func:`observer_substeps`, at most ``max_substeps``), and uses
   g ≥ ``g_min`` = 1e-5 N·m (below g(0.2 N) ≈ 7e-5 N·m, the smallest force of the
-  paper's range, so inactive in it). With the defaults at the paper's loads the
-  refinement is inactive and the block is plain fixed-step RK4.
+  paper's range, so inactive in it). The count also covers the spectral radius
+  of the Jacobian (:func:`observer_stiffness`): beyond the bristle bound the
+  coupling l σ_z (1 + S) grows with S = σ0|ẑ|/g (fingers open under sensor
+  noise: S ≈ 12, hλ ≈ −6 and NaN before issue #10), at the start of the sample
+  and at its end (a sample whose end state needs more substeps, or is not
+  finite, is redone with at least twice as many, up to ``max_substeps``). With the defaults at the
+  paper's loads the refinement is inactive and the block is plain fixed-step RK4.
+- No contact: a sample whose measured f_n is <= 0 (fingers open, or noise on a
+  0.03 N touch) has no friction to observe; the block resets ẑ = ω̂ = 0 there
+  (the LuGre bristles are unloaded, the CoR and g undefined), so C_d (35) and
+  S (37) read no slip. The continuous form (dt = 0) relaxes both at ``relax_rate``.
 
 A warning (``warnings.warn``, :class:`ObserverStepWarning`) is issued at
 construction when the RK4 substep is outside RK4's stability region for the stick
@@ -103,6 +112,7 @@ __all__ = [
     "observer_deriv",
     "observer_rk4",
     "observer_substeps",
+    "observer_stiffness",
     "observer_jacobian",
     "rk4_amplification",
     "check_observer_step",
@@ -191,6 +201,30 @@ def observer_substeps(wh, g, sigma0, h, substeps, max_substeps, r=0.0):
 
 
 @njit(cache=True, error_model="numpy")
+def observer_stiffness(zh, wh, g, sigma1, sigma0, sigma_z, l, r=BRISTLE_RELAX_RATE):
+    """Spectral radius (1/s) of the Jacobian of (21)–(22) at (ẑ, ω̂) (:func:`observer_jacobian`).
+
+    Beyond the bristle bound the coupling l σ_z ∂ẑ'/∂ω̂ = l σ_z (1 − σ0 ẑ sign(ω̂)/g)
+    grows with S = σ0|ẑ|/g; a rule on σ0|ω̂|/g + r alone misses it (fingers
+    open: g ≈ 1e-5 N·m, noise y ≈ 1e-3 N·m, S ≈ 12 gave hλ ≈ −6 and NaN).
+    """
+    sgn = 1.0 if wh > 0.0 else (-1.0 if wh < 0.0 else 0.0)
+    a = sigma0 * abs(wh) / g
+    if abs(zh) > g / sigma0:
+        a += r
+    b = 1.0 - sigma0 * zh * sgn / g
+    a21 = l * (-sigma0 + sigma_z * a)
+    a22 = -l * (sigma1 + sigma_z * b)
+    tr = -a + a22
+    det = -a * a22 - b * a21
+    disc = 0.25 * tr * tr - det
+    if disc >= 0.0:
+        q = math.sqrt(disc)
+        return max(abs(0.5 * tr + q), abs(0.5 * tr - q))
+    return math.sqrt(det)  # complex pair: |λ|² = det
+
+
+@njit(cache=True, error_model="numpy")
 def _terms(u, p):
     pc = p[_OFF:]
     g = nb_g(u[1], u[2], pc)
@@ -208,16 +242,33 @@ def _output(t, x, u, p, y):
 
 @njit(cache=True, error_model="numpy")
 def _step_d(t, x, u, p, out):
+    if not u[1] > 0.0:
+        # no contact (measured f_n <= 0): no bristle to deflect, no slip to observe
+        out[0] = 0.0
+        out[1] = 0.0
+        return
     g, s1, s0, sz = _terms(u, p)
     h = p[2]
     n = observer_substeps(x[1], g, s0, h, p[1], p[4], p[5])
-    zh, wh = observer_rk4(x[0], x[1], u[0], g, s1, s0, sz, p[0], h, n, p[5])
+    nmax = int(p[4])
+    n = max(n, min(nmax, int(math.ceil(h * observer_stiffness(x[0], x[1], g, s1, s0, sz, p[0], p[5]) / _SAFE))))
+    while True:
+        zh, wh = observer_rk4(x[0], x[1], u[0], g, s1, s0, sz, p[0], h, n, p[5])
+        # the rate can grow inside the sample (|ω̂| rises): check it at the end too
+        need = h * observer_stiffness(zh, wh, g, s1, s0, sz, p[0], p[5]) / _SAFE
+        if n >= nmax or (zh == zh and wh == wh and need <= n):
+            break
+        n = min(nmax, max(2 * n, int(math.ceil(need))))
     out[0] = zh
     out[1] = wh
 
 
 @njit(cache=True, error_model="numpy")
 def _deriv_c(t, x, u, p, out):
+    if not u[1] > 0.0:  # no contact: both relax to 0 at relax_rate (the sampled block resets)
+        out[0] = -p[5] * x[0]
+        out[1] = -p[5] * x[1]
+        return
     g, s1, s0, sz = _terms(u, p)
     dz, dw = observer_deriv(x[0], x[1], u[0], g, s1, s0, sz, p[0], p[5])
     out[0] = dz

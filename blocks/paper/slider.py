@@ -52,6 +52,25 @@ rigid-body inertial wrench (−m c ω̇, J ω̇) of an object whose CoM sits at 
 contact centre; both have the same torque about the CoR. J_c varies with f_n
 and c~; the term dJ_c/dt ω of the angular momentum balance is neglected.
 
+Deviation R4 (the object turns about the load's true CoR). With the load's CoR
+saturated (|c~| at ``c_tilde_max``: a near translation) (1)–(2) rotate the
+object about c = c~_max ρ, so a translation at contact-centre speed v = ω c
+also turned the object at ω = v/c, however far the true CoR. The CoG lever of
+the ``load`` block then swung toward the vertical at that rate, τ_ext crossed 0,
+the saturated c~ flipped between ±c~_max with the object sliding, and ω had to
+reverse at every flip: a chattering sliding mode that stopped the simulator
+("more than 100000 substeps", state ω; 4 of 240 generated exp. 2 loads, and a
+model-mismatch study of exp. 1, 20 of 105 runs with the plant's μ 0.64–0.69),
+and scipy's Radau fails on it as well. The friction dynamics stay about the
+saturated CoR (its purpose is Coulomb's limit, below), but the kinematics use
+the true one: the object's rotation rate is ``θ' = k ω`` with
+k = c~_max / c~_true (:func:`rotation_share`; c~_true of (13)–(15) unsaturated;
+k = 1 whenever the CoR is not saturated), so a pure force (τ_ext = 0) slides
+without turning and a pendulum approaches its vertical from one side. The
+inertial torque the sensor sees is scaled by the same k (the object's angular
+acceleration is k ω̇), keeping d_τ − c d_f = 1 (below): at k → 0 the inertial
+wrench is the pure force m c ω̇ of a translation. ``slip`` = ∫ω c is unchanged.
+
 Coulomb's limit and the plant's CoR saturation. The saturation of c~ is an
 estimator device (the paper's "to avoid numerical issues", §6); the plant is the
 truth and must respect (3): a pure tangential load slides when it exceeds
@@ -82,8 +101,8 @@ Outputs. The friction torque about the CoR is the full LuGre friction
 ``y = σ0 z + σ_z ż + σ1 ω`` (DESIGN §4 erratum 4: (19) drops σ_z ż, the plant
 keeps it). At rest ``(f_t, tau) = (f_ext, tau_ext)``; the CoR estimator and
 observer downstream recover exactly this ``y`` from a noiseless sensor.
-``theta = ∫ω`` is the object's rotation relative to the finger (the load's
-pendulum input) and ``slip = ∫ω c`` the translational slip of the contact centre.
+``theta = ∫k ω`` is the object's rotation relative to the finger (the load's
+pendulum input; k of R4) and ``slip = ∫ω c`` the translational slip of the contact centre.
 
 Stiffness. In stick the linearisation at z = 0 is s² + (σ1+σ_z)/J_c s + σ0/J_c
 (fast root ≈ (σ1+σ_z)/J ≈ 3.2e3 1/s with Table 1 at 5 N, m = 0). With the
@@ -129,7 +148,7 @@ from slipsim.blocks.core import Param, Signal
 from slipsim.blocks import roles
 from slipsim.blocks.declare import declare, param_error
 
-__all__ = ["PLANT_C_TILDE_MAX", "SLIDER", "slider", "slider_stiffness", "slider_terms"]
+__all__ = ["PLANT_C_TILDE_MAX", "SLIDER", "rotation_share", "slider", "slider_stiffness", "slider_terms"]
 
 #: Default saturation of the plant's c~: the limit of a pure tangential load is
 #: 1.0011 mu f_n, (3) (module docstring, "Coulomb's limit").
@@ -166,10 +185,32 @@ def slider_terms(x, u, p):
 
 
 @njit(cache=True, error_model="numpy")
+def rotation_share(ct, u, p):
+    """The object's rotation rate per unit ω, c~_sat / c~_true (R4), in [0, 1].
+
+    1 unless the load's CoR is saturated; then the ratio of the saturated c~ to
+    the load's unsaturated one (13)–(15), which tends to 0 as τ_ext → 0 (a pure
+    translation does not rotate the object).
+    """
+    if abs(ct) < p[1]:
+        return 1.0
+    ct_true = nb_cor(u[0], u[1], u[2], ct, 0.0, p[_OFF:])
+    if ct_true == 0.0 or abs(ct_true) <= abs(ct):
+        return 1.0
+    return ct / ct_true
+
+
+@njit(cache=True, error_model="numpy")
 def _output(t, x, u, p, out):
     ct, c, g, s1, te, zd, wd, y = slider_terms(x, u, p)
     # inertial wrench J_c ω̇ = τ_e − y along the LS point of the CoR (R2)
     df, dtau = nb_cor_direction(u[2], ct, p[_OFF:])
+    k = rotation_share(ct, u, p)
+    if k < 1.0:
+        # R4: the object turns at k ω, so its inertial torque is k times the LS
+        # point's; d_τ − c d_f = 1 still holds (a pure force m c ω̇ as k → 0)
+        dtau *= k
+        df = (dtau - 1.0) / c
     jw = te - y
     out[0] = u[0] - jw * df
     out[1] = u[1] - jw * dtau
@@ -186,7 +227,7 @@ def _deriv(t, x, u, p, out):
     ct, c, g, s1, te, zd, wd, y = slider_terms(x, u, p)
     out[0] = zd
     out[1] = wd
-    out[2] = x[1]
+    out[2] = x[1] * rotation_share(ct, u, p)  # R4: the object turns about its true CoR
     out[3] = x[1] * c
 
 
@@ -301,7 +342,7 @@ SLIDER = declare(
     states=(
         Signal("z", "rad", "LuGre bristle deflection", init="z0"),
         Signal("omega", "rad/s", "rotational sliding velocity about the CoR", init="omega0"),
-        Signal("theta", "rad", "integral of omega"),
+        Signal("theta", "rad", "integral of k omega (object rotation, R4)"),
         Signal("slip", "m", "integral of omega c"),
     ),
     params=(
