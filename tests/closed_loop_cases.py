@@ -1,7 +1,9 @@
 """Generated closed-loop cases for the property tests of issue #10 (not a test module).
 
 One case is the paper's slip-avoidance loop (``diagrams/paper/exp2_small_resin.yaml``:
-lift 1 s -> 3 s, the PI, C_d, the gripper) with a load, object, disturbances,
+lift 1 s -> 3 s, the PI, C_d, the gripper; by default with the PI's share rule,
+``pi.f_nd_input``, which the paper's PI lacks: without it 10 of the 240 slow
+loads, 0.7-1.4 kg, stay in a stick-slip limit cycle, :func:`loop_diagram`) with a load, object, disturbances,
 estimator saturation and sensor noise drawn by a seeded generator, so every case is
 reproducible from its index. :func:`measure` runs it and returns what the
 properties need: the mean grasp force over the last 2 s, the quasi-static force of
@@ -99,12 +101,35 @@ def _steady(r, m) -> bool:
     return bool(np.ptp(r["load.phi"][m]) < 1e-3 and abs(f[:half].mean() - f[half:].mean()) < 2e-3 * f.mean())
 
 
-def measure(case: LoopCase) -> dict:
-    """Run the case; the hold measures of the module docstring."""
-    from slipsim import diagrams
-    from slipsim.analysis.paper.experiments import load_case
+_LOOPS: dict = {}
 
-    d = load_case("exp2").with_params(case.params())
+
+def loop_diagram(share: bool = True):
+    """The exp. 2 loop; ``share``: its PI unwinds only its share of a force excess.
+
+    With ``share`` the PI gets ``f_nd_input: true`` and the dynamic part
+    ``switch.f_nd`` (blocks/paper/pi.py, "share rule"); without it the PI is the
+    paper's, which with C_d (35)-(36) holds heavy loads in a stick-slip limit cycle.
+    """
+    if share not in _LOOPS:
+        import yaml
+
+        from slipsim import diagrams
+        from slipsim.analysis.paper.experiments import load_case
+
+        raw = load_case("exp2").to_dict()
+        if share:
+            raw["blocks"]["pi"].setdefault("params", {})["f_nd_input"] = True
+            raw["connections"].append("switch.f_nd -> pi.f_nd")
+        _LOOPS[share] = diagrams.load(yaml.safe_dump(raw, sort_keys=False), name=f"exp2_share_{share}")
+    return _LOOPS[share]
+
+
+def measure(case: LoopCase, share: bool = True) -> dict:
+    """Run the case (loop of :func:`loop_diagram`); the hold measures of the module docstring."""
+    from slipsim import diagrams
+
+    d = loop_diagram(share).with_params(case.params())
     for dur in (DURATION, 2.5 * DURATION):
         r = diagrams.simulate(d, duration=dur)
         m = r.t >= dur - 2.0

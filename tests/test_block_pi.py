@@ -145,6 +145,7 @@ def test_registry():
     assert [s.name for s in bt.outputs] == ["f_pi"]
     assert {p.name: p.default for p in bt.params} == {
         "k_p": 4.0, "k_i": 10.0, "S_a": 0.8, "f_max": 80.0, "f_init": 0.0, "t_aw": 0.4, "t_track": 0.002,
+        "f_nd_input": False,
     }
 
 
@@ -168,3 +169,50 @@ def test_registry():
 def test_bad_parameters(kw, word):
     with pytest.raises(ValueError, match=word):
         pi_s(**kw)
+
+
+def test_share_rule_by_hand_over_generated_states():
+    """f_nd_input (issue #10): a negative error unwinds k_i e f_pi/(f_pi + |f_nd|); a positive
+    error, f_nd = 0 and the option off are the paper's law; the output never reads f_nd."""
+    paper, share = pi_s(), pi_s(f_nd_input=True)
+    assert share.input_labels[-1] == "f_nd" and len(paper.input_labels) == 3
+    rng = np.random.default_rng(17)
+    kp, ki, taw = 4.0, 10.0, 0.4
+    xp, xs, yp, ys = np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1)
+    for _ in range(500):
+        x = np.array([rng.uniform(-1.0, 20.0)])
+        S = rng.uniform(0.0, 1.0)
+        f_nd = float(rng.choice([0.0, rng.uniform(-30.0, 30.0)]))
+        paper.kernel.step(0.0, x, np.array([S, 0.0, 0.0]), paper.kernel.p, xp)
+        share.kernel.step(0.0, x, np.array([S, 0.0, 0.0, f_nd]), share.kernel.p, xs)
+        paper.kernel.output(0.0, x, np.array([S, 0.0, 0.0]), paper.kernel.p, yp)
+        share.kernel.output(0.0, x, np.array([S, 0.0, 0.0, f_nd]), share.kernel.p, ys)
+        assert ys[0] == yp[0]
+        e = S - 0.8
+        v = kp * e + x[0]
+        f_pi = min(max(v, 0.0), 80.0)
+        w = 1.0 if (e >= 0 or f_pi + abs(f_nd) == 0) else f_pi / (f_pi + abs(f_nd))
+        assert xs[0] == pytest.approx(x[0] + DT * (ki * e * w + (f_pi - v) / taw), rel=1e-12, abs=1e-12)
+        if e >= 0 or f_nd == 0:
+            assert xs[0] == xp[0]
+        else:
+            assert xs[0] >= xp[0]  # unwinds no faster than the paper's PI
+
+
+def test_share_rule_keeps_the_integrator_while_cd_carries_the_force():
+    """A C_d tail (f_nd 10 N decaying at p_cd = 7 1/s) over a 2 N static part with S 0.4: the
+    paper's integrator unwinds to the clamp in 0.5 s, the share rule keeps most of it."""
+    n = 250
+    t = np.arange(n) * DT
+    f_nd = 10.0 * np.exp(-7.0 * t)
+    S = np.full(n, 0.4)
+    _, xi_paper = run(pi_s(f_init=2.0), S, np.zeros(n), np.zeros(n))
+    blk = pi_s(f_init=2.0, f_nd_input=True)
+    k = blk.kernel
+    x, xn = k.x0.copy(), np.zeros(1)
+    for i in range(n):
+        k.step(i * DT, x, np.array([S[i], 0.0, 0.0, f_nd[i]]), k.p, xn)
+        x, xn = xn, x
+    # paper: 4 N/s down to v = 0 at x_i = 1.6 N (0.1 s), then the back-calculation to 0 (t_aw 0.4 s)
+    assert xi_paper[-1] == pytest.approx(1.6 * np.exp(-0.4 / 0.4), rel=0.05)
+    assert x[0] > 1.5

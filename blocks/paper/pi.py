@@ -26,6 +26,28 @@ The integrator ``x_i`` (N) evolves in two regimes, selected by the ``mode`` inpu
   so that ``v`` follows ``f_track`` and, when avoidance resumes, ``f_pi`` continues
   from the force the pivoting filter was applying (bumpless transfer).
 
+Share rule (``f_nd_input: true``; a documented deviation, off by default). The
+grasp force is f_n = f_ns + f_nd (34), and S (37) is read at the whole f_n. After
+a slip burst the dynamic part f_nd = |C_d ω̂| (35)–(36) lifts f_n well above the
+hold and decays with the pole p_cd (1/7 s); S is then far below S̄_a, and the
+paper's integrator unwinds at up to k_i S̄_a = 8 N/s for force it did not add,
+while it can rise at only k_i (1 − S̄_a) = 2 N/s. With a heavy load this is a
+stick-slip limit cycle: f_n sweeps between the slip point and the C_d peak for
+good, with f_pi near 0 (exp. 2 loop, 1.39 kg bottle held near translation:
+7.3–15.1 N from 8 s to 40 s, f_pi 0.3 N, for a hold of 9.57 N; 10 of 240 generated
+loads, all 0.7–1.4 kg). With the option the block reads f_nd (input ``f_nd``,
+N, the ``mode_switch``'s output; state update only) and a negative error
+unwinds only the static part's share of the excess::
+
+    dx_i/dt = k_i e · f_pi/(f_pi + |f_nd|) + (clip(v, 0, f_max) − v)/t_aw,   e < 0
+
+(e >= 0, or f_nd = 0: the paper's law). The steady state is the paper's
+(f_nd → 0 at rest, so S = S̄_a at the same force); the same bottle settles at
+9.5 N by 16 s. The cost: while f_nd > 0 the PI unwinds more slowly, so after a
+push the force returns to the hold more slowly (with sensor noise f_nd is
+noise-rectified, |C_d ω̂| > 0, and the hold sits slightly higher; measured in the
+closed-loop property test).
+
 Discrete form (dt > 0), at each sample: avoidance by forward Euler (the usual
 discrete PI, ``x⁺ = x + dt·dx_i/dt``); tracking by the exact solution over the step
 with the inputs held, ``x⁺ = x* + (x − x*) e^{−dt/t_track}``, ``x* = f_track − k_p e``
@@ -80,7 +102,15 @@ def _pi_step(t, x, u, p, out):
             out[0] = target + (x[0] - target) * math.exp(-dt / t_track)
     else:
         v = k_p * e + x[0]
-        rate = k_i * e + (_clip(v, 0.0, f_max) - v) / t_aw
+        f_pi = _clip(v, 0.0, f_max)
+        ki_e = k_i * e
+        if e < 0.0 and u.size > 3:
+            # share rule (module docstring): unwind only the static part's share of the
+            # force excess; the dynamic part f_nd carries the rest and decays by itself
+            f_nd = abs(u[3])
+            tot = f_pi + f_nd
+            ki_e = ki_e * (f_pi / tot) if tot > 0.0 else ki_e
+        rate = ki_e + (f_pi - v) / t_aw
         if dt == 0.0:
             out[0] = rate
         else:
@@ -110,6 +140,9 @@ def pi_s(*, name: str | None = None, dt: float = TACTILE_DT, **given: Any) -> Sl
         Back-calculation (anti-windup) time constant (s), > 0. Default 0.4 s = k_p/k_i
         for the paper's gains (Åström–Hägglund's rule T_t ≈ T_i for a PI), which
         parks the integrator exactly at the clamp. For dt > 0 it must be >= dt.
+    f_nd_input : bool
+        Add the input ``f_nd`` (N) and the share rule (module docstring). Default
+        False: the paper's PI.
     t_track : float
         Time constant (s) with which the integrator follows f_track while pivoting,
         >= 0. Default 0.002 s (one 500 Hz sample): close to deadbeat in the
@@ -123,8 +156,8 @@ def pi_s(*, name: str | None = None, dt: float = TACTILE_DT, **given: Any) -> Sl
     Returns
     -------
     SlipBlock
-        Inputs ``S`` (1), ``mode`` (1; 0 avoidance, 1 pivoting), ``f_track`` (N);
-        output ``f_pi`` (N, in [0, f_max], feedthrough from S); state ``x_i`` (N).
+        Inputs ``S`` (1), ``mode`` (1; 0 avoidance, 1 pivoting), ``f_track`` (N)
+        (and ``f_nd`` (N) with ``f_nd_input``); output ``f_pi`` (N, in [0, f_max], feedthrough from S); state ``x_i`` (N).
 
     Raises
     ------
@@ -143,9 +176,10 @@ def pi_s(*, name: str | None = None, dt: float = TACTILE_DT, **given: Any) -> Sl
     if dt == 0 and v["t_track"] == 0:
         raise param_error(PI_S, "t_track", "must be > 0 for the continuous form (dt = 0)")
     p = PI_S.pack(dt=dt, **{k: v[k] for k in ("k_p", "k_i", "S_a", "f_max", "t_aw", "t_track")})
+    extra = {"inputs": ["S", "mode", "f_track", "f_nd"]} if v["f_nd_input"] else {}
     return build_block(
         PI_S, name=name, dt=dt, p=p, x0=[v["f_init"]], output=_pi_output, step=_pi_step,
-        feedthrough={"f_pi": ("S",)}, param_values=v,
+        feedthrough={"f_pi": ("S",)}, param_values=v, **extra,
     )
 
 
@@ -169,6 +203,9 @@ PI_S = declare(
         Param("f_init", 0.0, "N", "initial integrator value", low=0.0),
         Param("t_aw", 0.4, "s", "back-calculation anti-windup time constant (= k_p/k_i)", low=0.0, low_open=True),
         Param("t_track", 0.002, "s", "tracking time constant while pivoting (0 = deadbeat, dt > 0 only)", low=0.0),
+        Param("f_nd_input", False, "bool",
+              "add an input 'f_nd' (the dynamic part, N): S below S_a unwinds only the static share f_pi/(f_pi + f_nd)",
+              kind="bool"),
     ),
     layout=("dt", "k_p", "k_i", "S_a", "f_max", "t_aw", "t_track"),
     default_dt=TACTILE_DT,
