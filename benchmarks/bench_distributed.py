@@ -30,9 +30,9 @@ from slipsim.analysis.paper.plant_swap import swap_plant
 def _best(d, repeat: int) -> float:
     best = math.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         diagrams.simulate(d)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return best
 
 

@@ -358,13 +358,16 @@ def _exp_coeffs(a, h):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _cells_implicit(V, w, rho, cc, h, W, G, final):
+def _cells_implicit(V, w, rho, cc, h, er, W, G, wnew):
     """Friction wrench W (3,) on the object after one substep ending at velocity V,
     and its Jacobian G = ∂W/∂V (3 × 3), with every cell advanced by the exact
     solution of ż = v − a z at the *end* velocity (a = |v|/z_max, implicit).
 
-    The damping uses the step's mean rate (z⁺ − z)/h. With ``final`` the cells'
-    w are overwritten by z⁺/ρ (the accepted step).
+    The damping uses the step's mean rate (z⁺ − z)/h. The advanced cells z⁺/ρ
+    are written to ``wnew`` (the step accepts the last Newton evaluation's, so
+    the cells are not swept a second time), with a deflection beyond its bound
+    relaxed toward it by the factor ``er`` = e^{−r h} (after the wrench: the
+    relaxation is the step's last part, as a separate sweep would apply it).
     """
     for i in range(3):
         W[i] = 0.0
@@ -389,10 +392,14 @@ def _cells_implicit(V, w, rho, cc, h, W, G, final):
         W[0] += fx
         W[1] += fy
         W[2] += x * fy - y * fx
-        if final:
-            w[2 * i] = zx / rho
-            w[2 * i + 1] = zy / rho
-            continue
+        zn2 = zx * zx + zy * zy
+        if zn2 > zmax * zmax:  # beyond a bound that shrank with f_n: relax toward it
+            f = zmax / math.sqrt(zn2)
+            wnew[2 * i] = (zx * f + (zx - zx * f) * er) / rho
+            wnew[2 * i + 1] = (zy * f + (zy - zy * f) * er) / rho
+        else:
+            wnew[2 * i] = zx / rho
+            wnew[2 * i + 1] = zy / rho
         # ∂z⁺/∂v = φ I + (e' z + φ' v) ⊗ v̂ / z_max,  e' = −h e,  φ' = (h e − φ)/a
         if a * h < 1e-8:
             de, dphi = -h, -0.5 * h * h
@@ -430,15 +437,21 @@ def _cells_implicit(V, w, rho, cc, h, W, G, final):
 #: Newton iterations per substep at most, and the velocity tolerance (m/s) that ends them.
 NEWTON_MAX = 6
 NEWTON_TOL = 1e-12
+#: Relative part of the Newton tolerance (of |v_x| + |v_y| + |ω| ρ).
+NEWTON_RTOL = 1e-9
 
 
 @njit(cache=True, error_model="numpy")
-def nb_substep(V, w, rho, cc, m, J, load, h, relax, wrench, mat, rhs, vnew):
+def nb_substep(V, w, rho, cc, m, J, load, h, relax, wrench, mat, rhs, vnew, wbuf, guess):
     """One implicit substep (module docstring) of the object and its cells, in place.
 
     Solves the implicit Euler step of the body, ``M (V⁺ − V)/h = load + W(V⁺)``,
     by Newton's method on the three velocities, the cells advanced exactly at the
-    end velocity (:func:`_cells_implicit`); then the relaxation beyond the bound.
+    end velocity (:func:`_cells_implicit`), then relaxed beyond their bound.
+    Newton starts from ``V + guess`` (the caller's predictor, e.g. the previous
+    substep's increment) and stops when its correction is below
+    ``NEWTON_TOL + NEWTON_RTOL |V|``; the step keeps the cells of that last
+    evaluation (one sweep of the cells per iteration, none after it).
 
     Parameters
     ----------
@@ -459,21 +472,24 @@ def nb_substep(V, w, rho, cc, m, J, load, h, relax, wrench, mat, rhs, vnew):
     wrench : (3,) array
         Output: the friction wrench on the object (F_x, F_y, τ) over the substep,
         consistent with the momentum change.
-    mat, rhs, vnew : scratch arrays (3 × 3), (3,), (3,).
+    mat, rhs, vnew, wbuf : scratch arrays (3 × 3), (3,), (3,), (2 n,).
+    guess : (3,) array
+        Initial Newton offset V⁺ − V (m/s, m/s, rad/s); zeros for none.
 
     Returns
     -------
     int
-        Newton iterations used.
+        Newton iterations used (cell sweeps).
     """
-    vnew[0] = V[0]
-    vnew[1] = V[1]
-    vnew[2] = V[2]
+    vnew[0] = V[0] + guess[0]
+    vnew[1] = V[1] + guess[1]
+    vnew[2] = V[2] + guess[2]
     scale = rho
+    er = math.exp(-relax * h)
     it = 0
     dv = np.empty(3)
     for it in range(1, NEWTON_MAX + 1):
-        _cells_implicit(vnew, w, rho, cc, h, wrench, mat, False)
+        _cells_implicit(vnew, w, rho, cc, h, er, wrench, mat, wbuf)
         # residual R = M (V⁺ − V)/h − load − W, Jacobian M/h − G
         rhs[0] = -(m * (vnew[0] - V[0]) / h - load[0] - wrench[0])
         rhs[1] = -(m * (vnew[1] - V[1]) / h - load[1] - wrench[1])
@@ -485,31 +501,26 @@ def nb_substep(V, w, rho, cc, m, J, load, h, relax, wrench, mat, rhs, vnew):
         mat[1, 1] += m / h
         mat[2, 2] += J / h
         _solve3(mat, rhs, dv)
+        small = abs(dv[0]) + abs(dv[1]) + abs(dv[2]) * scale <= NEWTON_TOL + NEWTON_RTOL * (
+            abs(vnew[0]) + abs(vnew[1]) + abs(vnew[2]) * scale)
+        if small:
+            # converged: keep the cells of this evaluation (the correction is below
+            # the tolerance) and the velocity they were advanced with
+            break
         vnew[0] += dv[0]
         vnew[1] += dv[1]
         vnew[2] += dv[2]
-        if abs(dv[0]) + abs(dv[1]) + abs(dv[2]) * scale <= NEWTON_TOL + 1e-9 * (
-                abs(vnew[0]) + abs(vnew[1]) + abs(vnew[2]) * scale):
-            break
-    # accept: cells at the end velocity; the wrench from the momentum balance
-    _cells_implicit(vnew, w, rho, cc, h, wrench, mat, True)
+    else:  # not converged in NEWTON_MAX: the cells at the last corrected velocity
+        _cells_implicit(vnew, w, rho, cc, h, er, wrench, mat, wbuf)
+    # accept: the wrench from the momentum balance
+    for i in range(w.size):
+        w[i] = wbuf[i]
     wrench[0] = m * (vnew[0] - V[0]) / h - load[0]
     wrench[1] = m * (vnew[1] - V[1]) / h - load[1]
     wrench[2] = J * (vnew[2] - V[2]) / h - load[2]
     V[0] = vnew[0]
     V[1] = vnew[1]
     V[2] = vnew[2]
-    if relax > 0.0:
-        er = math.exp(-relax * h)
-        for i in range(cc.shape[0]):
-            zmax = cc[i, 5] / cc[i, 2]
-            zx = rho * w[2 * i]
-            zy = rho * w[2 * i + 1]
-            zn = math.sqrt(zx * zx + zy * zy)
-            if zn > zmax:
-                f = zmax / zn
-                w[2 * i] = (zx * f + (zx - zx * f) * er) / rho
-                w[2 * i + 1] = (zy * f + (zy - zy * f) * er) / rho
     return it
 
 

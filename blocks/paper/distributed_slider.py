@@ -184,6 +184,10 @@ def _step(t, x, u, p, out):
     mat = np.empty((3, 3))
     rhs = np.empty(3)
     vnew = np.empty(3)
+    wbuf = np.empty(2 * n)
+    # Newton's predictor: the previous substep's velocity increment (none at the first)
+    guess = np.zeros(3)
+    vprev = np.empty(3)
     fx = 0.0
     fy = 0.0
     tq = 0.0
@@ -192,7 +196,13 @@ def _step(t, x, u, p, out):
     py = x[_X_Y]
     th = x[_X_TH]
     for _ in range(nsub):
-        nb_substep(V, w, rho, cc, p[_P_M], p[_P_J], load, h, relax, wr, mat, rhs, vnew)
+        vprev[0] = V[0]
+        vprev[1] = V[1]
+        vprev[2] = V[2]
+        nb_substep(V, w, rho, cc, p[_P_M], p[_P_J], load, h, relax, wr, mat, rhs, vnew, wbuf, guess)
+        guess[0] = V[0] - vprev[0]
+        guess[1] = V[1] - vprev[1]
+        guess[2] = V[2] - vprev[2]
         fx += wr[0]
         fy += wr[1]
         tq += wr[2]
