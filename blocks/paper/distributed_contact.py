@@ -90,6 +90,7 @@ __all__ = [
     "steady_wrench",
     "ls_grid",
     "nb_cell_coefficients",
+    "N_COEFFS",
     "nb_substep",
     "nb_wrench",
     "nb_rhs",
@@ -233,15 +234,21 @@ def cell_coefficients(grid: np.ndarray, f_n: float, mu: float, sigma0: float, si
     positions (m), bristle stiffness K (N/m), damping D (N·s/m), viscosity B
     (N·s/m) and Coulomb level F_c = μ f_n q (N).
     """
-    out = np.empty((grid.shape[0], 6))
+    out = np.empty((grid.shape[0], N_COEFFS))
     rho = nb_cell_coefficients(grid, f_n, mu, sigma0, sigma_z, beta_a, delta, gamma, out)
     return {"rho": rho, "x": out[:, 0], "y": out[:, 1], "K": out[:, 2], "D": out[:, 3], "B": out[:, 4],
             "F_c": out[:, 5]}
 
 
+#: Columns of the per-cell coefficient array: x, y, K, D, B, F_c, then z_max = F_c/K and
+#: 1/z_max, kept so the substep's sweep of the cells needs no division by them.
+N_COEFFS = 8
+
+
 @njit(cache=True, error_model="numpy")
 def nb_cell_coefficients(grid, f_n, mu, sigma0, sigma_z, beta_a, delta, gamma, out):
-    """Fill ``out[i] = (x_i, y_i, K_i, D_i, B_i, F_c,i)`` (SI) and return ρ (m).
+    """Fill ``out[i] = (x_i, y_i, K_i, D_i, B_i, F_c,i, z_max,i, 1/z_max,i)`` (SI; ``out``
+    has :data:`N_COEFFS` columns) and return ρ (m).
 
     ρ = δ f_n^γ; K, D, B scaled so that a pure rotation's aggregate on this grid
     is σ0, σ_z and π ρ⁴ β_A / 2 (module docstring); F_c = μ f_n q.
@@ -261,6 +268,8 @@ def nb_cell_coefficients(grid, f_n, mu, sigma0, sigma_z, beta_a, delta, gamma, o
         out[i, 3] = sigma_z * a / r2
         out[i, 4] = beta_a * r2 * 0.5 * math.pi * a
         out[i, 5] = mu * fn * grid[i, GQ]
+        out[i, 6] = out[i, 5] / out[i, 2]
+        out[i, 7] = out[i, 2] / out[i, 5]
     return rho
 
 
@@ -345,18 +354,6 @@ def _solve3(a, b, x):
     x[2] = (c02 * b[0] + c12 * b[1] + c22 * b[2]) / det
 
 
-@njit(cache=True, error_model="numpy")
-def _exp_coeffs(a, h):
-    """(e, φ) of the exact solution z⁺ = e z + φ v of ż = v − a z over h (a >= 0)."""
-    ah = a * h
-    if ah < 1e-8:
-        return 1.0 - ah, h * (1.0 - 0.5 * ah)
-    if ah > 745.0:
-        return 0.0, 1.0 / a
-    e = math.exp(-ah)
-    return e, (1.0 - e) / a
-
-
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _cells_implicit(V, w, rho, cc, h, er, W, G, wnew):
     """Friction wrench W (3,) on the object after one substep ending at velocity V,
@@ -369,53 +366,68 @@ def _cells_implicit(V, w, rho, cc, h, er, W, G, wnew):
     relaxed toward it by the factor ``er`` = e^{−r h} (after the wrench: the
     relaxation is the step's last part, as a separate sweep would apply it).
     """
-    for i in range(3):
-        W[i] = 0.0
-        for j in range(3):
-            G[i, j] = 0.0
+    # sums in scalars (registers), written to W and G once at the end
+    w0 = w1 = w2 = 0.0
+    g00s = g01s = g02s = g10s = g11s = g12s = g20s = g21s = g22s = 0.0
     vx, vy, om = V[0], V[1], V[2]
+    inv_h = 1.0 / h
+    inv_rho = 1.0 / rho
+    # divisions hoisted: z_max and 1/z_max come with the coefficients, one 1/|v| per cell
     for i in range(cc.shape[0]):
-        x, y, K, D, B, Fc = cc[i, 0], cc[i, 1], cc[i, 2], cc[i, 3], cc[i, 4], cc[i, 5]
+        x, y, K, D, B = cc[i, 0], cc[i, 1], cc[i, 2], cc[i, 3], cc[i, 4]
+        zmax, izmax = cc[i, 6], cc[i, 7]
         ux = vx - om * y
         uy = vy + om * x
         s = math.sqrt(ux * ux + uy * uy)
-        zmax = Fc / K
-        a = s / zmax
-        e, phi = _exp_coeffs(a, h)
+        a = s * izmax
+        ah = a * h
         zx0 = rho * w[2 * i]
         zy0 = rho * w[2 * i + 1]
+        # exact solution of ż = v − a z over h: z⁺ = e z + φ v, and e' = ∂e/∂a, φ' = ∂φ/∂a
+        if ah < 1e-8:
+            e = 1.0 - ah
+            phi = h * (1.0 - 0.5 * ah)
+            de = -h
+            dphi = -0.5 * h * h
+            inv_s = 1.0 / s if s > 0.0 else 0.0
+        else:
+            inv_s = 1.0 / s
+            inv_a = zmax * inv_s
+            if ah > 745.0:
+                e = 0.0
+                phi = inv_a
+            else:
+                e = math.exp(-ah)
+                phi = (1.0 - e) * inv_a
+            de = -h * e
+            dphi = (h * e - phi) * inv_a
         zx = e * zx0 + phi * ux
         zy = e * zy0 + phi * uy
-        kd = K + D / h
-        fx = -(kd * zx - (D / h) * zx0 + B * ux)
-        fy = -(kd * zy - (D / h) * zy0 + B * uy)
-        W[0] += fx
-        W[1] += fy
-        W[2] += x * fy - y * fx
+        dh = D * inv_h
+        kd = K + dh
+        fx = -(kd * zx - dh * zx0 + B * ux)
+        fy = -(kd * zy - dh * zy0 + B * uy)
+        w0 += fx
+        w1 += fy
+        w2 += x * fy - y * fx
         zn2 = zx * zx + zy * zy
         if zn2 > zmax * zmax:  # beyond a bound that shrank with f_n: relax toward it
             f = zmax / math.sqrt(zn2)
-            wnew[2 * i] = (zx * f + (zx - zx * f) * er) / rho
-            wnew[2 * i + 1] = (zy * f + (zy - zy * f) * er) / rho
+            wnew[2 * i] = (zx * f + (zx - zx * f) * er) * inv_rho
+            wnew[2 * i + 1] = (zy * f + (zy - zy * f) * er) * inv_rho
         else:
-            wnew[2 * i] = zx / rho
-            wnew[2 * i + 1] = zy / rho
-        # ∂z⁺/∂v = φ I + (e' z + φ' v) ⊗ v̂ / z_max,  e' = −h e,  φ' = (h e − φ)/a
-        if a * h < 1e-8:
-            de, dphi = -h, -0.5 * h * h
-        else:
-            de, dphi = -h * e, (h * e - phi) / a
+            wnew[2 * i] = zx * inv_rho
+            wnew[2 * i + 1] = zy * inv_rho
+        # ∂z⁺/∂v = φ I + (e' z + φ' v) ⊗ v̂ / z_max
         g00 = phi
         g11 = phi
-        g01 = 0.0
-        g10 = 0.0
-        if s > 0.0:
-            px = (de * zx0 + dphi * ux) / (zmax * s)
-            py = (de * zy0 + dphi * uy) / (zmax * s)
-            g00 += px * ux
-            g01 += px * uy
-            g10 += py * ux
-            g11 += py * uy
+        q = izmax * inv_s
+        px = (de * zx0 + dphi * ux) * q
+        py = (de * zy0 + dphi * uy) * q
+        g00 += px * ux
+        g01 = px * uy
+        g10 = py * ux
+        g11 += py * uy
         # ∂F/∂v = −(kd ∂z⁺/∂v + B I); W's Jacobian is Bᵀ (∂F/∂v) B, B = [[1, 0, −y], [0, 1, x]]
         a00 = -(kd * g00 + B)
         a01 = -kd * g01
@@ -423,15 +435,27 @@ def _cells_implicit(V, w, rho, cc, h, er, W, G, wnew):
         a11 = -(kd * g11 + B)
         c0 = -y * a00 + x * a01
         c1 = -y * a10 + x * a11
-        G[0, 0] += a00
-        G[0, 1] += a01
-        G[0, 2] += c0
-        G[1, 0] += a10
-        G[1, 1] += a11
-        G[1, 2] += c1
-        G[2, 0] += -y * a00 + x * a10
-        G[2, 1] += -y * a01 + x * a11
-        G[2, 2] += -y * c0 + x * c1
+        g00s += a00
+        g01s += a01
+        g02s += c0
+        g10s += a10
+        g11s += a11
+        g12s += c1
+        g20s += -y * a00 + x * a10
+        g21s += -y * a01 + x * a11
+        g22s += -y * c0 + x * c1
+    W[0] = w0
+    W[1] = w1
+    W[2] = w2
+    G[0, 0] = g00s
+    G[0, 1] = g01s
+    G[0, 2] = g02s
+    G[1, 0] = g10s
+    G[1, 1] = g11s
+    G[1, 2] = g12s
+    G[2, 0] = g20s
+    G[2, 1] = g21s
+    G[2, 2] = g22s
 
 
 #: Newton iterations per substep at most, and the velocity tolerance (m/s) that ends them.

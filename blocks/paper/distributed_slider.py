@@ -76,6 +76,7 @@ from slipsim.blocks.declare import declare
 from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, contact_from
 from slipsim.blocks.paper.distributed_contact import (
     GRID_SHAPES,
+    N_COEFFS,
     contact_grid,
     nb_cell_coefficients,
     nb_substep,
@@ -165,7 +166,7 @@ def _output(t, x, u, p, out):
 def _step(t, x, u, p, out):
     n = int(p[_P_N])
     grid = p[_P_GRID:_P_GRID + 4 * n].reshape(n, 4)
-    cc = np.empty((n, 6))
+    cc = np.empty((n, N_COEFFS))
     rho = nb_cell_coefficients(grid, u[2], p[_P_MU], p[_P_S0], p[_P_SZ], p[_P_BETA], p[_P_DELTA], p[_P_GAMMA], cc)
     nsub = int(p[_P_NSUB])
     h = p[_P_DT] / nsub
