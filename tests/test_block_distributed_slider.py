@@ -419,3 +419,55 @@ def test_exp1_holds_with_the_distributed_plant_given_the_cor_deadband():
     r = E.run_case("exp1", plant="distributed", params={"cor.tau_deadband": 0.0033})
     h = E.measure_case(E._cases()["exp1"], r)["hold"]
     assert h["f_n"] == pytest.approx(5.0, rel=0.01) and h["S"] == pytest.approx(0.8, abs=0.01)
+
+
+# ---------------------------------------------------------------------------
+# calm stepping: 1 substep while the contact barely moves, the full substeps otherwise
+# ---------------------------------------------------------------------------
+
+
+def _calm_case(rng, b, cp):
+    """A seeded load ramp (inside or beyond the LS, either twist sign), f_n constant or falling."""
+    g = grid_of(b)
+    f_n0 = float(np.exp(rng.uniform(np.log(0.5), np.log(8.0))))
+    c = float(rng.choice([-1.0, 1.0]) * rng.uniform(0.0, 3.0))
+    a = float(rng.uniform(0.3, 1.3))
+    fall = float(rng.choice([0.0, 0.4]))
+    w = steady_wrench(g, c)
+
+    def u(t):
+        s = min(t / 0.3, 1.0)
+        f_n = f_n0 * (1.0 - fall * s)
+        rho0 = cp.delta * f_n0**cp.gamma
+        return [-s * a * w[1] * cp.mu * f_n0, -s * a * w[2] * cp.mu * f_n0 * rho0, f_n]
+
+    return u, a
+
+
+def test_calm_stepping_agrees_with_the_full_substeps():
+    """Generated loads of both signs, in stick and in gross sliding, f_n constant or falling:
+    the calm steps (1 substep) change f_t, τ by < 0.5 % of the peak and ω by < 1 % of its peak
+    against every step at 8 substeps; they are taken in stick, and never while sliding."""
+    cp = C.contact_params("small_resin_block")
+    rng = np.random.default_rng(11)
+    kw = dict(object="small_resin_block", cells=9, mass=0.02)
+    calm = distributed_slider(**kw)
+    full = distributed_slider(calm_substeps=8, **kw)
+    ns = list(OUT).index("energy") + 2  # the 'substeps' output
+    shares, ends_calm = [], []
+    for _ in range(6):
+        u, a = _calm_case(rng, calm, cp)
+        yc, _ = _run(calm, u, 500)
+        yf, _ = _run(full, u, 500)
+        for sig in ("f_t", "tau"):
+            k = OUT[sig]
+            assert np.abs(yc[:, k] - yf[:, k]).max() <= 5e-3 * np.abs(yf[:, k]).max() + 1e-12
+        k = OUT["omega"]
+        assert np.abs(yc[:, k] - yf[:, k]).max() <= 1e-2 * np.abs(yf[:, k]).max() + 1e-9
+        assert np.all(yf[:, ns] == 8)
+        fast = np.abs(yf[:, OUT["omega"]]) * yf[:, OUT["rho"]] > 1e-6
+        assert np.all(yc[fast, ns] == 8)
+        shares.append(np.mean(yc[:, ns] == 1))
+        ends_calm.append(np.all(yc[-100:, ns] == 1))
+    # the calm path is used: at the start of every ramp, and through a settled stick
+    assert min(shares) > 0.02 and any(ends_calm)

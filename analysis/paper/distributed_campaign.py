@@ -38,7 +38,7 @@ import numpy as np
 from numba import njit, prange
 
 from slipsim.analysis.paper.campaign import Campaign
-from slipsim.blocks.paper.distributed_slider import _output as _PLANT_OUT, _step as _PLANT_STEP, distributed_slider
+from slipsim.blocks.paper.distributed_slider import DISTRIBUTED_SLIDER, _output as _PLANT_OUT, _step as _PLANT_STEP, distributed_slider
 from slipsim.blocks.paper.lift import min_jerk
 from slipsim.blocks.paper.sensor import sensor as _sensor_factory
 
@@ -160,7 +160,7 @@ def _simulate(f_n0, fall, f_dir, tau_dir, t_ramp, n_samples, starts, ratio, p_pl
         x = x0.copy()
         xn = np.empty_like(x)
         u = np.zeros(3)
-        y = np.zeros(16)
+        y = np.zeros(_N_PLANT_OUT)
         xs = np.zeros(4)
         xs_n = np.zeros(4)
         us = np.zeros(3)
@@ -192,6 +192,7 @@ def _simulate(f_n0, fall, f_dir, tau_dir, t_ramp, n_samples, starts, ratio, p_pl
 
 
 _SENSOR_KERNEL = _sensor_factory().kernel
+_N_PLANT_OUT = len(DISTRIBUTED_SLIDER.outputs)
 _sensor_out = _SENSOR_KERNEL.output
 
 

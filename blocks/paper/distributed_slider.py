@@ -78,6 +78,7 @@ from slipsim.blocks.paper.distributed_contact import (
     GRID_SHAPES,
     N_COEFFS,
     contact_grid,
+    NEWTON_MAX,
     nb_cell_coefficients,
     nb_substep,
     nb_wrench,
@@ -85,17 +86,19 @@ from slipsim.blocks.paper.distributed_contact import (
 
 __all__ = ["DISTRIBUTED_SLIDER", "distributed_slider", "grid_of", "N_FIXED_STATES", "cells_of"]
 
-# p = [J, mass, relax, c_tilde_max, substeps, dt, mu, beta_a, sigma0, sigma_z, delta, gamma, n_cells]
-#     + grid (n_cells x 4, row-major)
+# p = [J, mass, relax, c_tilde_max, substeps, dt, mu, beta_a, sigma0, sigma_z, delta, gamma, n_cells,
+#      calm_substeps, calm_fraction] + grid (n_cells x 4, row-major)
 _P_J, _P_M, _P_R, _P_CMAX, _P_NSUB, _P_DT = 0, 1, 2, 3, 4, 5
 _P_MU, _P_BETA, _P_S0, _P_SZ, _P_DELTA, _P_GAMMA, _P_N = 6, 7, 8, 9, 10, 11, 12
-_P_GRID = 13
+_P_NCALM, _P_CALM = 13, 14
+_P_GRID = 15
 
 # state layout
 _X_VX, _X_VY, _X_W, _X_X, _X_Y, _X_TH = 0, 1, 2, 3, 4, 5
 _X_FX, _X_FY, _X_TQ, _X_PW, _X_EN, _X_C, _X_CY, _X_SL, _X_RHO, _X_Z = 6, 7, 8, 9, 10, 11, 12, 13, 14, 15
+_X_NS = 16
 #: Number of states before the cells' bristles.
-N_FIXED_STATES = 16
+N_FIXED_STATES = 17
 #: Speed (m/s, |v| + |ω| ρ) below which the object counts as at rest (CoR held).
 V_REST = 1e-9
 
@@ -110,6 +113,7 @@ _FIXED_STATES = (
     ("energy", "J", "bristle energy"), ("c_tilde_held", "1", "CoR x / rho (held at rest)"),
     ("c_tilde_y_held", "1", "CoR y / rho (held at rest)"), ("slide", "1", "sliding fraction of f_n"),
     ("rho", "m", "contact radius of the last step"), ("z_eq", "rad", "bristle torque about the centre / sigma0"),
+    ("substeps_used", "1", "substeps the last step took (calm_substeps or substeps)"),
 )
 _FIXED_STATE_NAMES = tuple(n for n, _, _ in _FIXED_STATES)
 
@@ -160,47 +164,47 @@ def _output(t, x, u, p, out):
     out[13] = x[_X_PW]
     out[14] = x[_X_EN]
     out[15] = x[_X_RHO]
+    out[16] = x[_X_NS]
 
 
 @njit(cache=True, error_model="numpy")
-def _step(t, x, u, p, out):
-    n = int(p[_P_N])
-    grid = p[_P_GRID:_P_GRID + 4 * n].reshape(n, 4)
-    cc = np.empty((n, N_COEFFS))
-    rho = nb_cell_coefficients(grid, u[2], p[_P_MU], p[_P_S0], p[_P_SZ], p[_P_BETA], p[_P_DELTA], p[_P_GAMMA], cc)
-    nsub = int(p[_P_NSUB])
-    h = p[_P_DT] / nsub
-    relax = p[_P_R]
-    V = np.empty(3)
+def _integrate(x, out, load, p, cc, rho, nsub, V, sums, wbuf):
+    """Advance the body and cells over one block step by ``nsub`` implicit substeps.
+
+    Starts from the state ``x``; writes the cells into ``out`` and leaves the end
+    velocity in ``V``; ``sums`` gets the step means of the friction wrench and
+    power and the end pose (F_x, F_y, τ, P, x, y, θ). Returns the largest Newton
+    iteration count of a substep and the largest cell-velocity bound
+    |v_x| + |v_y| + |ω| ρ over the substeps (m/s).
+    """
+    n2 = x.size - N_FIXED_STATES
+    w = out[N_FIXED_STATES:]
+    for i in range(n2):
+        w[i] = x[N_FIXED_STATES + i]
     V[0] = x[_X_VX]
     V[1] = x[_X_VY]
     V[2] = x[_X_W]
-    for i in range(x.size):
-        out[i] = x[i]
-    w = out[N_FIXED_STATES:]
-    load = np.zeros(3)
-    load[1] = u[0]
-    load[2] = u[1]
+    h = p[_P_DT] / nsub
     wr = np.empty(3)
     mat = np.empty((3, 3))
     rhs = np.empty(3)
     vnew = np.empty(3)
-    wbuf = np.empty(2 * n)
     # Newton's predictor: the previous substep's velocity increment (none at the first)
     guess = np.zeros(3)
     vprev = np.empty(3)
-    fx = 0.0
-    fy = 0.0
-    tq = 0.0
-    pw = 0.0
+    fx = fy = tq = pw = 0.0
     px = x[_X_X]
     py = x[_X_Y]
     th = x[_X_TH]
+    itmax = 0
+    vmax = abs(V[0]) + abs(V[1]) + abs(V[2]) * rho
     for _ in range(nsub):
         vprev[0] = V[0]
         vprev[1] = V[1]
         vprev[2] = V[2]
-        nb_substep(V, w, rho, cc, p[_P_M], p[_P_J], load, h, relax, wr, mat, rhs, vnew, wbuf, guess)
+        it = nb_substep(V, w, rho, cc, p[_P_M], p[_P_J], load, h, p[_P_R], wr, mat, rhs, vnew, wbuf, guess)
+        itmax = max(itmax, it)
+        vmax = max(vmax, abs(V[0]) + abs(V[1]) + abs(V[2]) * rho)
         guess[0] = V[0] - vprev[0]
         guess[1] = V[1] - vprev[1]
         guess[2] = V[2] - vprev[2]
@@ -211,16 +215,61 @@ def _step(t, x, u, p, out):
         px += h * V[0]
         py += h * V[1]
         th += h * V[2]
+    sums[0] = fx / nsub
+    sums[1] = fy / nsub
+    sums[2] = tq / nsub
+    sums[3] = pw / nsub
+    sums[4] = px
+    sums[5] = py
+    sums[6] = th
+    return itmax, vmax
+
+
+@njit(cache=True, error_model="numpy")
+def _step(t, x, u, p, out):
+    n = int(p[_P_N])
+    grid = p[_P_GRID:_P_GRID + 4 * n].reshape(n, 4)
+    cc = np.empty((n, N_COEFFS))
+    rho = nb_cell_coefficients(grid, u[2], p[_P_MU], p[_P_S0], p[_P_SZ], p[_P_BETA], p[_P_DELTA], p[_P_GAMMA], cc)
+    relax = p[_P_R]
+    for i in range(N_FIXED_STATES):
+        out[i] = x[i]
+    w = out[N_FIXED_STATES:]
+    load = np.zeros(3)
+    load[1] = u[0]
+    load[2] = u[1]
+    V = np.empty(3)
+    sums = np.empty(7)
+    wbuf = np.empty(2 * n)
+    nsub = int(p[_P_NSUB])
+    ncalm = int(p[_P_NCALM])
+    done = False
+    if ncalm < nsub:
+        # calm contact: the step's cell displacement (at most vmax dt) a small part of the
+        # load-weighted bristle bound z_ref, every cell in its linear elastic range; then
+        # the coarse step is kept, otherwise the step is redone at the full substeps
+        zref = 0.0
+        fsum = 0.0
+        for i in range(n):
+            zref += cc[i, 5] * cc[i, 6]
+            fsum += cc[i, 5]
+        zref /= fsum
+        itmax, vmax = _integrate(x, out, load, p, cc, rho, ncalm, V, sums, wbuf)
+        done = itmax < NEWTON_MAX and vmax * p[_P_DT] <= p[_P_CALM] * zref
+    out[_X_NS] = ncalm
+    if not done:
+        _integrate(x, out, load, p, cc, rho, nsub, V, sums, wbuf)
+        out[_X_NS] = nsub
+    out[_X_FX] = sums[0]
+    out[_X_FY] = sums[1]
+    out[_X_TQ] = sums[2]
+    out[_X_PW] = sums[3]
+    out[_X_X] = sums[4]
+    out[_X_Y] = sums[5]
+    out[_X_TH] = sums[6]
     out[_X_VX] = V[0]
     out[_X_VY] = V[1]
     out[_X_W] = V[2]
-    out[_X_X] = px
-    out[_X_Y] = py
-    out[_X_TH] = th
-    out[_X_FX] = fx / nsub
-    out[_X_FY] = fy / nsub
-    out[_X_TQ] = tq / nsub
-    out[_X_PW] = pw / nsub
     st = np.empty(6)
     nb_wrench(V, w, rho, cc, relax, st)
     out[_X_EN] = st[4]
@@ -300,7 +349,8 @@ def distributed_slider(*, name=None, dt=None, **given):
     n = grid.shape[0]
     p = np.concatenate([
         [v["J"], v["mass"], v["relax_rate"], v["c_tilde_max"], float(v["substeps"]), dt,
-         cp.mu, cp.beta_a, cp.sigma0, cp.sigma_z, cp.delta, cp.gamma, float(n)],
+         cp.mu, cp.beta_a, cp.sigma0, cp.sigma_z, cp.delta, cp.gamma, float(n),
+         float(min(v["calm_substeps"], v["substeps"])), v["calm_fraction"]],
         grid.ravel(),
     ])
     x0 = np.zeros(N_FIXED_STATES + 2 * n)
@@ -344,6 +394,7 @@ DISTRIBUTED_SLIDER = declare(
         Signal("power", "W", "mean power the object delivers into the contact over the step"),
         Signal("energy", "J", "elastic energy stored in the bristles"),
         Signal("rho", "m", "contact radius delta f_n^gamma"),
+        Signal("substeps", "1", "implicit substeps the last step took (calm_substeps while the contact is calm)"),
     ),
     states=tuple(Signal(n, u, d) for n, u, d in _FIXED_STATES) + (
         Signal("wx_i, wy_i", "1", "normalised bristle deflection z_i / rho of cell i (2 per cell)"),
@@ -353,6 +404,11 @@ DISTRIBUTED_SLIDER = declare(
         Param("grid", "square", "-", "grid shape", kind="choice", choices=GRID_SHAPES),
         Param("substeps", 8, "1", "implicit substeps per block step (8: every paper experiment stable)", low=1,
               kind="int"),
+        Param("calm_substeps", 1, "1", "substeps tried first; kept while the contact is calm (moves less than "
+              "calm_fraction of the bristle bound in a step), else the step is redone at substeps", low=1,
+              kind="int"),
+        Param("calm_fraction", 1e-3, "1", "calm step: cell displacement per step / load-weighted bristle bound",
+              low=0.0),
         Param("J", 7.4e-4, "kg*m^2", "inertia about the contact centre (authors' ROS code I_o)", low=0.0,
               low_open=True),
         Param("mass", 0.0, "kg", "translating mass (object mass x share); 0 = quasi-static translation",
