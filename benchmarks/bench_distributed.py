@@ -3,17 +3,18 @@
 Runs the paper's experiments (``diagrams/paper``, 25-27 s each) with the reduced
 ``slider`` and with the ``distributed_slider`` swapped in
 (:func:`analysis.paper.plant_swap.swap_plant`), after a warm-up run of each
-(numba compilation excluded), and prints the wall time of each run, the ratio
+(numba compilation excluded), and prints the CPU time of each run, the ratio
 distributed / reduced (the issue's target: <= 20 at a 21 x 21-class grid) and
-the plant's state size. ``--cells`` and ``--substeps`` change the grid and the
-integration; ``--cases`` the experiments.
+the plant's state size. ``--cells``, ``--substeps`` and ``--calm-substeps`` change the grid and
+the integration (the plant with calm stepping off, and on); ``--cases`` the
+experiments. Times are CPU seconds (``time.process_time``).
 
 ``--ls-table`` prints instead the quasi-static convergence table: the grid's limit
 surface (steady sliding about a sweep of CoRs, every cell at its Coulomb level)
 against :func:`blocks.paper.contact.ls_functions`, max |error| of f* and τ* over
 c~ in [0, 100] per grid shape and size, and the grid's ζ and area.
 
-Run: ``python benchmarks/bench_distributed.py [--cases exp2 exp1] [--cells 21] [--substeps 2] [--ls-table]``
+Run: ``python benchmarks/bench_distributed.py [--cases exp2 exp1] [--cells 21] [--substeps 8] [--ls-table]``
 """
 
 from __future__ import annotations
@@ -61,27 +62,38 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", nargs="+", default=["exp2", "exp1", "exp3", "exp4_full", "exp4_empty"])
     ap.add_argument("--cells", type=int, default=21)
     ap.add_argument("--grid", default="square", choices=("square", "polar"))
-    ap.add_argument("--substeps", type=int, default=2)
+    ap.add_argument("--substeps", type=int, default=8)
+    ap.add_argument("--calm-substeps", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--ls-table", action="store_true", help="print the limit-surface convergence table and exit")
     a = ap.parse_args(argv)
     if a.ls_table:
         ls_table()
         return 0
-    print(f"{'case':12s} {'sim s':>6s} {'reduced s':>10s} {'distributed s':>14s} {'ratio':>7s} {'states':>7s}")
-    ratios = []
+    print(f"{'case':12s} {'sim s':>6s} {'reduced s':>10s} {'fixed s':>8s} {'ratio':>6s} {'calm s':>7s} {'ratio':>6s} "
+          f"{'substeps/step':>13s} {'states':>7s}   (CPU seconds; fixed: {a.substeps} substeps every step, "
+          f"calm: {a.calm_substeps} while the contact is calm)")
+    worst = [0.0, 0.0]
     for key in a.cases:
         red = E.load_case(key)
-        dis = swap_plant(red, "distributed", cells=a.cells, grid=a.grid, substeps=a.substeps)
-        diagrams.simulate(red.replace(duration=0.05))  # warm-up: compile / load the caches
-        diagrams.simulate(dis.replace(duration=0.05))
+        fixed = swap_plant(red, "distributed", cells=a.cells, grid=a.grid, substeps=a.substeps,
+                           calm_substeps=a.substeps)
+        calm = swap_plant(red, "distributed", cells=a.cells, grid=a.grid, substeps=a.substeps,
+                          calm_substeps=a.calm_substeps)
+        for d in (red, fixed, calm):  # warm-up: compile / load the caches
+            diagrams.simulate(d.replace(duration=0.05))
         tr = _best(red, a.repeat)
-        td = _best(dis, a.repeat)
-        nx = dis.blocks["slider"].nstates
-        ratios.append(td / tr)
-        print(f"{key:12s} {red.duration:6.1f} {tr:10.3f} {td:14.3f} {td / tr:7.1f} {nx:7d}")
-    print(f"ratio distributed / reduced: max {max(ratios):.1f}, target <= 20 "
-          f"({a.cells}-cell {a.grid} grid, {a.substeps} substeps per 1 ms)")
+        tf = _best(fixed, a.repeat)
+        tc = _best(calm, a.repeat)
+        used = float(diagrams.simulate(calm)["slider.substeps"].mean())
+        nx = calm.blocks["slider"].nstates
+        worst = [max(worst[0], tf / tr), max(worst[1], tc / tr)]
+        print(f"{key:12s} {red.duration:6.1f} {tr:10.3f} {tf:8.3f} {tf / tr:6.1f} {tc:7.3f} {tc / tr:6.1f} "
+              f"{used:13.2f} {nx:7d}")
+    print(f"ratio distributed / reduced, max over the cases: fixed {worst[0]:.1f}, calm {worst[1]:.1f}; "
+          f"target <= 20 ({a.cells}-cell {a.grid} grid)")
+    with open("/proc/loadavg") as f:
+        print("load average:", " ".join(f.read().split()[:3]))
     return 0
 
 

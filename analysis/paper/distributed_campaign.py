@@ -198,7 +198,8 @@ _sensor_out = _SENSOR_KERNEL.output
 
 def distributed_campaign(n_manoeuvres: int = 1342, seed: int = 0, *, truth: dict | None = None,
                          J: float | None = None, mass: float = 0.0, cells: int | None = None,
-                         grid: str | None = None, substeps: int | None = None, noise: bool = True,
+                         grid: str | None = None, substeps: int | None = None, calm_substeps: int | None = None,
+                         noise: bool = True,
                          dt: float = 0.002, design_: Design | None = None, **design_kw) -> tuple[Campaign, Extras]:
     """Simulate the bench with the distributed plant, sampled by the sensor block.
 
@@ -213,8 +214,9 @@ def distributed_campaign(n_manoeuvres: int = 1342, seed: int = 0, *, truth: dict
     J, mass : float
         Inertia about the contact centre (kg·m², default the block's 7.4e-4) and
         translating mass (kg, default 0: the bench's slider is guided).
-    cells, grid, substeps : optional
-        The plant's grid and integration (default the block's: 21, square, 2).
+    cells, grid, substeps, calm_substeps : optional
+        The plant's grid and integration (default the block's: 21, square, 8
+        substeps, calm stepping at 1; ``calm_substeps=substeps`` turns it off).
     noise : bool
         Sensor noise (the sensor block's defaults) or noiseless.
     dt : float
@@ -229,7 +231,8 @@ def distributed_campaign(n_manoeuvres: int = 1342, seed: int = 0, *, truth: dict
         ``noise``, ``sim_seconds``) and the per-sample ground truth.
     """
     kw = dict(truth or {})
-    for k, v in (("J", J), ("cells", cells), ("grid", grid), ("substeps", substeps)):
+    for k, v in (("J", J), ("cells", cells), ("grid", grid), ("substeps", substeps),
+                 ("calm_substeps", calm_substeps)):
         if v is not None:
             kw[k] = v
     plant = distributed_slider(mass=mass, **kw)
@@ -269,7 +272,8 @@ def distributed_campaign(n_manoeuvres: int = 1342, seed: int = 0, *, truth: dict
         t_start += n_samples[j] * dt
     meta = {f"truth.{k}": float(getattr(cp, k)) for k in PARAM_NAMES}
     meta["truth.zeta"] = float(cp.zeta)
-    meta.update({"plant_cells": float(pv["cells"]), "plant_substeps": float(pv["substeps"]), "J": float(pv["J"]),
+    meta.update({"plant_cells": float(pv["cells"]), "plant_substeps": float(pv["substeps"]),
+                 "plant_calm_substeps": float(pv["calm_substeps"]), "J": float(pv["J"]),
                  "mass": float(mass), "seed": float(seed), "noise": 1.0 if noise else 0.0,
                  "sim_seconds": round(sim_s, 3)})
     camp = Campaign(t=t, manoeuvre=man, f_n=fn, f_t=ft, tau=tau, omega=w, starts=starts, meta=meta,

@@ -16,8 +16,11 @@ campaign by (32)-(33), and splits the error of ω̂ by regime:
 - ``sliding``: |ω| > 0.01 rad/s.
 
 Run: ``python -m slipsim.analysis.paper.distributed_observer -o DIR [--manoeuvres N]
-[--cells 15] [--maxiter 30] [--no-identify]``; writes ``campaign.csv``,
-``observer_check.json``, ``observer_check.md`` and ``observer_regimes.png``.
+[--cells 21] [--substeps 8] [--maxiter 30] [--no-identify] [--reuse] [--params FILE]``;
+writes ``campaign.csv``, ``extras.npz`` (per-sample truth), ``observer_check.json``,
+``observer_check.md`` and ``observer_regimes.png``. ``--reuse`` reads the campaign
+back from DIR; ``--params`` takes the parameters ``slipsim identify DIR/campaign.csv``
+fitted (its ``params.yaml``) instead of fitting in process.
 """
 
 from __future__ import annotations
@@ -34,7 +37,8 @@ import numpy as np
 from slipsim.analysis.paper.campaign import save_campaign
 from slipsim.analysis.paper.distributed_campaign import distributed_campaign
 
-__all__ = ["regime_masks", "regime_rmse", "observer_check", "regimes_figure", "PAPER_RMSE"]
+__all__ = ["regime_masks", "regime_rmse", "observer_check", "regimes_figure", "save_extras", "load_extras",
+           "read_params", "PAPER_RMSE"]
 
 #: The paper's RMSE of ω̂ over its 1342 manoeuvres (§4), rad/s.
 PAPER_RMSE = 0.0222
@@ -56,14 +60,71 @@ def regime_masks(campaign, extras) -> dict[str, np.ndarray]:
 
 
 def regime_rmse(err: np.ndarray, masks: dict[str, np.ndarray]) -> dict[str, dict[str, float]]:
-    """RMSE (rad/s) and sample count per regime."""
-    return {k: {"rmse": float(math.sqrt(np.mean(err[m] ** 2))) if m.any() else math.nan, "n": int(m.sum())}
-            for k, m in masks.items()}
+    """RMSE (rad/s) over the finite samples, their count, and the count of samples where
+    the observer diverged (ω̂ not finite), per regime."""
+    fin = np.isfinite(err)
+    out = {}
+    for k, m in masks.items():
+        mf = m & fin
+        out[k] = {"rmse": float(math.sqrt(np.mean(err[mf] ** 2))) if mf.any() else math.nan, "n": int(mf.sum()),
+                  "n_nonfinite": int((m & ~fin).sum())}
+    return out
 
 
-def observer_check(out_dir, *, n_manoeuvres: int = 400, seed: int = 0, cells: int = 15, identify: bool = True,
-                   maxiter: int = 30, progress=None) -> dict:
-    """Campaign, RMSE at the plant's parameters and at the identified ones, regimes, figure."""
+def diverged_manoeuvres(campaign, omega_hat: np.ndarray) -> list[int]:
+    """Manoeuvres where the observer's ω̂ is not finite somewhere."""
+    return [int(j) for j in np.unique(campaign.manoeuvre[~np.isfinite(omega_hat)])]
+
+
+def save_extras(extras, path) -> Path:
+    """Write the per-sample ground truth of a campaign (:class:`Extras`) as ``.npz``."""
+    import dataclasses
+
+    np.savez(path, **{f.name: getattr(extras, f.name) for f in dataclasses.fields(extras)})
+    return Path(path)
+
+
+def load_extras(path, n_samples: int):
+    """Read :func:`save_extras`'s file; checks it has ``n_samples`` samples (one line error)."""
+    import dataclasses
+
+    from slipsim.analysis.paper.distributed_campaign import Extras
+
+    with np.load(path) as z:
+        names = [f.name for f in dataclasses.fields(Extras)]
+        missing = [k for k in names if k not in z.files]
+        if missing:
+            raise ValueError(f"{path}: not a campaign extras file (missing {', '.join(missing)})")
+        ex = Extras(**{k: np.asarray(z[k]) for k in names})
+    if ex.c_tilde.size != n_samples:
+        raise ValueError(f"{path}: {ex.c_tilde.size} samples, the campaign has {n_samples}")
+    return ex
+
+
+def read_params(path) -> dict[str, float]:
+    """The six contact parameters of a ``slipsim identify`` ``params.yaml`` (safe_load)."""
+    import yaml
+
+    from slipsim.analysis.paper.identification import PARAM_NAMES
+
+    d = yaml.safe_load(Path(path).read_text())
+    if not isinstance(d, dict) or any(k not in d for k in PARAM_NAMES):
+        raise ValueError(f"{path}: expected the parameters {', '.join(PARAM_NAMES)} (slipsim identify's params.yaml)")
+    return {k: float(d[k]) for k in PARAM_NAMES}
+
+
+def observer_check(out_dir, *, n_manoeuvres: int = 400, seed: int = 0, cells: int = 21, substeps: int = 8,
+                   identify: bool = True, maxiter: int = 30, reuse: bool = False, params_file=None,
+                   progress=None) -> dict:
+    """Campaign, RMSE at the plant's parameters and at the identified ones, regimes, figure.
+
+    The campaign is generated with the plant at ``cells`` and ``substeps`` every step
+    (calm stepping off: the settings at which the paper's experiments hold), written
+    to ``campaign.csv`` and ``extras.npz``; with ``reuse`` they are read back from
+    ``out_dir``. ``params_file`` (a ``slipsim identify`` ``params.yaml``) gives the
+    identified parameters instead of the in-process fit (``identify``).
+    """
+    from slipsim.analysis.paper.campaign_io import load_campaign
     from slipsim.analysis.paper.identification import PARAM_NAMES, ObserverCost
     from slipsim.analysis.paper.identification import identify as _identify
 
@@ -71,28 +132,46 @@ def observer_check(out_dir, *, n_manoeuvres: int = 400, seed: int = 0, cells: in
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    camp, ex = distributed_campaign(n_manoeuvres, seed, cells=cells)
-    say(f"campaign: {camp.n_manoeuvres} manoeuvres, {camp.n_samples} samples, {camp.meta['sim_seconds']:.1f} s")
-    save_campaign(camp, out / "campaign.csv", comments=[
-        "slipsim sliding campaign generated by the distributed-contact plant (distributed_slider)",
-        f"{camp.n_manoeuvres} manoeuvres at 500 Hz; truth.* are the plant's contact parameters",
-    ])
+    if reuse:
+        camp = load_campaign(out / "campaign.csv")
+        ex = load_extras(out / "extras.npz", camp.n_samples)
+        say(f"campaign read: {camp.n_manoeuvres} manoeuvres, {camp.n_samples} samples")
+    else:
+        camp, ex = distributed_campaign(n_manoeuvres, seed, cells=cells, substeps=substeps, calm_substeps=substeps)
+        say(f"campaign: {camp.n_manoeuvres} manoeuvres, {camp.n_samples} samples, {camp.meta['sim_seconds']:.1f} s")
+        save_campaign(camp, out / "campaign.csv", comments=[
+            "slipsim sliding campaign generated by the distributed-contact plant (distributed_slider)",
+            f"{camp.n_manoeuvres} manoeuvres at 500 Hz, {cells} cells, {substeps} substeps; truth.* are the plant's "
+            "contact parameters",
+        ])
+        save_extras(ex, out / "extras.npz")
     masks = regime_masks(camp, ex)
     truth = {k: camp.meta[f"truth.{k}"] for k in PARAM_NAMES}
-    report: dict = {"n_manoeuvres": camp.n_manoeuvres, "n_samples": camp.n_samples, "cells": cells,
-                    "seed": seed, "paper_rmse": PAPER_RMSE, "truth": truth, "sim_seconds": camp.meta["sim_seconds"]}
+    report: dict = {"n_manoeuvres": camp.n_manoeuvres, "n_samples": camp.n_samples,
+                    "cells": int(camp.meta.get("plant_cells", cells)),
+                    "substeps": int(camp.meta.get("plant_substeps", substeps)),
+                    "seed": seed, "paper_rmse": PAPER_RMSE, "truth": truth,
+                    "sim_seconds": camp.meta.get("sim_seconds", math.nan)}
     omega_hat = {}
     cost = ObserverCost(camp)  # the CoR estimator's c~max = 1.5 (paper §6)
     wh = cost.omega_hat(truth)
     omega_hat["truth, c~max 1.5"] = wh
     report["truth_cmax_1.5"] = regime_rmse(wh - camp.omega, masks)
-    if identify:
-        cost = ObserverCost(camp)
-        res = _identify(cost, truth, maxiter=maxiter, progress=say)
-        wh = cost.omega_hat(res.params)
+    report["diverged_truth"] = diverged_manoeuvres(camp, wh)
+    fitted = None
+    if params_file is not None:
+        fitted = {"params": read_params(params_file), "source": str(params_file)}
+    elif identify:
+        res = _identify(ObserverCost(camp), truth, maxiter=maxiter, progress=say)
+        fitted = {"params": res.params, "message": res.message, "iterations": res.n_iterations,
+                  "seconds": res.seconds}
+    if fitted is not None:
+        wh = cost.omega_hat(fitted["params"])
         omega_hat["identified, c~max 1.5"] = wh
-        report["identified"] = {"params": res.params, "message": res.message, "iterations": res.n_iterations,
-                                "seconds": res.seconds, "regimes": regime_rmse(wh - camp.omega, masks)}
+        fitted["regimes"] = regime_rmse(wh - camp.omega, masks)
+        fitted["diverged"] = diverged_manoeuvres(camp, wh)
+        fitted["relative_error"] = {k: fitted["params"][k] / truth[k] - 1.0 for k in PARAM_NAMES}
+        report["identified"] = fitted
     report["wall_seconds"] = time.perf_counter() - t0
     (out / "observer_check.json").write_text(json.dumps(report, indent=2, default=float))
     (out / "observer_check.md").write_text(_markdown(report))
@@ -104,17 +183,21 @@ def _markdown(r: dict) -> str:
     cols = [k for k in ("truth_cmax_1.5", "identified") if k in r]
     names = {"truth_cmax_1.5": "plant's parameters", "identified": "identified on the campaign"}
     lines = [f"# Reduced observer on a distributed-plant campaign ({r['n_manoeuvres']} manoeuvres, "
-             f"{r['cells']}-cell grid); paper RMSE {PAPER_RMSE} rad/s", "",
+             f"{r['cells']}-cell grid, {r['substeps']} substeps); paper RMSE {PAPER_RMSE} rad/s", "",
              "| regime | samples | " + " | ".join(names[c] for c in cols) + " |",
              "|---|---|" + "---|" * len(cols)]
     first = r[cols[0]]
     for reg, v in first.items():
         row = [f"{(r[c]['regimes'] if c == 'identified' else r[c])[reg]['rmse']:.4f}" for c in cols]
         lines.append(f"| {reg} | {v['n']} | " + " | ".join(row) + " |")
+    div = {"truth_cmax_1.5": r.get("diverged_truth", []), "identified": r.get("identified", {}).get("diverged", [])}
+    lines += ["", "RMSE over the samples where ω̂ is finite; the observer diverged (ω̂ not finite) in manoeuvres: "
+              + "; ".join(f"{names[c]}: {div[c] or 'none'}" for c in cols)]
     if "identified" in r:
         p = r["identified"]["params"]
-        lines += ["", "Identified: " + ", ".join(f"{k} = {v:.4g}" for k, v in p.items()),
-                  "Plant: " + ", ".join(f"{k} = {v:.4g}" for k, v in r["truth"].items())]
+        err = r["identified"]["relative_error"]
+        lines += ["", "| parameter | plant | identified | identified / plant − 1 |", "|---|---|---|---|"]
+        lines += [f"| {k} | {r['truth'][k]:.4g} | {v:.4g} | {100 * err[k]:+.1f} % |" for k, v in p.items()]
     return "\n".join(lines) + "\n"
 
 
@@ -149,7 +232,11 @@ def regimes_figure(camp, ex, omega_hat: dict, masks: dict, path) -> Path:
     ax[1].set_xlabel("true |c~| at the peak of |ω| (-)")
     ax[1].set_ylabel("RMSE per manoeuvre (rad/s)")
     ax[1].legend(fontsize=7)
-    j = int(np.argmax(np.where(ctp <= 1.5, per, -1.0)))  # the worst inside the saturation
+    bad = ~np.isfinite(per)
+    if bad.any():  # the observer diverged: drawn at the top of the panel
+        ax[1].plot(ctp[bad], np.full(bad.sum(), np.nanmax(per)), "rx", ms=6, label="observer diverged")
+        ax[1].legend(fontsize=7)
+    j = int(np.argmax(np.where((ctp <= 1.5) & ~bad, per, -1.0)))  # the worst inside the saturation
     a, b = st[j], st[j + 1]
     tt = camp.t[a:b] - camp.t[a]
     ax[2].plot(tt, camp.omega[a:b], "k", lw=1.2, label="true ω (distributed plant)")
@@ -174,12 +261,16 @@ def main(argv=None) -> int:
     ap.add_argument("-o", "--out", default="slipsim-observer-check")
     ap.add_argument("--manoeuvres", type=int, default=400)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--cells", type=int, default=15)
+    ap.add_argument("--cells", type=int, default=21)
+    ap.add_argument("--substeps", type=int, default=8)
     ap.add_argument("--maxiter", type=int, default=30)
     ap.add_argument("--no-identify", action="store_true")
+    ap.add_argument("--reuse", action="store_true", help="read OUT/campaign.csv and OUT/extras.npz")
+    ap.add_argument("--params", help="identified parameters: a 'slipsim identify' params.yaml")
     a = ap.parse_args(argv)
-    r = observer_check(a.out, n_manoeuvres=a.manoeuvres, seed=a.seed, cells=a.cells, identify=not a.no_identify,
-                       maxiter=a.maxiter, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    r = observer_check(a.out, n_manoeuvres=a.manoeuvres, seed=a.seed, cells=a.cells, substeps=a.substeps,
+                       identify=not a.no_identify, maxiter=a.maxiter, reuse=a.reuse, params_file=a.params,
+                       progress=lambda s: print(s, file=sys.stderr, flush=True))
     print(_markdown(r))
     return 0
 
