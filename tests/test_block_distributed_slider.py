@@ -398,7 +398,7 @@ def test_campaign_round_trip_and_observer_inside_the_saturation(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", ["exp2", "exp3"])
+@pytest.mark.parametrize("case", ["exp1", "exp2", "exp3", "exp4_full", "exp4_empty"])
 def test_paper_experiment_holds_with_the_distributed_plant(case):
     from slipsim.analysis.paper import experiments as E
 
@@ -471,3 +471,48 @@ def test_calm_stepping_agrees_with_the_full_substeps():
         ends_calm.append(np.all(yc[-100:, ns] == 1))
     # the calm path is used: at the start of every ramp, and through a settled stick
     assert min(shares) > 0.02 and any(ends_calm)
+
+
+# ---------------------------------------------------------------------------
+# the observer check's inputs and its regime RMSE
+# ---------------------------------------------------------------------------
+
+
+def test_regime_rmse_skips_and_counts_diverged_samples():
+    from slipsim.analysis.paper.distributed_observer import regime_rmse
+
+    rng = np.random.default_rng(5)
+    err = rng.normal(0.0, 0.02, 1000)
+    err[10:20] = np.nan
+    m = {"all": np.ones(1000, bool), "half": np.arange(1000) < 500}
+    r = regime_rmse(err, m)
+    fin = np.isfinite(err)
+    assert r["all"]["rmse"] == pytest.approx(math.sqrt(np.mean(err[fin] ** 2)))
+    assert r["all"]["n"] == 990 and r["all"]["n_nonfinite"] == 10 and r["half"]["n"] == 490
+
+
+def test_observer_check_inputs_bad_files_are_one_line_errors(tmp_path):
+    from slipsim.analysis.paper.distributed_observer import load_extras, read_params
+
+    (tmp_path / "p.yaml").write_text("mu: 0.5\nbeta_a: 1e9\n")
+    with pytest.raises(ValueError, match="expected the parameters"):
+        read_params(tmp_path / "p.yaml")
+    (tmp_path / "q.yaml").write_text("mu: 0.5\nbeta_a: 1e9\nsigma0: 1\nsigma_z: 0.1\ndelta: 0.002\ngamma: 0.2\n")
+    assert read_params(tmp_path / "q.yaml")["delta"] == 0.002
+    np.savez(tmp_path / "e.npz", c_tilde=np.zeros(3))
+    with pytest.raises(ValueError, match="not a campaign extras file"):
+        load_extras(tmp_path / "e.npz", 3)
+
+
+@pytest.mark.slow
+def test_observer_check_reuses_its_campaign_and_reads_identified_params(tmp_path):
+    from slipsim.analysis.paper.distributed_observer import observer_check
+
+    r1 = observer_check(tmp_path, n_manoeuvres=6, seed=3, cells=5, substeps=2, identify=False)
+    (tmp_path / "p.yaml").write_text("".join(f"{k}: {v!r}\n" for k, v in r1["truth"].items()))
+    r2 = observer_check(tmp_path, reuse=True, params_file=tmp_path / "p.yaml")
+    assert r2["n_samples"] == r1["n_samples"] and r2["cells"] == 5 and r2["substeps"] == 2
+    # the truth read back as "identified" parameters: the same RMSE, zero recovery error
+    assert r2["identified"]["regimes"]["all"]["rmse"] == pytest.approx(r1["truth_cmax_1.5"]["all"]["rmse"])
+    assert max(abs(v) for v in r2["identified"]["relative_error"].values()) < 1e-12
+    assert (tmp_path / "observer_regimes.png").stat().st_size > 10_000

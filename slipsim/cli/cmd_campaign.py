@@ -51,8 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plant", choices=("reduced", "distributed"), default="reduced",
                         help="the plant that generates the data: the reduced slider (default) or the independent "
                              "distributed_slider (analysis/paper/distributed_campaign.py)")
-    parser.add_argument("--cells", type=integer(1, 200), default=15,
-                        help="distributed plant: cells across the contact diameter (default 15)")
+    parser.add_argument("--cells", type=integer(1, 200), default=21,
+                        help="distributed plant: cells across the contact diameter (default 21, the block's)")
     parser.add_argument("--omega-range", type=number(0, 1e3, low_open=True), nargs=2, default=(0.05, 0.8), metavar=("LO", "HI"),
                         help="peak sliding velocity of the ramps, rising over the campaign, rad/s (default 0.05 0.8)")
     parser.add_argument("--no-range", action="store_true",
