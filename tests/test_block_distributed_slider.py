@@ -478,17 +478,22 @@ def test_calm_stepping_agrees_with_the_full_substeps():
 # ---------------------------------------------------------------------------
 
 
-def test_regime_rmse_skips_and_counts_diverged_samples():
-    from slipsim.analysis.paper.distributed_observer import regime_rmse
+def test_regime_rmse_leaves_out_diverged_manoeuvres():
+    from types import SimpleNamespace
+
+    from slipsim.analysis.paper.distributed_observer import diverged_manoeuvres, diverged_samples, regime_rmse
 
     rng = np.random.default_rng(5)
-    err = rng.normal(0.0, 0.02, 1000)
-    err[10:20] = np.nan
+    camp = SimpleNamespace(manoeuvre=np.repeat(np.arange(10), 100))
+    wh = rng.normal(0.0, 0.02, 1000)
+    wh[210] = np.nan  # manoeuvre 2 diverged to NaN, manoeuvre 7 to a huge finite value
+    wh[750] = 5e3
+    assert diverged_manoeuvres(camp, wh) == [2, 7]
+    ex = diverged_samples(camp, wh)
     m = {"all": np.ones(1000, bool), "half": np.arange(1000) < 500}
-    r = regime_rmse(err, m)
-    fin = np.isfinite(err)
-    assert r["all"]["rmse"] == pytest.approx(math.sqrt(np.mean(err[fin] ** 2)))
-    assert r["all"]["n"] == 990 and r["all"]["n_nonfinite"] == 10 and r["half"]["n"] == 490
+    r = regime_rmse(wh, m, ex)
+    assert r["all"]["rmse"] == pytest.approx(math.sqrt(np.mean(wh[~ex] ** 2)))
+    assert r["all"]["n"] == 800 and r["all"]["n_excluded"] == 200 and r["half"]["n"] == 400
 
 
 def test_observer_check_inputs_bad_files_are_one_line_errors(tmp_path):

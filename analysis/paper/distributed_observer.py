@@ -37,7 +37,7 @@ import numpy as np
 from slipsim.analysis.paper.campaign import save_campaign
 from slipsim.analysis.paper.distributed_campaign import distributed_campaign
 
-__all__ = ["regime_masks", "regime_rmse", "observer_check", "regimes_figure", "save_extras", "load_extras",
+__all__ = ["regime_masks", "regime_rmse", "diverged_samples", "diverged_manoeuvres", "DIVERGED", "observer_check", "regimes_figure", "save_extras", "load_extras",
            "read_params", "PAPER_RMSE"]
 
 #: The paper's RMSE of ω̂ over its 1342 manoeuvres (§4), rad/s.
@@ -59,21 +59,36 @@ def regime_masks(campaign, extras) -> dict[str, np.ndarray]:
     }
 
 
-def regime_rmse(err: np.ndarray, masks: dict[str, np.ndarray]) -> dict[str, dict[str, float]]:
-    """RMSE (rad/s) over the finite samples, their count, and the count of samples where
-    the observer diverged (ω̂ not finite), per regime."""
-    fin = np.isfinite(err)
+#: |ω̂| (rad/s) from which a manoeuvre counts as diverged (the identification's rule).
+DIVERGED = 1e3
+
+
+def diverged_samples(campaign, omega_hat: np.ndarray) -> np.ndarray:
+    """Per sample: its manoeuvre has a ω̂ that is not finite or reaches :data:`DIVERGED`."""
+    with np.errstate(invalid="ignore"):
+        bad = ~(np.abs(omega_hat) < DIVERGED)
+    man = np.unique(campaign.manoeuvre[bad])
+    return np.isin(campaign.manoeuvre, man)
+
+
+def regime_rmse(err: np.ndarray, masks: dict[str, np.ndarray], exclude: np.ndarray | None = None
+                ) -> dict[str, dict[str, float]]:
+    """RMSE (rad/s) over the finite samples not in ``exclude`` (diverged manoeuvres),
+    their count, and the count of samples left out, per regime."""
+    keep = np.isfinite(err)
+    if exclude is not None:
+        keep &= ~exclude
     out = {}
     for k, m in masks.items():
-        mf = m & fin
+        mf = m & keep
         out[k] = {"rmse": float(math.sqrt(np.mean(err[mf] ** 2))) if mf.any() else math.nan, "n": int(mf.sum()),
-                  "n_nonfinite": int((m & ~fin).sum())}
+                  "n_excluded": int((m & ~keep).sum())}
     return out
 
 
 def diverged_manoeuvres(campaign, omega_hat: np.ndarray) -> list[int]:
-    """Manoeuvres where the observer's ω̂ is not finite somewhere."""
-    return [int(j) for j in np.unique(campaign.manoeuvre[~np.isfinite(omega_hat)])]
+    """Manoeuvres where the observer diverged (:func:`diverged_samples`)."""
+    return [int(j) for j in np.unique(campaign.manoeuvre[diverged_samples(campaign, omega_hat)])]
 
 
 def save_extras(extras, path) -> Path:
@@ -115,7 +130,7 @@ def read_params(path) -> dict[str, float]:
 
 def observer_check(out_dir, *, n_manoeuvres: int = 400, seed: int = 0, cells: int = 21, substeps: int = 8,
                    identify: bool = True, maxiter: int = 30, reuse: bool = False, params_file=None,
-                   progress=None) -> dict:
+                   prefilter_hz: float = 0.0, progress=None) -> dict:
     """Campaign, RMSE at the plant's parameters and at the identified ones, regimes, figure.
 
     The campaign is generated with the plant at ``cells`` and ``substeps`` every step
@@ -123,6 +138,10 @@ def observer_check(out_dir, *, n_manoeuvres: int = 400, seed: int = 0, cells: in
     to ``campaign.csv`` and ``extras.npz``; with ``reuse`` they are read back from
     ``out_dir``. ``params_file`` (a ``slipsim identify`` ``params.yaml``) gives the
     identified parameters instead of the in-process fit (``identify``).
+    ``prefilter_hz`` > 0 low-passes the campaign (f_t, τ, f_n and the true ω,
+    :func:`analysis.paper.identification.prefilter`) before the observer runs, as
+    ``slipsim identify --prefilter`` does for its fit. Manoeuvres where ω̂
+    diverges (:func:`diverged_samples`) are left out of the RMSE and listed.
     """
     from slipsim.analysis.paper.campaign_io import load_campaign
     from slipsim.analysis.paper.identification import PARAM_NAMES, ObserverCost
@@ -145,18 +164,22 @@ def observer_check(out_dir, *, n_manoeuvres: int = 400, seed: int = 0, cells: in
             "contact parameters",
         ])
         save_extras(ex, out / "extras.npz")
+    if prefilter_hz > 0.0:
+        from slipsim.analysis.paper.identification import prefilter
+
+        camp = prefilter(camp, prefilter_hz)
     masks = regime_masks(camp, ex)
     truth = {k: camp.meta[f"truth.{k}"] for k in PARAM_NAMES}
     report: dict = {"n_manoeuvres": camp.n_manoeuvres, "n_samples": camp.n_samples,
                     "cells": int(camp.meta.get("plant_cells", cells)),
                     "substeps": int(camp.meta.get("plant_substeps", substeps)),
-                    "seed": seed, "paper_rmse": PAPER_RMSE, "truth": truth,
+                    "seed": seed, "paper_rmse": PAPER_RMSE, "truth": truth, "prefilter_hz": prefilter_hz,
                     "sim_seconds": camp.meta.get("sim_seconds", math.nan)}
     omega_hat = {}
     cost = ObserverCost(camp)  # the CoR estimator's c~max = 1.5 (paper §6)
     wh = cost.omega_hat(truth)
     omega_hat["truth, c~max 1.5"] = wh
-    report["truth_cmax_1.5"] = regime_rmse(wh - camp.omega, masks)
+    report["truth_cmax_1.5"] = regime_rmse(wh - camp.omega, masks, diverged_samples(camp, wh))
     report["diverged_truth"] = diverged_manoeuvres(camp, wh)
     fitted = None
     if params_file is not None:
@@ -168,7 +191,7 @@ def observer_check(out_dir, *, n_manoeuvres: int = 400, seed: int = 0, cells: in
     if fitted is not None:
         wh = cost.omega_hat(fitted["params"])
         omega_hat["identified, c~max 1.5"] = wh
-        fitted["regimes"] = regime_rmse(wh - camp.omega, masks)
+        fitted["regimes"] = regime_rmse(wh - camp.omega, masks, diverged_samples(camp, wh))
         fitted["diverged"] = diverged_manoeuvres(camp, wh)
         fitted["relative_error"] = {k: fitted["params"][k] / truth[k] - 1.0 for k in PARAM_NAMES}
         report["identified"] = fitted
@@ -191,7 +214,8 @@ def _markdown(r: dict) -> str:
         row = [f"{(r[c]['regimes'] if c == 'identified' else r[c])[reg]['rmse']:.4f}" for c in cols]
         lines.append(f"| {reg} | {v['n']} | " + " | ".join(row) + " |")
     div = {"truth_cmax_1.5": r.get("diverged_truth", []), "identified": r.get("identified", {}).get("diverged", [])}
-    lines += ["", "RMSE over the samples where ω̂ is finite; the observer diverged (ω̂ not finite) in manoeuvres: "
+    lines += ["", f"Prefilter {r.get('prefilter_hz', 0.0):g} Hz (0 = raw). RMSE without the manoeuvres where the "
+              f"observer diverged (ω̂ not finite or >= {DIVERGED:g} rad/s): "
               + "; ".join(f"{names[c]}: {div[c] or 'none'}" for c in cols)]
     if "identified" in r:
         p = r["identified"]["params"]
@@ -228,11 +252,11 @@ def regimes_figure(camp, ex, omega_hat: dict, masks: dict, path) -> Path:
     ax[1].loglog(ctp[~fall], per[~fall], ".", ms=4, label="constant f_n")
     ax[1].loglog(ctp[fall], per[fall], ".", ms=4, label="falling f_n")
     ax[1].axvline(1.5, color="0.4", ls=":", lw=0.8)
-    ax[1].annotate("estimator saturation c~ = 1.5", (1.5, 0.9), xycoords=("data", "axes fraction"), fontsize=7)
+    ax[1].annotate(" estimator saturation c~ = 1.5", (1.5, 0.04), xycoords=("data", "axes fraction"), fontsize=7)
     ax[1].set_xlabel("true |c~| at the peak of |ω| (-)")
-    ax[1].set_ylabel("RMSE per manoeuvre (rad/s)")
+    ax[1].set_ylabel("RMSE per manoeuvre,\nplant's parameters (rad/s)")
     ax[1].legend(fontsize=7)
-    bad = ~np.isfinite(per)
+    bad = ~(per < DIVERGED)
     if bad.any():  # the observer diverged: drawn at the top of the panel
         ax[1].plot(ctp[bad], np.full(bad.sum(), np.nanmax(per)), "rx", ms=6, label="observer diverged")
         ax[1].legend(fontsize=7)
@@ -267,9 +291,11 @@ def main(argv=None) -> int:
     ap.add_argument("--no-identify", action="store_true")
     ap.add_argument("--reuse", action="store_true", help="read OUT/campaign.csv and OUT/extras.npz")
     ap.add_argument("--params", help="identified parameters: a 'slipsim identify' params.yaml")
+    ap.add_argument("--prefilter", type=float, default=0.0, help="low-pass the campaign at HZ first (0 = none)")
     a = ap.parse_args(argv)
     r = observer_check(a.out, n_manoeuvres=a.manoeuvres, seed=a.seed, cells=a.cells, substeps=a.substeps,
                        identify=not a.no_identify, maxiter=a.maxiter, reuse=a.reuse, params_file=a.params,
+                       prefilter_hz=a.prefilter,
                        progress=lambda s: print(s, file=sys.stderr, flush=True))
     print(_markdown(r))
     return 0

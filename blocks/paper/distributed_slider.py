@@ -37,7 +37,12 @@ block sees its inputs). An adaptive Rosenbrock over the ~700 cell states with a
 dense Jacobian would cost ~700³ flops per step. The outputs at t_k are the
 friction wrench averaged over the step that ended at t_k (the impulse over dt: what
 moved the body), so the block has no direct feedthrough and the sensor sees the
-load one step (1 ms) late. Accuracy (first order in h = dt/substeps) against
+load one step (1 ms) late. Calm stepping: each step is first taken with
+``calm_substeps`` (default 1) and kept when the contact moved less than
+``calm_fraction`` (1e-3) of its load-weighted bristle bound Σ F_c z_max / Σ F_c over
+the step (every cell deep in its linear elastic range, where one implicit step is
+as good as eight) and Newton converged; otherwise the step is redone from its start
+at ``substeps``. The output ``substeps`` says which it took. Accuracy (first order in h = dt/substeps) against
 scipy's Radau on the continuous equations: see ``tests/test_block_distributed_slider.py``
 and the README section.
 
@@ -59,7 +64,7 @@ lateral friction force), ``v_x``, ``v_y`` (m/s, contact-centre velocity),
 ``c_tilde_y`` (-, lateral CoR coordinate), ``slide`` (-, fraction of f_n on cells at
 their Coulomb bound: 1 = gross slip), ``power`` (W, mean power of the friction over
 the step, >= 0 minus the bristle energy rate), ``energy`` (J, bristle energy),
-``rho`` (m).
+``rho`` (m), ``substeps`` (-, substeps the last step took).
 """
 
 from __future__ import annotations
@@ -314,6 +319,13 @@ def distributed_slider(*, name=None, dt=None, **given):
         empty cans stop with a NaN: the loop with the light can's mass is not stable
         at that step. At 4 exp. 1 holds but the full can still stops; at 8 every
         paper experiment holds at the reduced model's force (issue #11 note).
+    calm_substeps : int
+        Substeps tried first (>= 1, default 1); kept while the contact is calm (it
+        moves less than ``calm_fraction`` of the bristle bound in the step), else
+        the step is redone at ``substeps``. ``calm_substeps >= substeps``: off.
+    calm_fraction : float
+        Calm threshold: cell displacement bound (|v_x| + |v_y| + |ω| ρ) dt over the
+        load-weighted bristle bound (-, >= 0; default 1e-3).
     J, mass : float
         Inertia about the contact centre (kg·m², > 0; default 7.4e-4, the
         slider's) and translating mass (kg, >= 0; default 0).
@@ -334,7 +346,7 @@ def distributed_slider(*, name=None, dt=None, **given):
     SlipBlock
         Inputs ``f_ext``, ``tau_ext``, ``f_n``; outputs ``f_t``, ``tau``, ``omega``,
         ``z``, ``c_tilde``, ``y``, ``theta``, ``slip``, ``f_x``, ``v_x``, ``v_y``,
-        ``c_tilde_y``, ``slide``, ``power``, ``energy``, ``rho``.
+        ``c_tilde_y``, ``slide``, ``power``, ``energy``, ``rho``, ``substeps``.
     """
     v = params(DISTRIBUTED_SLIDER, given)
     dt = check_dt(DISTRIBUTED_SLIDER.default_dt if dt is None else dt, DISTRIBUTED_SLIDER)
