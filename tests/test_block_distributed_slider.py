@@ -330,6 +330,8 @@ def test_swap_plant_in_a_shipped_diagram():
     ({"substeps": 0}, "substeps"),
     ({"dt": 0.0}, "must be > 0"),
     ({"mass": -1.0}, "mass"),
+    ({"calm_substeps": 0}, "calm_substeps"),
+    ({"calm_fraction": -0.1}, "calm_fraction"),
 ])
 def test_bad_parameters_are_one_line_errors(kw, msg):
     with pytest.raises(ValueError, match=msg) as e:
