@@ -330,6 +330,8 @@ def test_swap_plant_in_a_shipped_diagram():
     ({"substeps": 0}, "substeps"),
     ({"dt": 0.0}, "must be > 0"),
     ({"mass": -1.0}, "mass"),
+    ({"calm_substeps": 0}, "calm_substeps"),
+    ({"calm_fraction": -0.1}, "calm_fraction"),
 ])
 def test_bad_parameters_are_one_line_errors(kw, msg):
     with pytest.raises(ValueError, match=msg) as e:
@@ -398,7 +400,7 @@ def test_campaign_round_trip_and_observer_inside_the_saturation(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", ["exp2", "exp3"])
+@pytest.mark.parametrize("case", ["exp1", "exp2", "exp3", "exp4_full", "exp4_empty"])
 def test_paper_experiment_holds_with_the_distributed_plant(case):
     from slipsim.analysis.paper import experiments as E
 
@@ -419,3 +421,105 @@ def test_exp1_holds_with_the_distributed_plant_given_the_cor_deadband():
     r = E.run_case("exp1", plant="distributed", params={"cor.tau_deadband": 0.0033})
     h = E.measure_case(E._cases()["exp1"], r)["hold"]
     assert h["f_n"] == pytest.approx(5.0, rel=0.01) and h["S"] == pytest.approx(0.8, abs=0.01)
+
+
+# ---------------------------------------------------------------------------
+# calm stepping: 1 substep while the contact barely moves, the full substeps otherwise
+# ---------------------------------------------------------------------------
+
+
+def _calm_case(rng, b, cp):
+    """A seeded load ramp (inside or beyond the LS, either twist sign), f_n constant or falling."""
+    g = grid_of(b)
+    f_n0 = float(np.exp(rng.uniform(np.log(0.5), np.log(8.0))))
+    c = float(rng.choice([-1.0, 1.0]) * rng.uniform(0.0, 3.0))
+    a = float(rng.uniform(0.3, 1.3))
+    fall = float(rng.choice([0.0, 0.4]))
+    w = steady_wrench(g, c)
+
+    def u(t):
+        s = min(t / 0.3, 1.0)
+        f_n = f_n0 * (1.0 - fall * s)
+        rho0 = cp.delta * f_n0**cp.gamma
+        return [-s * a * w[1] * cp.mu * f_n0, -s * a * w[2] * cp.mu * f_n0 * rho0, f_n]
+
+    return u, a
+
+
+def test_calm_stepping_agrees_with_the_full_substeps():
+    """Generated loads of both signs, in stick and in gross sliding, f_n constant or falling:
+    the calm steps (1 substep) change f_t, τ by < 0.5 % of the peak and ω by < 1 % of its peak
+    against every step at 8 substeps; they are taken in stick, and never while sliding."""
+    cp = C.contact_params("small_resin_block")
+    rng = np.random.default_rng(11)
+    kw = dict(object="small_resin_block", cells=9, mass=0.02)
+    calm = distributed_slider(**kw)
+    full = distributed_slider(calm_substeps=8, **kw)
+    ns = list(OUT).index("energy") + 2  # the 'substeps' output
+    shares, ends_calm = [], []
+    for _ in range(6):
+        u, a = _calm_case(rng, calm, cp)
+        yc, _ = _run(calm, u, 500)
+        yf, _ = _run(full, u, 500)
+        for sig in ("f_t", "tau"):
+            k = OUT[sig]
+            assert np.abs(yc[:, k] - yf[:, k]).max() <= 5e-3 * np.abs(yf[:, k]).max() + 1e-12
+        k = OUT["omega"]
+        assert np.abs(yc[:, k] - yf[:, k]).max() <= 1e-2 * np.abs(yf[:, k]).max() + 1e-9
+        assert np.all(yf[:, ns] == 8)
+        fast = np.abs(yf[:, OUT["omega"]]) * yf[:, OUT["rho"]] > 1e-6
+        assert np.all(yc[fast, ns] == 8)
+        shares.append(np.mean(yc[:, ns] == 1))
+        ends_calm.append(np.all(yc[-100:, ns] == 1))
+    # the calm path is used: at the start of every ramp, and through a settled stick
+    assert min(shares) > 0.02 and any(ends_calm)
+
+
+# ---------------------------------------------------------------------------
+# the observer check's inputs and its regime RMSE
+# ---------------------------------------------------------------------------
+
+
+def test_regime_rmse_leaves_out_diverged_manoeuvres():
+    from types import SimpleNamespace
+
+    from slipsim.analysis.paper.distributed_observer import diverged_manoeuvres, diverged_samples, regime_rmse
+
+    rng = np.random.default_rng(5)
+    camp = SimpleNamespace(manoeuvre=np.repeat(np.arange(10), 100))
+    wh = rng.normal(0.0, 0.02, 1000)
+    wh[210] = np.nan  # manoeuvre 2 diverged to NaN, manoeuvre 7 to a huge finite value
+    wh[750] = 5e3
+    assert diverged_manoeuvres(camp, wh) == [2, 7]
+    ex = diverged_samples(camp, wh)
+    m = {"all": np.ones(1000, bool), "half": np.arange(1000) < 500}
+    r = regime_rmse(wh, m, ex)
+    assert r["all"]["rmse"] == pytest.approx(math.sqrt(np.mean(wh[~ex] ** 2)))
+    assert r["all"]["n"] == 800 and r["all"]["n_excluded"] == 200 and r["half"]["n"] == 400
+
+
+def test_observer_check_inputs_bad_files_are_one_line_errors(tmp_path):
+    from slipsim.analysis.paper.distributed_observer import load_extras, read_params
+
+    (tmp_path / "p.yaml").write_text("mu: 0.5\nbeta_a: 1e9\n")
+    with pytest.raises(ValueError, match="expected the parameters"):
+        read_params(tmp_path / "p.yaml")
+    (tmp_path / "q.yaml").write_text("mu: 0.5\nbeta_a: 1e9\nsigma0: 1\nsigma_z: 0.1\ndelta: 0.002\ngamma: 0.2\n")
+    assert read_params(tmp_path / "q.yaml")["delta"] == 0.002
+    np.savez(tmp_path / "e.npz", c_tilde=np.zeros(3))
+    with pytest.raises(ValueError, match="not a campaign extras file"):
+        load_extras(tmp_path / "e.npz", 3)
+
+
+@pytest.mark.slow
+def test_observer_check_reuses_its_campaign_and_reads_identified_params(tmp_path):
+    from slipsim.analysis.paper.distributed_observer import observer_check
+
+    r1 = observer_check(tmp_path, n_manoeuvres=6, seed=3, cells=5, substeps=2, identify=False)
+    (tmp_path / "p.yaml").write_text("".join(f"{k}: {v!r}\n" for k, v in r1["truth"].items()))
+    r2 = observer_check(tmp_path, reuse=True, params_file=tmp_path / "p.yaml")
+    assert r2["n_samples"] == r1["n_samples"] and r2["cells"] == 5 and r2["substeps"] == 2
+    # the truth read back as "identified" parameters: the same RMSE, zero recovery error
+    assert r2["identified"]["regimes"]["all"]["rmse"] == pytest.approx(r1["truth_cmax_1.5"]["all"]["rmse"])
+    assert max(abs(v) for v in r2["identified"]["relative_error"].values()) < 1e-12
+    assert (tmp_path / "observer_regimes.png").stat().st_size > 10_000
