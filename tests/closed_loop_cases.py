@@ -29,6 +29,7 @@ F_N_MIN = 1.0  # N: lighter holds are redrawn (see draw: known failures below it
 DURATION = 16.0  # s: lift 1 -> 3 s, disturbances before 8 s, the last 2 s measured
 STD = (0.1 / 3, 0.002 / 3, 0.1 / 3)  # the sensor block's default noise (N, N*m, N)
 TAU_SIDE = 0.1  # s: the side filter a noisy diagram uses (blocks/paper/cor_estimator.py)
+TAU_COR = 0.5  # s: the low-pass of the wrench |c~| is computed from with noise (cor_estimator.py, tau_cor)
 
 
 @dataclass
@@ -51,6 +52,7 @@ class LoopCase:
         if self.noise:
             p.update({"sensor.std_f_t": STD[0], "sensor.std_tau": STD[1], "sensor.std_f_n": STD[2],
                       "sensor.seed": 1000 + self.index, "cor.tau_side": TAU_SIDE,
+                      "cor.tau_cor": TAU_COR,
                       "cor.tau_deadband": side_band_for_noise(STD[1], tau_side=TAU_SIDE)})
         return p
 

@@ -208,7 +208,9 @@ def _paper_sides(ft, tau, fn, b):
     at tau = 0 exactly (no side in (13)) the previous side where a flip would matter."""
     from slipsim.blocks.paper.contact import nb_cor, nb_g, nb_radius
 
-    pc = b.kernel.p[4:]
+    from slipsim.blocks.paper.cor_estimator import COR_ESTIMATOR
+
+    pc = b.kernel.p[COR_ESTIMATOR.layout.index("contact"):]
     cmax = b.kernel.p[0]
     out = np.empty(len(ft))
     c_prev = 0.0
@@ -291,7 +293,66 @@ def test_side_filter_by_hand():
 
 
 @pytest.mark.parametrize("bad", [-1e-4, float("nan"), float("inf"), "0.002", True])
-@pytest.mark.parametrize("name", ["tau_deadband", "tau_side", "side_tol"])
+@pytest.mark.parametrize("name", ["tau_deadband", "tau_side", "side_tol", "tau_cor"])
 def test_bad_deadband(bad, name):
     with pytest.raises(ValueError, match=name):
         cor_estimator(**{name: bad})
+
+
+def test_cor_filter_against_scipy_lfilter():
+    """tau_cor: |c~| is (13)-(15) of the first-order low-pass of (f_t, tau) (scipy's lfilter
+    of the same difference equation, then the numpy layer of the contact module), y (20)
+    is tau - c f_t of the sample; generated wrench sequences (loads, both torque signs,
+    noise), the side rule off so that the sign is the paper's on tau itself."""
+    from scipy.signal import lfilter
+
+    rng = np.random.default_rng(33)
+    cp = contact_params("plastic_bottle")
+    for case in range(4):
+        n = 400
+        f_t = rng.uniform(0.5, 5.0) * (1.0 + 0.05 * np.sin(np.arange(n) / 40.0)) + rng.normal(0, STD_F, n)
+        tau = rng.choice([-1, 1]) * rng.uniform(0.2e-3, 3e-3) + rng.normal(0, STD_TAU, n)
+        f_n = np.full(n, rng.uniform(3.0, 12.0))
+        T = rng.uniform(0.05, 1.0)
+        b = cor_estimator(object="plastic_bottle", tau_cor=T, side_tol=0.0, c_tilde_max=10.0)
+        a = 0.002 / (T + 0.002)
+        assert b.nstates == 3 and b.kernel.p[4] == pytest.approx(a)
+        fc = lfilter([a], [1.0, a - 1.0], f_t)
+        tc = lfilter([a], [1.0, a - 1.0], tau)
+        got = _run(b, f_t, tau, f_n)
+        mag = np.abs(estimate_cor(fc, tc, f_n, cp, c_tilde_max=10.0))
+        side = -np.sign(f_t) * np.sign(tau)
+        np.testing.assert_allclose(got[:, 0], side * mag, rtol=1e-9, atol=1e-12)
+        rho = contact_radius(f_n, cp)
+        np.testing.assert_allclose(got[:, 2], tau - got[:, 0] * rho * f_t, rtol=1e-9, atol=1e-15)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_cor_filter_keeps_y_of_a_noisy_near_translation(seed):
+    """Issue #10: near-translations (c~ 2-8 with the saturation at 10, torques 0.4-1 N*mm,
+    beyond the side band) under the sensor's default noise, the side rule as in a noisy
+    diagram (tau_side 0.1 s, band 5 sigma of tau_s). Without the filter the sample-to-
+    sample change of y (20), what the observer (21)-(22) reads as slip, is many times that
+    of y with the load's exact c (dy/dtau grows as c~^2); with tau_cor = 0.5 s it is within
+    10 % of it, and the mean |c~| is the noiseless one within 5 %."""
+    rng = np.random.default_rng(seed)
+    cp = contact_params("big_resin_block")
+    side = {"tau_side": 0.1, "tau_deadband": side_band_for_noise(STD_TAU, tau_side=0.1)}
+    n, done = 5000, 0
+    while done < 3:
+        ft0 = rng.uniform(1.5, 5.0)
+        tau0 = rng.choice([-1, 1]) * rng.uniform(0.4e-3, 1.0e-3)
+        fn0 = rng.uniform(3.0, 8.0)
+        ct0 = float(estimate_cor(ft0, tau0, fn0, cp, c_tilde_max=10.0))
+        if not 2.0 < abs(ct0) < 8.0:
+            continue
+        done += 1
+        c0 = ct0 * float(contact_radius(fn0, cp))
+        f_t, tau, f_n = _noisy(np.full(n, ft0), np.full(n, tau0), np.full(n, fn0), n, seed=seed + 10 * done)
+        dy_exact = np.std(np.diff(tau - c0 * f_t)[n // 2:])  # y's own noise with the load's CoR
+        raw = _run(cor_estimator(object="big_resin_block", c_tilde_max=10.0, **side), f_t, tau, f_n)
+        filt = _run(cor_estimator(object="big_resin_block", c_tilde_max=10.0, tau_cor=0.5, **side), f_t, tau, f_n)
+        k = n // 2  # well after the filter's start (3 T = 750 samples)
+        assert np.std(np.diff(raw[k:, 2])) > 3.0 * dy_exact
+        assert np.std(np.diff(filt[k:, 2])) < 1.1 * dy_exact
+        assert abs(np.mean(np.abs(filt[k:, 0])) - abs(ct0)) < 0.05 * abs(ct0)

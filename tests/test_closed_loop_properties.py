@@ -11,15 +11,23 @@ or at the plant's 10, sensor noise on some). Properties:
   that load at that force within 0.02, and is 0.8 +- 0.02 wherever the estimator's
   CoR is not saturated (a saturated 1.5 reads a near translation's S up to 5 % low
   against the plant: blocks/paper/slider.py, "Coulomb's limit");
-* with noise (the sensor's default, loads >= 2 N): the side of the CoR agrees with the
-  plant's, the force is not below the quasi-static one by more than 3 % and the
-  plant's S is at most 0.83 (noise rectified by |C_d| only adds force; the mean
-  over 2 s of a noisy hold wanders by about 2 %).
+* with noise (the sensor's default, loads >= 2 N; the estimator computes |c~| from the
+  wrench low-passed over ``cor.tau_cor`` = 0.5 s, blocks/paper/cor_estimator.py): the
+  same properties two-sided with the noise's tolerance: the force within
+  ``NOISY_F_TOL`` = 2.5 % of the quasi-static one, the plant's S within 0.02 of the
+  contact model's at that force and within ``NOISY_S_TOL`` = 0.025 of 0.8 (or the
+  saturated band). Why 2.5 %: the mean of f_n over the 2 s window of a noisy hold is
+  itself random (the PI integrates the noise of S, whose slow part a 2 s mean does
+  not remove); over 5 noise seeds its standard deviation was 0.4 % (case 129, a
+  4.9 mm lever), 0.5 % (137) and 0.8 % (136, a 0.12 mm lever), so 3 sigma of the worst
+  is 2.4 %; S moves by about S x that (0.02), plus the noiseless 0.005.
+  Before tau_cor (the paper's (13) on each sample) 14 of the 56 noisy holds were more
+  than 3 % above the quasi-static force, up to 2.59x (module docstring of the estimator).
 
 The loop's PI uses the share rule (``pi.f_nd_input``, blocks/paper/pi.py): with
 the paper's PI heavy loads stay in a stick-slip limit cycle (tested below).
 
-16 cases in the default suite (~15 s), 236 behind ``slow``.
+17 cases in the default suite (~15 s), 235 behind ``slow``.
 """
 
 import sys
@@ -32,37 +40,42 @@ sys.path.insert(0, str(Path(__file__).parent))
 from closed_loop_cases import draw, loop_diagram, measure  # noqa: E402
 
 SAT_S_MAX = 0.8 * 1.052 / 1.0011 + 0.02  # S of the plant when a saturated 1.5 reads 0.8 at tau = 0
+NOISY_F_TOL = 0.025  # 3 sigma of the 2 s mean of a noisy hold (module docstring)
+NOISY_S_TOL = 0.025  # 0.8 x NOISY_F_TOL (S ~ 1/f_n near the hold) + 0.005
+
+
+def hold_errors(m, c_tilde_max, noise):
+    """The properties of the module docstring not met by measure() ``m`` (empty: all hold)."""
+    f_tol, s_tol = (NOISY_F_TOL, NOISY_S_TOL) if noise else (0.01, 0.02)
+    bad = []
+    if not noise and not m["steady"]:  # with noise f_n wanders: its drift is no test of a hold
+        bad.append("not steady")
+    if abs(m["f_n"] / m["f_qs"] - 1.0) > f_tol:
+        bad.append(f"f_n/f_qs {m['f_n'] / m['f_qs']:.4f}")
+    if abs(m["S_plant"] - m["S_plant_model"]) >= 0.02:
+        bad.append(f"S_plant {m['S_plant']:.4f} vs the model's {m['S_plant_model']:.4f}")
+    if not m["est_saturated"] or c_tilde_max >= 10.0:
+        if abs(m["S_plant"] - 0.8) >= s_tol:
+            bad.append(f"S_plant {m['S_plant']:.4f}")
+    elif not 0.8 - s_tol < m["S_plant"] < SAT_S_MAX + (s_tol - 0.02):
+        bad.append(f"S_plant {m['S_plant']:.4f} (saturated)")
+    if abs(m["tau"]) > 0.01 * 0.0025 * m["f_n"] and m["side_agree"] <= 0.99:  # below, either side gives |y|
+        bad.append(f"side agrees {m['side_agree']:.3f}")
+    return bad
 
 
 def _check(i):
     case = draw(i)
     m = measure(case)
-    what = f"case {i}: {case} -> {m}"
-    if not case.noise:  # with noise f_n wanders: its drift is no test of a hold
-        assert m["steady"], what
-    side_matters = abs(m["tau"]) > 0.01 * 0.0025 * m["f_n"]  # below this, either side gives the same |y|
-    if not case.noise:
-        assert m["f_n"] == pytest.approx(m["f_qs"], rel=0.01), what
-        assert abs(m["S_plant"] - m["S_plant_model"]) < 0.02, what
-        if not m["est_saturated"] or case.c_tilde_max >= 10.0:
-            assert abs(m["S_plant"] - 0.8) < 0.02, what
-        else:
-            assert 0.78 < m["S_plant"] < SAT_S_MAX, what
-    else:
-        assert m["f_n"] > 0.97 * m["f_qs"], what
-        # a saturated 1.5 reads a near translation's S low, with noise as without (the
-        # noisy holds at plant S 0.838-0.842 are that: S_est 0.800, S_plant equal to the
-        # contact model's S at the held force within 3e-4)
-        s_max = SAT_S_MAX if (m["est_saturated"] and case.c_tilde_max < 10.0) else 0.83
-        assert m["S_plant"] < s_max, what
-    if side_matters:
-        assert m["side_agree"] > 0.99, what
+    assert not hold_errors(m, case.c_tilde_max, case.noise), f"case {i}: {case} -> {m}: {hold_errors(m, case.c_tilde_max, case.noise)}"
 
 
 # default subset: the first 13 generated cases and one of each former failure of issue #10
 # (89: a sliding pendulum through tau = 0 stopped the integrator; 123: open fingers under
-# noise made the observer NaN; 139: a 0.99 kg bottle in a limit cycle with the paper's PI)
-DEFAULT = list(range(13)) + [89, 123, 139]
+# noise made the observer NaN; 139: a 0.99 kg bottle in a limit cycle with the paper's PI;
+# 136: a noisy near-translation, 0.124 mm lever, held at 2.59x the quasi-static force
+# before tau_cor)
+DEFAULT = list(range(13)) + [89, 123, 136, 139]
 
 
 @pytest.mark.parametrize("i", DEFAULT)

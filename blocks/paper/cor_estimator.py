@@ -73,11 +73,39 @@ shipped diagram with a noisy sensor (``diagrams/slip_avoidance.yaml``) and
 defaults stay the paper's algorithm exactly: the paper's diagrams run
 noiseless, and the identification fits use the paper's estimator.
 
+The CoR of a noisy near-translation (``tau_cor`` = T_c, s; a third documented
+deviation, off by default). Inside the LS, (13)–(14) give |c~| ∝ |f_t|^(γ+1)/|τ|
+for a large c~, so y = τ − c~ρ f_t of (20) is K/τ-like and its sensitivity
+dy/dτ = 1 − ρ f_t dc~/dτ grows as c~²: 79 for a 0.395 kg big resin block on a
+0.124 mm lever (c~ 4.2), 276 for a 1.03 kg bottle on 0.13 mm (c~ 7.8), with the
+estimator's saturation at 10. The sensor's torque noise (σ_τ = 0.67 N·mm,
+larger than these loads' torques) then swings y by 1.7e-2 N·m (std) for
+6.7e-4 N·m on τ; the observer (21)–(22) reads each swing as slip and |C_d ω̂|
+(35) rectifies it into force: before this option 14 of the 56 noisy generated
+holds of ``tests/test_closed_loop_properties.py`` settled more than 3 % above the
+quasi-static force, up to 2.59x. With T_c > 0, |c~| of (13)–(15) is computed
+from the first-order low-pass (f_t,c, τ_c) of the sampled (f_t, τ) (gain
+α_c = dt/(T_c + dt), as the side filter), while y (20) keeps the sample's τ
+and f_t (the observer must see a slip's torque at once; only c moves slowly):
+the noise on τ_c is σ_τ √(α_c/(2 − α_c)) (T_c = 0.5 s at 500 Hz: 0.045 σ_τ,
+0.030 N·mm). Measured on the 56 noisy holds (f_n / quasi-static force over the
+last 2 s): T_c = 0 (the paper's (13)): 0.995–2.59, 39 within 1 %; T_c = 0.1 s:
+up to 1.35, 53 within 1 %; 0.3 s: 0.991–1.021, 54; 0.5 s: 0.991–1.012, 55
+(the 56th, 136, at 1.2 %); 1 s left a 1.03 kg bottle (case 62) 1.5 % low. The
+2 s mean of a noisy hold itself wanders by 0.4–0.8 % (std over noise seeds), so
+0.5 s is where the c~ noise stops mattering. The cost: a genuine change of the
+load's CoR reaches c~ with the filter's lag (63 % after T_c, 95 % after 3 T_c);
+during a twist shorter than that the estimator uses a CoR between the old and
+the new one (none of the generated pushes and twists of 0.2–0.5 s dropped a
+load). The noisy closed-loop cases (``tests/closed_loop_cases.py``) use
+T_c = 0.5 s; the default 0 keeps the paper's (13) sample by sample.
+
 Block ``cor_estimator`` (default dt 0.002 s, 500 Hz): inputs ``f_t`` (N), ``tau``
 (N·m), ``f_n`` (N); outputs ``c_tilde`` (-), ``c`` (m), ``y`` (N·m), all with
-direct feedthrough; states ``c_prev`` and, when ``tau_side`` > 0, ``tau_f``
-(the side torque τ_s of the last sample) (dt > 0). With dt = 0 it is a static
-map (c~_prev = 0, τ_s = τ).
+direct feedthrough; states ``c_prev``, when ``tau_side`` > 0 ``tau_f`` (the side
+torque τ_s of the last sample), and when ``tau_cor`` > 0 ``f_t_c``, ``tau_c``
+(the CoR wrench of the last sample) (dt > 0). With dt = 0 it is a static
+map (c~_prev = 0, τ_s = τ, no CoR filter).
 """
 
 from __future__ import annotations
@@ -95,23 +123,28 @@ from slipsim.blocks.rates import TACTILE_DT
 
 __all__ = ["COR_ESTIMATOR", "cor_estimator", "cor_outputs", "side_band_for_noise", "side_filter_alpha"]
 
-# p: COR_ESTIMATOR.layout = [c_tilde_max, tau_deadband, alpha (side filter: 1 = none), side_tol] + pack(contact)
-_OFF = 4
+# p: COR_ESTIMATOR.layout = [c_tilde_max, tau_deadband, alpha (side filter: 1 = none), side_tol,
+#     alpha_c (CoR filter: 1 = none)] + pack(contact)
+_OFF = 5
 
 
 @njit(cache=True, error_model="numpy")
-def cor_outputs(f_t, tau, f_n, c_prev, tau_f, p):
-    """(c~, c, y, τ_s) of (13)–(15), c = c~ρ and (20) for one sample.
+def cor_outputs(f_t, tau, f_n, c_prev, tau_f, f_t_c, tau_c, p):
+    """(c~, c, y, τ_s, f_t,c, τ_c) of (13)–(15), c = c~ρ and (20) for one sample.
 
     ``τ_s = tau_f + α (τ − tau_f)`` is the torque that decides the CoR's side
     (α = p[2]; α = 1: τ itself). The side is the sign rule of (13) with τ_s,
     −sign(f_t)·sign(τ_s); it is kept from ``c_prev`` only while |τ_s| <= p[1]
     (``tau_deadband``) or |τ_s| <= p[3]·g (``side_tol``) and a flip would move y
-    by 2|c f_t| > g (18). |c~| is always that of (13)–(15) of (f_t, τ).
+    by 2|c f_t| > g (18). |c~| is that of (13)–(15) of the CoR wrench
+    (f_t,c, τ_c) = previous + α_c ((f_t, τ) − previous) (α_c = p[4]; 1: the
+    sample itself, the paper's (13)); y (20) is always τ − c f_t of the sample.
     """
     pc = p[_OFF:]
     ts = tau_f + p[2] * (tau - tau_f)
-    ct = nb_cor(f_t, tau, f_n, c_prev, p[0], pc)
+    fc = f_t_c + p[4] * (f_t - f_t_c)
+    tc = tau_c + p[4] * (tau - tau_c)
+    ct = nb_cor(fc, tc, f_n, c_prev, p[0], pc)
     if ct != 0.0 and abs(ts) > 0.0 and abs(f_t) > 0.0:
         # the side of (13) read on the side torque (the same as tau's when alpha = 1)
         side = -1.0 if ((f_t >= 0.0) == (ts >= 0.0)) else 1.0
@@ -124,13 +157,22 @@ def cor_outputs(f_t, tau, f_n, c_prev, tau_f, p):
         if abs(ts) <= max(p[1], p[3] * g) and 2.0 * abs(ct) * nb_radius(f_n, pc) * abs(f_t) > g:
             ct = -ct
     c = ct * nb_radius(f_n, pc)
-    return ct, c, tau - c * f_t, ts
+    return ct, c, tau - c * f_t, ts, fc, tc
+
+
+@njit(cache=True, error_model="numpy")
+def _sample(x, u, p):
+    # the filters' states exist only when they are on (alpha < 1): [c_prev, tau_f?, f_t_c?, tau_c?]
+    k = 2 if p[2] < 1.0 else 1
+    tau_f = x[1] if p[2] < 1.0 else u[1]
+    if p[4] < 1.0:
+        return cor_outputs(u[0], u[1], u[2], x[0], tau_f, x[k], x[k + 1], p)
+    return cor_outputs(u[0], u[1], u[2], x[0], tau_f, u[0], u[1], p)
 
 
 @njit(cache=True, error_model="numpy")
 def _output_d(t, x, u, p, y):
-    # the side filter's state exists only when it is on (alpha < 1)
-    ct, c, yy, ts = cor_outputs(u[0], u[1], u[2], x[0], x[1] if p[2] < 1.0 else u[1], p)
+    ct, c, yy, ts, fc, tc = _sample(x, u, p)
     y[0] = ct
     y[1] = c
     y[2] = yy
@@ -138,15 +180,20 @@ def _output_d(t, x, u, p, y):
 
 @njit(cache=True, error_model="numpy")
 def _step_d(t, x, u, p, out):
-    ct, c, yy, ts = cor_outputs(u[0], u[1], u[2], x[0], x[1] if p[2] < 1.0 else u[1], p)
+    ct, c, yy, ts, fc, tc = _sample(x, u, p)
     out[0] = ct
+    k = 1
     if p[2] < 1.0:
         out[1] = ts
+        k = 2
+    if p[4] < 1.0:
+        out[k] = fc
+        out[k + 1] = tc
 
 
 @njit(cache=True, error_model="numpy")
 def _output_c(t, x, u, p, y):
-    ct, c, yy, ts = cor_outputs(u[0], u[1], u[2], 0.0, u[1], p)
+    ct, c, yy, ts, fc, tc = cor_outputs(u[0], u[1], u[2], 0.0, u[1], u[0], u[1], p)
     y[0] = ct
     y[1] = c
     y[2] = yy
@@ -198,6 +245,11 @@ def cor_estimator(*, name=None, dt=None, **given):
     tau_side : float
         Time constant T (s, >= 0) of the first-order low-pass of τ that decides
         the side (τ_s). Default 0: τ_s = τ, the paper's (13).
+    tau_cor : float
+        Time constant T_c (s, >= 0) of the first-order low-pass of (f_t, τ)
+        from which |c~| (13)–(15) is computed; y (20) still uses the sample.
+        Default 0: the sample, the paper's (13). With a noisy sensor 0.5 s
+        (module docstring: the near-translation over-grip it removes, numbers).
     object, mu, beta_a, sigma0, sigma_z, delta, gamma, zeta
         Contact parameters, default Table 1.
 
@@ -209,11 +261,12 @@ def cor_estimator(*, name=None, dt=None, **given):
     v = params(COR_ESTIMATOR, given)
     dt = check_dt(COR_ESTIMATOR.default_dt if dt is None else dt, COR_ESTIMATOR)
     alpha = side_filter_alpha(v["tau_side"], dt)
+    alpha_c = side_filter_alpha(v["tau_cor"], dt)
     p = COR_ESTIMATOR.pack(c_tilde_max=v["c_tilde_max"], tau_deadband=v["tau_deadband"], alpha=alpha,
-                           side_tol=v["side_tol"], contact=contact_pack(v, given))
+                           side_tol=v["side_tol"], alpha_c=alpha_c, contact=contact_pack(v, given))
     ft = {n: ("f_t", "tau", "f_n") for n in ("c_tilde", "c", "y")}
     if dt:
-        states = ["c_prev", "tau_f"] if alpha < 1.0 else ["c_prev"]
+        states = ["c_prev"] + (["tau_f"] if alpha < 1.0 else []) + (["f_t_c", "tau_c"] if alpha_c < 1.0 else [])
         return build_block(COR_ESTIMATOR, name=name, dt=dt, p=p, x0=[0.0] * len(states), output=_output_d,
                            step=_step_d, feedthrough=ft, param_values=v, states=states, given=given)
     return build_block(COR_ESTIMATOR, name=name, dt=0.0, p=p, x0=[], output=_output_c, step=None,
@@ -235,7 +288,9 @@ COR_ESTIMATOR = declare(
         Signal("y", "N*m", "friction torque about the CoR, tau - c f_t (20)"),
     ),
     states=(Signal("c_prev", "1", "last c~ (held when f_t and tau vanish)"),
-            Signal("tau_f", "N*m", "side torque tau_s of the last sample (low-passed tau; = tau when tau_side = 0)")),
+            Signal("tau_f", "N*m", "side torque tau_s of the last sample (low-passed tau; = tau when tau_side = 0)"),
+            Signal("f_t_c", "N", "low-passed f_t the CoR is computed from (tau_cor > 0)"),
+            Signal("tau_c", "N*m", "low-passed tau the CoR is computed from (tau_cor > 0)")),
     params=(
         Param("c_tilde_max", 1.5, "1", "saturation of |c~| (paper's experiments: 1.5)", low=0.0,
               low_open=True),
@@ -248,8 +303,11 @@ COR_ESTIMATOR = declare(
         Param("tau_side", 0.0, "s",
               "time constant of the low-pass of tau that decides the CoR's side (0 = tau itself, the paper's (13))",
               low=0.0),
+        Param("tau_cor", 0.0, "s",
+              "time constant of the low-pass of (f_t, tau) that |c~| (13)-(15) is computed from (0 = the sample, "
+              "the paper's (13))", low=0.0),
     ) + CONTACT_PARAMS,
-    layout=("c_tilde_max", "tau_deadband", "alpha", "side_tol", ("contact", PACK_SIZE)),
+    layout=("c_tilde_max", "tau_deadband", "alpha", "side_tol", "alpha_c", ("contact", PACK_SIZE)),
     default_dt=TACTILE_DT,
     feedthrough=("c_tilde", "c", "y"),
     consistent=MODEL_SIDE,  # one contact model per diagram (diagrams check it)
