@@ -33,7 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sensor-noise", action="store_true",
                         help="run with the sensor block's default noise (std = accuracy/3: 0.033 N, 0.67 N*mm) "
                              "instead of the diagrams' noiseless sensor, and the CoR estimator's side read on tau "
-                             "low-passed over tau_side = 0.1 s with tau_deadband at 5 sigma of it")
+                             "low-passed over tau_side = 0.1 s with tau_deadband at 5 sigma of it, |c~| from the wrench "
+                             "low-passed over tau_cor = 0.5 s")
     parser.add_argument("--plant", choices=("reduced", "distributed", "both"), default="reduced",
                         help="slider plant: the reduced LuGre-limit-surface model (default), the distributed "
                              "contact (blocks/paper/distributed_slider.py), or both side by side "
@@ -77,6 +78,7 @@ def _reproduce(args, E, out, final) -> int:
 
         params["cor.tau_side"] = 0.1
         params["cor.tau_deadband"] = side_band_for_noise(params["sensor.std_tau"], tau_side=0.1)
+        params["cor.tau_cor"] = 0.5  # |c~| from the wrench low-passed over 0.5 s (near-translation noise)
     if args.plant == "both":
         return _run_both(args, out, params, progress, t0)
     run_out = E.run_all(progress=progress, params=params, plant=args.plant)
