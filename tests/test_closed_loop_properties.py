@@ -122,3 +122,25 @@ def test_plant_mu_below_the_controllers_slides_to_the_end(mu):
     slip = r["slider.slip"]
     assert abs(slip[-1] - slip[r.t >= 20.0][0]) > 5e-4  # still sliding over the last 5 s (m)
     assert abs(r["indicator.S"][r.t >= 23.0].mean() - 0.8) < 0.05  # the controller reads its hold
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("i", [129, 136, 137])
+def test_noisy_tolerance_is_three_sigma_of_the_seed_spread(i):
+    """NOISY_F_TOL is 3 sigma of the 2 s mean of a noisy hold: over 5 noise seeds the
+    force ratio's standard deviation stays below NOISY_F_TOL / 3 and every seed is within
+    the tolerance (129: a 4.9 mm lever; 136: a 0.124 mm near-translation; 137: a lever
+    that swings near the vertical)."""
+    import dataclasses
+
+    case = draw(i)
+    ratios = []
+    for seed in range(5):
+        case_s = dataclasses.replace(case)
+        p = case_s.params()
+        p["sensor.seed"] = 7001 + seed
+        case_s.params = lambda p=p: p  # the same case with another noise seed
+        m = measure(case_s)
+        ratios.append(m["f_n"] / m["f_qs"])
+    assert np.std(ratios) < NOISY_F_TOL / 3, ratios
+    assert np.all(np.abs(np.array(ratios) - 1.0) <= NOISY_F_TOL), ratios
