@@ -34,6 +34,9 @@ role                value: meaning
 ``GRIPPER_RATE``    ``{"gain": p}``: its rate is the gripper command rate
 ``DYNAMIC_FILTER``  ``(p, ...)``: the filter of the dynamic contribution, its
                     parameters swept by ``sweep --cd``
+``SLIP``            ``{"rotation": y, "translation": y}``: outputs measuring the
+                    object's slip in the hand (rad, m; 0 at the start)
+``SLIP_INDICATOR``  ``y``: a slip indicator in [0, 1] (1 = at the friction limit)
 ==================  ==========================================================
 """
 
@@ -45,7 +48,7 @@ from typing import Any
 __all__ = [
     "OPENING", "KINK", "CONTACT", "PLANT", "CONTROLLER_MODEL", "LOAD", "SLIP_REGULATOR", "COR", "SCHEDULE",
     "HOLD_FORCE", "GRASP_FORCE", "HOLD_COORDINATES", "INIT_FROM_OUTPUT", "AT_HOLD", "DEFERRABLE", "TACTILE_RATE",
-    "GRIPPER_RATE", "DYNAMIC_FILTER", "ROLES", "role_of", "with_role", "first_with_role",
+    "GRIPPER_RATE", "DYNAMIC_FILTER", "SLIP", "SLIP_INDICATOR", "ROLES", "role_of", "with_role", "first_with_role",
 ]
 
 OPENING = "opening"
@@ -66,9 +69,11 @@ DEFERRABLE = "deferrable"
 TACTILE_RATE = "tactile_rate"
 GRIPPER_RATE = "gripper_rate"
 DYNAMIC_FILTER = "dynamic_filter"
+SLIP = "slip"
+SLIP_INDICATOR = "slip_indicator"
 
 ROLES = (OPENING, KINK, CONTACT, PLANT, CONTROLLER_MODEL, LOAD, SLIP_REGULATOR, COR, SCHEDULE, HOLD_FORCE, GRASP_FORCE,
-         HOLD_COORDINATES, INIT_FROM_OUTPUT, AT_HOLD, DEFERRABLE, TACTILE_RATE, GRIPPER_RATE, DYNAMIC_FILTER)
+         HOLD_COORDINATES, INIT_FROM_OUTPUT, AT_HOLD, DEFERRABLE, TACTILE_RATE, GRIPPER_RATE, DYNAMIC_FILTER, SLIP, SLIP_INDICATOR)
 
 
 def role_of(type_or_block: Any, role: str, default: Any = None) -> Any:

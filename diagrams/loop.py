@@ -26,7 +26,9 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from slipsim.diagrams._calls import inlined as _inlined, internal as _internal
 
@@ -48,6 +50,31 @@ Signals = namedtuple("Signals", "X U P Y DX")
 #: Scalars: base step h (s), number of steps, tolerances, substep cap, log decimation,
 #: and the explicit tableau (A, b, b_hat, c, lower order as float).
 Settings = namedtuple("Settings", "h nsteps rtol atol max_sub log_every A bw bh c order_low")
+
+
+@intrinsic
+def _borrow(typingctx, a):
+    """The same array without its memory-info record (and parent): a borrowed
+    view, whose reference-count updates are no-ops.
+
+    Every time the loop takes an array out of one of its tuples numba adds a
+    reference-count increment and decrement, and each is an atomic operation on
+    the array's memory-info record: measured about 28 % of a 25 s run of exp. 1.
+    The caller (:func:`run_chunk`'s Python caller) keeps the arrays alive.
+    """
+    if not isinstance(a, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        src = context.make_array(a)(context, builder, value=args[0])
+        out = context.make_array(a)(context, builder)
+        out.meminfo = cgutils.get_null_value(out.meminfo.type)
+        out.parent = cgutils.get_null_value(out.parent.type)
+        for name in ("nitems", "itemsize", "data", "shape", "strides"):
+            setattr(out, name, getattr(src, name))
+        return out._getvalue()
+
+    return a(a), codegen
 
 
 @_inlined
@@ -139,6 +166,23 @@ def _continuous_step(k, L, V, W, S):
 @njit(cache=True, error_model="numpy")  # the one entry point called from Python
 def run_chunk(k0, k1, L, V, W, S):
     """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs).
+
+    Runs :func:`_run_steps` on borrowed views of every array (see :func:`_borrow`).
+    """
+    b = _borrow
+    Lb = Layout(b(L.B), b(L.usrc), b(L.order), b(L.rorder), b(L.dblocks), b(L.cblocks), b(L.cidx),
+                b(L.hidx), b(L.log_idx), b(L.fout), b(L.fstep))
+    Vb = Signals(b(V.X), b(V.U), b(V.P), b(V.Y), b(V.DX))
+    Wb = Work(b(W.XN), b(W.xc), b(W.xs), b(W.xn), b(W.x_save), b(W.K), b(W.RJ), b(W.RL), b(W.piv), b(W.RV),
+              b(W.hsug), b(W.hprev), b(W.fsal), b(W.jac), b(W.method), b(W.stats), b(W.fail), b(W.LOG))
+    Sb = Settings(S.h, S.nsteps, S.rtol, S.atol, S.max_sub, S.log_every, b(S.A), b(S.bw), b(S.bh), b(S.c),
+                  S.order_low)
+    return _run_steps(k0, k1, Lb, Vb, Wb, Sb)
+
+
+@_internal
+def _run_steps(k0, k1, L, V, W, S):
+    """The body of :func:`run_chunk`.
 
     First-same-as-last across base steps: when none of the discrete outputs the
     continuous blocks read (Y[hidx]) changed at this step, the last stage of the

@@ -302,3 +302,52 @@ def test_ctrl_c_stops_a_study_at_once_and_the_same_command_resumes(tmp_path):
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0 and f"{written * 5} of 400 runs already written" in done.stderr
     assert len(pd.read_parquet(out / "runs.parquet")) == 400
+
+
+# --------------------------------------------------------------------------- default metrics by roles
+
+
+def _typed(**roles_by_block):
+    """A stand-in diagram: block name -> an object with those roles (what
+    default_metrics reads; no block type names involved)."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(block_types={n: SimpleNamespace(roles=r) for n, r in roles_by_block.items()})
+
+
+def test_default_metrics_follow_roles_not_block_types():
+    from slipsim.blocks import roles
+
+    one = _typed(hand={roles.SLIP: {"rotation": "phi", "translation": "dx"}}, jaw={roles.GRASP_FORCE: "squeeze"},
+                 other={roles.KINK: True})
+    got = {m.name: (m.reduction, m.signal) for m in default_metrics(one)}
+    assert got == {"slip_rotation": ("excursion", "hand.phi"), "slip_translation": ("excursion", "hand.dx"),
+                   "f_n_peak": ("peak", "jaw.squeeze"), "f_n_final": ("final", "jaw.squeeze"),
+                   "settle_f_n": ("settle", "jaw.squeeze")}
+    two = _typed(left={roles.SLIP: {"rotation": "a", "translation": "b"}},
+                 right={roles.SLIP: {"rotation": "c", "translation": "d"}}, s={roles.SLIP_INDICATOR: "S"})
+    ms = default_metrics(two)
+    names = [m.name for m in ms]
+    assert {"left_slip_rotation", "right_slip_translation", "S_peak", "S_at_limit"} <= set(names)
+    assert len(names) == len(set(names))
+    crit = {c.text for c in default_criteria(ms)}
+    assert crit == {f"{side}_slip_{k}>{v:g}" for side in ("left", "right")
+                    for k, v in (("translation", 1e-3), ("rotation", math.radians(1.0)))}
+    assert default_metrics(_typed(x={roles.KINK: True})) == []
+
+
+@pytest.mark.parametrize("plant", ["reduced", "distributed"])
+def test_both_plants_get_the_slip_metrics_and_they_match_a_direct_run(short, plant):
+    from slipsim.analysis.paper.plant_swap import swap_plant
+
+    d = swap_plant(short.replace(duration=0.3), plant)
+    ms = default_metrics(d)
+    assert {m.name for m in ms} >= {"slip_rotation", "slip_translation", "f_n_peak", "S_mean"}
+    st_ = prepare(d, [parse_vary("slider.mu=uniform(0.6,0.8)")], samples=2, seed=3, metrics=ms,
+                  criteria=default_criteria(ms))
+    recs = st_.batch.run(st_.cases, reduce=Summariser(st_.metrics), executor=SerialExecutor())
+    r = diagrams.simulate(st_.diagram_for(1))
+    theta, slip = r.signals["slider.theta"], r.signals["slider.slip"]
+    assert recs[1].ok
+    assert recs[1].value["slip_rotation"] == float(np.max(np.abs(theta - theta[0])))
+    assert recs[1].value["slip_translation"] == float(np.max(np.abs(slip - slip[0])))

@@ -355,5 +355,5 @@ DISTRIBUTED_SLIDER = declare(
     default_dt=0.001,
     feedthrough=(),
     # not roles.PLANT: the linear analysis (holds, margins) stays on the reduced slider
-    roles={roles.CONTACT: True},
+    roles={roles.CONTACT: True, roles.SLIP: {"rotation": "theta", "translation": "slip"}},
 )

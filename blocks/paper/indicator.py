@@ -78,5 +78,5 @@ SLIP_INDICATOR = declare(
     default_dt=TACTILE_DT,
     feedthrough=("S",),
     consistent=MODEL_SIDE,  # one contact model per diagram (diagrams check it)
-    roles={roles.CONTACT: True, roles.CONTROLLER_MODEL: True},
+    roles={roles.CONTACT: True, roles.CONTROLLER_MODEL: True, roles.SLIP_INDICATOR: "S"},
 )

@@ -320,5 +320,6 @@ SLIDER = declare(
     layout=("J", "c_tilde_max", "mass", "relax_rate", ("contact", PACK_SIZE)),
     default_dt=0.0,
     feedthrough=("f_t", "tau", "c_tilde", "y"),
-    roles={roles.CONTACT: True, roles.PLANT: True, roles.HOLD_COORDINATES: ("theta", "slip")},
+    roles={roles.CONTACT: True, roles.PLANT: True, roles.HOLD_COORDINATES: ("theta", "slip"),
+           roles.SLIP: {"rotation": "theta", "translation": "slip"}},
 )

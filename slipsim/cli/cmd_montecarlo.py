@@ -24,7 +24,8 @@ distribution reaching outside the parameter's range or a value a block rejects i
 a one-line error.
 
 Per run (for the paper's loop; --metric NAME=REDUCTION(block.signal[,x]) replaces
-them): slip_rotation (rad) and slip_translation (m) as excursions of the slider's
+them; found by the roles the blocks declare, so any plant with the slip role works):
+slip_rotation (rad) and slip_translation (m) as excursions of the plant's
 theta and slip, f_n_peak and f_n_final (N), S_peak, S_mean, S_at_limit, settle_f_n
 (s), and whether the run stopped (NaN/Inf or integrator failure: status and error).
 A run fails when any --fail criterion holds (default: slip_translation>0.001 or
@@ -72,7 +73,7 @@ def _spec(args, d):
     vary = [parse_vary(v) for v in args.vary]
     metrics = [parse_metric(m) for m in args.metric] or default_metrics(d)
     if not metrics:
-        raise ValueError(f"{d.source}: no default metrics for this diagram (no slider, finger or slip_indicator); give --metric")
+        raise ValueError(f"{d.source}: no default metrics for this diagram (no block declares the roles slip, grasp_force or slip_indicator); give --metric")
     criteria = [parse_criterion(c) for c in args.fail] if args.fail else (default_criteria(metrics) if not args.metric else [])
     return vary, metrics, criteria
 
