@@ -12,13 +12,16 @@ timed on the first --sim-max runs and its rate is marked '*'. Times include
 building the batch (plan, compiled loop import) and starting the worker
 processes. The 1-minute load average is printed: on a shared machine other
 processes take cores, and the ratios, all measured in this process, are what
-to compare.
+to compare. CPU time per run (ms; this process and its reaped worker
+processes, ``resource.getrusage``) does not depend on the load: it is the
+number to project a study from (runs x CPU per run / cores).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import time
 
 import numpy as np
@@ -36,22 +39,31 @@ def cases(n: int) -> list[Case]:
     return [Case(i, {"slider.mu": float(rng.normal(0.7, 0.03))}, 1000 + i) for i in range(n)]
 
 
-def time_simulate(d, cs) -> float:
-    t0 = time.perf_counter()
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished (reaped) children."""
+    me, ch = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + ch.ru_utime + ch.ru_stime
+
+
+def time_simulate(d, cs) -> tuple[float, float]:
+    """(wall s, CPU s) of separate simulate() calls."""
+    t0, c0 = time.perf_counter(), _cpu()
     for c in cs:
         diagrams.simulate(d.with_params(c.params).replace(seed=c.seed).replace(log=["finger.f_n"]))
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, _cpu() - c0
 
 
-def time_batch(d, cs, executor) -> float:
-    t0 = time.perf_counter()
+def time_batch(d, cs, executor) -> tuple[float, float]:
+    """(wall s, CPU s) of one batch, building it included."""
+    t0, c0 = time.perf_counter(), _cpu()
     b = Batch(d, log=["finger.f_n"])
     recs = b.run(cs, reduce=_peak, executor=executor)
     assert all(r.ok for r in recs)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, _cpu() - c0
 
 
-def dask_ratio(d, n: int) -> tuple[float, float]:
+def dask_ratio(d, n: int) -> list[tuple[float, float, float]]:
+    """[(runs/s, worker CPU s per run, load average)] with 1 and 2 workers of a LocalCluster."""
     from distributed import LocalCluster
 
     rates = []
@@ -63,14 +75,14 @@ def dask_ratio(d, n: int) -> tuple[float, float]:
             b.run(cases(2 * workers), reduce=_peak, executor=ex, chunk_size=1)  # warm every worker
             cs = cases(n)
             t0 = time.perf_counter()
-            b.run(cs, reduce=_peak, executor=ex, chunk_size=max(1, n // (8 * workers)))
-            rates.append(n / (time.perf_counter() - t0))
+            recs = b.run(cs, reduce=_peak, executor=ex, chunk_size=max(1, n // (8 * workers)))
+            rates.append((n / (time.perf_counter() - t0), sum(r.cpu_s for r in recs) / n, os.getloadavg()[0]))
             ex.close()
-    return rates[0], rates[1]
+    return rates
 
 
-def dask_cli_ratio(d, n: int) -> tuple[float, float]:
-    """2 workers against 1 as a cluster is deployed: ``dask scheduler`` and
+def dask_cli_ratio(d, n: int) -> list[tuple[float, float, float]]:
+    """As :func:`dask_ratio`, 2 workers against 1 as a cluster is deployed: ``dask scheduler`` and
     ``dask worker`` processes, each in its own session. (On a shared Linux
     machine with autogroup scheduling the kernel shares the CPU per session,
     so processes of one session, a LocalCluster's too, share one slice.)"""
@@ -97,15 +109,16 @@ def dask_cli_ratio(d, n: int) -> tuple[float, float]:
             ex.client.wait_for_workers(workers, timeout=300)
             b = Batch(d, log=["finger.f_n"])
             b.run(cases(4 * workers), reduce=_peak, executor=ex, chunk_size=1)  # warm every worker
+            cs = cases(n)
             t0 = time.perf_counter()
-            b.run(cases(n), reduce=_peak, executor=ex, chunk_size=max(1, n // (8 * workers)))
-            rates.append(n / (time.perf_counter() - t0))
+            recs = b.run(cs, reduce=_peak, executor=ex, chunk_size=max(1, n // (8 * workers)))
+            rates.append((n / (time.perf_counter() - t0), sum(r.cpu_s for r in recs) / n, os.getloadavg()[0]))
             ex.close()
     finally:
         for p in procs[::-1]:
             p.terminate()
             p.wait(30)
-    return rates[0], rates[1]
+    return rates
 
 
 def main() -> None:
@@ -121,23 +134,26 @@ def main() -> None:
     d = diagrams.load(a.diagram).replace(duration=a.duration)
     diagrams.simulate(d)  # compile / load the cache outside the timings
     print(f"{d.source}, {a.duration:g} s per run; load average at start {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"{'N':>6} | {'simulate runs/s':>16} | {'batch 1 proc':>12} | {'batch ' + str(a.workers) + ' procs':>12} | "
-          f"{'x sim (1)':>9} | {'x sim (' + str(a.workers) + ')':>9} | {str(a.workers) + ' vs 1':>7}")
+    k = a.workers
+    print("runs/s (wall) and [CPU ms per run]; * = simulate timed on the first --sim-max runs")
+    print(f"{'N':>6} | {'simulate':>17} | {'batch 1 proc':>17} | {'batch ' + str(k) + ' procs':>17} | "
+          f"{'x sim (1)':>9} | {'x sim (' + str(k) + ')':>9} | {str(k) + ' vs 1':>7} | load")
     for n in [int(x) for x in a.ns.split(",")] if a.table else []:
         cs = cases(n)
         m = min(n, a.sim_max)
-        r_sim = m / time_simulate(d, cs[:m])
-        r1 = n / time_batch(d, cs, SerialExecutor())
-        rk = n / time_batch(d, cs, LocalExecutor(a.workers))
+        (w_sim, c_sim), (w1, c1), (wk, ck) = time_simulate(d, cs[:m]), time_batch(d, cs, SerialExecutor()), \
+            time_batch(d, cs, LocalExecutor(k))
+        r_sim, r1, rk = m / w_sim, n / w1, n / wk
         star = "*" if m < n else " "
-        print(f"{n:>6} | {r_sim:>15.1f}{star} | {r1:>12.1f} | {rk:>12.1f} | {r1 / r_sim:>9.2f} | {rk / r_sim:>9.2f} | {rk / r1:>7.2f}",
-              flush=True)
-    if a.dask:
-        r1, r2 = dask_ratio(d, a.dask)
-        print(f"Dask LocalCluster, {a.dask} runs: 1 worker {r1:.1f} runs/s, 2 workers {r2:.1f} runs/s: {r2 / r1:.2f}x", flush=True)
-        r1, r2 = dask_cli_ratio(d, a.dask)
-        print(f"Dask scheduler + workers in their own sessions, {a.dask} runs: 1 worker {r1:.1f} runs/s, "
-              f"2 workers {r2:.1f} runs/s: {r2 / r1:.2f}x")
+        cell = lambda r, c, nn: f"{r:>7.1f} [{1e3 * c / nn:>7.1f}]"  # noqa: E731
+        print(f"{n:>6} | {cell(r_sim, c_sim, m)}{star}| {cell(r1, c1, n)} | {cell(rk, ck, n)} | {r1 / r_sim:>9.2f} | "
+              f"{rk / r_sim:>9.2f} | {rk / r1:>7.2f} | {os.getloadavg()[0]:.1f}", flush=True)
+    for what, f in (("LocalCluster (one session)", dask_ratio), ("scheduler + workers in their own sessions", dask_cli_ratio)):
+        if not a.dask:
+            break
+        (r1, c1, l1), (r2, c2, l2) = f(d, a.dask)
+        print(f"Dask {what}, {a.dask} runs: 1 worker {r1:.2f} runs/s [{1e3 * c1:.1f} ms CPU/run, load {l1:.1f}], "
+              f"2 workers {r2:.2f} runs/s [{1e3 * c2:.1f} ms CPU/run, load {l2:.1f}]: {r2 / r1:.2f}x", flush=True)
     print(f"load average at end {os.getloadavg()[0]:.1f}")
 
 
