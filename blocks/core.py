@@ -274,6 +274,9 @@ class BlockType:
     # parameters that must take one value across the blocks of a diagram declaring
     # them here (one shared model; diagrams.model.check_consistent enforces it)
     consistent: tuple[str, ...] = ()
+    #: output -> state: the output is that state's value at every instant (y = x);
+    #: the loop copies it where a derivative needs only such outputs of the block
+    state_outputs: Mapping[str, str] = field(default_factory=dict)
 
     def param(self, name: str) -> Param:
         for p in self.params:

@@ -220,6 +220,7 @@ def declare(
     feedthrough: Iterable[str] = (),
     roles: Mapping[str, Any] | None = None,
     consistent: Iterable[str] = (),
+    state_outputs: Mapping[str, str] | None = None,
 ) -> BlockType:
     """Declare, document and register a block type (see the module docstring).
 
@@ -249,6 +250,10 @@ def declare(
     consistent : iterable of str
         Parameters that must take one value across the blocks of a diagram that
         declare them here (one shared model; ``diagrams.model.check_consistent``).
+    state_outputs : mapping, optional
+        Output -> state for outputs that equal a state at every instant (y = x,
+        no feedthrough): inside the integration the simulator copies the state
+        instead of calling the output kernel when only such outputs are needed.
 
     Returns
     -------
@@ -261,12 +266,16 @@ def declare(
     for s in states:
         if s.init and s.init not in pnames:
             raise TypeError(f"{name}: state '{s.name}' init names unknown parameter '{s.init}'")
+    outputs, feedthrough = tuple(outputs), tuple(feedthrough)
+    for y, x in dict(state_outputs or {}).items():
+        if y not in {o.name for o in outputs} or x not in {s.name for s in states} or y in feedthrough:
+            raise TypeError(f"{name}: state_outputs {y!r}: {x!r} must map an output without feedthrough to a state")
     bt = BlockType(
         name=name,
         factory=factory,
         summary=summary,
         inputs=tuple(inputs),
-        outputs=tuple(outputs),
+        outputs=outputs,
         states=states,
         params=params,
         default_dt=float(default_dt),
@@ -274,6 +283,7 @@ def declare(
         layout=None if layout is None else Layout.of(layout),
         roles=dict(roles or {}),
         consistent=tuple(consistent),
+        state_outputs=dict(state_outputs or {}),
     )
     factory.__signature__ = _signature(params, bt.default_dt)
     factory.__doc__ = _with_parameters(factory.__doc__, parameters_section(params, bt.default_dt), name, params)

@@ -59,9 +59,11 @@ def outputs(t, k, cont_only, order, L, V):
 @_internal
 def rhs(t, xc, dxc, L, V):
     """dx/dt of the continuous states, discrete outputs held (ZOH)."""
-    cidx = L.cidx
+    cidx, rcopy = L.cidx, L.rcopy
     for i in range(cidx.size):
         V.X[cidx[i]] = xc[i]
+    for i in range(rcopy.shape[0]):  # state outputs (y = x): no kernel call
+        V.Y[rcopy[i, 0]] = V.X[rcopy[i, 1]]
     outputs(t, 0, True, L.rorder, L, V)
     for j in range(L.cblocks.size):
         b = L.cblocks[j]

@@ -13,7 +13,9 @@ into the flat arrays X (states), U (inputs), Y (outputs), P (parameters);
 ``fstep[b]`` are the addresses of its output and step kernels. ``usrc[i]`` is
 the index in Y of the output driving input slot i. ``order`` is the static
 output order (topological sort of the direct-feedthrough graph), ``rorder``
-the part of it the continuous right-hand side needs.
+the part of it the continuous right-hand side needs, ``rcopy`` the [y, x]
+pairs of state outputs it copies instead (``Y[y] = X[x]``, see
+:func:`slipsim.diagrams.plan._state_copies`).
 
 The arrays travel in three named tuples built by :mod:`slipsim.diagrams.plan`:
 :class:`Layout` (the diagram, read-only), :class:`Signals` (states, inputs,
@@ -38,7 +40,7 @@ from slipsim.diagrams.integrators import integrate_explicit, integrate_ros
 __all__ = ["Layout", "Signals", "Work", "Settings", "run_chunk"]
 
 #: The diagram as integer arrays (read-only in the loop).
-Layout = namedtuple("Layout", "B usrc order rorder dblocks cblocks cidx hidx log_idx fout fstep")
+Layout = namedtuple("Layout", "B usrc order rorder dblocks cblocks cidx hidx log_idx fout fstep rcopy")
 #: Block states, signals and every work array of the integrators (mutated).
 #: ``stats`` = [substeps, rejected, rhs evaluations, Rosenbrock substeps,
 #: Rosenbrock base steps]; ``fail`` = [step, index] of a failure; ``method``,
@@ -171,7 +173,7 @@ def run_chunk(k0, k1, L, V, W, S):
     """
     b = _borrow
     Lb = Layout(b(L.B), b(L.usrc), b(L.order), b(L.rorder), b(L.dblocks), b(L.cblocks), b(L.cidx),
-                b(L.hidx), b(L.log_idx), b(L.fout), b(L.fstep))
+                b(L.hidx), b(L.log_idx), b(L.fout), b(L.fstep), b(L.rcopy))
     Vb = Signals(b(V.X), b(V.U), b(V.P), b(V.Y), b(V.DX))
     Wb = Work(b(W.XN), b(W.xc), b(W.xs), b(W.xn), b(W.x_save), b(W.K), b(W.RJ), b(W.RL), b(W.piv), b(W.RV),
               b(W.hsug), b(W.hprev), b(W.fsal), b(W.jac), b(W.method), b(W.stats), b(W.fail), b(W.LOG))

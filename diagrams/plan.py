@@ -11,7 +11,7 @@ calls :func:`slipsim.diagrams.engine.run`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
@@ -51,6 +51,9 @@ class Plan:
     x_names: list[str]
     y_index: dict[str, int]
     kept_discrete: list[str]
+    #: [y, x] pairs: Y[y] = X[x] inside the right-hand side, for blocks whose
+    #: outputs the derivatives need are all state outputs (their kernel is not called)
+    rcopy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
 
 
 def _block_rows(blocks: dict, h: float):
@@ -87,14 +90,15 @@ def build_plan(diagram: Diagram, *, continuous: bool = False) -> Plan:
         usrc[B[b, 2] + blocks[dst].input_labels.index(dsig)] = y_index[f"{c.src}.{c.src_signal}"]
     groups = _order_groups(blocks, diagram.drivers, diagram.source) if continuous else diagram.output_groups
     order = np.array([names.index(n) for n, _ in groups], dtype=np.int64)
-    rorder = np.array([names.index(n) for n, _ in _rhs_groups(blocks, diagram.drivers, groups)], dtype=np.int64)
+    rgroups, rcopy = _state_copies(blocks, diagram.block_types, B, names, *_rhs_groups(blocks, diagram.drivers, groups))
+    rorder = np.array([names.index(n) for n, _ in rgroups], dtype=np.int64)
     dblocks = np.array([b for b in range(len(names)) if B[b, 10] > 0 and B[b, 1] > 0], dtype=np.int64)
     cblocks = np.array([b for b in range(len(names)) if B[b, 10] == 0 and B[b, 1] > 0], dtype=np.int64)
     cidx = np.array([i for b in cblocks for i in range(B[b, 0], B[b, 0] + B[b, 1])], dtype=np.int64)
     return Plan(
         names=names, blocks=blocks, B=B, X0=X0, P=P, usrc=usrc, order=order, rorder=rorder,
         dblocks=dblocks, cblocks=cblocks, cidx=cidx, hidx=_held_inputs(B, usrc), ny=ny, nu=nu,
-        y_names=y_names, x_names=x_names, y_index=y_index, kept_discrete=kept,
+        y_names=y_names, x_names=x_names, y_index=y_index, kept_discrete=kept, rcopy=rcopy,
     )
 
 
@@ -137,7 +141,25 @@ def _rhs_groups(blocks, drivers, groups):
             continue
         needed.add(v)
         push_inputs(v[0], blocks[v[0]].kernel.feedthrough[v[1]])
-    return [(n, outs) for n, outs in groups if cont[n] and any((n, j) in needed for j in outs)]
+    return [(n, outs) for n, outs in groups if cont[n] and any((n, j) in needed for j in outs)], needed
+
+
+def _state_copies(blocks, types, B, names, rgroups, needed):
+    """(rhs groups, [y, x] copies): a block whose outputs the right-hand side
+    needs are all declared state outputs (``BlockType.state_outputs``, y = x)
+    leaves the groups; its outputs are copied from the states instead (the
+    slider's θ for the load: its output kernel solves the CoR, ~30 % of a run)."""
+    copies, skip = [], set()
+    for n in dict(rgroups):
+        blk, so = blocks[n], getattr(types.get(n), "state_outputs", None) or {}
+        outs = [j for j in range(blk.noutputs) if (n, j) in needed]
+        if not so or not all(blk.output_labels[j] in so for j in outs):
+            continue
+        b = names.index(n)
+        copies += [(B[b, 4] + j, B[b, 0] + blk.state_labels.index(so[blk.output_labels[j]])) for j in outs]
+        skip.add(n)
+    rcopy = np.array(copies, dtype=np.int64).reshape(-1, 2)
+    return [(n, outs) for n, outs in rgroups if n not in skip], rcopy
 
 
 def link(plan: Plan, log_idx: np.ndarray, *, on_kernel: Callable[[int, int, str], None] | None = None,
@@ -163,7 +185,7 @@ def link(plan: Plan, log_idx: np.ndarray, *, on_kernel: Callable[[int, int, str]
     fout = np.array([address[id(b.kernel.output)] for b in plan.blocks.values()], dtype=np.int64)
     fstep = np.array([address[id(b.kernel.step)] if b.nstates else 0 for b in plan.blocks.values()], dtype=np.int64)
     return Layout(plan.B, plan.usrc, plan.order, plan.rorder, plan.dblocks, plan.cblocks, plan.cidx,
-                  plan.hidx, np.ascontiguousarray(log_idx, dtype=np.int64), fout, fstep)
+                  plan.hidx, np.ascontiguousarray(log_idx, dtype=np.int64), fout, fstep, plan.rcopy)
 
 
 def step_count(diagram: Diagram) -> int:

@@ -322,4 +322,5 @@ SLIDER = declare(
     feedthrough=("f_t", "tau", "c_tilde", "y"),
     roles={roles.CONTACT: True, roles.PLANT: True, roles.HOLD_COORDINATES: ("theta", "slip"),
            roles.SLIP: {"rotation": "theta", "translation": "slip"}},
+    state_outputs={"z": "z", "omega": "omega", "theta": "theta", "slip": "slip"},
 )
