@@ -254,6 +254,9 @@ def test_cli_study_writes_table_summary_and_figures(tmp_path, capsys):
     assert main(args) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["runs"] == 4 and summary["worst"][0]["reproduced_exactly"] is True
+    this = summary["this_run"]
+    assert this["runs"] == 4 and this["runs_per_s"] == pytest.approx(4 / this["wall_s"])
+    assert "runs/s" in (out / "summary.md").read_text()
     for f in ("runs.parquet", "distributions.png", "p_fail.png", "summary.md"):
         assert (out / f).stat().st_size > 0
     df = pd.read_parquet(out / "runs.parquet")

@@ -202,6 +202,14 @@ def summarise(study: Study, df) -> dict[str, Any]:
     }
 
 
+def _this_run(r: dict[str, Any] | None) -> list[str]:
+    """What the command itself ran (a resumed study runs fewer), with the machine's load."""
+    if not r:
+        return []
+    return [f"This command ran {r['runs']} runs in {r['wall_s']:.1f} s wall ({r['runs_per_s']:.3g} runs/s); "
+            f"1-minute load average {r['load_average'][0]:.1f} at the start, {r['load_average'][1]:.1f} at the end", ""]
+
+
 def write_summary(summary: dict[str, Any], out: Path) -> tuple[Path, Path]:
     js = out / "summary.json"
     js.write_text(json.dumps(summary, indent=2))
@@ -211,6 +219,7 @@ def write_summary(summary: dict[str, Any], out: Path) -> tuple[Path, Path]:
              f"P(fail) = {summary['p_fail']:.4g}, 95 % interval [{summary['p_fail_95ci'][0]:.4g}, {summary['p_fail_95ci'][1]:.4g}]", "",
              f"Run time: median {summary['run_s']['median']:.3g} s wall, {summary['cpu_s']['median']:.3g} s CPU per run; "
              f"{summary['cpu_s']['total']:.1f} s CPU in all" + (f"; {summary['wall_s']:.1f} s wall for the study" if "wall_s" in summary else ""), "",
+             *_this_run(summary.get("this_run")),
              "| metric | unit | p05 | median | p95 | max |", "|---|---|---|---|---|---|"]
     for name, q in summary["metrics"].items():
         if "median" in q:

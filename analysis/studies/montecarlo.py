@@ -134,6 +134,7 @@ class Study:
         todo = [i for i, ch in enumerate(chunks) if not _part_ok(parts / _part_name(ch), [c.index for c in ch])]
         done_runs = sum(len(chunks[i]) for i in range(len(chunks)) if i not in set(todo))
         bar = _Bar(progress, self.samples, done_runs)
+        t0, load0 = time.perf_counter(), _load()
         if done_runs:
             bar.note(f"resuming {out}: {done_runs} of {self.samples} runs already written")
         if todo:
@@ -143,6 +144,10 @@ class Study:
                 self._write_part(parts / _part_name(chunks[todo[j]]), recs)
                 bar.update(recs)
         bar.close()
+        wall = time.perf_counter() - t0
+        #: what this call ran (a resumed study runs fewer than its samples)
+        self.last_run = {"runs": self.samples - done_runs, "wall_s": wall, "load_average": [load0, _load()],
+                         "runs_per_s": (self.samples - done_runs) / wall if wall > 0 else math.nan}
         return self.combine(out)
 
     def _claim(self, out: Path, overwrite: bool) -> None:
@@ -218,6 +223,14 @@ class Study:
     def diagram_for(self, index: int) -> Diagram:
         """The diagram of run ``index`` with its parameters and seed, for :func:`diagrams.simulate`."""
         return self.batch.diagram_for(self.cases[index])
+
+
+def _load() -> float:
+    """1-minute load average (NaN where the platform has none)."""
+    try:
+        return float(os.getloadavg()[0])
+    except (AttributeError, OSError):
+        return math.nan
 
 
 def _part_name(chunk: Sequence[Case]) -> str:

@@ -119,6 +119,7 @@ def run(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t0
     summary = fig.summarise(study, df)
     summary["wall_s"] = wall
+    summary["this_run"] = study.last_run
     if not args.no_figures:
         fig.plot_distributions(study, df, out / "distributions.png")
         fig.plot_p_fail(study, df, out / "p_fail.png")
