@@ -142,9 +142,10 @@ def main() -> None:
     diagrams.simulate(d)  # compile / load the cache outside the timings
     print(f"{d.source}, {a.duration:g} s per run; load average at start {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     k = a.workers
-    print("runs/s (wall) and [CPU ms per run]; * = simulate timed on the first --sim-max runs")
-    print(f"{'N':>6} | {'simulate':>17} | {'batch 1 proc':>17} | {'batch ' + str(k) + ' procs':>17} | "
-          f"{'x sim (1)':>9} | {'x sim (' + str(k) + ')':>9} | {str(k) + ' vs 1':>7} | load")
+    if a.table:
+        print("runs/s (wall) and [CPU ms per run]; * = simulate timed on the first --sim-max runs")
+        print(f"{'N':>6} | {'simulate':>17} | {'batch 1 proc':>17} | {'batch ' + str(k) + ' procs':>17} | "
+              f"{'x sim (1)':>9} | {'x sim (' + str(k) + ')':>9} | {str(k) + ' vs 1':>7} | load")
     for n in [int(x) for x in a.ns.split(",")] if a.table else []:
         cs = cases(n)
         m = min(n, a.sim_max)
