@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -170,7 +171,8 @@ def worst_runs(study: Study, df, out: Path, count: int = 3) -> list[dict[str, An
         again = summ(res.t, res.signals, None)
         same = all(again[m.name] == row[m.name] or (math.isnan(again[m.name]) and math.isnan(row[m.name])) for m in study.metrics)
         params = ", ".join(f"{v.key} = {row[v.key]:.4g}" for v in study.vary)
-        png = plot_result(d, res, out / f"rank{rank}_run{i}.png", title=f"worst run {rank}: run {i} ({params}), seed {int(row['seed'])}")
+        title = textwrap.fill(f"worst run {rank}: run {i} ({params}), seed {int(row['seed'])}", 100)  # fits the figure
+        png = plot_result(d, res, out / f"rank{rank}_run{i}.png", title=title)
         res.save(out / f"rank{rank}_run{i}")
         rows.append({"rank": rank, "index": i, "severity": float(row["_sev"]), "figure": str(png),
                      "reproduced_exactly": bool(same), **{m.name: float(row[m.name]) for m in study.metrics}})
