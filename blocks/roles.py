@@ -39,6 +39,9 @@ role                value: meaning
                     the block's own quasi-static contact model (its contact, the
                     grasp force holding a load at S = s_ref, the static S at a
                     force); the hold and the uncertainty study call these
+``SLIP``            ``{"rotation": y, "translation": y}``: outputs measuring the
+                    object's slip in the hand (rad, m; 0 at the start)
+``SLIP_INDICATOR``  ``y``: a slip indicator in [0, 1] (1 = at the friction limit)
 ==================  ==========================================================
 """
 
@@ -50,7 +53,8 @@ from typing import Any
 __all__ = [
     "OPENING", "KINK", "CONTACT", "PLANT", "CONTROLLER_MODEL", "LOAD", "SLIP_REGULATOR", "COR", "SCHEDULE",
     "HOLD_FORCE", "GRASP_FORCE", "HOLD_COORDINATES", "INIT_FROM_OUTPUT", "AT_HOLD", "DEFERRABLE", "TACTILE_RATE",
-    "GRIPPER_RATE", "DYNAMIC_FILTER", "QUASI_STATIC", "ROLES", "role_of", "with_role", "first_with_role",
+    "GRIPPER_RATE", "DYNAMIC_FILTER", "QUASI_STATIC", "SLIP", "SLIP_INDICATOR", "ROLES", "role_of", "with_role",
+    "first_with_role",
 ]
 
 OPENING = "opening"
@@ -72,10 +76,12 @@ TACTILE_RATE = "tactile_rate"
 GRIPPER_RATE = "gripper_rate"
 DYNAMIC_FILTER = "dynamic_filter"
 QUASI_STATIC = "quasi_static"
+SLIP = "slip"
+SLIP_INDICATOR = "slip_indicator"
 
 ROLES = (OPENING, KINK, CONTACT, PLANT, CONTROLLER_MODEL, LOAD, SLIP_REGULATOR, COR, SCHEDULE, HOLD_FORCE, GRASP_FORCE,
          HOLD_COORDINATES, INIT_FROM_OUTPUT, AT_HOLD, DEFERRABLE, TACTILE_RATE, GRIPPER_RATE, DYNAMIC_FILTER,
-         QUASI_STATIC)
+         QUASI_STATIC, SLIP, SLIP_INDICATOR)
 
 
 def role_of(type_or_block: Any, role: str, default: Any = None) -> Any:

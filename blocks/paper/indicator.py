@@ -78,5 +78,6 @@ SLIP_INDICATOR = declare(
     default_dt=TACTILE_DT,
     feedthrough=("S",),
     consistent=MODEL_SIDE,  # one contact model per diagram (diagrams check it)
-    roles={roles.CONTACT: True, roles.CONTROLLER_MODEL: True, roles.QUASI_STATIC: QUASI_STATIC_CONTACT},
+    roles={roles.CONTACT: True, roles.CONTROLLER_MODEL: True, roles.QUASI_STATIC: QUASI_STATIC_CONTACT,
+           roles.SLIP_INDICATOR: "S"},
 )

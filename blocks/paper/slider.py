@@ -362,5 +362,7 @@ SLIDER = declare(
     default_dt=0.0,
     feedthrough=("f_t", "tau", "c_tilde", "y"),
     roles={roles.CONTACT: True, roles.PLANT: True, roles.HOLD_COORDINATES: ("theta", "slip"),
-           roles.QUASI_STATIC: QUASI_STATIC_CONTACT},
+           roles.QUASI_STATIC: QUASI_STATIC_CONTACT,
+           roles.SLIP: {"rotation": "theta", "translation": "slip"}},
+    state_outputs={"z": "z", "omega": "omega", "theta": "theta", "slip": "slip"},
 )
