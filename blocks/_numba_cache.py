@@ -19,6 +19,12 @@ so it is trusted like code. Hence one policy, applied before anything is read:
   contact mechanics). Editing one block recompiles that block's kernels and what
   imports it, nothing else. Folders of other numba or Python versions and the
   layouts of earlier slipsim versions are removed when the cache is opened.
+* The cache cleans up after itself (:mod:`slipsim.blocks._cache_clean`): at
+  most once a day, when a process that compiled or loaded slipsim code exits,
+  :func:`prune` removes stale entries (modules gone, stamps that no longer
+  match, orphan data files, abandoned temporary files) and then the least
+  recently used entries beyond ``$SLIPSIM_CACHE_MAX_MB`` (default 1 GiB).
+  ``slipsim cache info|prune|clear`` does it on demand.
 * Files are written without following symlinks: exclusive create (``O_EXCL |
   O_NOFOLLOW``, mode 0600) of a temporary name, then an atomic rename.
 * Only functions of slipsim's own modules are located here (a numba cache
@@ -39,12 +45,16 @@ import shutil
 import stat
 import sys
 import tempfile
+import time
 import warnings
 from pathlib import Path
 from typing import Iterator
 
-__all__ = ["CacheError", "cache_dir", "check_private_dir", "install", "numba_dir", "private_writer", "source_stamp",
-           "write_private"]
+__all__ = ["CacheError", "cache_dir", "check_private_dir", "clear", "install", "numba_dir", "private_writer", "prune",
+           "source_stamp", "write_private"]
+
+PRUNE_EVERY_S = 86400.0  # the automatic prune's period (s); `slipsim cache prune` any time
+_MARKER = ".pruned"  # its mtime: the last automatic prune
 
 
 class CacheError(OSError):
@@ -309,6 +319,64 @@ def source_stamp(module: str, path: str) -> str:
     return h.hexdigest()
 
 
+def module_stamp(module: str) -> str | None:
+    """The current stamp of slipsim module ``module``, None if it does not exist."""
+    if not (module == "slipsim" or module.startswith("slipsim.")):
+        return None
+    f = _module_file(module)
+    return source_stamp(module, f) if f is not None else None
+
+
+# ---------------------------------------------------------------------------
+# cleaning up (the policy is in _cache_clean)
+# ---------------------------------------------------------------------------
+
+def prune(*, dry_run: bool = False, limit: int | None = None):
+    """Remove the stale entries of :func:`cache_dir`, then bound its size.
+
+    Parameters
+    ----------
+    dry_run : bool
+        Only count what would be removed.
+    limit : int, optional
+        Size bound (bytes); default ``$SLIPSIM_CACHE_MAX_MB`` or 1 GiB.
+
+    Returns
+    -------
+    slipsim.blocks._cache_clean.CacheReport
+    """
+    import numba
+
+    from slipsim.blocks import _cache_clean
+
+    return _cache_clean.prune(cache_dir(), _numba_folder(), version=numba.__version__, stamp_of=module_stamp,
+                              limit=_cache_clean.max_bytes() if limit is None else limit, dry_run=dry_run)
+
+
+def clear():
+    """Remove everything in :func:`cache_dir` (the directory itself stays)."""
+    from slipsim.blocks import _cache_clean
+
+    return _cache_clean.clear(cache_dir())
+
+
+def _prune_at_exit() -> None:
+    """The automatic prune: at most every PRUNE_EVERY_S, in the root this process used."""
+    if _ROOT is None:
+        return
+    try:
+        marker = _ROOT / _MARKER
+        try:
+            if time.time() - os.lstat(marker).st_mtime < PRUNE_EVERY_S:
+                return
+        except FileNotFoundError:
+            pass
+        write_private(marker, b"")  # claim this period first: concurrent exits do not all prune
+        prune()
+    except Exception:  # cleaning is never worth a failing exit
+        pass
+
+
 # ---------------------------------------------------------------------------
 # the numba cache locator for slipsim's functions
 # ---------------------------------------------------------------------------
@@ -371,4 +439,17 @@ def install() -> None:
         return numba_open(self, filepath)
 
     caching.IndexDataCacheFile._open_for_write = _open_for_write
+
+    # a loaded entry's index is touched: the size bound drops the least recently *used*
+    numba_load = caching.IndexDataCacheFile.load
+
+    def load(self, key):
+        out = numba_load(self, key)
+        if out is not None and _ROOT is not None and self._index_path.startswith(str(_ROOT) + os.sep):
+            with contextlib.suppress(OSError):
+                os.utime(self._index_path, follow_symlinks=False)
+        return out
+
+    caching.IndexDataCacheFile.load = load
+    atexit.register(_prune_at_exit)
     _INSTALLED = True

@@ -30,6 +30,7 @@ COMMANDS = (
     "observe",
     "bench",
     "grasp",
+    "cache",
 )
 
 

@@ -1,0 +1,53 @@
+"""``slipsim cache``: where the compiled-code cache is, how big, and cleaning it."""
+
+from __future__ import annotations
+
+import argparse
+
+from slipsim.cli._args import number
+
+HELP = "show (info), clean (prune) or empty (clear) the compiled-code cache"
+DESCRIPTION = """\
+The compiled-code cache holds numba's machine code of slipsim's kernels and run
+loop ($SLIPSIM_CACHE_DIR, else $XDG_CACHE_HOME/slipsim, else ~/.cache/slipsim).
+  info   its directory, size, entries, and what a prune would remove (default)
+  prune  remove stale entries (modules gone, edited sources, other numba or
+         Python versions, orphan and abandoned files), then the least recently
+         used entries beyond the size bound (--max-mb, else $SLIPSIM_CACHE_MAX_MB,
+         else 1024 MiB). slipsim also does this by itself at most once a day.
+  clear  remove everything in it (it is rebuilt: the next run compiles again)."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("action", nargs="?", default="info", choices=("info", "prune", "clear"),
+                        help="what to do (default: info)")
+    parser.add_argument("--max-mb", type=number(0, low_open=True), default=None, metavar="MB",
+                        help="size bound for prune and info, MiB (> 0)")
+
+
+def _mib(n: int) -> str:
+    return f"{n / 2**20:.1f} MiB"
+
+
+def _reasons(report) -> str:
+    return ", ".join(f"{n} {why}" for why, n in sorted(report.reasons.items())) or "nothing"
+
+
+def run(args: argparse.Namespace) -> int:
+    from slipsim.blocks import _numba_cache as nc
+
+    limit = None if args.max_mb is None else int(args.max_mb * 2**20)
+    if args.action == "clear":
+        r = nc.clear()
+        print(f"{nc.cache_dir()}: removed {r.removed_files} files ({_mib(r.removed_bytes)})")
+    elif args.action == "prune":
+        r = nc.prune(limit=limit)
+        print(f"{nc.cache_dir()}: removed {r.removed_files} files ({_mib(r.removed_bytes)}: {_reasons(r)}); "
+              f"kept {r.kept_entries} entries ({_mib(r.kept_bytes)})")
+    else:
+        r = nc.prune(dry_run=True, limit=limit)
+        print(f"cache directory: {nc.cache_dir()}")
+        print(f"this numba and Python: {nc.numba_dir().name}")
+        print(f"entries in use: {r.kept_entries} ({_mib(r.kept_bytes)})")
+        print(f"a prune would remove: {r.removed_files} files ({_mib(r.removed_bytes)}: {_reasons(r)})")
+    return 0
