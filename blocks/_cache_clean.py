@@ -262,14 +262,9 @@ def _scan_version(fd: int, *, version: str, stamp_of: Callable[[str], str | None
                 continue
             entries += _scan_module(e.name, mfd, version=version, stamp=stamp, now=now, report=report,
                                     dry_run=dry_run)
-        finally:
+        finally:  # the folder of a module that exists stays, even empty: numba may be about to write in it
             if mfd is not None:
                 os.close(mfd)
-        if not dry_run:
-            try:
-                os.rmdir(e.name, dir_fd=fd)  # only if now empty (a concurrent writer may have refilled it)
-            except OSError:
-                pass
     return entries
 
 
