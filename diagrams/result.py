@@ -6,13 +6,14 @@
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from slipsim import jsonio
 
 __all__ = ["Result", "versions"]
 
@@ -71,17 +72,9 @@ class Result:
         np.savetxt(csv, data, delimiter=",", header=",".join(["t"] + names), comments="", fmt="%.10g")
         npz = d / "signals.npz"
         np.savez_compressed(npz, t=self.t, **{n: self.signals[n] for n in names})
-        meta = d / "meta.json"
-        meta.write_text(json.dumps({**self.meta, "units": self.units}, indent=2, default=_json_default))
+        # strict JSON (slipsim.jsonio): NaN -> null, inf listed under "infinite"; other objects as text
+        meta = jsonio.write(d / "meta.json", {**self.meta, "units": self.units}, fallback=str)
         return {"csv": csv, "npz": npz, "meta": meta}
-
-
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    return str(o)
 
 
 def versions() -> dict[str, str]:

@@ -20,7 +20,7 @@ RULES = {
     "analysis/studies": ("slipsim.cli",) + GENERIC,
 }
 GENERIC_CORE = ("blocks/core.py", "blocks/declare.py", "blocks/roles.py", "blocks/_build.py", "blocks/units.py",
-                "blocks/rates.py", "blocks/_numba_cache.py")
+                "blocks/rates.py", "blocks/_numba_cache.py", "blocks/_cache_clean.py")
 
 
 def _imports(path: Path) -> list[tuple[int, str]]:
@@ -42,6 +42,12 @@ def _violations(folder: str, banned: tuple[str, ...], files=None, root: Path = R
 @pytest.mark.parametrize("folder", sorted(RULES))
 def test_imports_flow_one_way(folder):
     assert _violations(folder, RULES[folder]) == []
+
+
+def test_json_helper_is_below_everything():
+    """slipsim/jsonio.py is used by every layer, so it imports none of them."""
+    banned = ("slipsim.blocks", "slipsim.diagrams", "slipsim.analysis", "slipsim.cli")
+    assert _violations("slipsim", banned, ["slipsim/jsonio.py"]) == []
 
 
 def test_block_contract_knows_no_paper_block():

@@ -33,7 +33,6 @@ paper's number (the bottle force, the empty can force), the row says why.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -41,6 +40,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from slipsim import jsonio
 
 __all__ = [
     "Case",
@@ -466,21 +467,6 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def _clean(o: Any) -> Any:
-    if isinstance(o, dict):
-        return {k: _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    if isinstance(o, (np.floating, float)):
-        f = float(o)
-        return f if math.isfinite(f) else None
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.bool_):
-        return bool(o)
-    return o
-
-
 def write_summary(
     out_dir: str | Path,
     measures: dict[str, Any],
@@ -496,9 +482,8 @@ def write_summary(
     d = Path(out_dir)
     d.mkdir(parents=True, exist_ok=True)
     rows = summary_rows(measures, errors)
-    js = d / "summary.json"
-    js.write_text(json.dumps(_clean({"rows": rows, "measures": measures, "errors": errors or {},
-                                     "timing_s": timing or {}, "note": note}), indent=2))
+    js = jsonio.write(d / "summary.json", {"rows": rows, "measures": measures, "errors": errors or {},
+                                           "timing_s": timing or {}, "note": note})
     md = d / "summary.md"
     md.write_text(
         "# slipsim reproduce: the paper's experiments (Costanzo et al. 2023, §6) vs simulation\n\n"
