@@ -176,7 +176,11 @@ def simulate(
     log_idx = np.array([plan.y_index[n] for n in log_names], dtype=np.int64)
     # a fresh cache: the loop compiles in a second process while the kernels compile here
     child = warmup.start(run_chunk, (0, 0, link(plan, log_idx, resolve=False), sig, work, s))
-    layout = link(plan, log_idx, on_kernel=bar.compiling)
+    try:
+        layout = link(plan, log_idx, on_kernel=bar.compiling)
+    except BaseException:  # a kernel that does not compile, Ctrl-C: the child is not left running
+        warmup.kill(child)
+        raise
     t_linked = time.perf_counter()
     if child is not None:
         bar.waiting("the run loop (in a second process)")
