@@ -50,6 +50,8 @@ import warnings
 from pathlib import Path
 from typing import Iterator
 
+from slipsim._atomic import replacing
+
 __all__ = ["CacheError", "cache_dir", "check_private_dir", "clear", "install", "numba_dir", "private_writer", "prune",
            "source_stamp", "write_private"]
 
@@ -177,29 +179,12 @@ def _remove_stale(root: Path) -> None:
             pass
 
 
-@contextlib.contextmanager
 def private_writer(path: Path | str):
-    """A binary file object whose bytes replace ``path`` atomically on success.
-
-    The bytes go to a new file created exclusively (``O_CREAT | O_EXCL |
-    O_NOFOLLOW``, mode 0600) next to ``path``, then renamed over it
-    (``os.replace`` replaces a symlink itself, never its target); on an error
-    the temporary file is removed and ``path`` is untouched.
-    """
-    path = Path(path)
-    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(6).hex()}.tmp")
-    fd = os.open(tmp, flags, 0o600)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            yield fh
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    """A binary file object whose bytes replace ``path`` atomically on success:
+    :func:`slipsim._atomic.replacing` with mode 0600 (exclusive create of a
+    temporary without following symlinks, then rename; on an error ``path`` is
+    untouched)."""
+    return replacing(path, mode=0o600)
 
 
 def write_private(path: Path | str, data: bytes) -> None:

@@ -33,6 +33,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from slipsim._atomic import replacing
+
 __all__ = ["plain", "restore", "dumps", "write", "read"]
 
 Fallback = Callable[[Any], Any] | None
@@ -110,18 +112,8 @@ def write(path: str | os.PathLike, v: Any, *, indent: int | None = 2, fallback: 
     """
     path = Path(path)
     text = dumps(v, indent=indent, fallback=fallback)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(6).hex()}.tmp")
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # unique; the umask applies, as for open()
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)  # no fsync: safe against interrupted processes and readers, not power loss
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    with replacing(path, text=True) as fh:
+        fh.write(text)
     return path
 
 

@@ -47,7 +47,7 @@ def test_imports_flow_one_way(folder):
 def test_json_helper_is_below_everything():
     """slipsim/jsonio.py is used by every layer, so it imports none of them."""
     banned = ("slipsim.blocks", "slipsim.diagrams", "slipsim.analysis", "slipsim.cli")
-    assert _violations("slipsim", banned, ["slipsim/jsonio.py"]) == []
+    assert _violations("slipsim", banned, ["slipsim/jsonio.py", "slipsim/_atomic.py"]) == []
 
 
 def test_block_contract_knows_no_paper_block():
