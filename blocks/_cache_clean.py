@@ -31,7 +31,9 @@ symlink is removed as a link). The index is read as pickle *opcodes*
 (:mod:`pickletools`), never unpickled. Files that vanish meanwhile (a
 concurrent :func:`prune`, numba replacing an index) are skipped; a concurrent
 reader whose entry disappears simply recompiles (numba treats a missing file
-as a cache miss).
+as a cache miss). At worst an entry a concurrent process rewrites at the very
+instant it is judged stale is lost, and compiled again later; nothing can
+make a wrong entry load.
 """
 
 from __future__ import annotations
