@@ -279,7 +279,8 @@ def test_automatic_prune_at_exit_and_touch_on_load(tmp_path):
     env = {**os.environ, "SLIPSIM_CACHE_DIR": str(root)}
     subprocess.run([sys.executable, "-c", _CHILD], env=env, check=True, timeout=600)
     assert not stale.exists() and (root / ".pruned").stat().st_mtime > 1e9 + 1
-    assert any(p.stat().st_mtime > 1e9 + 1 for p in idx)  # the loaded entry was touched
+    # the loaded entry was touched (stale copies from this process's cache may be pruned)
+    assert any(p.stat().st_mtime > 1e9 + 1 for p in idx if p.exists())
     stale.write_bytes(_index("old", []))
     subprocess.run([sys.executable, "-c", _CHILD], env=env, check=True, timeout=600)
     assert stale.exists()  # pruned recently: not again within the period
