@@ -288,18 +288,27 @@ class ObserverCost:
         self._p_obs[self._p_obs.size - PACK_SIZE:] = pc
         self._p_cor[self._p_cor.size - PACK_SIZE:] = pc
 
-    def simulate(self, params: dict[str, float], with_y: bool = False):
-        """(ω̂, c~) at every sample for the parameters ``params`` (dict of :data:`PARAM_NAMES`);
-        with ``with_y`` also y = τ − c f_t (20) (N·m)."""
-        self._set(params)
-        t0 = time.perf_counter()
+    #: What :meth:`residual` compares (``identify`` reports it) and its unit.
+    criterion = "observer"
+    unit = "rad/s"
+    _pack_size = PACK_SIZE
+
+    def _cor_outputs(self, params: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """(c~, y) of the CoR estimator at ``params`` (cached while μ, δ, γ stay); call after :meth:`_set`."""
         key = (float(params["mu"]), float(params["delta"]), float(params["gamma"]))
         if self._cor_key != key:
             ct = np.empty(self._omega.size)
             yy = np.empty(self._omega.size)
             _replay_cor(self._f_t, self._tau, self._f_n, self._starts, self._p_cor, ct, yy)
             self._cor_key, self._cor_out = key, (ct, yy)
-        ct, yy = self._cor_out
+        return self._cor_out
+
+    def simulate(self, params: dict[str, float], with_y: bool = False):
+        """(ω̂, c~) at every sample for the parameters ``params`` (dict of :data:`PARAM_NAMES`);
+        with ``with_y`` also y = τ − c f_t (20) (N·m)."""
+        self._set(params)
+        t0 = time.perf_counter()
+        ct, yy = self._cor_outputs(params)
         wh = np.empty(self._omega.size)
         _replay_obs(yy, self._f_n, ct, self._starts, self._p_obs, wh)
         self.eval_seconds += time.perf_counter() - t0
@@ -310,13 +319,21 @@ class ObserverCost:
         """ω̂ (rad/s) at every sample."""
         return self.simulate(params)[0]
 
+    def residual(self, params: dict[str, float]) -> np.ndarray:
+        """What the fit makes small, per sample: here ω̂ − ω (rad/s), (32)."""
+        return self.omega_hat(params) - self._omega
+
     def __call__(self, params: dict[str, float]) -> float:
-        """Cost (32): mean squared ω̂ − ω ((rad/s)²); a large finite value if ω̂ diverges."""
-        return _mse(self.omega_hat(params), self._omega)
+        """Mean square of :meth:`residual` (here (32), (rad/s)²); a large finite value if the model diverges."""
+        return _mse(self.residual(params), 0.0)
 
     def rmse(self, params: dict[str, float]) -> float:
-        """√(32) (rad/s)."""
+        """√ of the cost (here √(32), rad/s)."""
         return math.sqrt(self(params))
+
+    def omega_rmse(self, params: dict[str, float]) -> float:
+        """√(32) (rad/s): the observer's ω̂ against ω, whatever the criterion."""
+        return math.sqrt(_mse(self.omega_hat(params), self._omega))
 
 
 # ---------------------------------------------------------------------------
@@ -538,6 +555,8 @@ def identify(
     xtol: float = 1e-4,
     fd_step: float = 1e-3,
     progress: Callable[[str], None] | None = None,
+    loss: str = "linear",
+    f_scale: float | None = None,
 ) -> IdentificationResult:
     """Minimise (32) from ``guess`` under bounds.
 
@@ -603,7 +622,7 @@ def identify(
         ftol = 1e-6 if method == "least_squares" else 1e-10
     if method == "least_squares":
         return _identify_lsq(cost, guess, free, bnd, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
-                             fd_step=fd_step, progress=progress)
+                             fd_step=fd_step, progress=progress, loss=loss, f_scale=f_scale)
     return _identify_sqp(cost, guess, free, bnd, method=method, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
                          fd_step=fd_step, progress=progress)
 
@@ -638,17 +657,15 @@ class _LogMap:
         return np.array([math.log(params[k] / s) for k, s in zip(self.free, self.scale)])
 
 
-def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step, progress):
+def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step, progress, loss="linear", f_scale=None):
     """(32) by ``scipy.optimize.least_squares`` (TRF, bounds, Jacobian scaling)."""
     from scipy.optimize import least_squares
 
     mp = _LogMap(guess, free, bnd)
     t0 = time.perf_counter()
     n0, e0 = cost.n_evals, cost.eval_seconds
-    omega = cost.campaign.omega
-    n_samp = omega.size
-    w0 = cost.omega_hat(guess)
-    c_guess = _mse(w0, omega)
+    n_samp = cost.campaign.n_samples
+    c_guess = _mse(cost.residual(guess), 0.0)
     # residuals scaled so that the guess's cost is 1: gtol and ftol are relative to it
     norm = c_guess if c_guess > 0 else 1.0
     sq = math.sqrt(n_samp * norm)
@@ -657,11 +674,11 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
     it = [0]
 
     def raw(x):
-        w = cost.omega_hat(mp.params(x))
+        e = cost.residual(mp.params(x))
         with np.errstate(over="ignore", invalid="ignore"):
-            ok = bool(np.all(np.isfinite(w))) and float(np.max(np.abs(w))) < 1e3  # rad/s: diverged otherwise
+            ok = bool(np.all(np.isfinite(e))) and float(np.max(np.abs(e))) < 1e3  # diverged otherwise
         # a diverging candidate: a large, smooth-enough residual pushes the trust region back
-        return (w - omega) / sq if ok else np.full(n_samp, 1e3 / sq)
+        return e / sq if ok else np.full(n_samp, 1e3 / sq)
 
     last: dict[str, Any] = {}
 
@@ -704,10 +721,11 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
     # gtol of least_squares is the scaled gradient norm relative to the cost; ftol the relative
     # cost change: both say the criterion itself is flat, not only that the steps got small
     res = least_squares(fun, x0, jac=jac, bounds=(mp.lb, mp.ub), method="trf", x_scale="jac",
-                        ftol=max(ftol, 1e-15), gtol=gtol, xtol=xtol * 0.1, max_nfev=max(5, 4 * maxiter))
+                        ftol=max(ftol, 1e-15), gtol=gtol, xtol=xtol * 0.1, max_nfev=max(5, 4 * maxiter),
+                        loss=loss, f_scale=1.0 if f_scale is None else f_scale / sq)
     x_best = res.x if float(res.fun @ res.fun) * norm <= best["cost"] else best["x"]
     params = mp.params(x_best)
-    c_best = _mse(cost.omega_hat(params), omega)
+    c_best = _mse(cost.residual(params), 0.0)
     # res.grad = Jᵀr of (1/2) Σ r², r scaled by 1/√(N norm): the gradient of (32) is 2 norm res.grad
     grad_norm = float(np.max(np.abs(2.0 * norm * res.grad))) / max(c_best, 1e-300)
     reason = {0: "iteration limit", 1: "gradient norm below gtol", 2: "relative cost change below ftol",
@@ -979,8 +997,8 @@ def gauss_newton_summary(cost: ObserverCost, params: dict[str, float], *, step: 
     the data barely see, e.g. μ·δ vs μ/δ).
     """
     params = _check_params(params, "gauss_newton_summary")
-    w0 = cost.omega_hat(params)
-    r = w0 - cost.campaign.omega
+    r = cost.residual(params)
+    w0 = r
     n = r.size
     cols, used, diverged = [], [], []
     # β_A, σ0, σ_z first: they reuse the CoR estimator's outputs at params
@@ -988,7 +1006,7 @@ def gauss_newton_summary(cost: ObserverCost, params: dict[str, float], *, step: 
         p = dict(params)
         p[k] = params[k] * math.exp(step)
         with np.errstate(over="ignore", invalid="ignore"):
-            col = (cost.omega_hat(p) - w0) / step
+            col = (cost.residual(p) - w0) / step
         if np.all(np.isfinite(col)) and float(np.max(np.abs(col))) < 1e6:
             cols.append(col)
             used.append(k)
