@@ -105,18 +105,26 @@ class FrictionCost(ObserverCost):
         estimator's options); ``l``, ``substeps`` set the observer that
         :meth:`omega_hat` runs (the (32) RMSE reported next to the fit).
 
+    prefilter_hz : float
+        Zero-phase Butterworth low-pass (order 2, Hz) of f_t, τ, f_n before the CoR
+        estimator, and of the model torque ŷ alike (default 20; 0: none). ω is not filtered.
+    loss : {"huber", "linear"}
+        "huber" (default): squares up to ``f_scale`` = :meth:`huber_scale` (three
+        torque-noise deviations), linear beyond; "linear": plain mean square.
+
     Notes
     -----
     :meth:`residual` is ŷ − y (N·m) per sample, the vector
     :func:`~slipsim.analysis.paper.identification.identify` minimises; ``cost(p)``
-    its mean square; :meth:`omega_hat` stays the observer's ω̂ at ``p``.
+    its mean loss (:meth:`objective`); :meth:`omega_hat` stays the observer's ω̂
+    at ``p`` and :meth:`omega_rmse` its √(32).
     """
 
     criterion = "friction"
     unit = "N*m"
 
     def __init__(self, campaign: Campaign, *, relax_rate: float | None = None, prefilter_hz: float = 20.0,
-                 **kw) -> None:
+                 loss: str = "huber", **kw) -> None:
         from slipsim.analysis.paper.identification import prefilter
 
         if isinstance(prefilter_hz, bool) or not isinstance(prefilter_hz, (int, float)) or not prefilter_hz >= 0:
@@ -135,6 +143,19 @@ class FrictionCost(ObserverCost):
         if not (math.isfinite(r) and r >= 0.0):
             raise ValueError(f"FrictionCost: parameter 'relax_rate' must be a finite number >= 0 (1/s), got {relax_rate!r}")
         self.model_relax_rate = r
+        if loss not in ("huber", "linear"):
+            raise ValueError(f"FrictionCost: parameter 'loss' must be 'huber' or 'linear', got {loss!r}")
+        # the CoR estimator's side flips (a CoR on the wrong side moves y by 2 c f_t) are outliers of y
+        self.loss = loss
+        self.f_scale = self.huber_scale() if loss == "huber" else None
+        self._friction_options = {"relax_rate": relax_rate, "prefilter_hz": prefilter_hz, "loss": loss}
+
+    def on(self, campaign: Campaign) -> "FrictionCost":
+        """The same criterion and options (and the same Huber scale) on another campaign."""
+        observer = {k: v for k, v in self._options.items() if k != "relax_rate"}  # relax_rate is the model's here
+        other = FrictionCost(campaign, **self._friction_options, **observer)
+        other.f_scale = self.f_scale
+        return other
 
     def torque(self, params: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
         """(ŷ, y) (N·m) at every sample: the model's friction torque from ω, and (20) from the (low-passed) wrench."""

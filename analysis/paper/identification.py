@@ -81,6 +81,7 @@ __all__ = [
     "ObserverCost",
     "IdentificationResult",
     "identify",
+    "identify_in_stages",
     "METHODS",
     "initial_guess",
     "offset_guess",
@@ -251,6 +252,8 @@ class ObserverCost:
                  relax_rate: float | None = None, tau_deadband: float | None = None) -> None:
         self.campaign = campaign
         self.dt = _sample_period(campaign)
+        self._options = {"l": l, "substeps": substeps, "c_tilde_max": c_tilde_max, "zeta": zeta,
+                         "relax_rate": relax_rate, "tau_deadband": tau_deadband}
         okw: dict[str, Any] = {}
         if l is not None:
             okw["l"] = l
@@ -293,6 +296,10 @@ class ObserverCost:
     unit = "rad/s"
     _pack_size = PACK_SIZE
 
+    def on(self, campaign: Campaign) -> "ObserverCost":
+        """The same criterion, with the same options, on another campaign (e.g. a subset)."""
+        return type(self)(campaign, **self._options)
+
     def _cor_outputs(self, params: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
         """(c~, y) of the CoR estimator at ``params`` (cached while μ, δ, γ stay); call after :meth:`_set`."""
         key = (float(params["mu"]), float(params["delta"]), float(params["gamma"]))
@@ -319,13 +326,28 @@ class ObserverCost:
         """ω̂ (rad/s) at every sample."""
         return self.simulate(params)[0]
 
+    #: Loss on the residuals ("linear": squares; "huber": squares up to ``f_scale``, then linear).
+    loss = "linear"
+    f_scale: float | None = None
+
     def residual(self, params: dict[str, float]) -> np.ndarray:
         """What the fit makes small, per sample: here ω̂ − ω (rad/s), (32)."""
         return self.omega_hat(params) - self._omega
 
+    def objective(self, r: np.ndarray) -> float:
+        """Mean loss of residuals ``r`` (unit²): the mean square, or Huber's f²·mean ρ(r²/f²)
+        (scipy's least_squares' ``huber``); a large finite value if the model diverged."""
+        if self.loss != "huber":
+            return _mse(r, 0.0)
+        f = float(self.f_scale)
+        with np.errstate(over="ignore", invalid="ignore"):
+            z = (r / f) ** 2
+            v = float(f * f * np.mean(np.where(z <= 1.0, z, 2.0 * np.sqrt(z) - 1.0)))
+        return min(v, 1e6) if math.isfinite(v) else 1e6
+
     def __call__(self, params: dict[str, float]) -> float:
-        """Mean square of :meth:`residual` (here (32), (rad/s)²); a large finite value if the model diverges."""
-        return _mse(self.residual(params), 0.0)
+        """:meth:`objective` of :meth:`residual` (here (32), (rad/s)²)."""
+        return self.objective(self.residual(params))
 
     def rmse(self, params: dict[str, float]) -> float:
         """√ of the cost (here √(32), rad/s)."""
@@ -528,6 +550,7 @@ class IdentificationResult:
     history: list[dict[str, float]] = field(default_factory=list)
     grad_norm: float = float("nan")  # max |∂(32)/∂ ln P| / (32) at the end (least_squares)
     status: int = 0  # least_squares' status (1: gradient, 2: cost change, 3: step, 0: limit)
+    stages: list[dict[str, Any]] = field(default_factory=list)  # identify_in_stages
 
     @property
     def at_bound(self) -> list[str]:
@@ -555,8 +578,6 @@ def identify(
     xtol: float = 1e-4,
     fd_step: float = 1e-3,
     progress: Callable[[str], None] | None = None,
-    loss: str = "linear",
-    f_scale: float | None = None,
 ) -> IdentificationResult:
     """Minimise (32) from ``guess`` under bounds.
 
@@ -622,9 +643,49 @@ def identify(
         ftol = 1e-6 if method == "least_squares" else 1e-10
     if method == "least_squares":
         return _identify_lsq(cost, guess, free, bnd, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
-                             fd_step=fd_step, progress=progress, loss=loss, f_scale=f_scale)
+                             fd_step=fd_step, progress=progress)
     return _identify_sqp(cost, guess, free, bnd, method=method, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
                          fd_step=fd_step, progress=progress)
+
+
+def identify_in_stages(cost: ObserverCost, guess: dict[str, float], *, stage_manoeuvres: int = 300,
+                       polish_iterations: int = 10, progress: Callable[[str], None] | None = None,
+                       **kw: Any) -> IdentificationResult:
+    """:func:`identify` on an evenly spread subset of ``stage_manoeuvres`` manoeuvres, then on all of them.
+
+    The first stage walks from the guess to the optimum at a fraction of the cost of
+    an evaluation; the second, from there, polishes on the whole campaign (at most
+    ``polish_iterations`` Jacobians) and decides convergence. A campaign of at most
+    twice ``stage_manoeuvres`` is fitted in one stage. Evaluations, times and
+    history add up over the stages (``stages`` lists each stage's summary).
+    """
+    m = cost.campaign.n_manoeuvres
+    if isinstance(stage_manoeuvres, bool) or not isinstance(stage_manoeuvres, (int, np.integer)) or stage_manoeuvres < 10:
+        raise ValueError(f"identify_in_stages: parameter 'stage_manoeuvres' must be an integer >= 10, got {stage_manoeuvres!r}")
+    if m <= 2 * stage_manoeuvres:
+        res = identify(cost, guess, progress=progress, **kw)
+        res.stages = [{"manoeuvres": m, "message": res.message, "evals": res.n_evals, "seconds": res.seconds}]
+        return res
+    idx = np.unique(np.linspace(0, m - 1, int(stage_manoeuvres)).round().astype(np.int64))
+    sub = cost.on(cost.campaign.subset(idx))
+    if progress:
+        progress(f"stage 1: {idx.size} of {m} manoeuvres (evenly spread)")
+    r1 = identify(sub, guess, progress=progress, **kw)
+    if progress:
+        progress(f"stage 1: {r1.message}; stage 2: all {m} manoeuvres from there")
+    # the polish stops on the gradient (or its iterations), not on a small cost change: it starts near the optimum
+    kw2 = dict(kw, maxiter=min(int(kw.get("maxiter", 100)), int(polish_iterations)), ftol=1e-12)
+    kw2["bounds"] = {k: (min(lo, r1.params[k]), max(hi, r1.params[k])) for k, (lo, hi) in r1.bounds.items()}
+    r2 = identify(cost, r1.params, progress=progress, **kw2)
+    r2.stages = [{"manoeuvres": int(idx.size), "message": r1.message, "evals": r1.n_evals, "seconds": r1.seconds},
+                 {"manoeuvres": m, "message": r2.message, "evals": r2.n_evals, "seconds": r2.seconds}]
+    r2.guess, r2.cost_guess = r1.guess, cost(r1.guess)
+    r2.n_evals += r1.n_evals
+    r2.n_iterations += r1.n_iterations
+    r2.seconds += r1.seconds
+    r2.eval_seconds += r1.eval_seconds
+    r2.history = r1.history + r2.history
+    return r2
 
 
 #: A fit is converged when the gradient of (32) in log coordinates, relative to the cost,
@@ -657,7 +718,7 @@ class _LogMap:
         return np.array([math.log(params[k] / s) for k, s in zip(self.free, self.scale)])
 
 
-def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step, progress, loss="linear", f_scale=None):
+def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step, progress):
     """(32) by ``scipy.optimize.least_squares`` (TRF, bounds, Jacobian scaling)."""
     from scipy.optimize import least_squares
 
@@ -665,7 +726,7 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
     t0 = time.perf_counter()
     n0, e0 = cost.n_evals, cost.eval_seconds
     n_samp = cost.campaign.n_samples
-    c_guess = _mse(cost.residual(guess), 0.0)
+    c_guess = cost.objective(cost.residual(guess))
     # residuals scaled so that the guess's cost is 1: gtol and ftol are relative to it
     norm = c_guess if c_guess > 0 else 1.0
     sq = math.sqrt(n_samp * norm)
@@ -684,7 +745,7 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
 
     def fun(x):
         r = raw(x)
-        c = float(r @ r) * norm
+        c = cost.objective(r * sq)
         if c < best["cost"]:
             best.update(cost=c, x=np.array(x, dtype=float))
         last.update(x=np.array(x, dtype=float), r=r)
@@ -694,7 +755,7 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
         # least_squares asks the Jacobian at the point whose residuals it just had
         r0 = last["r"] if "x" in last and np.array_equal(last["x"], x) else fun(x)
         it[0] += 1
-        c0 = float(r0 @ r0) * norm
+        c0 = cost.objective(r0 * sq)
         J = np.empty((n_samp, x.size))
         # columns of β_A, σ0, σ_z first: they reuse the CoR estimator's outputs of x
         for i in sorted(range(x.size), key=lambda i: free[i] in _COR_PARAMS):
@@ -722,12 +783,13 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
     # cost change: both say the criterion itself is flat, not only that the steps got small
     res = least_squares(fun, x0, jac=jac, bounds=(mp.lb, mp.ub), method="trf", x_scale="jac",
                         ftol=max(ftol, 1e-15), gtol=gtol, xtol=xtol * 0.1, max_nfev=max(5, 4 * maxiter),
-                        loss=loss, f_scale=1.0 if f_scale is None else f_scale / sq)
+                        loss=cost.loss, f_scale=1.0 if cost.f_scale is None else cost.f_scale / sq)
     x_best = res.x if float(res.fun @ res.fun) * norm <= best["cost"] else best["x"]
     params = mp.params(x_best)
-    c_best = _mse(cost.residual(params), 0.0)
-    # res.grad = Jᵀr of (1/2) Σ r², r scaled by 1/√(N norm): the gradient of (32) is 2 norm res.grad
-    grad_norm = float(np.max(np.abs(2.0 * norm * res.grad))) / max(c_best, 1e-300)
+    c_best = cost.objective(cost.residual(params))
+    # res.grad is the gradient of least_squares' objective res.cost (½ Σ ρ(r²), the loss applied): their
+    # ratio is the relative gradient of the criterion minimised, for the linear loss that of the mean square
+    grad_norm = float(np.max(np.abs(res.grad))) / max(float(res.cost), 1e-300)
     reason = {0: "iteration limit", 1: "gradient norm below gtol", 2: "relative cost change below ftol",
               3: "step below xtol", 4: "cost change and step both small"}.get(res.status, res.message)
     # stopped on the cost change or the step with a large gradient: the cost is too rough for
@@ -765,10 +827,9 @@ def _identify_sqp(cost, guess, free, bnd, *, method, maxiter, ftol, gtol, xtol, 
 
     t0 = time.perf_counter()
     n0, e0 = cost.n_evals, cost.eval_seconds
-    omega = cost.campaign.omega
-    n_samp = omega.size
-    w_guess = cost.omega_hat(guess)
-    c_guess = _mse(w_guess, omega)
+    n_samp = cost.campaign.n_samples
+    r_guess = cost.residual(guess)
+    c_guess = _mse(r_guess, 0.0)
     norm = c_guess if c_guess > 0 else 1.0
     cache: dict[bytes, Any] = {}
     history: list[dict[str, float]] = []
@@ -779,9 +840,9 @@ def _identify_sqp(cost, guess, free, bnd, *, method, maxiter, ftol, gtol, xtol, 
         if key not in cache:
             if len(cache) > 64:
                 cache.clear()
-            w = cost.omega_hat(to_params(x))
-            ok = np.all(np.isfinite(w)) and float(np.max(np.abs(w))) < 1e3  # rad/s: diverged otherwise
-            cache[key] = w - omega if ok else None
+            e = cost.residual(to_params(x))
+            ok = np.all(np.isfinite(e)) and float(np.max(np.abs(e))) < 1e3  # diverged otherwise
+            cache[key] = e if ok else None
         return cache[key]
 
     def f(x):
@@ -844,7 +905,7 @@ def _identify_sqp(cost, guess, free, bnd, *, method, maxiter, ftol, gtol, xtol, 
         progress(f"start ({method}): cost {c_guess:.6e} (rad/s)^2  rmse {math.sqrt(c_guess):.5f} rad/s  "
                  f"({cost.campaign.n_manoeuvres} manoeuvres, {cost.campaign.n_samples} samples)")
     x0 = np.zeros(len(free))
-    cache[x0.tobytes()] = w_guess - omega
+    cache[x0.tobytes()] = r_guess
     if method == "SLSQP":
         res = minimize(f, x0, jac=grad, method="SLSQP", bounds=Bounds(lb, ub), callback=callback,
                        options={"maxiter": maxiter, "ftol": ftol})

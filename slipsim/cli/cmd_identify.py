@@ -12,7 +12,13 @@ Fit the parameters of the sliding-velocity observer (paper Section 4, eqs. 32-33
 a campaign CSV (columns t [s], manoeuvre, f_n [N], f_t [N], tau [N*m],
 omega [rad/s]; format and conventions in the README, 'Real sliding data'). Every
 manoeuvre is replayed through the CoR estimator and the RK4 observer blocks, reset
-at its start; the cost is the mean squared error of omega_hat. The default solver
+at its start. The default criterion ('friction') runs the LuGre model (1)-(2)
+forwards from the measured omega and compares its friction torque with
+y = tau - c f_t (20) of the CoR estimator (no observer lag; the wrench low-passed
+at --prefilter Hz, the model torque through the same filter; Huber loss at three
+times the torque noise read at rest); '--criterion observer' is the paper's (32),
+the mean squared error of omega_hat. Either way the observer's omega_hat RMSE is
+reported. The default solver
 is scipy's least_squares (trust-region reflective, bounds 0 < gamma < 1/3, physical
 ranges and a factor around the guess, Jacobian scaling, log coordinates); it stops
 on the gradient norm or the relative cost change and says which. The cost
@@ -32,10 +38,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--out", default="slipsim-identify", metavar="DIR", help="output directory (default slipsim-identify)")
     parser.add_argument("--guess-offset", type=number(-1, 1, low_open=True, high_open=True), default=None, metavar="F",
                         help="start from the file's truth moved by the relative offset F (dimensionless) on every parameter (e.g. 0.3)")
+    parser.add_argument("--criterion", choices=("friction", "observer"), default="friction",
+                        help="what the fit makes small: 'friction' (default), the model's friction torque from the measured "
+                             "omega against y (20), free of the observer's lag; 'observer', the paper's (32) on omega_hat")
     parser.add_argument("--method", choices=("least_squares", "trust-constr", "SLSQP"), default="least_squares",
                         help="solver (default least_squares; trust-constr and SLSQP are the paper's SQP)")
     parser.add_argument("--restarts", type=integer(0, 100), default=2,
                         help="refits from a profile point below the optimum, at most (default 2)")
+    parser.add_argument("--stage-manoeuvres", type=integer(0, 10**6), default=300, metavar="N",
+                        help="fit first on N evenly spread manoeuvres, then polish on all (default 300; 0 = one stage "
+                             "on all; campaigns of at most 2N manoeuvres take one stage)")
     parser.add_argument("--maxiter", type=integer(1, 10**6), default=100, help="iteration limit (default 100)")
     parser.add_argument("--bound-factor", type=number(1, 1e6, low_open=True), default=10.0,
                         help="bounds: guess divided/multiplied by this dimensionless factor, within the physical bounds (default 10)")
@@ -48,9 +60,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--relax-rate", type=number(0, low_open=True), default=None,
                         help="observer bristle-bound relaxation rate r in 1/s (default: the block's 1000, or l if --l is "
                              "given: r must outrun the sigma_z feedback beyond the bound, which grows with l)")
-    parser.add_argument("--prefilter", type=number(0), default=0.0, metavar="HZ",
-                        help="zero-phase low-pass of f_t, tau, f_n and omega before the fit (Hz; 0 = none, the default; "
-                             "20 removes most sensor noise, which otherwise biases the fit)")
+    parser.add_argument("--prefilter", type=number(0), default=None, metavar="HZ",
+                        help="zero-phase low-pass before the fit, Hz (0 = none). friction criterion: of f_t, tau, f_n, "
+                             "and the model torque alike (default 20); observer criterion: of f_t, tau, f_n and omega "
+                             "(default 0; 20 removes most sensor noise, which otherwise biases (32))")
     parser.add_argument("--substeps", type=integer(1, 100000), default=None, help="observer RK4 substeps (default: the block's, 10)")
     parser.add_argument("--c-tilde-max", type=number(0, low_open=True), default=None, help="CoR saturation |c~|, dimensionless (default: the CoR estimator's, 1.5)")
 
@@ -83,10 +96,14 @@ def _lowest_free_point(scan: dict, params: dict, free: tuple) -> dict | None:
 
 def _fit(cost, guess: dict, free: tuple, args: argparse.Namespace, say):
     """The fit, then the profiles through its optimum; a profile point below it restarts the fit."""
-    from slipsim.analysis.paper.identification import PARAM_NAMES, identify, profile_scan
+    from slipsim.analysis.paper.identification import PARAM_NAMES, identify, identify_in_stages, profile_scan
 
-    res = identify(cost, guess, free=free, method=args.method, maxiter=args.maxiter,
-                   bound_factor=args.bound_factor, progress=say)
+    if args.stage_manoeuvres:
+        res = identify_in_stages(cost, guess, stage_manoeuvres=args.stage_manoeuvres, free=free, method=args.method,
+                                 maxiter=args.maxiter, bound_factor=args.bound_factor, progress=say)
+    else:
+        res = identify(cost, guess, free=free, method=args.method, maxiter=args.maxiter,
+                       bound_factor=args.bound_factor, progress=say)
     say(f"fit: {res.message} ({res.n_iterations} iterations, {res.n_evals} cost evaluations, {res.seconds:.1f} s; "
         f"{res.eval_seconds / max(res.n_evals, 1):.3f} s per evaluation)")
     scan = None
@@ -151,17 +168,29 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
     import time
     from pathlib import Path
 
+    import numpy as np
+
     from slipsim.analysis.paper.fig_identification import figure5, profile_figure
     from slipsim.analysis.paper.identification import (
         PARAM_NAMES, ObserverCost, check_conventions, gauss_newton_summary, initial_guess,
         offset_guess, prefilter,
     )
 
-    if args.prefilter:
-        say(f"zero-phase low-pass at {args.prefilter:g} Hz ...")
-        campaign = prefilter(campaign, args.prefilter)
     relax = args.relax_rate if args.relax_rate is not None else (max(args.l, 1000.0) if args.l else None)
-    cost = ObserverCost(campaign, l=args.l, substeps=args.substeps, c_tilde_max=args.c_tilde_max, relax_rate=relax)
+    if args.criterion == "friction":
+        from slipsim.analysis.paper.friction_cost import FrictionCost
+
+        hz = 20.0 if args.prefilter is None else args.prefilter
+        say(f"friction criterion; zero-phase low-pass of the wrench at {hz:g} Hz ..." if hz else "friction criterion ...")
+        cost = FrictionCost(campaign, prefilter_hz=hz, l=args.l, substeps=args.substeps, c_tilde_max=args.c_tilde_max,
+                            relax_rate=args.relax_rate)
+        args.prefilter = hz
+    else:
+        args.prefilter = args.prefilter or 0.0
+        if args.prefilter:
+            say(f"zero-phase low-pass at {args.prefilter:g} Hz ...")
+            campaign = prefilter(campaign, args.prefilter)
+        cost = ObserverCost(campaign, l=args.l, substeps=args.substeps, c_tilde_max=args.c_tilde_max, relax_rate=relax)
     truth = campaign.truth()
     truth = {k: truth[k] for k in PARAM_NAMES} if truth and all(k in truth for k in PARAM_NAMES) else None
     say(f"{campaign.n_manoeuvres} manoeuvres, {campaign.n_samples} samples, dt = {cost.dt:g} s, "
@@ -185,6 +214,7 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
     say("Gauss-Newton (Fisher) summary ...")
     gn = gauss_newton_summary(cost, res.params, names=free)
     omega_hat = cost.omega_hat(res.params)
+    w_rmse = float(np.sqrt(np.mean((omega_hat - campaign.omega) ** 2)))
     report = {
         "file": str(args.file),
         "n_manoeuvres": campaign.n_manoeuvres,
@@ -200,14 +230,20 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
         "warnings": warn,
         "bounds": {k: list(v) for k, v in res.bounds.items()},
         "fitted": res.params,
-        "rmse": res.rmse,
-        "rmse_guess": math.sqrt(res.cost_guess),
+        "criterion": cost.criterion,
+        "criterion_unit": cost.unit,
+        "criterion_rmse": res.rmse,
+        "criterion_rmse_guess": math.sqrt(res.cost_guess),
+        "loss": cost.loss,
+        "huber_scale": cost.f_scale,
+        "rmse": w_rmse,
         "rmse_paper": 0.0222,
         "at_bound": res.at_bound,
         "success": res.success,
         "message": res.message,
         "grad_norm": res.grad_norm,
         "iterations": res.n_iterations,
+        "stages": res.stages,
         "cost_evaluations": res.n_evals,
         "restarts": restarts,
         "seconds": res.seconds,
@@ -217,21 +253,24 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
     }
     if truth:
         report["truth"] = truth
-        report["rmse_truth"] = cost.rmse(truth)
+        report["criterion_rmse_truth"] = cost.rmse(truth)
+        report["rmse_truth"] = cost.omega_rmse(truth)
         report["relative_error"] = {k: res.params[k] / truth[k] - 1.0 for k in PARAM_NAMES}
     if scan is not None:
         report["profiles"] = scan
         report["flat_parameters"] = [k for k, v in scan["rise_at_span"].items() if v < 0.01]
         profile_figure(scan, out / "profiles.png", truth=truth, fitted=res.params)
-    (out / "params.yaml").write_text(_yaml_text(res.params, Path(args.file).name, res.rmse, campaign.n_samples,
+    (out / "params.yaml").write_text(_yaml_text(res.params, Path(args.file).name, w_rmse, campaign.n_samples,
                                                 campaign.n_manoeuvres), encoding="utf-8")
     say("writing figures ...")
-    figure5(campaign, omega_hat, out / "figure5.png", rmse=res.rmse)
+    figure5(campaign, omega_hat, out / "figure5.png", rmse=w_rmse)
     report["total_seconds"] = time.perf_counter() - t_all
     (out / "identification.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
     # the summary on stdout
-    print(f"RMSE of omega_hat: {res.rmse:.5f} rad/s (guess {math.sqrt(res.cost_guess):.5f}"
-          + (f", truth {report['rmse_truth']:.5f}" if truth else "") + "; paper 0.0222)")
+    print(f"criterion '{cost.criterion}': RMSE {res.rmse:.5g} {cost.unit} (guess {math.sqrt(res.cost_guess):.5g}"
+          + (f", truth {report['criterion_rmse_truth']:.5g}" if truth else "") + ")")
+    print(f"RMSE of omega_hat (32): {w_rmse:.5f} rad/s" + (f" (truth {report['rmse_truth']:.5f})" if truth else "")
+          + "; paper 0.0222")
     print(f"stopped: {res.message}")
     se = gn["relative_std_error"]
     for k in PARAM_NAMES:
