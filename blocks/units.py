@@ -26,7 +26,7 @@ from __future__ import annotations
 import re
 from functools import lru_cache
 
-__all__ = ["SAME", "DIMENSIONLESS", "dimension", "same_dimension", "describe"]
+__all__ = ["SAME", "DIMENSIONLESS", "dimension", "same_dimension", "describe", "SPELLINGS", "spelling_to_si", "spellings_of"]
 
 SAME = "="
 DIMENSIONLESS = "1"
@@ -145,3 +145,38 @@ def describe(unit: str) -> str:
     """``unit`` for a message: ``"N*m"``, ``"1 (dimensionless)"``."""
     d = dimension(unit)
     return f"{unit} (dimensionless)" if d == _ZERO and unit not in ("",) else unit
+
+
+# ---------------------------------------------------------------------------
+# Unit spellings of data files and options, and their factors to SI (one table:
+# recorded logs, blocks.library.recordings; sliding campaigns, analysis.paper.campaign_io)
+# ---------------------------------------------------------------------------
+
+#: Accepted spellings (spaces removed, '·' written '*'): spelling -> (factor to SI, SI unit).
+SPELLINGS: dict[str, tuple[float, str]] = {
+    "N": (1.0, "N"), "mN": (1e-3, "N"), "kN": (1e3, "N"),
+    "N*m": (1.0, "N*m"), "Nm": (1.0, "N*m"), "N.m": (1.0, "N*m"),
+    "N*mm": (1e-3, "N*m"), "Nmm": (1e-3, "N*m"), "N.mm": (1e-3, "N*m"), "mN*m": (1e-3, "N*m"),
+    "s": (1.0, "s"), "ms": (1e-3, "s"),
+    "rad/s": (1.0, "rad/s"), "rads^-1": (1.0, "rad/s"), "deg/s": (3.141592653589793 / 180.0, "rad/s"),
+    "m": (1.0, "m"), "mm": (1e-3, "m"), "rad": (1.0, "rad"), "1": (1.0, "1"), "-": (1.0, "1"),
+}
+_SPELLINGS_LOWER = {k.lower(): v for k, v in SPELLINGS.items()}
+
+
+def _spelling(unit: str) -> str:
+    return "".join(unit.split()).replace("·", "*").replace("⋅", "*")
+
+
+def spelling_to_si(unit: str, *, ignore_case: bool = False) -> tuple[float, str] | None:
+    """(factor, SI unit) of a unit spelling from :data:`SPELLINGS` (``"N mm"`` -> (1e-3, ``"N*m"``)), else None.
+
+    ``ignore_case`` also accepts ``"n*mm"``, ``"MN"`` as mN (campaign headers; recorded logs are exact).
+    """
+    u = _spelling(unit)
+    return _SPELLINGS_LOWER.get(u.lower()) if ignore_case else SPELLINGS.get(u)
+
+
+def spellings_of(si: str) -> tuple[str, ...]:
+    """The spellings of :data:`SPELLINGS` whose SI unit is ``si`` (for messages)."""
+    return tuple(k for k, (_, s) in SPELLINGS.items() if s == si)

@@ -40,12 +40,13 @@ and where it applies the line and the column.
 from __future__ import annotations
 
 import io
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from slipsim.blocks.units import spelling_to_si, spellings_of
 
 __all__ = [
     "PARAM_NAMES",
@@ -73,15 +74,6 @@ COLUMNS: dict[str, str | None] = {
 }
 
 # Accepted spellings of each SI unit, and scaled units converted to SI on load.
-_UNIT_ALIASES: dict[str, dict[str, float]] = {
-    "s": {"s": 1.0, "ms": 1e-3},
-    "N": {"n": 1.0, "mn": 1e-3},
-    "N*m": {"n*m": 1.0, "nm": 1.0, "n.m": 1.0, "n m": 1.0, "n·m": 1.0, "n*mm": 1e-3, "nmm": 1e-3, "n·mm": 1e-3, "mn*m": 1e-3},
-    "rad/s": {"rad/s": 1.0, "rad s^-1": 1.0, "deg/s": math.pi / 180.0},
-}
-
-_UNIT_DISPLAY = {"s": "s, ms", "N": "N, mN", "N*m": "N*m, N*mm, mN*m", "rad/s": "rad/s, deg/s"}
-
 #: Accepted spellings of the column names (lower case), besides the names themselves.
 ALIASES: dict[str, tuple[str, ...]] = {
     "t": ("time", "timestamp"),
@@ -222,12 +214,13 @@ def parse_header(line: str, where: str = "<campaign>", delimiter: str = ",") -> 
         else:
             if unit is None or not unit.strip():
                 raise ValueError(f"{where}: column '{name}' has no unit; write '{name} [{si}]'")
-            factor = _UNIT_ALIASES[si].get(_norm_unit(unit))
-            if factor is None:
+            hit = spelling_to_si(unit, ignore_case=True)  # the one table of spellings (blocks.units)
+            if hit is None or hit[1] != si:
                 raise ValueError(
                     f"{where}: column '{name}' has unit [{unit}], expected [{si}] "
-                    f"(accepted: {_UNIT_DISPLAY[si]})"
+                    f"(accepted: {', '.join(spellings_of(si))})"
                 )
+            factor = hit[0]
         index[name] = pos
         scale[name] = factor
     missing = [n for n in COLUMNS if n not in index]

@@ -28,18 +28,17 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from slipsim.blocks.units import SPELLINGS, spelling_to_si
+
 __all__ = [
     "Recording", "RecordingError", "read_table", "write_table", "read_bag", "write_wrench_bag", "as_recording", "plausible_wrench", "to_si",
     "TORQUE_UNITS", "FORCE_UNITS",
 ]
 
-#: Unit spellings accepted in headers and options, with their factor to SI.
-FORCE_UNITS = {"N": 1.0, "mN": 1e-3, "kN": 1e3}
-TORQUE_UNITS = {"N*m": 1.0, "Nm": 1.0, "N.m": 1.0, "N·m": 1.0, "N*mm": 1e-3, "Nmm": 1e-3, "N.mm": 1e-3, "N·mm": 1e-3, "mN*m": 1e-3}
-_OTHER_UNITS = {"s": 1.0, "ms": 1e-3, "rad/s": 1.0, "deg/s": math.pi / 180.0, "m": 1.0, "mm": 1e-3, "rad": 1.0, "1": 1.0, "-": 1.0}
-_SI = {**{u: "N" for u in FORCE_UNITS}, **{u: "N*m" for u in TORQUE_UNITS}, "s": "s", "ms": "s", "rad/s": "rad/s",
-       "deg/s": "rad/s", "m": "m", "mm": "m", "rad": "rad", "1": "1", "-": "1"}
-_FACTORS = {**FORCE_UNITS, **TORQUE_UNITS, **_OTHER_UNITS}
+#: Unit spellings accepted in headers and options, with their factor to SI (from the one table,
+#: :data:`slipsim.blocks.units.SPELLINGS`).
+FORCE_UNITS = {u: f for u, (f, si) in SPELLINGS.items() if si == "N"}
+TORQUE_UNITS = {u: f for u, (f, si) in SPELLINGS.items() if si == "N*m"}
 
 _HEADER_UNIT = re.compile(r"^\s*([A-Za-z_][A-Za-z_0-9]*)\s*(?:[\[(]\s*([^\])]*?)\s*[\])])?\s*$")
 
@@ -55,10 +54,10 @@ def _one_line(text: str, limit: int = 300) -> str:
 
 def to_si(unit: str, *, where: str) -> tuple[float, str]:
     """Factor and SI unit of a unit spelling (``N*mm`` -> (1e-3, ``N*m``))."""
-    u = unit.strip().replace(" ", "")
-    if u in _FACTORS:
-        return _FACTORS[u], _SI[u]
-    known = ", ".join(sorted(_FACTORS))
+    hit = spelling_to_si(unit)
+    if hit is not None:
+        return hit
+    known = ", ".join(sorted(SPELLINGS))
     raise RecordingError(f"{where}: unknown unit {unit!r} (known: {known})")
 
 
