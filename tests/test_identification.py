@@ -190,9 +190,10 @@ def test_cli_identify_writes_yaml_json_and_figures(tmp_path):
     observer(**params)  # usable as block parameters
     rep = json.loads((out / "identification.json").read_text())
     assert rep["n_manoeuvres"] == 8 and rep["cost_evaluations"] > 0
-    assert rep["rmse"] <= rep["rmse_guess"]
+    assert rep["criterion"] == "friction" and rep["loss"] == "huber" and rep["prefilter_hz"] == 20  # the defaults
+    assert rep["criterion_rmse"] <= rep["criterion_rmse_guess"]
     assert set(rep["relative_error"]) == set(PARAM_NAMES)
-    assert "sigma0" in rep["flat_parameters"]
+    assert math.isfinite(rep["rmse"]) and math.isfinite(rep["rmse_truth"])  # (32) of the observer, reported
     for f in ("figure5.png", "profiles.png"):
         assert (out / f).stat().st_size > 10_000
     # no truth in the file: --guess-offset is refused with a one-line error
@@ -286,3 +287,127 @@ def test_cli_warns_on_reversed_omega_and_takes_fit_options(tmp_path, capsys):
     assert rep["observer"]["l"] == 5000 and rep["observer"]["relax_rate"] == 5000 and rep["prefilter_hz"] == 25
     assert rep["warnings"]
     assert main(["identify", str(data), "-o", str(out), "--prefilter", "300"]) == 2  # above Nyquist: one line
+
+
+# ---------------------------------------------------------------------------
+# The friction criterion (analysis/paper/friction_cost.py): forward LuGre torque from the measured ω
+# ---------------------------------------------------------------------------
+
+
+def _random_truth(rng):
+    """A contact away from Table 1 (β_A between Table 2's and Table 1's, 0 < γ < 1/3)."""
+    return {"mu": float(rng.uniform(0.3, 1.1)), "beta_a": float(10 ** rng.uniform(8.0, 9.0)),
+            "sigma0": float(10 ** rng.uniform(0.6, 1.4)), "sigma_z": float(10 ** rng.uniform(-1.7, -0.7)),
+            "delta": float(rng.uniform(1.5e-3, 3e-3)), "gamma": float(rng.uniform(0.1, 0.3))}
+
+
+@pytest.fixture(scope="module", params=[11, pytest.param(12, marks=pytest.mark.slow)])
+def hidden(request):
+    """(truth, noisy campaign) of a seeded random truth, the default manoeuvre mix within the sensor range."""
+    truth = _random_truth(np.random.default_rng(request.param))
+    return truth, synthetic_campaign(60, seed=request.param, truth=truth, f_n_range=(1.0, 8.0))
+
+
+def test_exact_bristle_step_matches_scipy():
+    """The model's z step (exact for ω held over a sample, then R3) against scipy's Radau on (1) + R3."""
+    from scipy.integrate import solve_ivp
+
+    from slipsim.analysis.paper.friction_cost import _advance_z
+    from slipsim.blocks.paper.contact import nb_bristle_relax
+
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        s0, g, h = 10 ** rng.uniform(0, 2), 10 ** rng.uniform(-4, -2), 0.002
+        w = float(rng.choice([-1, 1]) * 10 ** rng.uniform(-4, 0))
+        z0 = float(rng.uniform(-1, 1) * g / s0)
+        ref = solve_ivp(lambda t, z: [w - s0 * z[0] * abs(w) / g], (0, h), [z0], method="Radau", rtol=1e-11,
+                        atol=1e-15).y[0, -1]
+        assert _advance_z(z0, w, g, s0, h, 1000.0) == pytest.approx(ref, rel=1e-6, abs=1e-12 * g / s0)
+    # beyond the bound at rest: relaxes at r exactly (ω = 0: (1) is the relaxation alone)
+    zmax, r = 1e-4, 1000.0
+    ref = solve_ivp(lambda t, z: [nb_bristle_relax(z[0], zmax, r)], (0, 0.002), [3 * zmax], rtol=1e-11, atol=1e-16)
+    assert _advance_z(3 * zmax, 0.0, zmax, 1.0, 0.002, r) == pytest.approx(ref.y[0, -1], rel=1e-6)
+
+
+def test_friction_model_reproduces_the_plant_torque(hidden):
+    """At the truth, noiseless, unfiltered, the model's torque is the plant's friction about the CoR within
+    a small fraction of the signal (what is left: the CoR estimator's c~ against the plant's, the sample hold)."""
+    from slipsim.analysis.paper.friction_cost import FrictionCost
+
+    truth, _ = hidden
+    clean = synthetic_campaign(20, seed=3, truth=truth, noise=False, f_n_range=(1.0, 8.0))
+    cost = FrictionCost(clean, prefilter_hz=0.0, loss="linear")
+    yhat, y = cost.torque(truth)
+    r = yhat - y
+    assert np.median(np.abs(r)) < 0.02 * np.sqrt(np.mean(y**2))
+    # ω reversed: the model torque reverses with it, so the criterion rises by orders of magnitude
+    rev = Campaign(t=clean.t, manoeuvre=clean.manoeuvre, f_n=clean.f_n, f_t=clean.f_t, tau=clean.tau,
+                   omega=-clean.omega, starts=clean.starts)
+    assert FrictionCost(rev, prefilter_hz=0.0, loss="linear")(truth) > 30 * cost(truth)
+
+
+def test_friction_criterion_recovers_the_truth_with_noise(hidden):
+    """Sensor noise on, 20 Hz low-pass, Huber: μ, β_A, δ, γ within 5 % from 30 % off, and the fit
+    converged by its gradient; σ0 is no longer flat (its profile rises by more than 10 % at ±30 %)."""
+    from slipsim.analysis.paper.friction_cost import FrictionCost
+
+    truth, noisy = hidden
+    cost = FrictionCost(noisy)
+    assert cost.loss == "huber" and 0 < cost.f_scale < 3e-3  # 3 noise deviations of y, N*m
+    res = identify(cost, offset_guess(truth, 0.3), maxiter=40)
+    err = {k: res.params[k] / truth[k] - 1.0 for k in PARAM_NAMES}
+    assert all(abs(err[k]) < 0.05 for k in ("mu", "beta_a", "delta", "gamma")), err
+    assert res.cost <= cost(truth) * 1.001
+    scan = profile_scan(cost, res.params, points=3, names=("sigma0", "mu"))
+    assert scan["rise_at_span"]["sigma0"] > 0.1 and scan["rise_at_span"]["mu"] > 1.0
+
+
+def test_identify_in_stages_matches_one_stage():
+    """A subset fit and a polish on all reach the one-stage optimum (same cost within 0.5 %)."""
+    from slipsim.analysis.paper.friction_cost import FrictionCost
+    from slipsim.analysis.paper.identification import identify_in_stages
+
+    truth = _random_truth(np.random.default_rng(21))
+    c = synthetic_campaign(24, seed=21, truth=truth, f_n_range=(1.0, 8.0))
+    cost = FrictionCost(c)
+    guess = offset_guess(truth, 0.2)
+    one = identify(cost, guess, maxiter=30)
+    two = identify_in_stages(cost, guess, stage_manoeuvres=10, maxiter=30)
+    assert [s["manoeuvres"] for s in two.stages] == [10, 24]
+    assert two.cost <= one.cost * 1.005
+    assert two.n_evals == sum(s["evals"] for s in two.stages)
+    with pytest.raises(ValueError, match="stage_manoeuvres"):
+        identify_in_stages(cost, guess, stage_manoeuvres=3)
+
+
+def test_friction_cost_bad_input_is_one_line(clean):
+    from slipsim.analysis.paper.friction_cost import FrictionCost
+
+    for kw, word in (({"prefilter_hz": -1.0}, "prefilter_hz"), ({"loss": "cauchy"}, "loss"),
+                     ({"model_relax_rate": float("nan")}, "model_relax_rate"), ({"prefilter_hz": 400.0}, "Nyquist")):
+        with pytest.raises(ValueError, match=word) as e:
+            FrictionCost(clean, **kw)
+        assert "\n" not in str(e.value)
+
+
+def test_unit_spellings_are_one_table(tmp_path):
+    """Recorded logs and campaign CSVs read units through blocks.units.SPELLINGS alike."""
+    from slipsim.analysis.paper.campaign_io import load_campaign
+    from slipsim.blocks.library.recordings import RecordingError, to_si
+    from slipsim.blocks.units import SPELLINGS, spelling_to_si
+
+    for u, (f, si) in SPELLINGS.items():
+        assert to_si(u, where="x") == (f, si)
+        assert spelling_to_si(u.lower(), ignore_case=True) == (f, si)
+    assert to_si("N mm", where="x") == (1e-3, "N*m") and to_si("N·mm", where="x") == (1e-3, "N*m")
+    with pytest.raises(RecordingError, match="unknown unit"):
+        to_si("furlong", where="x")
+    rows = ["t [ms],manoeuvre,f_n [mN],f_t [N],tau [N mm],omega [deg/s]"] + [
+        f"{2 * k},0,{1000 + k},0.1,{k},{k}" for k in range(5)]
+    (tmp_path / "u.csv").write_text("\n".join(rows) + "\n")
+    c = load_campaign(tmp_path / "u.csv")
+    assert c.t[1] == pytest.approx(2e-3) and c.f_n[0] == pytest.approx(1.0) and c.tau[2] == pytest.approx(2e-3)
+    assert c.omega[3] == pytest.approx(3 * math.pi / 180)
+    (tmp_path / "b.csv").write_text(rows[0].replace("[N mm]", "[N*s]") + "\n" + "\n".join(rows[1:]) + "\n")
+    with pytest.raises(ValueError, match=r"expected \[N\*m\] \(accepted: N\*m, Nm, N.m, N\*mm"):
+        load_campaign(tmp_path / "b.csv")

@@ -98,12 +98,12 @@ class FrictionCost(ObserverCost):
     ----------
     campaign : Campaign
         Uniformly sampled data with the ground-truth ω.
-    relax_rate : float, optional
+    model_relax_rate : float, optional
         Bristle relaxation rate r of the model (1/s); default the slider block's (1000).
     c_tilde_max, zeta, tau_deadband : optional
         As :class:`~slipsim.analysis.paper.identification.ObserverCost` (the CoR
-        estimator's options); ``l``, ``substeps`` set the observer that
-        :meth:`omega_hat` runs (the (32) RMSE reported next to the fit).
+        estimator's options); ``l``, ``substeps``, ``relax_rate`` set the observer
+        that :meth:`omega_hat` runs (the (32) RMSE reported next to the fit).
 
     prefilter_hz : float
         Zero-phase Butterworth low-pass (order 2, Hz) of f_t, τ, f_n before the CoR
@@ -123,7 +123,7 @@ class FrictionCost(ObserverCost):
     criterion = "friction"
     unit = "N*m"
 
-    def __init__(self, campaign: Campaign, *, relax_rate: float | None = None, prefilter_hz: float = 20.0,
+    def __init__(self, campaign: Campaign, *, model_relax_rate: float | None = None, prefilter_hz: float = 20.0,
                  loss: str = "huber", **kw) -> None:
         from slipsim.analysis.paper.identification import prefilter
 
@@ -139,21 +139,21 @@ class FrictionCost(ObserverCost):
             from scipy.signal import butter
 
             self._sos = butter(2, prefilter_hz * 2.0 * self.dt, output="sos")
-        r = _DEFAULT_RELAX if relax_rate is None else float(relax_rate)
+        r = _DEFAULT_RELAX if model_relax_rate is None else float(model_relax_rate)
         if not (math.isfinite(r) and r >= 0.0):
-            raise ValueError(f"FrictionCost: parameter 'relax_rate' must be a finite number >= 0 (1/s), got {relax_rate!r}")
+            raise ValueError(f"FrictionCost: parameter 'model_relax_rate' must be a finite number >= 0 (1/s), "
+                             f"got {model_relax_rate!r}")
         self.model_relax_rate = r
         if loss not in ("huber", "linear"):
             raise ValueError(f"FrictionCost: parameter 'loss' must be 'huber' or 'linear', got {loss!r}")
         # the CoR estimator's side flips (a CoR on the wrong side moves y by 2 c f_t) are outliers of y
         self.loss = loss
         self.f_scale = self.huber_scale() if loss == "huber" else None
-        self._friction_options = {"relax_rate": relax_rate, "prefilter_hz": prefilter_hz, "loss": loss}
+        self._friction_options = {"model_relax_rate": model_relax_rate, "prefilter_hz": prefilter_hz, "loss": loss}
 
     def on(self, campaign: Campaign) -> "FrictionCost":
         """The same criterion and options (and the same Huber scale) on another campaign."""
-        observer = {k: v for k, v in self._options.items() if k != "relax_rate"}  # relax_rate is the model's here
-        other = FrictionCost(campaign, **self._friction_options, **observer)
+        other = FrictionCost(campaign, **self._friction_options, **self._options)
         other.f_scale = self.f_scale
         return other
 

@@ -345,6 +345,13 @@ class ObserverCost:
             v = float(f * f * np.mean(np.where(z <= 1.0, z, 2.0 * np.sqrt(z) - 1.0)))
         return min(v, 1e6) if math.isfinite(v) else 1e6
 
+    def loss_weights(self, r: np.ndarray) -> np.ndarray:
+        """ρ' of the loss at residuals ``r``: the gradient of :meth:`objective` is 2 Jᵀ(ρ' r)/N."""
+        if self.loss != "huber":
+            return np.ones_like(r)
+        a = np.abs(r) / float(self.f_scale)
+        return np.where(a <= 1.0, 1.0, 1.0 / np.maximum(a, 1e-300))
+
     def __call__(self, params: dict[str, float]) -> float:
         """:meth:`objective` of :meth:`residual` (here (32), (rad/s)²)."""
         return self.objective(self.residual(params))
@@ -649,7 +656,7 @@ def identify(
 
 
 def identify_in_stages(cost: ObserverCost, guess: dict[str, float], *, stage_manoeuvres: int = 300,
-                       polish_iterations: int = 10, progress: Callable[[str], None] | None = None,
+                       polish_iterations: int = 6, progress: Callable[[str], None] | None = None,
                        **kw: Any) -> IdentificationResult:
     """:func:`identify` on an evenly spread subset of ``stage_manoeuvres`` manoeuvres, then on all of them.
 
@@ -674,7 +681,7 @@ def identify_in_stages(cost: ObserverCost, guess: dict[str, float], *, stage_man
     if progress:
         progress(f"stage 1: {r1.message}; stage 2: all {m} manoeuvres from there")
     # the polish stops on the gradient (or its iterations), not on a small cost change: it starts near the optimum
-    kw2 = dict(kw, maxiter=min(int(kw.get("maxiter", 100)), int(polish_iterations)), ftol=1e-12)
+    kw2 = dict(kw, maxiter=min(int(kw.get("maxiter", 100)), int(polish_iterations)), ftol=1e-9)
     kw2["bounds"] = {k: (min(lo, r1.params[k]), max(hi, r1.params[k])) for k, (lo, hi) in r1.bounds.items()}
     r2 = identify(cost, r1.params, progress=progress, **kw2)
     r2.stages = [{"manoeuvres": int(idx.size), "message": r1.message, "evals": r1.n_evals, "seconds": r1.seconds},
@@ -763,20 +770,21 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
             step = fd_step if xp[i] + fd_step <= mp.ub[i] else -fd_step
             xp[i] += step
             J[:, i] = (raw(xp) - r0) / step
-        grad = 2.0 * norm * (J.T @ r0)  # gradient of (32) in log coordinates
+        grad = 2.0 * norm * (J.T @ (cost.loss_weights(r0 * sq) * r0))  # of the criterion, log coordinates
         row = {"iteration": it[0], "cost": c0, "rmse": math.sqrt(c0), "evals": cost.n_evals - n0,
                "elapsed": time.perf_counter() - t0, "grad_norm": float(np.max(np.abs(grad))) / max(c0, 1e-300)}
         row.update(mp.params(x))
         history.append(row)
         if progress:
             ps = " ".join(f"{k}={row[k]:.4g}" for k in free)
-            progress(f"iter {it[0]:3d}  cost {c0:.6e} (rad/s)^2  rmse {math.sqrt(c0):.5f} rad/s  "
+            progress(f"iter {it[0]:3d}  cost {c0:.6e} ({cost.unit})^2  rmse {math.sqrt(c0):.5g} {cost.unit}  "
                      f"|grad|/cost {row['grad_norm']:.1e}  evals {row['evals']:4d}  {row['elapsed']:6.1f} s  {ps}")
         return J
 
     x0 = np.zeros(len(free))
     if progress:
-        progress(f"start (least_squares, trf): cost {c_guess:.6e} (rad/s)^2  rmse {math.sqrt(c_guess):.5f} rad/s  "
+        progress(f"start (least_squares, trf, {cost.criterion} criterion, {cost.loss} loss): cost {c_guess:.6e} "
+                 f"({cost.unit})^2  rmse {math.sqrt(c_guess):.5g} {cost.unit}  "
                  f"({cost.campaign.n_manoeuvres} manoeuvres, {cost.campaign.n_samples} samples, "
                  f"{len(free)} free: {', '.join(free)})")
     # gtol of least_squares is the scaled gradient norm relative to the cost; ftol the relative

@@ -183,7 +183,7 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
         hz = 20.0 if args.prefilter is None else args.prefilter
         say(f"friction criterion; zero-phase low-pass of the wrench at {hz:g} Hz ..." if hz else "friction criterion ...")
         cost = FrictionCost(campaign, prefilter_hz=hz, l=args.l, substeps=args.substeps, c_tilde_max=args.c_tilde_max,
-                            relax_rate=args.relax_rate)
+                            relax_rate=relax)
         args.prefilter = hz
     else:
         args.prefilter = args.prefilter or 0.0
