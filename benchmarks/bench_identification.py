@@ -32,6 +32,8 @@ def main(argv=None) -> int:
     ap.add_argument("--method", default="least_squares")
     ap.add_argument("--truth", default="", help="e.g. mu=0.6,beta_a=3e8 (the rest Table 1)")
     ap.add_argument("--l", type=float, default=None, help="observer gain of the fit (default the block's)")
+    ap.add_argument("--criterion", choices=("friction", "observer"), default="friction",
+                    help="friction (default: forward LuGre torque, friction_cost.py) or observer ((32) on omega_hat)")
     ap.add_argument("--prefilter", type=float, default=0.0, help="zero-phase low-pass in Hz (0: none)")
     ap.add_argument("--out", default="bench-identification")
     ap.add_argument("--no-scan", action="store_true")
@@ -56,9 +58,27 @@ def main(argv=None) -> int:
           f"RK4 substeps per sample)")
     save_campaign(camp, out / "campaign.csv")
     truth = {k: camp.meta[f"truth.{k}"] for k in PARAM_NAMES}
-    fit_data = prefilter(camp, args.prefilter) if args.prefilter else camp
-    cost = ObserverCost(fit_data, l=args.l, relax_rate=max(args.l, 1000.0) if args.l else None)
+    from slipsim.analysis.paper.friction_cost import FrictionCost
+
+    relax = max(args.l, 1000.0) if args.l else None
+    if args.criterion == "friction":
+        fit_data = camp
+        cost = FrictionCost(camp, prefilter_hz=args.prefilter or 20.0, l=args.l, relax_rate=relax)
+    else:
+        fit_data = prefilter(camp, args.prefilter) if args.prefilter else camp
+        cost = ObserverCost(fit_data, l=args.l, relax_rate=relax)
     cost(truth)  # compile outside the timings
+    # CPU per evaluation of both criteria, same process (the CoR estimator re-run, as when mu, delta, gamma move)
+    other = ObserverCost(camp, l=args.l, relax_rate=relax) if args.criterion == "friction" else FrictionCost(camp)
+    cpu = {}
+    for c in (cost, other):
+        c(truth)
+        t_c = time.process_time()
+        for i in range(3):
+            c(dict(truth, mu=truth["mu"] * (1.0 + 0.01 * (i + 1))))
+        cpu[c.criterion] = (time.process_time() - t_c) / 3
+    print(f"CPU per evaluation (CoR estimator re-run): friction {cpu['friction']:.3f} s, observer {cpu['observer']:.3f} s "
+          f"(observer / friction = {cpu['observer'] / cpu['friction']:.1f})")
     t1 = time.perf_counter()
     rmse_truth = cost.rmse(truth)
     t_eval = time.perf_counter() - t1
@@ -70,8 +90,10 @@ def main(argv=None) -> int:
     print(f"identification ({args.method}, free: {', '.join(free)}): {res.message}")
     print(f"  time to identify {res.seconds:.1f} s ({res.seconds / 60:.2f} min), {res.n_iterations} iterations, "
           f"{res.n_evals} cost evaluations, {res.eval_seconds / res.n_evals:.3f} s per evaluation")
-    print(f"  RMSE of omega_hat: fitted {res.rmse:.5f} rad/s, with the true parameters {rmse_truth:.5f} rad/s, "
-          f"guess {math.sqrt(res.cost_guess):.5f} rad/s, paper 0.0222 rad/s")
+    print(f"  criterion '{cost.criterion}' RMSE: fitted {res.rmse:.5g} {cost.unit}, with the true parameters "
+          f"{rmse_truth:.5g} {cost.unit}, guess {math.sqrt(res.cost_guess):.5g} {cost.unit}")
+    print(f"  RMSE of omega_hat (32): fitted {cost.omega_rmse(res.params):.5f} rad/s, true parameters "
+          f"{cost.omega_rmse(truth):.5f} rad/s, paper 0.0222 rad/s")
     print(f"  {'param':8s} {'truth':>12s} {'guess':>12s} {'fitted':>12s} {'error':>9s}")
     for k in PARAM_NAMES:
         print(f"  {k:8s} {truth[k]:12.5g} {guess[k]:12.5g} {res.params[k]:12.5g} {100 * (res.params[k] / truth[k] - 1):+8.2f} %")
@@ -99,7 +121,7 @@ def main(argv=None) -> int:
         report["profiles"] = scan
         report["gauss_newton"] = gn
         profile_figure(scan, out / "profiles.png", truth=truth, fitted=res.params)
-    figure5(fit_data, cost.omega_hat(res.params), out / "figure5.png", rmse=res.rmse)
+    figure5(fit_data, cost.omega_hat(res.params), out / "figure5.png", rmse=cost.omega_rmse(res.params))
     (out / "identification.json").write_text(json.dumps(report, indent=1))
     print(f"\nwrote {out}/identification.json, figure5.png, profiles.png, campaign.csv")
     return 0

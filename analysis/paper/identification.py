@@ -34,6 +34,15 @@ needs ≈ h r / 2.5 substeps (the block's refinement). Contacts with σ_z ≫ σ
 (errors in the inputs of a nonlinear map): :func:`prefilter` low-passes f_t, τ,
 f_n and ω alike, forward and backward (no lag), before the fit.
 
+Criteria. :class:`ObserverCost` is (32) itself; the default of ``slipsim identify``
+is :class:`slipsim.analysis.paper.friction_cost.FrictionCost`, the same contact
+model run forwards from the measured ω and compared in torque with y (20): no
+observer lag, the sensor noise an additive output error, σ0 seen through the whole
+presliding torque (that module's docstring says why). Both expose ``residual(p)``
+(what :func:`identify` makes small), ``objective(r)`` (the loss: squares or Huber,
+``cost.loss``/``cost.f_scale``), ``omega_hat(p)`` and ``on(campaign)`` (the same
+criterion on a subset, :func:`identify_in_stages`).
+
 Optimisation. The free parameters are optimised in log coordinates
 x_i = ln(P_i / P_i,0) (P_0 = initial guess): relative changes, so β_A ≈ 5e9 and
 γ ≈ 0.25 have comparable steps; bounds are mapped the same way (physical bounds
@@ -585,6 +594,7 @@ def identify(
     xtol: float = 1e-4,
     fd_step: float = 1e-3,
     progress: Callable[[str], None] | None = None,
+    max_nfev: int | None = None,
 ) -> IdentificationResult:
     """Minimise (32) from ``guess`` under bounds.
 
@@ -627,6 +637,12 @@ def identify(
     progress : callable, optional
         Called with one line per iteration (iteration, cost, RMSE, evaluations,
         elapsed, gradient norm); e.g. ``lambda s: print(s, file=sys.stderr)``.
+    max_nfev : int, optional
+        least_squares: residual evaluations at most (default 4 ``maxiter``; the
+        Jacobian's are not counted).
+
+    The loss on the residuals is the cost's (``cost.loss``, ``cost.f_scale``;
+    least_squares only: the SQP methods minimise the mean square).
     """
     guess = _check_params(guess, "guess")
     free = tuple(free)
@@ -650,7 +666,7 @@ def identify(
         ftol = 1e-6 if method == "least_squares" else 1e-10
     if method == "least_squares":
         return _identify_lsq(cost, guess, free, bnd, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
-                             fd_step=fd_step, progress=progress)
+                             fd_step=fd_step, progress=progress, max_nfev=max_nfev)
     return _identify_sqp(cost, guess, free, bnd, method=method, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
                          fd_step=fd_step, progress=progress)
 
@@ -681,7 +697,7 @@ def identify_in_stages(cost: ObserverCost, guess: dict[str, float], *, stage_man
     if progress:
         progress(f"stage 1: {r1.message}; stage 2: all {m} manoeuvres from there")
     # the polish stops on the gradient (or its iterations), not on a small cost change: it starts near the optimum
-    kw2 = dict(kw, maxiter=min(int(kw.get("maxiter", 100)), int(polish_iterations)), ftol=1e-9)
+    kw2 = dict(kw, maxiter=min(int(kw.get("maxiter", 100)), int(polish_iterations)), ftol=1e-9, max_nfev=int(polish_iterations))
     kw2["bounds"] = {k: (min(lo, r1.params[k]), max(hi, r1.params[k])) for k, (lo, hi) in r1.bounds.items()}
     r2 = identify(cost, r1.params, progress=progress, **kw2)
     r2.stages = [{"manoeuvres": int(idx.size), "message": r1.message, "evals": r1.n_evals, "seconds": r1.seconds},
@@ -725,7 +741,7 @@ class _LogMap:
         return np.array([math.log(params[k] / s) for k, s in zip(self.free, self.scale)])
 
 
-def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step, progress):
+def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step, progress, max_nfev=None):
     """(32) by ``scipy.optimize.least_squares`` (TRF, bounds, Jacobian scaling)."""
     from scipy.optimize import least_squares
 
@@ -790,7 +806,8 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
     # gtol of least_squares is the scaled gradient norm relative to the cost; ftol the relative
     # cost change: both say the criterion itself is flat, not only that the steps got small
     res = least_squares(fun, x0, jac=jac, bounds=(mp.lb, mp.ub), method="trf", x_scale="jac",
-                        ftol=max(ftol, 1e-15), gtol=gtol, xtol=xtol * 0.1, max_nfev=max(5, 4 * maxiter),
+                        ftol=max(ftol, 1e-15), gtol=gtol, xtol=xtol * 0.1,
+                        max_nfev=max(5, 4 * maxiter) if max_nfev is None else max(1, int(max_nfev)),
                         loss=cost.loss, f_scale=1.0 if cost.f_scale is None else cost.f_scale / sq)
     x_best = res.x if float(res.fun @ res.fun) * norm <= best["cost"] else best["x"]
     params = mp.params(x_best)
