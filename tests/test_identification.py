@@ -216,7 +216,7 @@ def test_least_squares_states_convergence_and_beats_the_sqp(clean):
     free = ("beta_a", "delta", "gamma")
     res = identify(cost, guess, free=free, maxiter=30)
     assert res.success and "(converged" in res.message, res.message
-    assert res.status == 1 or res.grad_norm < 1e-3
+    assert res.status == 1 or res.grad_norm < 1e-3 or res.newton_step < 1e-3
     assert "gradient" in res.message and math.isfinite(res.grad_norm)
     assert res.history and all(math.isfinite(h["grad_norm"]) for h in res.history)
     sqp = identify(cost, guess, free=free, method="trust-constr", maxiter=30)

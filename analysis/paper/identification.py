@@ -564,7 +564,8 @@ class IdentificationResult:
     free: tuple[str, ...]
     bounds: dict[str, tuple[float, float]]
     history: list[dict[str, float]] = field(default_factory=list)
-    grad_norm: float = float("nan")  # max |∂(32)/∂ ln P| / (32) at the end (least_squares)
+    grad_norm: float = float("nan")  # max |∂c/∂ ln P| / c at the end over ±1 % (least_squares)
+    newton_step: float = float("nan")  # max |slope/curvature| along a parameter, ln P (least_squares)
     status: int = 0  # least_squares' status (1: gradient, 2: cost change, 3: step, 0: limit)
     stages: list[dict[str, Any]] = field(default_factory=list)  # identify_in_stages
 
@@ -711,6 +712,9 @@ def identify_in_stages(cost: ObserverCost, guess: dict[str, float], *, stage_man
     return r2
 
 
+#: ... or when the Newton step slope/curvature along every parameter is below this (0.1 % in ln P).
+NEWTON_CONVERGED = 1e-3
+
 #: A fit is converged when the gradient of (32) in log coordinates, relative to the cost,
 #: is below this: a 1 % change of any parameter then changes the cost by < 1e-5 of it.
 GRAD_CONVERGED = 1e-3
@@ -812,17 +816,18 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
     x_best = res.x if float(res.fun @ res.fun) * norm <= best["cost"] else best["x"]
     params = mp.params(x_best)
     c_best = cost.objective(cost.residual(params))
-    # res.grad is the gradient of least_squares' objective res.cost (½ Σ ρ(r²), the loss applied): their
-    # ratio is the relative gradient of the criterion minimised, for the linear loss that of the mean square
-    grad_norm = float(np.max(np.abs(res.grad))) / max(float(res.cost), 1e-300)
+    # convergence by the criterion's own slope over ±1 % of each parameter (central differences of the
+    # objective): the forward-difference Jacobian at 0.1 % sees the sample-level roughness of the cost (a CoR
+    # side decided differently), which least_squares' res.grad inherits, while a 1 % change is the scale
+    # GRAD_CONVERGED speaks of
+    grad_norm, newton = _slope_at(cost, params, free, bnd, c_best)
     reason = {0: "iteration limit", 1: "gradient norm below gtol", 2: "relative cost change below ftol",
               3: "step below xtol", 4: "cost change and step both small"}.get(res.status, res.message)
-    # stopped on the cost change or the step with a large gradient: the cost is too rough for
-    # its finite-difference Jacobian there, which is not a minimum
-    converged = res.status == 1 or grad_norm < GRAD_CONVERGED
-    message = (f"{reason}; max |gradient|/cost {grad_norm:.2e} per unit of ln P "
-               f"({'converged' if converged else 'NOT converged'}: threshold {GRAD_CONVERGED:g}), "
-               f"scaled optimality {res.optimality:.2e}")
+    # a steep direction has a large slope a hair off its minimum: the Newton step |slope/curvature| says how far
+    converged = grad_norm < GRAD_CONVERGED or newton < NEWTON_CONVERGED
+    message = (f"{reason}; max |gradient|/cost {grad_norm:.2e} per unit of ln P over +-1 % steps, Newton step "
+               f"{newton:.1e} ({'converged' if converged else 'NOT converged'}: thresholds {GRAD_CONVERGED:g}, "
+               f"{NEWTON_CONVERGED:g}), scaled optimality {res.optimality:.2e}")
     if progress:
         progress(f"least_squares: {message}")
     out = IdentificationResult(
@@ -832,8 +837,39 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
         history=history,
     )
     out.grad_norm = grad_norm
+    out.newton_step = newton
     out.status = int(res.status)
     return out
+
+
+def _slope_at(cost, params, free, bnd, c0, rel=0.01):
+    """(max |∂c/∂ln P| / c, max |Newton step| in ln P) over the free parameters, at ``params``.
+
+    Central differences at ±``rel`` give the slope and the curvature along each
+    parameter; the Newton step slope/curvature is how far (in ln P) the minimum along
+    it lies (inf where the curvature is not positive and the slope is not zero). At a
+    bound only the inward side counts, and only when the cost falls that way (a
+    minimum on the bound is a minimum).
+    """
+    worst = 0.0
+    step = 0.0
+    for k in sorted(free, key=lambda k: k in _COR_PARAMS):  # β_A, σ0, σ_z reuse the CoR outputs
+        lo, hi = bnd[k]
+        up, dn = min(params[k] * (1.0 + rel), hi), max(params[k] * (1.0 - rel), lo)
+        cu = cost(dict(params, **{k: up})) if up > params[k] else None
+        cd = cost(dict(params, **{k: dn})) if dn < params[k] else None
+        if cu is not None and cd is not None:
+            slope = (cu - cd) / math.log(up / dn)
+            curv = (cu - 2.0 * c0 + cd) / (math.log(up / params[k]) * math.log(params[k] / dn))
+            step = max(step, abs(slope) / curv if curv > 0 else (math.inf if slope else 0.0))
+        elif cu is not None:
+            slope = min(cu - c0, 0.0) / math.log(up / params[k])
+        elif cd is not None:
+            slope = min(cd - c0, 0.0) / math.log(params[k] / dn)
+        else:
+            slope = 0.0
+        worst = max(worst, abs(slope) / max(c0, 1e-300))
+    return float(worst), float(step)
 
 
 def _identify_sqp(cost, guess, free, bnd, *, method, maxiter, ftol, gtol, xtol, fd_step, progress):
