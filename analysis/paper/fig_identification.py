@@ -91,8 +91,10 @@ def figure5(campaign: Campaign, omega_hat: np.ndarray, path: str | Path, *, rmse
 
 
 def profile_figure(scan: dict[str, Any], path: str | Path, *, truth: dict[str, float] | None = None,
-                   fitted: dict[str, float] | None = None) -> Path:
+                   fitted: dict[str, float] | None = None, criterion: str = "cost (32)") -> Path:
     """Cost (32) along each parameter around the optimum (others fixed), relative to the optimum.
+
+    ``criterion`` names the cost in the title (e.g. "friction criterion (Huber)").
 
     A flat profile (the relative rise stays near 0 over ±30 %) shows a parameter
     the data do not determine. The truth (if known) is marked.
@@ -122,7 +124,7 @@ def profile_figure(scan: dict[str, Any], path: str | Path, *, truth: dict[str, f
         ax.tick_params(labelsize=7)
     for ax in axs.ravel()[len(names):]:
         ax.axis("off")
-    fig.suptitle("Identifiability: cost (32) along each parameter, the others at the fit", fontsize=10)
+    fig.suptitle(f"Identifiability: {criterion} along each parameter, the others at the fit", fontsize=10)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)

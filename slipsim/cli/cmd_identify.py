@@ -259,7 +259,9 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
     if scan is not None:
         report["profiles"] = scan
         report["flat_parameters"] = [k for k, v in scan["rise_at_span"].items() if v < 0.01]
-        profile_figure(scan, out / "profiles.png", truth=truth, fitted=res.params)
+        label = "cost (32)" if cost.criterion == "observer" else "friction criterion (torque, N*m)"
+        profile_figure(scan, out / "profiles.png", truth=truth, fitted=res.params,
+                       criterion=f"{label}, {cost.loss} loss")
     (out / "params.yaml").write_text(_yaml_text(res.params, Path(args.file).name, w_rmse, campaign.n_samples,
                                                 campaign.n_manoeuvres), encoding="utf-8")
     say("writing figures ...")
