@@ -411,3 +411,19 @@ def test_unit_spellings_are_one_table(tmp_path):
     (tmp_path / "b.csv").write_text(rows[0].replace("[N mm]", "[N*s]") + "\n" + "\n".join(rows[1:]) + "\n")
     with pytest.raises(ValueError, match=r"expected \[N\*m\] \(accepted: N\*m, Nm, N.m, N\*mm"):
         load_campaign(tmp_path / "b.csv")
+
+
+def test_refine_guess_moves_a_decades_off_sigma_z_back(hidden):
+    """σ_z guessed 100× too large (as one stick phase can give) comes back within a factor 4 of the truth
+    (the grid steps by 10^0.5; σ_z is the weakest parameter)."""
+    from slipsim.analysis.paper.friction_cost import FrictionCost
+    from slipsim.analysis.paper.identification import refine_guess
+
+    truth, noisy = hidden
+    cost = FrictionCost(noisy.subset(range(20)))
+    out = refine_guess(cost, dict(truth, sigma_z=truth["sigma_z"] * 100.0, sigma0=truth["sigma0"] * 0.3))
+    assert 1 / 4 < out["params"]["sigma_z"] / truth["sigma_z"] < 4
+    assert 1 / 4 < out["params"]["sigma0"] / truth["sigma0"] < 4
+    assert set(out["notes"]) == {"sigma_z", "sigma0"}
+    with pytest.raises(ValueError, match="decades"):
+        refine_guess(cost, truth, decades=0)

@@ -94,6 +94,7 @@ __all__ = [
     "METHODS",
     "initial_guess",
     "offset_guess",
+    "refine_guess",
     "profile_scan",
     "gauss_newton_summary",
     "check_conventions",
@@ -520,6 +521,30 @@ def initial_guess(campaign: Campaign, *, c_tilde_max: float = 1.5, zeta: float |
     params["mu"] = float(grid[int(np.argmin(vals))])
     notes["mu"] = f"manoeuvres {j_rot}, {j_tr}: minimum of their cost (32) along mu (25-point log grid)"
     return {"params": params, "rotational": j_rot, "translational": j_tr, "notes": notes}
+
+
+def refine_guess(cost: "ObserverCost", guess: dict[str, float], *, names: tuple[str, ...] = ("sigma0", "sigma_z"),
+                 decades: float = 3.0, points: int = 13) -> dict[str, Any]:
+    """The guess with each of ``names`` moved, in turn, to the lowest cost on a log grid around it.
+
+    :func:`initial_guess` reads σ0, σ_z from one stick phase, where σ_z and the spring
+    term are confounded; the grid spans ``decades`` either side (within
+    :data:`PHYSICAL_BOUNDS`), so the fit's bounds (a factor around the guess) then
+    contain the optimum. β_A, σ0, σ_z reuse the CoR estimator's outputs: cheap.
+    Returns ``{"params": ..., "notes": {name: text}}``.
+    """
+    if not (decades > 0 and points >= 3):
+        raise ValueError(f"refine_guess: 'decades' must be > 0 and 'points' >= 3, got {decades!r}, {points!r}")
+    p = _check_params(guess, "refine_guess")
+    notes = {}
+    for k in names:
+        lo, hi = PHYSICAL_BOUNDS[k]
+        grid = np.unique(np.clip(p[k] * np.logspace(-decades, decades, int(points)), lo, hi))
+        vals = [cost(dict(p, **{k: float(v)})) for v in grid]
+        best = float(grid[int(np.argmin(vals))])
+        notes[k] = f"{p[k]:.4g} -> {best:.4g}: lowest cost on a {grid.size}-point log grid of +-{decades:g} decades"
+        p[k] = best
+    return {"params": p, "notes": notes}
 
 
 def offset_guess(truth: dict[str, float], offset: float = 0.3) -> dict[str, float]:

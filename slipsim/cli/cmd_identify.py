@@ -173,7 +173,7 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
     from slipsim.analysis.paper.fig_identification import figure5, profile_figure
     from slipsim.analysis.paper.identification import (
         PARAM_NAMES, ObserverCost, check_conventions, gauss_newton_summary, initial_guess,
-        offset_guess, prefilter,
+        offset_guess, prefilter, refine_guess,
     )
 
     relax = args.relax_rate if args.relax_rate is not None else (max(args.l, 1000.0) if args.l else None)
@@ -206,6 +206,11 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
         guess = ig["params"]
         guess_info = {"rule": "single manoeuvres", "rotational": ig["rotational"],
                       "translational": ig["translational"], "notes": ig["notes"]}
+        # sigma0, sigma_z of one stick phase can be decades off: a log grid of the criterion first
+        rg = refine_guess(cost, guess)
+        guess = rg["params"]
+        guess_info["refined"] = rg["notes"]
+        say("initial guess refined: " + "; ".join(f"{k} {v.split(':')[0]}" for k, v in rg["notes"].items()))
     warn = check_conventions(cost, guess)
     for w in warn:
         say(f"WARNING: {w}")
