@@ -414,16 +414,18 @@ def test_unit_spellings_are_one_table(tmp_path):
 
 
 def test_refine_guess_moves_a_decades_off_sigma_z_back(hidden):
-    """σ_z guessed 100× too large (as one stick phase can give) comes back within a factor 4 of the truth
-    (the grid steps by 10^0.5; σ_z is the weakest parameter)."""
+    """σ_z guessed 100× too large (as one stick phase can give) comes back inside the fit's default bounds
+    (a factor 10 around the guess), σ0 guessed at 0.3× within a factor 2; the cost falls."""
     from slipsim.analysis.paper.friction_cost import FrictionCost
     from slipsim.analysis.paper.identification import refine_guess
 
     truth, noisy = hidden
-    cost = FrictionCost(noisy.subset(range(20)))
-    out = refine_guess(cost, dict(truth, sigma_z=truth["sigma_z"] * 100.0, sigma0=truth["sigma0"] * 0.3))
-    assert 1 / 4 < out["params"]["sigma_z"] / truth["sigma_z"] < 4
-    assert 1 / 4 < out["params"]["sigma0"] / truth["sigma0"] < 4
+    cost = FrictionCost(noisy)
+    bad = dict(truth, sigma_z=truth["sigma_z"] * 100.0, sigma0=truth["sigma0"] * 0.3)
+    out = refine_guess(cost, bad)
+    assert 1 / 9 < out["params"]["sigma_z"] / truth["sigma_z"] < 9
+    assert 1 / 2 < out["params"]["sigma0"] / truth["sigma0"] < 2
+    assert cost(out["params"]) < cost(bad)
     assert set(out["notes"]) == {"sigma_z", "sigma0"}
     with pytest.raises(ValueError, match="decades"):
-        refine_guess(cost, truth, decades=0)
+        refine_guess(cost, truth, decades=(0, 1))

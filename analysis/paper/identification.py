@@ -523,27 +523,34 @@ def initial_guess(campaign: Campaign, *, c_tilde_max: float = 1.5, zeta: float |
     return {"params": params, "rotational": j_rot, "translational": j_tr, "notes": notes}
 
 
-def refine_guess(cost: "ObserverCost", guess: dict[str, float], *, names: tuple[str, ...] = ("sigma0", "sigma_z"),
-                 decades: float = 3.0, points: int = 13) -> dict[str, Any]:
-    """The guess with each of ``names`` moved, in turn, to the lowest cost on a log grid around it.
+def refine_guess(cost: "ObserverCost", guess: dict[str, float], *, decades: tuple[float, float] = (1.5, 3.0),
+                 points: tuple[int, int] = (7, 9)) -> dict[str, Any]:
+    """The guess with (σ0, σ_z) moved to the lowest cost on a joint log grid around it.
 
     :func:`initial_guess` reads σ0, σ_z from one stick phase, where σ_z and the spring
-    term are confounded; the grid spans ``decades`` either side (within
-    :data:`PHYSICAL_BOUNDS`), so the fit's bounds (a factor around the guess) then
-    contain the optimum. β_A, σ0, σ_z reuse the CoR estimator's outputs: cheap.
-    Returns ``{"params": ..., "notes": {name: text}}``.
+    term are confounded (σ_z can come out decades off, outside the fit's bounds, a
+    factor around the guess). The grid spans ``decades`` = (σ0's, σ_z's) either side
+    with ``points`` values each (within :data:`PHYSICAL_BOUNDS`); joint, because the
+    two trade against each other (a stiff spring makes up for a large damper: one
+    parameter at a time walks off along that ridge). β_A, σ0, σ_z reuse the CoR
+    estimator's outputs, so the grid is cheap. Returns ``{"params", "notes"}``.
     """
-    if not (decades > 0 and points >= 3):
+    if not (min(decades) > 0 and min(points) >= 3):
         raise ValueError(f"refine_guess: 'decades' must be > 0 and 'points' >= 3, got {decades!r}, {points!r}")
     p = _check_params(guess, "refine_guess")
-    notes = {}
-    for k in names:
+    grids = []
+    for k, d, n in zip(("sigma0", "sigma_z"), decades, points):
         lo, hi = PHYSICAL_BOUNDS[k]
-        grid = np.unique(np.clip(p[k] * np.logspace(-decades, decades, int(points)), lo, hi))
-        vals = [cost(dict(p, **{k: float(v)})) for v in grid]
-        best = float(grid[int(np.argmin(vals))])
-        notes[k] = f"{p[k]:.4g} -> {best:.4g}: lowest cost on a {grid.size}-point log grid of +-{decades:g} decades"
-        p[k] = best
+        grids.append(np.unique(np.clip(p[k] * np.logspace(-d, d, int(n)), lo, hi)))
+    best = (math.inf, p["sigma0"], p["sigma_z"])
+    for s0 in grids[0]:
+        for sz in grids[1]:
+            v = cost(dict(p, sigma0=float(s0), sigma_z=float(sz)))
+            if v < best[0]:
+                best = (v, float(s0), float(sz))
+    notes = {k: f"{p[k]:.4g} -> {v:.4g}: lowest cost on a {grids[0].size} x {grids[1].size} log grid of (sigma0, sigma_z)"
+             for k, v in (("sigma0", best[1]), ("sigma_z", best[2]))}
+    p.update(sigma0=best[1], sigma_z=best[2])
     return {"params": p, "notes": notes}
 
 
