@@ -34,6 +34,15 @@ needs ≈ h r / 2.5 substeps (the block's refinement). Contacts with σ_z ≫ σ
 (errors in the inputs of a nonlinear map): :func:`prefilter` low-passes f_t, τ,
 f_n and ω alike, forward and backward (no lag), before the fit.
 
+Criteria. :class:`ObserverCost` is (32) itself; the default of ``slipsim identify``
+is :class:`slipsim.analysis.paper.friction_cost.FrictionCost`, the same contact
+model run forwards from the measured ω and compared in torque with y (20): no
+observer lag, the sensor noise an additive output error, σ0 seen through the whole
+presliding torque (that module's docstring says why). Both expose ``residual(p)``
+(what :func:`identify` makes small), ``objective(r)`` (the loss: squares or Huber,
+``cost.loss``/``cost.f_scale``), ``omega_hat(p)`` and ``on(campaign)`` (the same
+criterion on a subset, :func:`identify_in_stages`).
+
 Optimisation. The free parameters are optimised in log coordinates
 x_i = ln(P_i / P_i,0) (P_0 = initial guess): relative changes, so β_A ≈ 5e9 and
 γ ≈ 0.25 have comparable steps; bounds are mapped the same way (physical bounds
@@ -81,9 +90,11 @@ __all__ = [
     "ObserverCost",
     "IdentificationResult",
     "identify",
+    "identify_in_stages",
     "METHODS",
     "initial_guess",
     "offset_guess",
+    "refine_guess",
     "profile_scan",
     "gauss_newton_summary",
     "check_conventions",
@@ -251,6 +262,8 @@ class ObserverCost:
                  relax_rate: float | None = None, tau_deadband: float | None = None) -> None:
         self.campaign = campaign
         self.dt = _sample_period(campaign)
+        self._options = {"l": l, "substeps": substeps, "c_tilde_max": c_tilde_max, "zeta": zeta,
+                         "relax_rate": relax_rate, "tau_deadband": tau_deadband}
         okw: dict[str, Any] = {}
         if l is not None:
             okw["l"] = l
@@ -288,18 +301,31 @@ class ObserverCost:
         self._p_obs[self._p_obs.size - PACK_SIZE:] = pc
         self._p_cor[self._p_cor.size - PACK_SIZE:] = pc
 
-    def simulate(self, params: dict[str, float], with_y: bool = False):
-        """(ω̂, c~) at every sample for the parameters ``params`` (dict of :data:`PARAM_NAMES`);
-        with ``with_y`` also y = τ − c f_t (20) (N·m)."""
-        self._set(params)
-        t0 = time.perf_counter()
+    #: What :meth:`residual` compares (``identify`` reports it) and its unit.
+    criterion = "observer"
+    unit = "rad/s"
+    _pack_size = PACK_SIZE
+
+    def on(self, campaign: Campaign) -> "ObserverCost":
+        """The same criterion, with the same options, on another campaign (e.g. a subset)."""
+        return type(self)(campaign, **self._options)
+
+    def _cor_outputs(self, params: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """(c~, y) of the CoR estimator at ``params`` (cached while μ, δ, γ stay); call after :meth:`_set`."""
         key = (float(params["mu"]), float(params["delta"]), float(params["gamma"]))
         if self._cor_key != key:
             ct = np.empty(self._omega.size)
             yy = np.empty(self._omega.size)
             _replay_cor(self._f_t, self._tau, self._f_n, self._starts, self._p_cor, ct, yy)
             self._cor_key, self._cor_out = key, (ct, yy)
-        ct, yy = self._cor_out
+        return self._cor_out
+
+    def simulate(self, params: dict[str, float], with_y: bool = False):
+        """(ω̂, c~) at every sample for the parameters ``params`` (dict of :data:`PARAM_NAMES`);
+        with ``with_y`` also y = τ − c f_t (20) (N·m)."""
+        self._set(params)
+        t0 = time.perf_counter()
+        ct, yy = self._cor_outputs(params)
         wh = np.empty(self._omega.size)
         _replay_obs(yy, self._f_n, ct, self._starts, self._p_obs, wh)
         self.eval_seconds += time.perf_counter() - t0
@@ -310,13 +336,43 @@ class ObserverCost:
         """ω̂ (rad/s) at every sample."""
         return self.simulate(params)[0]
 
+    #: Loss on the residuals ("linear": squares; "huber": squares up to ``f_scale``, then linear).
+    loss = "linear"
+    f_scale: float | None = None
+
+    def residual(self, params: dict[str, float]) -> np.ndarray:
+        """What the fit makes small, per sample: here ω̂ − ω (rad/s), (32)."""
+        return self.omega_hat(params) - self._omega
+
+    def objective(self, r: np.ndarray) -> float:
+        """Mean loss of residuals ``r`` (unit²): the mean square, or Huber's f²·mean ρ(r²/f²)
+        (scipy's least_squares' ``huber``); a large finite value if the model diverged."""
+        if self.loss != "huber":
+            return _mse(r, 0.0)
+        f = float(self.f_scale)
+        with np.errstate(over="ignore", invalid="ignore"):
+            z = (r / f) ** 2
+            v = float(f * f * np.mean(np.where(z <= 1.0, z, 2.0 * np.sqrt(z) - 1.0)))
+        return min(v, 1e6) if math.isfinite(v) else 1e6
+
+    def loss_weights(self, r: np.ndarray) -> np.ndarray:
+        """ρ' of the loss at residuals ``r``: the gradient of :meth:`objective` is 2 Jᵀ(ρ' r)/N."""
+        if self.loss != "huber":
+            return np.ones_like(r)
+        a = np.abs(r) / float(self.f_scale)
+        return np.where(a <= 1.0, 1.0, 1.0 / np.maximum(a, 1e-300))
+
     def __call__(self, params: dict[str, float]) -> float:
-        """Cost (32): mean squared ω̂ − ω ((rad/s)²); a large finite value if ω̂ diverges."""
-        return _mse(self.omega_hat(params), self._omega)
+        """:meth:`objective` of :meth:`residual` (here (32), (rad/s)²)."""
+        return self.objective(self.residual(params))
 
     def rmse(self, params: dict[str, float]) -> float:
-        """√(32) (rad/s)."""
+        """√ of the cost (here √(32), rad/s)."""
         return math.sqrt(self(params))
+
+    def omega_rmse(self, params: dict[str, float]) -> float:
+        """√(32) (rad/s): the observer's ω̂ against ω, whatever the criterion."""
+        return math.sqrt(_mse(self.omega_hat(params), self._omega))
 
 
 # ---------------------------------------------------------------------------
@@ -467,6 +523,37 @@ def initial_guess(campaign: Campaign, *, c_tilde_max: float = 1.5, zeta: float |
     return {"params": params, "rotational": j_rot, "translational": j_tr, "notes": notes}
 
 
+def refine_guess(cost: "ObserverCost", guess: dict[str, float], *, decades: tuple[float, float] = (1.5, 3.0),
+                 points: tuple[int, int] = (7, 9)) -> dict[str, Any]:
+    """The guess with (σ0, σ_z) moved to the lowest cost on a joint log grid around it.
+
+    :func:`initial_guess` reads σ0, σ_z from one stick phase, where σ_z and the spring
+    term are confounded (σ_z can come out decades off, outside the fit's bounds, a
+    factor around the guess). The grid spans ``decades`` = (σ0's, σ_z's) either side
+    with ``points`` values each (within :data:`PHYSICAL_BOUNDS`); joint, because the
+    two trade against each other (a stiff spring makes up for a large damper: one
+    parameter at a time walks off along that ridge). β_A, σ0, σ_z reuse the CoR
+    estimator's outputs, so the grid is cheap. Returns ``{"params", "notes"}``.
+    """
+    if not (min(decades) > 0 and min(points) >= 3):
+        raise ValueError(f"refine_guess: 'decades' must be > 0 and 'points' >= 3, got {decades!r}, {points!r}")
+    p = _check_params(guess, "refine_guess")
+    grids = []
+    for k, d, n in zip(("sigma0", "sigma_z"), decades, points):
+        lo, hi = PHYSICAL_BOUNDS[k]
+        grids.append(np.unique(np.clip(p[k] * np.logspace(-d, d, int(n)), lo, hi)))
+    best = (math.inf, p["sigma0"], p["sigma_z"])
+    for s0 in grids[0]:
+        for sz in grids[1]:
+            v = cost(dict(p, sigma0=float(s0), sigma_z=float(sz)))
+            if v < best[0]:
+                best = (v, float(s0), float(sz))
+    notes = {k: f"{p[k]:.4g} -> {v:.4g}: lowest cost on a {grids[0].size} x {grids[1].size} log grid of (sigma0, sigma_z)"
+             for k, v in (("sigma0", best[1]), ("sigma_z", best[2]))}
+    p.update(sigma0=best[1], sigma_z=best[2])
+    return {"params": p, "notes": notes}
+
+
 def offset_guess(truth: dict[str, float], offset: float = 0.3) -> dict[str, float]:
     """The truth moved by ``offset`` (relative) on every parameter, alternating signs.
 
@@ -509,8 +596,10 @@ class IdentificationResult:
     free: tuple[str, ...]
     bounds: dict[str, tuple[float, float]]
     history: list[dict[str, float]] = field(default_factory=list)
-    grad_norm: float = float("nan")  # max |∂(32)/∂ ln P| / (32) at the end (least_squares)
+    grad_norm: float = float("nan")  # max |∂c/∂ ln P| / c at the end over ±1 % (least_squares)
+    newton_step: float = float("nan")  # max |slope/curvature| along a parameter, ln P (least_squares)
     status: int = 0  # least_squares' status (1: gradient, 2: cost change, 3: step, 0: limit)
+    stages: list[dict[str, Any]] = field(default_factory=list)  # identify_in_stages
 
     @property
     def at_bound(self) -> list[str]:
@@ -538,6 +627,7 @@ def identify(
     xtol: float = 1e-4,
     fd_step: float = 1e-3,
     progress: Callable[[str], None] | None = None,
+    max_nfev: int | None = None,
 ) -> IdentificationResult:
     """Minimise (32) from ``guess`` under bounds.
 
@@ -580,6 +670,12 @@ def identify(
     progress : callable, optional
         Called with one line per iteration (iteration, cost, RMSE, evaluations,
         elapsed, gradient norm); e.g. ``lambda s: print(s, file=sys.stderr)``.
+    max_nfev : int, optional
+        least_squares: residual evaluations at most (default 4 ``maxiter``; the
+        Jacobian's are not counted).
+
+    The loss on the residuals is the cost's (``cost.loss``, ``cost.f_scale``;
+    least_squares only: the SQP methods minimise the mean square).
     """
     guess = _check_params(guess, "guess")
     free = tuple(free)
@@ -603,10 +699,53 @@ def identify(
         ftol = 1e-6 if method == "least_squares" else 1e-10
     if method == "least_squares":
         return _identify_lsq(cost, guess, free, bnd, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
-                             fd_step=fd_step, progress=progress)
+                             fd_step=fd_step, progress=progress, max_nfev=max_nfev)
     return _identify_sqp(cost, guess, free, bnd, method=method, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
                          fd_step=fd_step, progress=progress)
 
+
+def identify_in_stages(cost: ObserverCost, guess: dict[str, float], *, stage_manoeuvres: int = 300,
+                       polish_iterations: int = 6, progress: Callable[[str], None] | None = None,
+                       **kw: Any) -> IdentificationResult:
+    """:func:`identify` on an evenly spread subset of ``stage_manoeuvres`` manoeuvres, then on all of them.
+
+    The first stage walks from the guess to the optimum at a fraction of the cost of
+    an evaluation; the second, from there, polishes on the whole campaign (at most
+    ``polish_iterations`` Jacobians) and decides convergence. A campaign of at most
+    twice ``stage_manoeuvres`` is fitted in one stage. Evaluations, times and
+    history add up over the stages (``stages`` lists each stage's summary).
+    """
+    m = cost.campaign.n_manoeuvres
+    if isinstance(stage_manoeuvres, bool) or not isinstance(stage_manoeuvres, (int, np.integer)) or stage_manoeuvres < 10:
+        raise ValueError(f"identify_in_stages: parameter 'stage_manoeuvres' must be an integer >= 10, got {stage_manoeuvres!r}")
+    if m <= 2 * stage_manoeuvres:
+        res = identify(cost, guess, progress=progress, **kw)
+        res.stages = [{"manoeuvres": m, "message": res.message, "evals": res.n_evals, "seconds": res.seconds}]
+        return res
+    idx = np.unique(np.linspace(0, m - 1, int(stage_manoeuvres)).round().astype(np.int64))
+    sub = cost.on(cost.campaign.subset(idx))
+    if progress:
+        progress(f"stage 1: {idx.size} of {m} manoeuvres (evenly spread)")
+    r1 = identify(sub, guess, progress=progress, **kw)
+    if progress:
+        progress(f"stage 1: {r1.message}; stage 2: all {m} manoeuvres from there")
+    # the polish stops on the gradient (or its iterations), not on a small cost change: it starts near the optimum
+    kw2 = dict(kw, maxiter=min(int(kw.get("maxiter", 100)), int(polish_iterations)), ftol=1e-9, max_nfev=int(polish_iterations))
+    kw2["bounds"] = {k: (min(lo, r1.params[k]), max(hi, r1.params[k])) for k, (lo, hi) in r1.bounds.items()}
+    r2 = identify(cost, r1.params, progress=progress, **kw2)
+    r2.stages = [{"manoeuvres": int(idx.size), "message": r1.message, "evals": r1.n_evals, "seconds": r1.seconds},
+                 {"manoeuvres": m, "message": r2.message, "evals": r2.n_evals, "seconds": r2.seconds}]
+    r2.guess, r2.cost_guess = r1.guess, cost(r1.guess)
+    r2.n_evals += r1.n_evals
+    r2.n_iterations += r1.n_iterations
+    r2.seconds += r1.seconds
+    r2.eval_seconds += r1.eval_seconds
+    r2.history = r1.history + r2.history
+    return r2
+
+
+#: ... or when the Newton step slope/curvature along every parameter is below this (0.1 % in ln P).
+NEWTON_CONVERGED = 1e-3
 
 #: A fit is converged when the gradient of (32) in log coordinates, relative to the cost,
 #: is below this: a 1 % change of any parameter then changes the cost by < 1e-5 of it.
@@ -638,17 +777,15 @@ class _LogMap:
         return np.array([math.log(params[k] / s) for k, s in zip(self.free, self.scale)])
 
 
-def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step, progress):
+def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step, progress, max_nfev=None):
     """(32) by ``scipy.optimize.least_squares`` (TRF, bounds, Jacobian scaling)."""
     from scipy.optimize import least_squares
 
     mp = _LogMap(guess, free, bnd)
     t0 = time.perf_counter()
     n0, e0 = cost.n_evals, cost.eval_seconds
-    omega = cost.campaign.omega
-    n_samp = omega.size
-    w0 = cost.omega_hat(guess)
-    c_guess = _mse(w0, omega)
+    n_samp = cost.campaign.n_samples
+    c_guess = cost.objective(cost.residual(guess))
     # residuals scaled so that the guess's cost is 1: gtol and ftol are relative to it
     norm = c_guess if c_guess > 0 else 1.0
     sq = math.sqrt(n_samp * norm)
@@ -657,17 +794,17 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
     it = [0]
 
     def raw(x):
-        w = cost.omega_hat(mp.params(x))
+        e = cost.residual(mp.params(x))
         with np.errstate(over="ignore", invalid="ignore"):
-            ok = bool(np.all(np.isfinite(w))) and float(np.max(np.abs(w))) < 1e3  # rad/s: diverged otherwise
+            ok = bool(np.all(np.isfinite(e))) and float(np.max(np.abs(e))) < 1e3  # diverged otherwise
         # a diverging candidate: a large, smooth-enough residual pushes the trust region back
-        return (w - omega) / sq if ok else np.full(n_samp, 1e3 / sq)
+        return e / sq if ok else np.full(n_samp, 1e3 / sq)
 
     last: dict[str, Any] = {}
 
     def fun(x):
         r = raw(x)
-        c = float(r @ r) * norm
+        c = cost.objective(r * sq)
         if c < best["cost"]:
             best.update(cost=c, x=np.array(x, dtype=float))
         last.update(x=np.array(x, dtype=float), r=r)
@@ -677,7 +814,7 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
         # least_squares asks the Jacobian at the point whose residuals it just had
         r0 = last["r"] if "x" in last and np.array_equal(last["x"], x) else fun(x)
         it[0] += 1
-        c0 = float(r0 @ r0) * norm
+        c0 = cost.objective(r0 * sq)
         J = np.empty((n_samp, x.size))
         # columns of β_A, σ0, σ_z first: they reuse the CoR estimator's outputs of x
         for i in sorted(range(x.size), key=lambda i: free[i] in _COR_PARAMS):
@@ -685,39 +822,44 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
             step = fd_step if xp[i] + fd_step <= mp.ub[i] else -fd_step
             xp[i] += step
             J[:, i] = (raw(xp) - r0) / step
-        grad = 2.0 * norm * (J.T @ r0)  # gradient of (32) in log coordinates
+        grad = 2.0 * norm * (J.T @ (cost.loss_weights(r0 * sq) * r0))  # of the criterion, log coordinates
         row = {"iteration": it[0], "cost": c0, "rmse": math.sqrt(c0), "evals": cost.n_evals - n0,
                "elapsed": time.perf_counter() - t0, "grad_norm": float(np.max(np.abs(grad))) / max(c0, 1e-300)}
         row.update(mp.params(x))
         history.append(row)
         if progress:
             ps = " ".join(f"{k}={row[k]:.4g}" for k in free)
-            progress(f"iter {it[0]:3d}  cost {c0:.6e} (rad/s)^2  rmse {math.sqrt(c0):.5f} rad/s  "
+            progress(f"iter {it[0]:3d}  cost {c0:.6e} ({cost.unit})^2  rmse {math.sqrt(c0):.5g} {cost.unit}  "
                      f"|grad|/cost {row['grad_norm']:.1e}  evals {row['evals']:4d}  {row['elapsed']:6.1f} s  {ps}")
         return J
 
     x0 = np.zeros(len(free))
     if progress:
-        progress(f"start (least_squares, trf): cost {c_guess:.6e} (rad/s)^2  rmse {math.sqrt(c_guess):.5f} rad/s  "
+        progress(f"start (least_squares, trf, {cost.criterion} criterion, {cost.loss} loss): cost {c_guess:.6e} "
+                 f"({cost.unit})^2  rmse {math.sqrt(c_guess):.5g} {cost.unit}  "
                  f"({cost.campaign.n_manoeuvres} manoeuvres, {cost.campaign.n_samples} samples, "
                  f"{len(free)} free: {', '.join(free)})")
     # gtol of least_squares is the scaled gradient norm relative to the cost; ftol the relative
     # cost change: both say the criterion itself is flat, not only that the steps got small
     res = least_squares(fun, x0, jac=jac, bounds=(mp.lb, mp.ub), method="trf", x_scale="jac",
-                        ftol=max(ftol, 1e-15), gtol=gtol, xtol=xtol * 0.1, max_nfev=max(5, 4 * maxiter))
+                        ftol=max(ftol, 1e-15), gtol=gtol, xtol=xtol * 0.1,
+                        max_nfev=max(5, 4 * maxiter) if max_nfev is None else max(1, int(max_nfev)),
+                        loss=cost.loss, f_scale=1.0 if cost.f_scale is None else cost.f_scale / sq)
     x_best = res.x if float(res.fun @ res.fun) * norm <= best["cost"] else best["x"]
     params = mp.params(x_best)
-    c_best = _mse(cost.omega_hat(params), omega)
-    # res.grad = Jᵀr of (1/2) Σ r², r scaled by 1/√(N norm): the gradient of (32) is 2 norm res.grad
-    grad_norm = float(np.max(np.abs(2.0 * norm * res.grad))) / max(c_best, 1e-300)
+    c_best = cost.objective(cost.residual(params))
+    # convergence by the criterion's own slope over ±1 % of each parameter (central differences of the
+    # objective): the forward-difference Jacobian at 0.1 % sees the sample-level roughness of the cost (a CoR
+    # side decided differently), which least_squares' res.grad inherits, while a 1 % change is the scale
+    # GRAD_CONVERGED speaks of
+    grad_norm, newton = _slope_at(cost, params, free, bnd, c_best)
     reason = {0: "iteration limit", 1: "gradient norm below gtol", 2: "relative cost change below ftol",
               3: "step below xtol", 4: "cost change and step both small"}.get(res.status, res.message)
-    # stopped on the cost change or the step with a large gradient: the cost is too rough for
-    # its finite-difference Jacobian there, which is not a minimum
-    converged = res.status == 1 or grad_norm < GRAD_CONVERGED
-    message = (f"{reason}; max |gradient|/cost {grad_norm:.2e} per unit of ln P "
-               f"({'converged' if converged else 'NOT converged'}: threshold {GRAD_CONVERGED:g}), "
-               f"scaled optimality {res.optimality:.2e}")
+    # a steep direction has a large slope a hair off its minimum: the Newton step |slope/curvature| says how far
+    converged = grad_norm < GRAD_CONVERGED or newton < NEWTON_CONVERGED
+    message = (f"{reason}; max |gradient|/cost {grad_norm:.2e} per unit of ln P over +-1 % steps, Newton step "
+               f"{newton:.1e} ({'converged' if converged else 'NOT converged'}: thresholds {GRAD_CONVERGED:g}, "
+               f"{NEWTON_CONVERGED:g}), scaled optimality {res.optimality:.2e}")
     if progress:
         progress(f"least_squares: {message}")
     out = IdentificationResult(
@@ -727,8 +869,39 @@ def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step,
         history=history,
     )
     out.grad_norm = grad_norm
+    out.newton_step = newton
     out.status = int(res.status)
     return out
+
+
+def _slope_at(cost, params, free, bnd, c0, rel=0.01):
+    """(max |∂c/∂ln P| / c, max |Newton step| in ln P) over the free parameters, at ``params``.
+
+    Central differences at ±``rel`` give the slope and the curvature along each
+    parameter; the Newton step slope/curvature is how far (in ln P) the minimum along
+    it lies (inf where the curvature is not positive and the slope is not zero). At a
+    bound only the inward side counts, and only when the cost falls that way (a
+    minimum on the bound is a minimum).
+    """
+    worst = 0.0
+    step = 0.0
+    for k in sorted(free, key=lambda k: k in _COR_PARAMS):  # β_A, σ0, σ_z reuse the CoR outputs
+        lo, hi = bnd[k]
+        up, dn = min(params[k] * (1.0 + rel), hi), max(params[k] * (1.0 - rel), lo)
+        cu = cost(dict(params, **{k: up})) if up > params[k] else None
+        cd = cost(dict(params, **{k: dn})) if dn < params[k] else None
+        if cu is not None and cd is not None:
+            slope = (cu - cd) / math.log(up / dn)
+            curv = (cu - 2.0 * c0 + cd) / (math.log(up / params[k]) * math.log(params[k] / dn))
+            step = max(step, abs(slope) / curv if curv > 0 else (math.inf if slope else 0.0))
+        elif cu is not None:
+            slope = min(cu - c0, 0.0) / math.log(up / params[k])
+        elif cd is not None:
+            slope = min(cd - c0, 0.0) / math.log(params[k] / dn)
+        else:
+            slope = 0.0
+        worst = max(worst, abs(slope) / max(c0, 1e-300))
+    return float(worst), float(step)
 
 
 def _identify_sqp(cost, guess, free, bnd, *, method, maxiter, ftol, gtol, xtol, fd_step, progress):
@@ -747,10 +920,9 @@ def _identify_sqp(cost, guess, free, bnd, *, method, maxiter, ftol, gtol, xtol, 
 
     t0 = time.perf_counter()
     n0, e0 = cost.n_evals, cost.eval_seconds
-    omega = cost.campaign.omega
-    n_samp = omega.size
-    w_guess = cost.omega_hat(guess)
-    c_guess = _mse(w_guess, omega)
+    n_samp = cost.campaign.n_samples
+    r_guess = cost.residual(guess)
+    c_guess = _mse(r_guess, 0.0)
     norm = c_guess if c_guess > 0 else 1.0
     cache: dict[bytes, Any] = {}
     history: list[dict[str, float]] = []
@@ -761,9 +933,9 @@ def _identify_sqp(cost, guess, free, bnd, *, method, maxiter, ftol, gtol, xtol, 
         if key not in cache:
             if len(cache) > 64:
                 cache.clear()
-            w = cost.omega_hat(to_params(x))
-            ok = np.all(np.isfinite(w)) and float(np.max(np.abs(w))) < 1e3  # rad/s: diverged otherwise
-            cache[key] = w - omega if ok else None
+            e = cost.residual(to_params(x))
+            ok = np.all(np.isfinite(e)) and float(np.max(np.abs(e))) < 1e3  # diverged otherwise
+            cache[key] = e if ok else None
         return cache[key]
 
     def f(x):
@@ -826,7 +998,7 @@ def _identify_sqp(cost, guess, free, bnd, *, method, maxiter, ftol, gtol, xtol, 
         progress(f"start ({method}): cost {c_guess:.6e} (rad/s)^2  rmse {math.sqrt(c_guess):.5f} rad/s  "
                  f"({cost.campaign.n_manoeuvres} manoeuvres, {cost.campaign.n_samples} samples)")
     x0 = np.zeros(len(free))
-    cache[x0.tobytes()] = w_guess - omega
+    cache[x0.tobytes()] = r_guess
     if method == "SLSQP":
         res = minimize(f, x0, jac=grad, method="SLSQP", bounds=Bounds(lb, ub), callback=callback,
                        options={"maxiter": maxiter, "ftol": ftol})
@@ -979,8 +1151,8 @@ def gauss_newton_summary(cost: ObserverCost, params: dict[str, float], *, step: 
     the data barely see, e.g. μ·δ vs μ/δ).
     """
     params = _check_params(params, "gauss_newton_summary")
-    w0 = cost.omega_hat(params)
-    r = w0 - cost.campaign.omega
+    r = cost.residual(params)
+    w0 = r
     n = r.size
     cols, used, diverged = [], [], []
     # β_A, σ0, σ_z first: they reuse the CoR estimator's outputs at params
@@ -988,7 +1160,7 @@ def gauss_newton_summary(cost: ObserverCost, params: dict[str, float], *, step: 
         p = dict(params)
         p[k] = params[k] * math.exp(step)
         with np.errstate(over="ignore", invalid="ignore"):
-            col = (cost.omega_hat(p) - w0) / step
+            col = (cost.residual(p) - w0) / step
         if np.all(np.isfinite(col)) and float(np.max(np.abs(col))) < 1e6:
             cols.append(col)
             used.append(k)
