@@ -1,31 +1,8 @@
 """Diagram files: reading, full validation, and the :class:`Diagram` object.
 
-A diagram is a YAML file (read with a ``yaml.SafeLoader`` subclass, see
-:mod:`diagrams._yaml`)::
-
-    duration: 25.0            # s, simulated time (required)
-    base_step: 0.001          # s, optional: default gcd of the rates (<= 1 ms with continuous blocks)
-    seed: 1                   # optional, default 0: seeds every block with a 'seed' parameter
-    imports: [my_blocks]      # optional: modules that register block types (found next to the file too)
-    solver: {method: auto, rtol: 1.0e-5, atol: 1.0e-8}   # optional: the continuous integrator (SolverOptions)
-    shared:                   # optional, free-form: a place for YAML anchors
-      contact: &contact {mu: 0.47, delta: 0.0018}
-    blocks:
-      name:                   # an identifier, unique
-        type: slider          # a registry type (``slipsim blocks`` lists them)
-        dt: 0.002             # optional: sample time (s), 0 = continuous; default the type's
-        params: {<<: *contact, J: 7.4e-4}
-    connections:
-      - "src.signal -> dst.signal"
-      - "src.signal -> a.u, b.u"  # fan-out
-    log: [slider.omega, pi]   # optional: block outputs ("block" = all of them); default all
-    log_step: 0.002           # optional: logging period (multiple of base_step)
-    plots:                    # optional: figure panels
-      - {title: Grip force, signals: [gripper.f_n, sum.f_ref]}
-
-Everything is validated before anything runs; each problem raises
-:class:`DiagramError` (a ``ValueError``) whose message is one line
-``FILE:LINE: field: what is wrong``.
+The file format is described in :mod:`slipsim.diagrams.schema` (the example file
+with every key). Everything is validated before anything runs; each problem raises
+:class:`DiagramError` whose message is one line ``FILE:LINE: field: what is wrong``.
 
 The language lives in four modules, one job each; this module re-exports their
 names (every ``slipsim.diagrams.model`` import keeps working):
