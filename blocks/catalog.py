@@ -11,6 +11,7 @@ BLOCK_MODULES = (
     "paper.slider",
     "paper.distributed_slider",
     "paper.sensor",
+    "paper.bench",
     "paper.cor_estimator",
     "paper.observer",
     "paper.indicator",

@@ -214,15 +214,15 @@ def test_seeds_reproduce_and_differ():
 
 
 def test_plant_step_converged():
-    """The ground truth does not depend on the plant's RK4 step bound (h * rate <= hrate)."""
-    a = synthetic_campaign(5, seed=3, noise=False, hrate=1.0, **RAMPS)
-    b = synthetic_campaign(5, seed=3, noise=False, hrate=0.25, **RAMPS)
+    """The reference bench's ground truth does not depend on its RK4 step bound (h * rate <= hrate)."""
+    a = synthetic_campaign(5, seed=3, noise=False, hrate=1.0, bench="rk4", **RAMPS)
+    b = synthetic_campaign(5, seed=3, noise=False, hrate=0.25, bench="rk4", **RAMPS)
     e = a.omega - b.omega
     assert np.sqrt(np.mean(e * e)) < 1e-3
     assert np.abs(e).max() < 0.03 * np.abs(b.omega).max()
     # every kind: the breakaway transients (the bristles let go within ms) converge less
-    a = synthetic_campaign(6, seed=3, noise=False, hrate=1.0)
-    b = synthetic_campaign(6, seed=3, noise=False, hrate=0.25)
+    a = synthetic_campaign(6, seed=3, noise=False, hrate=1.0, bench="rk4")
+    b = synthetic_campaign(6, seed=3, noise=False, hrate=0.25, bench="rk4")
     e = a.omega - b.omega
     assert np.sqrt(np.mean(e * e)) < 1e-3
     assert np.abs(e).max() < 0.15 * np.abs(b.omega).max()

@@ -47,7 +47,7 @@ from __future__ import annotations
 import math
 import time as _time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 from numba import njit, prange
@@ -64,7 +64,21 @@ from slipsim.analysis.paper.campaign_io import (  # noqa: F401  (re-exported: th
     save_campaign,
 )
 from slipsim.blocks.paper.contact import PACK_SIZE as _PACK_SIZE, nb_ftmax, nb_taumax
-from slipsim.blocks.paper.lift import min_jerk
+from slipsim.blocks.paper.bench import (  # noqa: F401  (re-exported: the bench's timing)
+    A_RESIDUAL,
+    BREAKAWAY_PRELOAD,
+    KINDS,
+    T_BREAK_PRE,
+    T_RELEASE,
+    T_REST0,
+    T_REST1,
+    T_STEP,
+    VIB_AMPLITUDE,
+    VIB_MEAN,
+    _spow,
+    bench_wrench,
+    manoeuvre_duration,
+)
 from slipsim.blocks.paper.sensor import SENSOR as _SENSOR_TYPE, sensor as _sensor_factory
 from slipsim.blocks.paper.slider import slider as _slider_factory, slider_stiffness, slider_terms
 
@@ -90,11 +104,8 @@ _PLANT_OUT = _PLANT.output
 _SENSOR_STEP = _SENSOR.step
 _SENSOR_OUT = _SENSOR.output
 
-#: Manoeuvre kinds and their codes in the compiled loop.
-KINDS = {"ramp": 0, "reversal": 1, "breakaway": 2, "vibration": 3}
-_RAMP, _REVERSAL, _BREAKAWAY, _VIBRATION = 0, 1, 2, 3
-VIB_MEAN = 0.5  # vibration: mean load and amplitude, fractions of the breakaway load
-VIB_AMPLITUDE = 0.4
+#: Manoeuvre kinds and their codes (the bench_load block's ``kind``).
+_RAMP, _REVERSAL, _BREAKAWAY, _VIBRATION = (KINDS[k] for k in ("ramp", "reversal", "breakaway", "vibration"))
 
 #: Tactile sensor range assumed for the bench (the paper gives none for SUNTouch; its
 #: experiments measure up to 4 N and 15 N·mm at f_n = 16 N): |f_t| <= 10 N, |tau| <= 50 N·mm.
@@ -102,18 +113,6 @@ SENSOR_RANGE_F_T = 10.0
 SENSOR_RANGE_TAU = 0.05
 _RANGE_USE = 0.8  # manoeuvres stay within 80 % of the range
 
-# Manoeuvre timing (s): rest, load phase (ramp / reversals / breakaway hold), release, rest.
-T_REST0 = 0.1
-T_RELEASE = 0.15
-T_REST1 = 0.25
-T_STEP = 0.02  # the breakaway step's rise time
-BREAKAWAY_PRELOAD = 0.9  # the breakaway step starts from this fraction of the breakaway load
-# The release stops at this residual load (LS units of the path, well inside the LS),
-# not at zero: a load that vanishes makes the plant's CoR jump to 0 (nb_cor's c_prev),
-# g drops below sigma0|z| of the still-deflected bristles, and with sigma_z >> sigma1
-# the plant (2) then has a spurious fast instability (ω grows at
-# sigma_z (sigma0 |z|/g - 1)/J). The bench never returns to exactly zero load.
-A_RESIDUAL = 0.05
 # Pre-twist: a small torque (A_PRETWIST tau_max, at least 4 sensor-noise std, the
 # manoeuvre's torque sign; at small f_n it exceeds the LS and twists the slider) applied
 # over T_PRE before the load phase and faded out early in it (from 20 % to 30 % of it).
@@ -123,7 +122,6 @@ A_RESIDUAL = 0.05
 # CoR starts at the centre (c~ = 0, f_t = 0) and moves out on the side of the load's
 # torque, through unsaturated values, as the robot of the bench would twist first.
 A_PRETWIST = 0.3
-T_PRE = 0.05
 
 
 @dataclass(frozen=True)
@@ -238,7 +236,7 @@ def design_campaign(
     rev = kind == _REVERSAL
     t_ramp[rev] = 2.0 * rng.uniform(0.5, 1.0, rev.sum())
     brk = kind == _BREAKAWAY
-    t_ramp[brk] = 0.3 + T_STEP + rng.uniform(0.3, 0.5, brk.sum())
+    t_ramp[brk] = T_BREAK_PRE + T_STEP + rng.uniform(0.3, 0.5, brk.sum())
     vib = kind == _VIBRATION
     t_ramp[vib] = rng.uniform(0.6, 1.0, vib.sum())
     freq = np.zeros(n)
@@ -251,12 +249,6 @@ def _check_int(v: Any, name: str, low: int) -> int:
     if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or int(v) < low:
         raise ValueError(f"parameter '{name}' must be an integer >= {low}, got {v!r}")
     return int(v)
-
-
-@njit(cache=True)
-def _spow(a, g1):
-    """sign(a) |a|^g1: the torque of a load scale a along the LS path (negative: reversed)."""
-    return a ** g1 if a >= 0.0 else -((-a) ** g1)
 
 
 @njit(cache=True)
@@ -293,53 +285,6 @@ def _peak_load(fdir, tdir, g1, f_n, omega_peak, p):
 
 
 @njit(cache=True)
-def _load_scale(t, kind, a_peak, a_break, t_ramp, freq):
-    """Load scale at manoeuvre time t (LS units of the path; sign: direction reversed)."""
-    if t <= T_REST0:
-        return 0.0
-    s = t - T_REST0
-    if kind == _VIBRATION:
-        # inside the LS: a mean load of half the breakaway load and an oscillation of 40 % of it
-        # at freq (Hz), faded in and out over 0.1 s: presliding, where ω = ż carries σ0, σ_z
-        if s <= t_ramp:
-            fade = min_jerk(s / 0.1)[0] * (1.0 - min_jerk((s - t_ramp + 0.1) / 0.1)[0])
-            return a_break * (VIB_MEAN * min_jerk(s / 0.1)[0] + VIB_AMPLITUDE * fade * math.sin(2.0 * math.pi * freq * s))
-        return a_break * (VIB_MEAN + (A_RESIDUAL / max(a_break, 1e-300) - VIB_MEAN) * min_jerk((s - t_ramp) / T_RELEASE)[0])
-    if kind == _REVERSAL:
-        if s <= t_ramp:
-            return a_peak * math.sin(4.0 * math.pi * s / t_ramp)  # two periods
-        return A_RESIDUAL * min_jerk((s - t_ramp) / T_RELEASE)[0]
-    if s <= t_ramp:
-        if kind == _BREAKAWAY:
-            a0 = BREAKAWAY_PRELOAD * a_break
-            t_pre = 0.3
-            if s <= t_pre:
-                return a0 * s / t_pre
-            return a0 + (a_peak - a0) * min_jerk((s - t_pre) / T_STEP)[0]
-        return a_peak * s / t_ramp
-    return a_peak + (A_RESIDUAL - a_peak) * min_jerk((s - t_ramp) / T_RELEASE)[0]
-
-
-@njit(cache=True)
-def _pretwist(t, t_ramp):
-    """Weight (0..1) of the pre-twist torque: in over T_PRE before the load phase, out early in it."""
-    if t < T_REST0 - T_PRE:
-        return 0.0
-    if t < T_REST0:
-        return min_jerk((t - T_REST0 + T_PRE) / T_PRE)[0]
-    t1 = T_REST0 + 0.2 * min(t_ramp, 0.5)
-    return 1.0 - min_jerk((t - t1) / (0.1 * min(t_ramp, 0.5)))[0]
-
-
-@njit(cache=True)
-def _set_load(t, kind, a_peak, a_break, t_ramp, freq, fdir, tdir, g1, tpre, u):
-    """Load wrench at manoeuvre time t into u[0] (f_ext, N), u[1] (tau_ext, N·m)."""
-    a = _load_scale(t, kind, a_peak, a_break, t_ramp, freq)
-    u[0] = a * fdir
-    u[1] = _spow(a, g1) * tdir + tpre * _pretwist(t, t_ramp)
-
-
-@njit(cache=True)
 def _rk4_plant(t, x, h, kind, a_peak, a_break, t_ramp, freq, fdir, tdir, g1, tpre, f_n, p, u, k1, k2, k3, k4, xs):
     """One RK4 step of the slider plant kernel with the load evaluated at the stages."""
     for stage in range(4):
@@ -359,7 +304,7 @@ def _rk4_plant(t, x, h, kind, a_peak, a_break, t_ramp, freq, fdir, tdir, g1, tpr
             ts = t + h
             for i in range(4):
                 xs[i] = x[i] + h * k3[i]
-        _set_load(ts, kind, a_peak, a_break, t_ramp, freq, fdir, tdir, g1, tpre, u)
+        bench_wrench(ts, kind, a_peak, a_break, t_ramp, freq, fdir, tdir, g1, tpre, u)
         u[2] = f_n
         if stage == 0:
             _PLANT_STEP(ts, xs, u, p, k1)
@@ -401,7 +346,7 @@ def _simulate(kind, f_n, fdir, tdir, g1, tpre, a_peak, a_break, t_ramp, freq, n_
         for k in range(n_samples[j]):
             t = k * dt
             row = starts[j] + k
-            _set_load(t, kind[j], a_peak[j], a_break[j], t_ramp[j], freq[j], fdir[j], tdir[j], g1, tpre[j], u)
+            bench_wrench(t, kind[j], a_peak[j], a_break[j], t_ramp[j], freq[j], fdir[j], tdir[j], g1, tpre[j], u)
             u[2] = f_n[j]
             _PLANT_OUT(t, x, u, p_plant, y)
             usen[0] = y[0]
@@ -419,7 +364,7 @@ def _simulate(kind, f_n, fdir, tdir, g1, tpre, a_peak, a_break, t_ramp, freq, n_
             tl = t
             t_end = t + dt
             while tl < t_end:
-                _set_load(tl, kind[j], a_peak[j], a_break[j], t_ramp[j], freq[j], fdir[j], tdir[j], g1, tpre[j], u)
+                bench_wrench(tl, kind[j], a_peak[j], a_break[j], t_ramp[j], freq[j], fdir[j], tdir[j], g1, tpre[j], u)
                 rate = slider_stiffness(x, u, p_plant)
                 h = hrate / rate if rate > 0.0 else dt
                 if tl + h >= t_end - 1e-9 * dt:
@@ -447,6 +392,15 @@ def _range_limit(fdir: np.ndarray, tdir: np.ndarray, g1: float) -> np.ndarray:
     return np.minimum(a_f, a_t)
 
 
+#: Samples per duration group of the batch bench: manoeuvres whose sample counts round
+#: up to the same multiple share one diagram (its duration), each run cut to its own length.
+BENCH_GROUP_SAMPLES = 50
+#: The bench diagram (slider + sensor + bench_load), shipped in diagrams/paper/.
+BENCH_DIAGRAM = "paper/bench"
+_BENCH_LOG = ("sensor.f_t_m", "sensor.tau_m", "sensor.f_n_m", "slider.omega")
+BENCHES = ("batch", "rk4")
+
+
 def synthetic_campaign(
     n_manoeuvres: int = 1342,
     seed: int = 0,
@@ -459,6 +413,9 @@ def synthetic_campaign(
     hrate: float = 1.0,
     design: CampaignDesign | None = None,
     sensor_range: bool = True,
+    bench: str = "batch",
+    workers: int | None = None,
+    executor: Any = None,
     **design_kw: Any,
 ) -> Campaign:
     """Simulate the paper's bench: sliding manoeuvres of the slider plant, sampled by the sensor.
@@ -481,26 +438,40 @@ def synthetic_campaign(
     dt : float
         Sample period (s), default 0.002 (500 Hz).
     hrate : float
-        Plant RK4 substep bound: h · (fastest rate of ``slider_stiffness``) <= hrate.
+        ``bench="rk4"`` only: plant RK4 substep bound, h · (fastest rate of
+        ``slider_stiffness``) <= hrate.
     design : CampaignDesign, optional
         Manoeuvre design; default :func:`design_campaign` (``design_kw`` are
         passed to it: ``kinds``, ``twist_fraction``, ``f_n_range``, ``omega_range`` ...).
     sensor_range : bool
         Limit every peak load to 80 % of the sensor range (default True; False
         reproduces the unlimited bench, whose forces no fingertip sensor measures).
+    bench : {"batch", "rk4"}
+        ``"batch"`` (default): the bench diagram ``diagrams/paper/bench.yaml``
+        (slider, sensor, bench_load) run by :class:`slipsim.diagrams.batch.Batch`,
+        one case per manoeuvre (its load parameters and its own noise seed).
+        ``"rk4"``: the reference loop of this module (fixed-rate RK4 on the
+        slider kernel, manoeuvres in prange), kept to check the diagram path
+        against an integration that does not go through the diagram simulator.
+    workers, executor :
+        ``bench="batch"``: where the runs go, as for ``slipsim montecarlo``:
+        an executor of :func:`slipsim.diagrams.batch.make_executor`, or
+        ``workers`` (None every core, 1 this process).
 
     Returns
     -------
     Campaign
         With ``meta``: ``truth.<name>``, ``J``, ``c_tilde_max``, ``seed``,
-        ``noise``, ``sim_seconds``, ``plant_substeps``, ``max_abs_f_t``,
-        ``max_abs_tau``, ``range_limited`` (manoeuvres slowed by the range),
-        ``n_<kind>`` (manoeuvres of each kind).
+        ``noise``, ``sim_seconds``, ``max_abs_f_t``, ``max_abs_tau``,
+        ``range_limited`` (manoeuvres slowed by the range), ``n_<kind>``
+        (manoeuvres of each kind); ``plant_substeps`` (rk4 only).
     """
     if not (isinstance(dt, (int, float)) and 0 < dt < 1):
         raise ValueError(f"synthetic_campaign: parameter 'dt' must be in (0, 1) s, got {dt!r}")
     if not (0 < hrate <= 2.7):
         raise ValueError(f"synthetic_campaign: parameter 'hrate' must be in (0, 2.7], got {hrate!r}")
+    if bench not in BENCHES:
+        raise ValueError(f"synthetic_campaign: parameter 'bench' must be one of {', '.join(BENCHES)}, got {bench!r}")
     truth = dict(truth or {})
     bad = [k for k in truth if k not in PARAM_NAMES + ("zeta",)]
     if bad:
@@ -513,45 +484,21 @@ def synthetic_campaign(
     kw["c_tilde_max"] = 1.5 if c_tilde_max is None else c_tilde_max
     plant = _slider_factory(**kw)
     pv = plant.param_values
-    sen = _sensor_factory(seed=int(seed)) if noise else _sensor_factory(std_f_t=0.0, std_tau=0.0, std_f_n=0.0)
     if design is None:
         design = design_campaign(n_manoeuvres, seed, **design_kw)
-    m = design.f_n.size
-    kind = np.ascontiguousarray(design.kinds())
-    freq = np.zeros(m) if design.freq_hz is None else np.ascontiguousarray(design.freq_hz, dtype=np.float64)
-    p_plant = plant.kernel.p
-    pc = p_plant[p_plant.size - _PACK_SIZE:]
-    # load direction in SI from the LS-normalised direction
-    ftm = np.array([nb_ftmax(f, pc) for f in design.f_n])
-    tqm = np.array([nb_taumax(f, pc) for f in design.f_n])
-    fdir = design.sign_f * np.cos(design.alpha) * ftm
-    tdir = design.sign_tau * np.sin(design.alpha) * tqm
     t0 = _time.perf_counter()
-    g1 = float(pv["gamma"]) + 1.0
-    a_peak = _peak_loads(fdir, tdir, g1, design.f_n, design.omega_peak, p_plant)
-    a_break = _peak_loads(fdir, tdir, g1, design.f_n, np.full(m, 1e-9), p_plant)
-    limited = np.zeros(m, dtype=bool)
-    if sensor_range:
-        a_max = _range_limit(fdir, tdir, g1)
-        # a manoeuvre slides slower rather than leave the range (but still slides: >= 2 % past breakaway)
-        limited = a_peak > a_max
-        a_peak = np.where(limited, np.maximum(a_max, 1.02 * a_break), a_peak)
-    dur = T_REST0 + design.t_ramp + T_RELEASE + T_REST1
-    n_samples = np.floor(dur / dt + 1e-9).astype(np.int64) + 1
+    lo = _bench_loads(design, plant, sensor_range)
+    n_samples = np.floor(manoeuvre_duration(design.t_ramp) / dt + 1e-9).astype(np.int64) + 1
     starts = np.concatenate([[0], np.cumsum(n_samples)]).astype(np.int64)
-    n = int(starts[-1])
-    f_t = np.empty(n)
-    tau = np.empty(n)
-    f_n = np.empty(n)
-    omega = np.empty(n)
-    nsub = np.zeros(m, dtype=np.int64)
-    # above the sensor's torque noise (its default std, so noisy and noiseless campaigns
-    # share the same manoeuvres) as well as a fraction of the LS torque
-    std_tau = float(_SENSOR_TYPE.param("std_tau").default)
-    tpre = design.sign_tau * np.maximum(A_PRETWIST * tqm, 4.0 * std_tau)
-    _simulate(kind, design.f_n, fdir, tdir, g1, tpre, a_peak, a_break, design.t_ramp, freq, n_samples, starts, float(dt),
-              float(hrate), p_plant, sen.kernel.p, f_t, tau, f_n, omega, nsub)
+    extra: dict[str, float] = {}
+    if bench == "rk4":
+        f_t, tau, f_n, omega, nsub = _run_rk4(lo, design, plant, n_samples, starts, seed, noise, dt, hrate)
+        extra["plant_substeps"] = float(nsub.sum())
+    else:
+        f_t, tau, f_n, omega = _run_batch(lo, design, kw, n_samples, starts, seed, noise, dt, workers, executor)
     sim_s = _time.perf_counter() - t0
+    m = design.f_n.size
+    n = int(starts[-1])
     # campaign clock: manoeuvres one after another
     t = np.empty(n)
     man = np.repeat(np.arange(m, dtype=np.int64), n_samples)
@@ -560,9 +507,123 @@ def synthetic_campaign(
     meta = {f"truth.{k}": float(pv[k]) for k in PARAM_NAMES}
     meta["truth.zeta"] = float(pv["zeta"])
     meta.update({"J": float(pv["J"]), "c_tilde_max": float(pv["c_tilde_max"]), "seed": float(seed),
-                 "noise": 1.0 if noise else 0.0, "sim_seconds": round(sim_s, 3),
-                 "plant_substeps": float(nsub.sum()), "max_abs_f_t": float(np.abs(f_t).max()),
-                 "max_abs_tau": float(np.abs(tau).max()), "range_limited": float(limited.sum())})
+                 "noise": 1.0 if noise else 0.0, "sim_seconds": round(sim_s, 3), **extra,
+                 "max_abs_f_t": float(np.abs(f_t).max()), "max_abs_tau": float(np.abs(tau).max()),
+                 "range_limited": float(lo["limited"].sum())})
+    kind = design.kinds()
     meta.update({f"n_{k}": float(np.sum(kind == v)) for k, v in KINDS.items()})
     return Campaign(t=t, manoeuvre=man, f_n=f_n, f_t=f_t, tau=tau, omega=omega, starts=starts, meta=meta,
                     source=f"<synthetic campaign seed={seed}>")
+
+
+def _bench_loads(design: CampaignDesign, plant: Any, sensor_range: bool) -> dict[str, np.ndarray]:
+    """Per manoeuvre, the bench_load parameters: the path (f_dir, tau_dir, g1), the peak and
+    breakaway load scales (from the plant's steady sliding), the pre-twist; ``limited``:
+    manoeuvres slowed to stay inside the sensor range."""
+    m = design.f_n.size
+    p_plant = plant.kernel.p
+    pc = p_plant[p_plant.size - _PACK_SIZE:]
+    # load direction in SI from the LS-normalised direction
+    ftm = np.array([nb_ftmax(f, pc) for f in design.f_n])
+    tqm = np.array([nb_taumax(f, pc) for f in design.f_n])
+    fdir = design.sign_f * np.cos(design.alpha) * ftm
+    tdir = design.sign_tau * np.sin(design.alpha) * tqm
+    g1 = float(plant.param_values["gamma"]) + 1.0
+    a_peak = _peak_loads(fdir, tdir, g1, design.f_n, design.omega_peak, p_plant)
+    a_break = _peak_loads(fdir, tdir, g1, design.f_n, np.full(m, 1e-9), p_plant)
+    limited = np.zeros(m, dtype=bool)
+    if sensor_range:
+        a_max = _range_limit(fdir, tdir, g1)
+        # a manoeuvre slides slower rather than leave the range (but still slides: >= 2 % past breakaway)
+        limited = a_peak > a_max
+        a_peak = np.where(limited, np.maximum(a_max, 1.02 * a_break), a_peak)
+    # above the sensor's torque noise (its default std, so noisy and noiseless campaigns
+    # share the same manoeuvres) as well as a fraction of the LS torque
+    std_tau = float(_SENSOR_TYPE.param("std_tau").default)
+    tpre = design.sign_tau * np.maximum(A_PRETWIST * tqm, 4.0 * std_tau)
+    freq = np.zeros(m) if design.freq_hz is None else np.ascontiguousarray(design.freq_hz, dtype=np.float64)
+    return {"kind": np.ascontiguousarray(design.kinds()), "f_n": np.ascontiguousarray(design.f_n, dtype=float),
+            "fdir": fdir, "tdir": tdir, "g1": g1, "a_peak": a_peak, "a_break": a_break,
+            "t_ramp": np.ascontiguousarray(design.t_ramp, dtype=float), "freq": freq, "tpre": tpre,
+            "limited": limited}
+
+
+def _run_rk4(lo, design, plant, n_samples, starts, seed, noise, dt, hrate):
+    """The reference bench: :func:`_simulate` (RK4, prange); the sensor's sample counter
+    is the campaign's global sample index (distinct noise per sample)."""
+    sen = _sensor_factory(seed=int(seed)) if noise else _sensor_factory(std_f_t=0.0, std_tau=0.0, std_f_n=0.0)
+    n = int(starts[-1])
+    f_t, tau, f_n, omega = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    nsub = np.zeros(design.f_n.size, dtype=np.int64)
+    _simulate(lo["kind"], lo["f_n"], lo["fdir"], lo["tdir"], lo["g1"], lo["tpre"], lo["a_peak"], lo["a_break"],
+              lo["t_ramp"], lo["freq"], n_samples, starts, float(dt), float(hrate), plant.kernel.p, sen.kernel.p,
+              f_t, tau, f_n, omega, nsub)
+    return f_t, tau, f_n, omega, nsub
+
+
+def bench_diagram(plant_params: dict[str, Any], *, noise: bool = True, dt: float = 0.002):
+    """The bench diagram (``diagrams/paper/bench.yaml``) with the slider's truth
+    (``plant_params``: slider parameters), the sensor at ``dt`` (s) and its noise on
+    or off, logging the sensed wrench and the true ω at every sample."""
+    from slipsim.diagrams import load
+
+    d = load(BENCH_DIAGRAM)
+    values: dict[str, Any] = {f"slider.{k}": float(v) for k, v in plant_params.items()}
+    values.update({"sensor.dt": float(dt), "bench.gamma": float(plant_params.get("gamma", d.effective_params["slider"].get(
+        "gamma", _slider_factory().param_values["gamma"])))})
+    if not noise:
+        values.update({"sensor.std_f_t": 0.0, "sensor.std_tau": 0.0, "sensor.std_f_n": 0.0})
+    return d.with_params(values).replace(base_step=float(dt), log=list(_BENCH_LOG))
+
+
+def bench_cases(lo: dict[str, np.ndarray], seed: int, index: Sequence[int] | np.ndarray) -> list:
+    """One :class:`~slipsim.diagrams.batch.Case` per manoeuvre: its bench_load parameters
+    and a noise seed drawn from (campaign seed, manoeuvre index)."""
+    from slipsim.diagrams.batch import Case
+
+    out = []
+    for j in index:
+        j = int(j)
+        # distinct, reproducible noise per manoeuvre (< 2^52 as diagram seeds must be)
+        s = int(np.random.SeedSequence([int(seed), j]).generate_state(1, np.uint64)[0] >> np.uint64(13))
+        out.append(Case(j, {"bench.kind": int(lo["kind"][j]), "bench.f_n": float(lo["f_n"][j]),
+                            "bench.f_dir": float(lo["fdir"][j]), "bench.tau_dir": float(lo["tdir"][j]),
+                            "bench.a_peak": float(lo["a_peak"][j]), "bench.a_break": float(lo["a_break"][j]),
+                            "bench.t_ramp": float(lo["t_ramp"][j]), "bench.freq_hz": float(lo["freq"][j]),
+                            "bench.tau_pre": float(lo["tpre"][j])}, s))
+    return out
+
+
+def _manoeuvre_samples(t, signals, case):
+    """Batch reduce (module level: runs in the workers): the logged samples of the
+    manoeuvre's own length, as (f_t, tau, f_n, omega)."""
+    dt = float(t[1] - t[0])
+    n = int(math.floor(manoeuvre_duration(case.params["bench.t_ramp"]) / dt + 1e-9)) + 1
+    return tuple(np.array(signals[k][:n]) for k in _BENCH_LOG)
+
+
+def _run_batch(lo, design, plant_params, n_samples, starts, seed, noise, dt, workers, executor):
+    """The bench diagram run by the batch API: one Batch per duration group (the
+    diagram's duration is the group's longest manoeuvre), the same executor for all."""
+    from slipsim.diagrams.batch import Batch, make_executor
+
+    d = bench_diagram(plant_params, noise=noise, dt=dt)
+    ex = executor if executor is not None else make_executor(workers=workers)
+    n = int(starts[-1])
+    cols = [np.empty(n) for _ in _BENCH_LOG]
+    group = -(-(n_samples - 1) // BENCH_GROUP_SAMPLES) * BENCH_GROUP_SAMPLES
+    try:
+        for g in np.unique(group):
+            idx = np.flatnonzero(group == g)
+            batch = Batch(d.replace(duration=float(g) * dt))
+            for rec in batch.run(bench_cases(lo, seed, idx), reduce=_manoeuvre_samples, executor=ex):
+                if not rec.ok:
+                    raise RuntimeError(f"bench manoeuvre {rec.index} (kind {int(lo['kind'][rec.index])}) stopped "
+                                       f"at t = {rec.t_stop:.4g} s: {rec.error}")
+                s = slice(starts[rec.index], starts[rec.index + 1])
+                for col, v in zip(cols, rec.value):
+                    col[s] = v
+    finally:
+        if executor is None:
+            ex.close()
+    return tuple(cols)
