@@ -18,9 +18,10 @@ bristles reverse, carrying sigma0 and sigma_z) and 'breakaway' (a step from 90 %
 to just above the breakaway load); 'vibration' (a load oscillating inside the
 limit surface at 5-40 Hz: presliding, which carries sigma0 and sigma_z best). Peak loads stay within 80 % of the tactile
 sensor's range (|f_t| <= 10 N, |tau| <= 50 N*mm) unless --no-range. Each
-manoeuvre is simulated with the slider plant block, sampled at 500 Hz by the
-tactile sensor block (seeded noise on f_t, tau, f_n); the ground-truth omega is
-the plant's, noiseless. The truth is Table 1 unless given by --truth FILE (YAML
+manoeuvre is a run of the bench diagram (diagrams/paper/bench.yaml: bench_load,
+the slider plant block, the tactile sensor block sampling at 500 Hz with seeded
+noise on f_t, tau, f_n) through the batch API, over local processes (--workers);
+the ground-truth omega is the plant's, noiseless. The truth is Table 1 unless given by --truth FILE (YAML
 with any of mu, beta_a, sigma0, sigma_z, delta, gamma, e.g. the params.yaml of
 'slipsim identify') and/or --mu ... --gamma. The CSV (columns t [s], manoeuvre,
 f_n [N], f_t [N], tau [N*m], omega [rad/s]) carries the truth as
@@ -55,6 +56,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="distributed plant: cells across the contact diameter (default 21, the block's)")
     parser.add_argument("--omega-range", type=number(0, 1e3, low_open=True), nargs=2, default=(0.05, 0.8), metavar=("LO", "HI"),
                         help="peak sliding velocity of the ramps, rising over the campaign, rad/s (default 0.05 0.8)")
+    parser.add_argument("--workers", type=integer(1, 1024), default=None, metavar="K",
+                        help="local worker processes for the bench diagram's batch (default: every core; 1: this process)")
+    parser.add_argument("--bench", choices=("batch", "rk4"), default="batch",
+                        help="batch (default): the bench diagram diagrams/paper/bench.yaml run by the batch API; "
+                             "rk4: the reference RK4 loop (analysis/paper/campaign.py), to check against")
     parser.add_argument("--no-range", action="store_true",
                         help="do not limit the loads to the sensor's range (forces no fingertip sensor measures)")
 
@@ -103,8 +109,8 @@ def run(args: argparse.Namespace) -> int:
     if args.plant == "distributed":
         from slipsim.analysis.paper.distributed_campaign import distributed_campaign
 
-        if truth or args.kinds != DEFAULT_KINDS_SPEC or args.no_range:
-            raise ValueError("--truth, --mu ... --gamma, --kinds and --no-range apply to the reduced plant only "
+        if truth or args.kinds != DEFAULT_KINDS_SPEC or args.no_range or args.bench != "batch" or args.workers:
+            raise ValueError("--truth, --mu ... --gamma, --kinds, --no-range, --bench and --workers apply to the reduced plant only "
                              "(the distributed plant has its own design: analysis/paper/distributed_campaign.py)")
 
         c, _ = distributed_campaign(args.manoeuvres, args.seed, noise=not args.no_noise, cells=args.cells,
@@ -120,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"simulating {args.manoeuvres} manoeuvres ...", file=sys.stderr, flush=True)
     c = synthetic_campaign(args.manoeuvres, args.seed, truth=truth, noise=not args.no_noise,
                            f_n_range=tuple(args.f_n_range), omega_range=tuple(args.omega_range), kinds=args.kinds,
-                           twist_fraction=args.twist_fraction, sensor_range=not args.no_range)
+                           twist_fraction=args.twist_fraction, sensor_range=not args.no_range, bench=args.bench,
+                           workers=args.workers)
     with staged_file(out) as tmp:
         save_campaign(c, tmp, comments=[
             "slipsim synthetic sliding campaign (paper section 4 bench): slider plant + sensor block",
