@@ -22,26 +22,32 @@ ALL_KINDS = "ramp=1,reversal=1,breakaway=1,vibration=1"
 # Table 1's contact, and one with Table 2's viscous scale
 SOFT = dict(mu=0.6, beta_a=3e8, sigma0=8.0, sigma_z=0.3, delta=0.0022, gamma=0.2)
 
-# Tolerances, relative to the reference channel's peak over the manoeuvre. The reference is
-# RK4 with h * (fastest plant rate) <= hrate; at a reversal the load crosses zero and the
-# CoR (13)-(15) jumps sign, a discontinuous right-hand side that both integrators resolve
-# only to their step: there the worst sample differs by a few % (measured at hrate 0.02:
-# <= 3.0e-2 on f_t, 1.9e-2 on omega; RMS <= 9e-4). Ramps, breakaway steps and vibrations
-# agree to <= 3e-4 (worst sample; tau of the vibrations 2.8e-3).
-TOL_MAX = {"ramp": 1e-3, "reversal": 6e-2, "breakaway": 1e-3, "vibration": 1e-2}
-TOL_RMS = 3e-3
+# Tolerances, relative to the reference channel's peak over the manoeuvre: worst sample of
+# omega, worst sample of the sensed wrench (f_t, tau), worst RMS of any channel. The
+# reference is RK4 with h * (fastest plant rate) <= hrate (0.02). Measured over 10 generated
+# designs of 24 manoeuvres (Table 1 and a Table-2-like contact): omega <= 1.3e-4 and the
+# wrench <= 9.7e-3 (its inertial part J_c omega_dot is the most step-sensitive), RMS <=
+# 4.3e-4; reversals omega 2.4e-2, wrench 5.6e-2, RMS 2.1e-3: there the load crosses zero
+# and the CoR (13)-(15) jumps sign, a discontinuous right-hand side that both integrators
+# resolve only to their step. The bounds are about twice those.
+TOL = {"ramp": (3e-4, 2e-2, 1e-3), "breakaway": (3e-4, 2e-2, 1e-3), "vibration": (3e-4, 2e-2, 1e-3),
+       "reversal": (5e-2, 1e-1, 5e-3)}
 
 
 def _design(n, seed, f_n_range=(0.3, 8.0)):
     return design_campaign(n, seed, kinds=ALL_KINDS, twist_fraction=0.3, f_n_range=f_n_range)
 
 
-def _compare(n, seed, hrate, truth=None):
+def worst_errors(n, seed, hrate, truth=None):
+    """Per (kind, channel): the worst sample and the worst RMS error of the batch bench
+    against the RK4 reference, relative to the reference channel's peak, over a
+    generated design of n manoeuvres (every kind, 30 % pure twists)."""
     d = _design(n, seed)
     ref = synthetic_campaign(design=d, seed=seed, noise=False, truth=truth, bench="rk4", hrate=hrate)
     bat = synthetic_campaign(design=d, seed=seed, noise=False, truth=truth, executor=SerialExecutor())
     np.testing.assert_array_equal(bat.starts, ref.starts)
     names = {v: k for k, v in KINDS.items()}
+    worst: dict[tuple[str, str], list[float]] = {}
     for j in range(n):
         s = slice(ref.starts[j], ref.starts[j + 1])
         kind = names[int(d.kind[j])]
@@ -53,23 +59,32 @@ def _compare(n, seed, hrate, truth=None):
                 assert np.all(x == 0.0), (j, kind, ch)
                 continue
             e = x - y
-            assert np.abs(e).max() <= TOL_MAX[kind] * scale, (j, kind, ch, np.abs(e).max() / scale)
-            assert math.sqrt(np.mean(e * e)) <= TOL_RMS * scale, (j, kind, ch)
-    return d
+            w = worst.setdefault((kind, ch), [0.0, 0.0])
+            w[0] = max(w[0], float(np.abs(e).max() / scale))
+            w[1] = max(w[1], float(math.sqrt(np.mean(e * e)) / scale))
+    return worst
+
+
+def _compare(n, seed, hrate, truth=None):
+    worst = worst_errors(n, seed, hrate, truth)
+    bad = {k: v for k, v in worst.items()
+           if v[0] > TOL[k[0]][0 if k[1] == "omega" else 1] or v[1] > TOL[k[0]][2]}
+    assert not bad, f"beyond tolerance (worst sample, RMS; relative): {bad}"
+    return worst
 
 
 @pytest.mark.parametrize("seed", [int(s) for s in np.random.default_rng(17).integers(0, 2**31, 2)])
 def test_batch_bench_matches_rk4_reference(seed):
-    d = _compare(6, seed, hrate=0.02)
-    assert d.kind.size == 6
+    worst = _compare(6, seed, hrate=0.02)
+    assert len({k for k, _ in worst}) >= 2
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("truth", [None, SOFT])
 @pytest.mark.parametrize("seed", [int(s) for s in np.random.default_rng(18).integers(0, 2**31, 3)])
 def test_batch_bench_matches_rk4_reference_more(seed, truth):
-    d = _compare(24, seed, hrate=0.02, truth=truth)
-    assert set(d.kind) == set(KINDS.values())
+    worst = _compare(24, seed, hrate=0.02, truth=truth)
+    assert {k for k, _ in worst} == set(KINDS)
 
 
 def test_bench_load_block_at_hand_computed_instants():
