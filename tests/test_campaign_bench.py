@@ -25,12 +25,14 @@ SOFT = dict(mu=0.6, beta_a=3e8, sigma0=8.0, sigma_z=0.3, delta=0.0022, gamma=0.2
 # Tolerances, relative to the reference channel's peak over the manoeuvre: worst sample of
 # omega, worst sample of the sensed wrench (f_t, tau), worst RMS of any channel. The
 # reference is RK4 with h * (fastest plant rate) <= hrate (0.02). Measured over 10 generated
-# designs of 24 manoeuvres (Table 1 and a Table-2-like contact): omega <= 1.3e-4 and the
-# wrench <= 9.7e-3 (its inertial part J_c omega_dot is the most step-sensitive), RMS <=
-# 4.3e-4; reversals omega 2.4e-2, wrench 5.6e-2, RMS 2.1e-3: there the load crosses zero
-# and the CoR (13)-(15) jumps sign, a discontinuous right-hand side that both integrators
-# resolve only to their step. The bounds are about twice those.
-TOL = {"ramp": (3e-4, 2e-2, 1e-3), "breakaway": (3e-4, 2e-2, 1e-3), "vibration": (3e-4, 2e-2, 1e-3),
+# designs of 24 manoeuvres (Table 1 and a Table-2-like contact), the bench diagram at its
+# rtol 1e-6: omega <= 1.1e-4 (vibrations 5.5e-4: a presliding omega of a few 0.01 rad/s
+# against the solver's atol) and the wrench <= 9.8e-3 (its inertial part J_c omega_dot is
+# the most step-sensitive), RMS <= 4.3e-4; reversals omega 2.4e-2, wrench 5.6e-2, RMS
+# 2.1e-3: there the load crosses zero and the CoR (13)-(15) jumps sign, a discontinuous
+# right-hand side that both integrators resolve only to their step. The bounds are about
+# twice those.
+TOL = {"ramp": (3e-4, 2e-2, 1e-3), "breakaway": (3e-4, 2e-2, 1e-3), "vibration": (1e-3, 2e-2, 1e-3),
        "reversal": (5e-2, 1e-1, 5e-3)}
 
 

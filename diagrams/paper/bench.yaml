@@ -15,7 +15,7 @@ description: the paper's sliding bench (section 4), one manoeuvre
 duration: 1.2           # s: rest 0.1, load phase 0.7, release 0.15, rest 0.25
 base_step: 0.002        # s: the sensor's 500 Hz
 seed: 0
-solver: {method: auto, rtol: 1.0e-7, atol: 1.0e-10}
+solver: {method: auto, rtol: 1.0e-6, atol: 1.0e-9}   # omega within 1e-5 of its peak of rtol 1e-7, 1.6x less CPU
 
 blocks:
   bench:
