@@ -30,7 +30,8 @@ ends and g at the sample's value (z' = ω − a z is linear in z: an exponential
 step, stable at any rate σ0|ω|/g), then the excess beyond ±g/σ0 relaxes at r over
 the sample (the plant's R3; the slider block's default 1000 1/s). Every formula
 is the blocks' own: g, σ1 from :mod:`slipsim.blocks.paper.contact`, the relaxation
-from ``nb_bristle_relax``, ż and ŷ as the slider's ``slider_terms``.
+and the bristle rate ż from ``nb_bristle_rate`` (as in the slider and the observer);
+ŷ = σ0 z + σ_z ż + σ1 ω as the slider's ``slider_terms``.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ from numba import njit, prange
 from slipsim.analysis.paper.campaign_io import Campaign
 from slipsim.analysis.paper.identification import ObserverCost
 from slipsim.blocks.paper.contact import (
-    BRISTLE_RELAX_RATE as _DEFAULT_RELAX, PC_SIGMA0, PC_SIGMA_Z, nb_bristle_relax, nb_g, nb_sigma1,
+    BRISTLE_RELAX_RATE as _DEFAULT_RELAX, PC_SIGMA0, PC_SIGMA_Z, nb_bristle_rate, nb_g, nb_sigma1,
 )
 
 __all__ = ["FrictionCost", "CRITERIA"]
@@ -85,7 +86,7 @@ def _replay_friction(omega, f_n, c_tilde, y, starts, pc, h, r, out):
             if g < _G_MIN:
                 g = _G_MIN
             w = omega[k]
-            zd = w - s0 * z * abs(w) / g + nb_bristle_relax(z, g / s0, r)
+            zd = nb_bristle_rate(z, w, g, s0, r)
             out[k] = s0 * z + sz * zd + nb_sigma1(f_n[k], c_tilde[k], pc) * w - y[k]
             wm = 0.5 * (w + omega[k + 1]) if k + 1 < end else w
             z = _advance_z(z, wm, g, s0, h, r)

@@ -96,7 +96,7 @@ from slipsim.blocks.paper.contact import (
     PC_SIGMA0,
     PC_SIGMA_Z,
     ContactParams,
-    nb_bristle_relax,
+    nb_bristle_rate,
     nb_g,
     nb_sigma1,
     pack,
@@ -155,7 +155,7 @@ def observer_deriv(zh, wh, y, g, sigma1, sigma0, sigma_z, l, r=BRISTLE_RELAX_RAT
         Relaxation rate (1/s) of ẑ beyond g/σ0; default ``BRISTLE_RELAX_RATE``
         (1000); 0 is the paper's (21).
     """
-    dz = wh - sigma0 * zh * abs(wh) / g + nb_bristle_relax(zh, g / sigma0, r)
+    dz = nb_bristle_rate(zh, wh, g, sigma0, r)
     dw = l * (y - sigma0 * zh - sigma1 * wh - sigma_z * dz)
     return dz, dw
 

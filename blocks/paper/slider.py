@@ -137,7 +137,7 @@ from slipsim.blocks.paper.contact import (
     BRISTLE_RELAX_RATE,
     PC_SIGMA0,
     PC_SIGMA_Z,
-    nb_bristle_relax,
+    nb_bristle_rate,
     nb_cor,
     nb_cor_direction,
     nb_g,
@@ -178,7 +178,7 @@ def slider_terms(x, u, p):
     sz = pc[PC_SIGMA_Z]
     te = tau_ext - c * f_ext
     z, w = x[0], x[1]
-    zd = w - s0 * z * abs(w) / g + nb_bristle_relax(z, g / s0, p[3])
+    zd = nb_bristle_rate(z, w, g, s0, p[3])
     y = s0 * z + sz * zd + s1 * w
     wd = (te - y) / (p[0] + p[2] * c * c)
     return ct, c, g, s1, te, zd, wd, y

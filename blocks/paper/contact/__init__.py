@@ -77,7 +77,7 @@ from slipsim.blocks.paper.contact.api import (
     max_tangential_force, max_torque, quasi_static_grasp_force, slippage_indicator_static, viscous_coefficient,
 )
 from slipsim.blocks.paper.contact.kernels import (
-    nb_bristle_relax, nb_cor, nb_cor_direction, nb_cor_inside, nb_ftmax, nb_g, nb_grasp_force, nb_in_lv,
+    nb_bristle_rate, nb_bristle_relax, nb_cor, nb_cor_direction, nb_cor_inside, nb_ftmax, nb_g, nb_grasp_force, nb_in_lv,
     nb_ls, nb_ls_d, nb_radius, nb_sigma1, nb_taumax,
 )
 from slipsim.blocks.paper.contact.layout import (
@@ -131,6 +131,7 @@ __all__ = [
     "nb_taumax",
     "nb_g",
     "nb_sigma1",
+    "nb_bristle_rate",
     "nb_bristle_relax",
     "nb_cor_direction",
     "cor_direction",

@@ -164,6 +164,18 @@ def nb_bristle_relax(z, z_max, rate):
 
 
 @njit(cache=True, error_model="numpy")
+def nb_bristle_rate(z, omega, g, sigma0, rate):
+    """The LuGre bristle rate ż (rad/s) of (1) (plant) and (21) (observer, at ẑ, ω̂).
+
+    ż = ω − σ0 |ω| z / g + :func:`nb_bristle_relax` (z, g/σ0, rate): the one
+    definition the slider, the observer and the identification's friction
+    criterion call. ``g`` (N·m) of (18), ``sigma0`` (N·m/rad), ``rate`` (1/s; 0
+    gives the paper's (1), (21)).
+    """
+    return omega - sigma0 * z * abs(omega) / g + nb_bristle_relax(z, g / sigma0, rate)
+
+
+@njit(cache=True, error_model="numpy")
 def nb_cor_direction(f_n, c_tilde, pc):
     """Unit-torque direction (d_f, d_τ) of the friction wrench of a rotation about c~.
 
