@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from slipsim.blocks.core import BlockType, Kernel, ParamError, SlipBlock, resolve_params
+from slipsim.blocks.core import Block, BlockType, Kernel, ParamError, building_plain, resolve_params
 
 __all__ = ["build_block", "check_dt", "params"]
 
@@ -102,8 +102,10 @@ def build_block(
     states: list[str] | None = None,
     given: Mapping[str, Any] | None = None,
     units: Mapping[str, str] | None = None,
-) -> SlipBlock:
-    """Make a :class:`~blocks.core.SlipBlock` from a block type and its kernels.
+) -> Block:
+    """Make a block from a block type and its kernels: a python-control
+    :class:`~blocks.core.SlipBlock`, or a plain :class:`~blocks.core.Block`
+    inside :func:`~blocks.core.plain_blocks` (a diagram being built).
 
     Parameters
     ----------
@@ -147,7 +149,7 @@ def build_block(
 
     Returns
     -------
-    SlipBlock
+    SlipBlock or Block
         ``.kernel`` is the :class:`~blocks.core.Kernel` the simulator runs.
 
     Raises
@@ -194,7 +196,11 @@ def build_block(
         ninputs=len(inputs),
         noutputs=len(outputs),
     )
-    block = SlipBlock(
+    if building_plain():
+        cls = Block
+    else:
+        from slipsim.blocks.iosystem import SlipBlock as cls  # python-control: imported when asked for
+    block = cls(
         kernel,
         name=name,
         inputs=inputs,
@@ -208,7 +214,7 @@ def build_block(
     base = dict(param_values if given is None else given)
     factory = block_type.factory
 
-    def remake(changes: Mapping[str, Any]) -> SlipBlock:
+    def remake(changes: Mapping[str, Any]) -> Block:
         return factory(name=block.name, dt=dt, **{**base, **dict(changes)})
 
     block.remake = remake

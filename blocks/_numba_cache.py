@@ -35,12 +35,12 @@ so it is trusted like code. Hence one policy, applied before anything is read:
 
 from __future__ import annotations
 
-import ast
 import atexit
 import contextlib
 import hashlib
 import importlib.util
 import os
+import re
 import shutil
 import stat
 import sys
@@ -237,42 +237,65 @@ def _file_key(path: str) -> tuple[str, int, int]:
     return path, st.st_mtime_ns, st.st_size
 
 
+# the first line of an import statement, at any indentation
+_IMPORT_RE = re.compile(r"^[ \t]*(?:import[ \t]+(?P<mods>.*)|from[ \t]+(?P<base>\.*[\w.]*)[ \t]+import[ \t]+(?P<names>.*))$",
+                        re.M)
+
+
+def _import_statements(text: str) -> Iterator[tuple[str | None, list[str]]]:
+    """(base of ``from base import``, or None for ``import``; the names) of every
+    import-like line, a parenthesised or continued list followed over lines."""
+    lines = text.splitlines()
+    index = {m.start(): m for m in _IMPORT_RE.finditer(text)}
+    pos = 0
+    for i, line in enumerate(lines):
+        m = index.get(pos)
+        pos += len(line) + 1
+        if m is None:
+            continue
+        rest = (m.group("mods") if m.group("mods") is not None else m.group("names")).split("#", 1)[0]
+        j = i
+        if rest.lstrip().startswith("("):
+            while ")" not in rest and j + 1 < len(lines):
+                j += 1
+                rest += " " + lines[j].split("#", 1)[0]
+            rest = rest.split(")", 1)[0].replace("(", " ")
+        while rest.rstrip().endswith("\\") and j + 1 < len(lines):
+            j += 1
+            rest = rest.rstrip()[:-1] + " " + lines[j].split("#", 1)[0]
+        names = [item.split(" as ", 1)[0].strip() for item in rest.split(",")]
+        yield m.group("base"), [n for n in names if n and all(p.isidentifier() for p in n.split("."))]
+
+
 def _imported_modules(path: str, module: str) -> tuple[str, ...]:
-    """The ``slipsim.*`` modules a source file imports (read from its syntax tree)."""
+    """The ``slipsim.*`` modules a source file imports.
+
+    Read line by line rather than from the syntax tree (``ast.parse`` of every
+    slipsim module cost ~0.2 s of each process's start): a line that only looks
+    like an import (in a docstring) adds a dependency, which can only make a
+    stamp stricter, never miss one.
+    """
     key = _file_key(path)
     if key not in _IMPORTS:
-        tree = ast.parse(Path(path).read_bytes(), filename=path)
         package = module if path.endswith("__init__.py") else module.rpartition(".")[0]
-        names: set[str] = set()
-        for node in _import_statements(tree.body):
-            if isinstance(node, ast.Import):
-                names.update(a.name for a in node.names)
-            elif isinstance(node, ast.ImportFrom):
-                base = node.module or ""
-                if node.level:
-                    parts = package.split(".")
-                    base = ".".join(parts[: len(parts) - node.level + 1] + ([base] if base else []))
-                for a in node.names:
-                    # ``from pkg import submodule`` depends on the submodule, not on
-                    # pkg/__init__.py; ``from module import name`` on the module
-                    sub = f"{base}.{a.name}"
-                    names.add(sub if _module_file(sub) is not None else base)
-        _IMPORTS[key] = tuple(sorted(n for n in names if n == "slipsim" or n.startswith("slipsim.")))
+        found: set[str] = set()
+        for base, names in _import_statements(Path(path).read_text(encoding="utf-8", errors="replace")):
+            if base is None:
+                found.update(names)
+                continue
+            level = len(base) - len(base.lstrip("."))
+            if level:
+                parts = package.split(".")
+                base = ".".join(parts[: len(parts) - level + 1] + ([base[level:]] if base[level:] else []))
+            for a in names:
+                # ``from pkg import submodule`` depends on the submodule, not on
+                # pkg/__init__.py; ``from module import name`` on the module
+                sub = f"{base}.{a}"
+                found.add(sub if _module_file(sub) is not None else base)
+            if not names:
+                found.add(base)
+        _IMPORTS[key] = tuple(sorted(n for n in found if n == "slipsim" or n.startswith("slipsim.")))
     return _IMPORTS[key]
-
-
-def _import_statements(body: list) -> Iterator[ast.stmt]:
-    """Every import statement in a statement list, at any depth (functions, ifs,
-    try blocks...). Statements only: ``ast.walk`` over every expression node cost
-    ~10x more, on each process's first import of the blocks."""
-    for node in body:
-        if isinstance(node, (ast.Import, ast.ImportFrom)):
-            yield node
-            continue
-        for name in ("body", "orelse", "finalbody", "handlers", "cases"):
-            sub = getattr(node, name, None)
-            if sub:
-                yield from _import_statements(sub)
 
 
 def _file_digest(path: str) -> bytes:

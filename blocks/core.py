@@ -36,13 +36,18 @@ and units, the default rate, and the factory.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
+from abc import ABCMeta
 from dataclasses import dataclass, field
-from collections.abc import Mapping
-from typing import Any, Callable
+from collections.abc import Iterator, Mapping
+from typing import TYPE_CHECKING, Any, Callable
 
-import control
 import numpy as np
+
+if TYPE_CHECKING:
+    from slipsim.blocks.iosystem import SlipBlock
 
 __all__ = [
     "Signal",
@@ -50,7 +55,9 @@ __all__ = [
     "ParamError",
     "BlockType",
     "Kernel",
+    "Block",
     "SlipBlock",
+    "plain_blocks",
     "register",
     "registry",
     "resolve_params",
@@ -326,120 +333,77 @@ class Kernel:
         return bool(self.feedthrough[output_index])
 
 
-def _as_vec(a: Any, n: int) -> np.ndarray:
-    v = np.ascontiguousarray(np.asarray(a, dtype=np.float64).reshape(-1))
-    if v.size != n:
-        raise ValueError(f"expected a vector of length {n}, got shape {np.shape(a)}")
-    return v
+class Block(metaclass=ABCMeta):
+    """A block instance: its :class:`Kernel` and named signals, without python-control.
 
-
-#: Key every SlipBlock puts in its python-control ``params``: an interconnection
-#: hands the union of its subsystems' ``params`` to each of them, so its presence
-#: tells a block that names it does not know belong to another subsystem.
-_VIA_INTERCONNECT = "slipsim_block"
-
-
-class SlipBlock(control.NonlinearIOSystem):
-    """A python-control system backed by a slipsim :class:`Kernel`.
-
-    Behaves as any ``NonlinearIOSystem`` (named signals, ``dt``); ``kernel`` holds
-    the compiled equations the simulator uses, ``block_type`` the registry name and
-    ``param_values`` the checked user parameters.
-
-    ``params=`` of python-control (``input_output_response``, ``linearize``,
-    ``dynamics``, ``output``) is honoured: the named parameters are re-checked and
-    re-packed by the block's own factory (``{"k_p": 6.0}``, or ``{"pi.k_p": 6.0}``
-    qualified by the block's name). Called on the block itself, a name the block
-    does not know raises ``ValueError``; inside an interconnection (where
-    python-control hands every subsystem the same dict) names of other blocks are
-    left to them. A change that would alter the signals or states is rejected.
-    Initial state: python-control starts from ``X0`` (default 0), so pass
-    ``X0=block.x0`` (an interconnection takes the list ``[b.x0 for b in blocks]``).
+    What the simulator, the diagram language and the linear analysis read of a
+    block (the signal labels and counts, ``dt``, ``kernel``, ``block_type``,
+    ``param_values``, ``signal_units``, ``remake``, ``x0``). Diagrams build
+    their blocks in this form (:func:`plain_blocks`): importing python-control
+    (with scipy.signal and matplotlib, ~1 s) is then left to the code that
+    needs a python-control system, through :meth:`iosys`. A factory called
+    directly returns the python-control form, :class:`SlipBlock`, which is
+    registered as a virtual subclass: ``isinstance(b, Block)`` holds for both.
     """
 
-    def __init__(
-        self,
-        kernel: Kernel,
-        *,
-        name: str,
-        inputs: list[str],
-        outputs: list[str],
-        states: list[str],
-        param_values: dict[str, Any],
-    ) -> None:
+    def __init__(self, kernel: Kernel, *, name: str | None, inputs: list[str], outputs: list[str],
+                 states: list[str], param_values: dict[str, Any]) -> None:
         self.kernel = kernel
         self.block_type = kernel.type
+        self.name = name
+        self.input_labels, self.output_labels, self.state_labels = list(inputs), list(outputs), list(states)
         self.param_values = dict(param_values)
-        #: the factory call that made this block (set by ``build_block``): rebuilds it for ``params=``
-        self.remake: Callable[[dict[str, Any]], "SlipBlock"] | None = None
+        #: the factory call that made this block (set by ``build_block``)
+        self.remake: Callable[[dict[str, Any]], Any] | None = None
         #: unit of every input and output (``blocks.units``; "=" = the block's shared unit)
         self.signal_units: dict[str, str] = {}
-        self._p_active = kernel.p
-        self._params_seen: Any = None
-        nx, nu, ny = len(states), len(inputs), len(outputs)
-        block = self
+        self._iosys: Any = None
 
-        def outfcn(t, x, u, params=None):
-            y = np.empty(ny)
-            kernel.output(float(t), _as_vec(x, nx), _as_vec(u, nu), block._p_active, y)
-            return y
-
-        if nx:
-            def updfcn(t, x, u, params=None):
-                out = np.empty(nx)
-                kernel.step(float(t), _as_vec(x, nx), _as_vec(u, nu), block._p_active, out)
-                return out
-        else:
-            updfcn = None
-
-        kw = dict(inputs=list(inputs), outputs=list(outputs), dt=kernel.dt, name=name)
-        if nx:
-            kw["states"] = list(states)
-        super().__init__(updfcn, outfcn, params={_VIA_INTERCONNECT: True}, **kw)
-
-    def _update_params(self, params):
-        super()._update_params(params)
-        current = self._current_params
-        via_ic = bool(params) and _VIA_INTERCONNECT in params
-        key = (via_ic, tuple(sorted((k, repr(v)) for k, v in current.items())))
-        if key == self._params_seen:  # python-control calls this at every evaluation
-            return
-        changes: dict[str, Any] = {}
-        for k, v in current.items():
-            if k == _VIA_INTERCONNECT:
-                continue
-            pname = k
-            if "." in k:
-                owner, pname = k.split(".", 1)
-                if owner != self.name:
-                    continue
-            if pname in self.param_values:
-                changes[pname] = v
-            elif not via_ic:
-                raise ValueError(
-                    f"{self.block_type} block '{self.name}': params= names unknown parameter '{k}' "
-                    f"(known: {', '.join(sorted(self.param_values)) or 'none'})"
-                )
-        if not changes:
-            self._p_active = self.kernel.p
-        else:
-            if self.remake is None:
-                raise ValueError(f"{self.block_type} block '{self.name}' cannot take params= (no factory)")
-            new = self.remake(changes)
-            if (new.input_labels, new.output_labels, new.state_labels) != (
-                self.input_labels, self.output_labels, self.state_labels
-            ):
-                raise ValueError(
-                    f"{self.block_type} block '{self.name}': params= {sorted(changes)} would change its "
-                    "signals or states; build a new block instead"
-                )
-            self._p_active = new.kernel.p
-        self._params_seen = key
+    ninputs = property(lambda self: len(self.input_labels), doc="Number of inputs.")
+    noutputs = property(lambda self: len(self.output_labels), doc="Number of outputs.")
+    nstates = property(lambda self: len(self.state_labels), doc="Number of states.")
+    dt = property(lambda self: self.kernel.dt, doc="Sample time (s); 0 = continuous.")
 
     @property
     def x0(self) -> np.ndarray:
         """Initial state (copy)."""
         return self.kernel.x0.copy()
+
+    def iosys(self) -> "SlipBlock":
+        """The same block as a python-control system (:class:`SlipBlock`, made once)."""
+        if self._iosys is None:
+            from slipsim.blocks.iosystem import SlipBlock
+
+            self._iosys = SlipBlock.of(self)
+        return self._iosys
+
+
+_PLAIN = contextvars.ContextVar("slipsim_plain_blocks", default=False)
+
+
+@contextlib.contextmanager
+def plain_blocks() -> Iterator[None]:
+    """Inside: block factories return :class:`Block` instead of :class:`SlipBlock`
+    (the diagram builder uses it: no python-control on the simulation path)."""
+    token = _PLAIN.set(True)
+    try:
+        yield
+    finally:
+        _PLAIN.reset(token)
+
+
+def building_plain() -> bool:
+    """Are factories to return plain :class:`Block` objects here (:func:`plain_blocks`)?"""
+    return _PLAIN.get()
+
+
+def __getattr__(name: str) -> Any:
+    # SlipBlock subclasses control.NonlinearIOSystem: imported on first use only
+    if name == "SlipBlock":
+        from slipsim.blocks.iosystem import SlipBlock
+
+        return SlipBlock
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 _REGISTRY: dict[str, BlockType] = {}

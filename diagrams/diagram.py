@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import dataclass, replace as dc_replace
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-from slipsim.blocks.core import SlipBlock, registry
+from slipsim.blocks.core import Block, registry
 
 from slipsim.diagrams._yaml import MAX_CHARS, YamlError, clip, parse
 from slipsim.diagrams.schema import (
@@ -45,7 +46,7 @@ class Diagram(_Validation):
 
     Attributes
     ----------
-    blocks : dict[str, SlipBlock]
+    blocks : dict[str, Block]
         Block name -> built block (python-control system with ``.kernel``).
     specs : dict[str, BlockSpec]
         Block name -> what the file gave (type, params, dt).
@@ -199,7 +200,7 @@ class Diagram(_Validation):
             raise self._err(None, f"blocks.{name}", "a block name must be an identifier")
         if name in self._f.specs:
             raise self._err(None, f"blocks.{name}", f"a block named '{name}' already exists")
-        if isinstance(block, SlipBlock):
+        if isinstance(block, Block):
             spec = BlockSpec(name, block.block_type, dict(block.param_values), float(block.kernel.dt))
         else:
             extra = set(block) - set(BLOCK_KEYS)
@@ -248,7 +249,7 @@ class Diagram(_Validation):
         ctx = _Ctx(self._f.file)
         (c,) = parse_connection(ctx, between, None, "between")
         block = _as_block_spec(block)
-        if isinstance(block, SlipBlock):
+        if isinstance(block, Block):
             ins, outs = list(block.input_labels), list(block.output_labels)
         else:
             reg = registry()
@@ -323,6 +324,8 @@ class Diagram(_Validation):
 
 def _as_block_spec(block: Any) -> Any:
     """A python-control LTI system as an ``lti`` block spec; anything else unchanged."""
+    if "control" not in sys.modules:  # then ``block`` is no python-control system (and none is imported)
+        return block
     import control
 
     if isinstance(block, (control.StateSpace, control.TransferFunction)):

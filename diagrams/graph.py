@@ -5,18 +5,18 @@ from __future__ import annotations
 from typing import Mapping
 
 
-from slipsim.blocks.core import SlipBlock
+from slipsim.blocks.core import Block
 
 from slipsim.diagrams.schema import Connection, DiagramError
 
 
-def _order_calls(blocks: Mapping[str, SlipBlock], drivers: Mapping[tuple[str, str], Connection], file: str) -> list[str]:
+def _order_calls(blocks: Mapping[str, Block], drivers: Mapping[tuple[str, str], Connection], file: str) -> list[str]:
     """Block names in output-call order (see :func:`_order_groups`)."""
     return [n for n, _ in _order_groups(blocks, drivers, file)]
 
 
 def _order_groups(
-    blocks: Mapping[str, SlipBlock], drivers: Mapping[tuple[str, str], Connection], file: str
+    blocks: Mapping[str, Block], drivers: Mapping[tuple[str, str], Connection], file: str
 ) -> list[tuple[str, tuple[int, ...]]]:
     """Block output calls in a topological order of the feedthrough graph.
 

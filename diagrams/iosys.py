@@ -12,7 +12,6 @@ from __future__ import annotations
 
 from typing import Iterable
 
-import control
 import numpy as np
 
 from slipsim.diagrams.model import Diagram, DiagramError, _SIG
@@ -78,7 +77,9 @@ def to_iosys(
     for kind, names in (("inputs", in_names), ("outputs", out_names)):
         if len(set(names)) != len(names):
             raise DiagramError(diagram.source, None, kind, f"two signals map to the same python-control name in {names}")
-    syslist = list(blocks.values())
+    import control  # here, not at import: simulating never needs python-control
+
+    syslist = [b.iosys() for b in blocks.values()]
     sys = control.interconnect(
         syslist,
         connections=connections,

@@ -77,9 +77,17 @@ class Result:
         return {"csv": csv, "npz": npz, "meta": meta}
 
 
+def _dist_version(name: str) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(name)
+    except PackageNotFoundError:  # pragma: no cover - not installed
+        return "unknown"
+
+
 def versions() -> dict[str, str]:
     """Versions of slipsim and the libraries that shape its numbers."""
-    import control
     import numba
 
     try:
@@ -93,7 +101,7 @@ def versions() -> dict[str, str]:
         "python": sys.version.split()[0],
         "numpy": np.__version__,
         "numba": numba.__version__,
-        "control": control.__version__,
+        "control": _dist_version("control"),  # without importing it (~1 s)
     }
 
 

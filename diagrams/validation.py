@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterable
 
 
-from slipsim.blocks.core import BlockType, SlipBlock, registry
+from slipsim.blocks.core import Block, BlockType, plain_blocks, registry
 from slipsim.blocks import units as _units
 
 from slipsim.diagrams._yaml import clip
@@ -102,7 +102,7 @@ class _Validation:
                 raise self._err(s.line, f"blocks.{name}.type", f"unknown block type '{s.type}' (known: {', '.join(reg)})")
             self.block_types[name] = reg[s.type]
         self.effective_params = self._effective_params()
-        self.blocks: dict[str, SlipBlock] = self.build_blocks(continuous=False)
+        self.blocks: dict[str, Block] = self.build_blocks(continuous=False)
         check_consistent(self)
         self._check_time_spans()
         self._check_rates()  # base_step, ticks
@@ -268,15 +268,21 @@ class _Validation:
             out[name] = given
         return out
 
-    def build_blocks(self, *, continuous: bool = False, strict: bool = True) -> dict[str, SlipBlock]:
+    def build_blocks(self, *, continuous: bool = False, strict: bool = True) -> dict[str, Block]:
         """Build every block from its type's factory (``continuous``: with dt = 0).
 
         Raises :class:`DiagramError` (line of the block) when a factory rejects
         its parameters or dt. With ``continuous`` and ``strict=False`` a block
         whose type has no continuous form (it refuses dt = 0, e.g. the
         supervisor's mode latch) keeps its own rate; their names are in
-        ``self.kept_discrete`` afterwards.
+        ``self.kept_discrete`` afterwards. The blocks are plain
+        :class:`~slipsim.blocks.core.Block` objects (no python-control; their
+        ``iosys()`` is the python-control form).
         """
+        with plain_blocks():
+            return self._build_blocks(continuous, strict)
+
+    def _build_blocks(self, continuous: bool, strict: bool) -> dict[str, Block]:
         out = {}
         self.kept_discrete: list[str] = []
         for name, s in self._f.specs.items():
@@ -307,8 +313,8 @@ class _Validation:
                 elif param is not None:
                     line, fld = s.param_lines.get(param, s.line), f"blocks.{name}.params.{param}"
                 raise self._err(line, fld, msg) from None
-            if not isinstance(blk, SlipBlock):
-                raise self._err(s.line, f"blocks.{name}", f"factory of '{bt.name}' did not return a SlipBlock")
+            if not isinstance(blk, Block):
+                raise self._err(s.line, f"blocks.{name}", f"factory of '{bt.name}' did not return a block (SlipBlock)")
             out[name] = blk
         return out
 

@@ -41,7 +41,7 @@ def test_block_jacobians_match_python_control_where_smooth():
     sl = diagrams.load("slip_avoidance").blocks["slider"]
     x, u = [2e-4, 0.05, 0.0, 0.0], [1.7, 3e-3, 4.0]  # slipping: |omega| is smooth there
     A, B, C, D, ev = block_jacobians(sl, x, u)
-    lin = control.linearize(sl, x, u, eps=1e-7)
+    lin = control.linearize(sl.iosys(), x, u, eps=1e-7)  # a diagram block is plain: its python-control form
     np.testing.assert_allclose(A, lin.A, rtol=1e-4, atol=1e-6 * np.abs(A).max())
     np.testing.assert_allclose(D, lin.D, rtol=1e-4, atol=1e-9)
     assert not ev

@@ -118,7 +118,7 @@ def test_lti_from_yaml_matches_python_control(seed):
         np.testing.assert_allclose(g.lti(np.exp(1j * w * dt)), ref(np.exp(1j * w * dt)), rtol=1e-9)
     else:  # the block's kernel stepped by python-control against the transfer function
         T = np.linspace(0.0, 1.0, 501)
-        y = control.input_output_response(g, T, np.ones_like(T), X0=g.x0,
+        y = control.input_output_response(g.iosys(), T, np.ones_like(T), X0=g.x0,
                                           solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-12}).outputs
         np.testing.assert_allclose(y, control.step_response(sys_c, T=T).outputs, atol=1e-5 * max(1.0, abs(k)))
 

@@ -29,21 +29,25 @@ idealisation), for ``bode_plot``/``stability_margins``.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import Param, Signal, SlipBlock
+from slipsim.blocks.core import Param, Signal
 from slipsim.blocks.declare import declare, param_error
+from slipsim.blocks.library.discretize import METHODS, discretize
 from slipsim.blocks.units import SAME, dimension
+
+if TYPE_CHECKING:  # python-control is imported only where a SlipBlock is made
+    import control
+
+    from slipsim.blocks.iosystem import SlipBlock
 
 __all__ = ["lti_output", "lti_step", "pack_ss", "sample", "lti", "lti_block", "lti_params", "LTI", "METHODS"]
 
 #: Discretisation methods offered (python-control ``sample_system`` names).
-METHODS = ("matched", "tustin", "zoh", "foh")
 
 _HEAD = 3  # p[0:3] = nx, nu, ny
 
@@ -83,8 +87,12 @@ def lti_step(t, x, u, p, out):
 
 def pack_ss(sys: control.StateSpace) -> np.ndarray:
     """The kernels' parameter vector ``[nx, nu, ny, A, B, C, D]`` (row-major)."""
-    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (sys.A, sys.B, sys.C, sys.D))
-    nx, nu, ny = sys.nstates, sys.ninputs, sys.noutputs
+    return pack_matrices(sys.A, sys.B, sys.C, sys.D, sys.nstates, sys.ninputs, sys.noutputs)
+
+
+def pack_matrices(A, B, C, D, nx: int, nu: int, ny: int) -> np.ndarray:
+    """:func:`pack_ss` of the matrices of a model with nx states, nu inputs, ny outputs."""
+    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C, D))
     parts = [np.array([nx, nu, ny], dtype=float)]
     for m, shape in ((A, (nx, nx)), (B, (nx, nu)), (C, (ny, nx)), (D, (ny, nu))):
         parts.append(np.asarray(m, dtype=float).reshape(shape).ravel() if m.size else np.zeros(0))
@@ -95,17 +103,17 @@ def sample(sys_c: Any, dt: float, method: str) -> control.StateSpace:
     """State-space model of ``sys_c`` at sample time ``dt`` (0 = keep continuous).
 
     ``method`` is one of :data:`METHODS`; ``'matched'`` (pole-zero matching, DC
-    gain kept) works on SISO systems only.
+    gain kept) works on SISO systems only. The matrices are those of
+    :func:`slipsim.blocks.library.discretize.discretize` (python-control's).
     """
+    import control
+
     if method not in METHODS:
         raise ValueError(f"parameter 'method' must be one of {', '.join(METHODS)}, got {method!r}")
+    ss = control.ss(sys_c)
     if dt == 0:
-        return control.ss(sys_c)
-    if method == "matched":
-        if sys_c.ninputs != 1 or sys_c.noutputs != 1:
-            raise ValueError("parameter 'method': 'matched' needs a SISO system")
-        return control.ss(control.sample_system(control.tf(sys_c), dt, method="matched"))
-    return control.ss(control.sample_system(control.ss(sys_c), dt, method=method))
+        return ss
+    return control.ss(*discretize(ss.A, ss.B, ss.C, ss.D, dt, method), dt)
 
 
 def _feedthrough(D: np.ndarray, inputs: list[str], outputs: list[str]) -> dict[str, tuple[str, ...]]:
@@ -124,6 +132,8 @@ def _default_names(n: int, stem: str) -> list[str]:
 
 def _model_of(v: dict[str, Any]) -> control.StateSpace:
     """The continuous model an ``lti`` block's parameters describe (ParamError otherwise)."""
+    import control
+
     has_tf = v["num"] is not None or v["den"] is not None
     mats = {k: v[k] for k in ("A", "B", "C", "D") if v[k] is not None}
     if has_tf and mats:
@@ -184,6 +194,8 @@ def lti(*, name: str | None = None, dt: float = 0.0, **given: Any) -> SlipBlock:
         With ``.lti`` (the model at ``dt``, python-control StateSpace with the
         block's signal names) and ``.lti_continuous``.
     """
+    import control
+
     v = params(LTI, given)
     dt = check_dt(dt, LTI)
     sys_c = _model_of(v)
@@ -222,6 +234,8 @@ def _names_of(labels: list[str]) -> list[str] | None:
 
 def lti_params(sys: Any, *, method: str = "matched") -> dict[str, Any]:
     """The ``lti`` block parameters (A, B, C, D and names) of a continuous python-control system."""
+    import control
+
     if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
         raise ValueError(f"lti: expected a python-control StateSpace or TransferFunction, got {type(sys).__name__}")
     if sys.dt is not None and sys.dt is not False and sys.dt != 0:

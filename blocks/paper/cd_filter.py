@@ -7,17 +7,22 @@ It runs the generic LTI kernels of :mod:`slipsim.blocks.library.lti`.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control
 from numba import njit
 
 from slipsim.blocks import roles
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import Param, Signal, SlipBlock
+from slipsim.blocks.core import Param, Signal, building_plain
 from slipsim.blocks.declare import declare, param_error
-from slipsim.blocks.library.lti import METHODS, lti_output, lti_step, pack_ss, sample
+from slipsim.blocks.library.discretize import discretize
+from slipsim.blocks.library.lti import METHODS, lti_output, lti_step, pack_matrices
 from slipsim.blocks.rates import TACTILE_DT
+
+if TYPE_CHECKING:  # python-control is imported only where a SlipBlock is made
+    import control
+
+    from slipsim.blocks.iosystem import SlipBlock
 
 __all__ = ["cd_filter", "cd_transfer_function", "CD_FILTER"]
 
@@ -48,6 +53,8 @@ def _cd_reset_step(t, x, u, p, out):
 
 def cd_transfer_function(k_cd: float, z_cd: float, p_cd: float) -> control.TransferFunction:
     """C_d(s) = k_cd (s + z_cd)/(s + p_cd), eq. (36) (N·s/rad)."""
+    import control
+
     return control.tf([k_cd, k_cd * z_cd], [1.0, p_cd])
 
 
@@ -64,7 +71,8 @@ def cd_filter(*, name: str | None = None, dt: float = TACTILE_DT, **given: Any) 
 
     Continuous realisation: ``dx/dt = −p_cd x + ω̂``, ``f_cd = k_cd (z_cd − p_cd) x
     + k_cd ω̂`` (state ``x_cd`` in rad). For dt > 0 that model is sampled with
-    python-control's ``sample_system(…, method)``.
+    python-control's ``sample_system(…, method)`` would (the same formulas,
+    :func:`slipsim.blocks.library.discretize.discretize`).
 
     Parameters
     ----------
@@ -106,7 +114,8 @@ def cd_filter(*, name: str | None = None, dt: float = TACTILE_DT, **given: Any) 
     -------
     SlipBlock
         Input ``omega_hat`` (rad/s) (and ``mode`` with ``mode_input``), output
-        ``f_cd`` (N, direct feedthrough), state ``x_cd``. ``.lti`` is the python-control model at ``dt``,
+        ``f_cd`` (N, direct feedthrough), state ``x_cd``. ``.lti`` is the python-control model at ``dt``
+        (on the python-control form, not on a diagram's plain blocks),
         ``.lti_continuous`` the continuous C_d as a StateSpace.
 
     Raises
@@ -123,22 +132,27 @@ def cd_filter(*, name: str | None = None, dt: float = TACTILE_DT, **given: Any) 
             "high-frequency gain)",
         )
     k, z, pc = v["k_cd"], v["z_cd"], v["p_cd"]
-    sys_c = control.ss([[-pc]], [[1.0]], [[k * (z - pc)]], [[k]])
-    sys_d = sample(sys_c, dt, v["method"])
+    sys_c = ([[-pc]], [[1.0]], [[k * (z - pc)]], [[k]])
+    sys_d = discretize(*sys_c, dt, v["method"]) if dt > 0 else sys_c
+    p = CD_FILTER.pack(ss=pack_matrices(*sys_d, 1, 1, 1))
     if v["mode_input"]:
         block = build_block(
-            CD_FILTER, name=name, dt=dt, p=CD_FILTER.pack(ss=pack_ss(sys_d)), x0=[0.0],
+            CD_FILTER, name=name, dt=dt, p=p, x0=[0.0],
             output=_cd_reset_output, step=_cd_reset_step, inputs=["omega_hat", "mode"],
             feedthrough={"f_cd": ("omega_hat", "mode")}, param_values=v,
         )
     else:
         block = build_block(
-            CD_FILTER, name=name, dt=dt, p=CD_FILTER.pack(ss=pack_ss(sys_d)), x0=[0.0],
+            CD_FILTER, name=name, dt=dt, p=p, x0=[0.0],
             output=lti_output, step=lti_step,
             feedthrough={"f_cd": ("omega_hat",)}, param_values=v,
         )
-    block.lti = control.ss(sys_d, inputs=["omega_hat"], outputs=["f_cd"], states=["x_cd"])
-    block.lti_continuous = control.ss(sys_c, inputs=["omega_hat"], outputs=["f_cd"], states=["x_cd"])
+    if not building_plain():  # the python-control form (a diagram's plain blocks need no python-control)
+        import control
+
+        names = dict(inputs=["omega_hat"], outputs=["f_cd"], states=["x_cd"])
+        block.lti = control.ss(*sys_d, dt, **names)
+        block.lti_continuous = control.ss(*sys_c, **names)
     return block
 
 
@@ -153,7 +167,7 @@ CD_FILTER = declare(
         Param("k_cd", 10.0, "N*s/rad", "high-frequency gain, eq. (36)", low=0.0, low_open=True),
         Param("z_cd", 250.0, "rad/s", "zero, eq. (36); must exceed p_cd", low=0.0, low_open=True),
         Param("p_cd", 7.0, "rad/s", "pole, eq. (36)", low=0.0, low_open=True),
-        Param("method", "matched", "-", "discretisation for dt > 0 (python-control sample_system)",
+        Param("method", "matched", "-", "discretisation for dt > 0 (as python-control sample_system)",
               kind="choice", choices=METHODS),
         Param("mode_input", False, "bool", "add an input 'mode': reset (f_cd = 0) while mode != 0", kind="bool"),
     ),

@@ -30,15 +30,18 @@ aliasing), so it is not part of ``gripper_controller``: place a first-order lag 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import Param, Signal, SlipBlock
+from slipsim.blocks.core import Param, Signal
 from slipsim.blocks import roles
 from slipsim.blocks.declare import declare, param_error
 from slipsim.blocks.rates import GRIPPER_DT
+
+if TYPE_CHECKING:  # python-control is imported only where a SlipBlock is made
+    from slipsim.blocks.iosystem import SlipBlock
 
 __all__ = ["gripper_controller", "finger", "pad_force", "pad_compression", "GRIPPER_CONTROLLER", "FINGER"]
 

@@ -60,16 +60,19 @@ from ``S`` only (not from ``f_track``: no algebraic loop through the switch).
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import Param, Signal, SlipBlock
+from slipsim.blocks.core import Param, Signal
 from slipsim.blocks import roles
 from slipsim.blocks.declare import declare, param_error
 from slipsim.blocks.rates import TACTILE_DT
 from slipsim.blocks.paper.static import is_pivoting
+
+if TYPE_CHECKING:  # python-control is imported only where a SlipBlock is made
+    from slipsim.blocks.iosystem import SlipBlock
 
 __all__ = ["pi_s", "PI_S"]
 

@@ -27,15 +27,18 @@ or 1 by the ``supervisor`` of :mod:`blocks.pivot`).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from numba import njit
 
 from slipsim.blocks._build import build_block, params
-from slipsim.blocks.core import Param, Signal, SlipBlock
+from slipsim.blocks.core import Param, Signal
 from slipsim.blocks import roles
 from slipsim.blocks.declare import declare, param_error
 from slipsim.blocks.rates import TACTILE_DT
+
+if TYPE_CHECKING:  # python-control is imported only where a SlipBlock is made
+    from slipsim.blocks.iosystem import SlipBlock
 
 __all__ = ["abs_value", "is_pivoting", "abs_block", "grasp_sum", "mode_switch", "ABS", "GRASP_SUM", "MODE_SWITCH"]
 
