@@ -115,7 +115,7 @@ def _discrete_updates(k, t, L, V, W):
             V.X[i] = W.XN[i]
 
 
-@_internal
+@_inlined
 def _continuous_step(k, L, V, W, S):
     """All continuous states over [t_k, t_k + h], discrete outputs held.
 
@@ -168,24 +168,8 @@ def _continuous_step(k, L, V, W, S):
 
 @njit(cache=True, error_model="numpy")  # the one entry point called from Python
 def run_chunk(k0, k1, L, V, W, S):
-    """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs).
-
-    Runs :func:`_run_steps` on borrowed views of every array (see :func:`_borrow`).
-    """
-    b = _borrow
-    Lb = Layout(b(L.B), b(L.usrc), b(L.order), b(L.rorder), b(L.dblocks), b(L.cblocks), b(L.cidx),
-                b(L.hidx), b(L.log_idx), b(L.fout), b(L.fstep), b(L.rcopy))
-    Vb = Signals(b(V.X), b(V.U), b(V.P), b(V.Y), b(V.DX))
-    Wb = Work(b(W.XN), b(W.xc), b(W.xs), b(W.xn), b(W.x_save), b(W.K), b(W.RJ), b(W.RL), b(W.piv), b(W.RV),
-              b(W.hsug), b(W.hprev), b(W.fsal), b(W.jac), b(W.method), b(W.stats), b(W.fail), b(W.LOG))
-    Sb = Settings(S.h, S.nsteps, S.rtol, S.atol, S.max_sub, S.log_every, b(S.A), b(S.bw), b(S.bh), b(S.c),
-                  S.order_low)
-    return _run_steps(k0, k1, Lb, Vb, Wb, Sb)
-
-
-@_internal
-def _run_steps(k0, k1, L, V, W, S):
-    """The body of :func:`run_chunk`.
+    """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs),
+    on borrowed views of every array (see :func:`_borrow`).
 
     First-same-as-last across base steps: when none of the discrete outputs the
     continuous blocks read (Y[hidx]) changed at this step, the last stage of the
@@ -195,7 +179,19 @@ def _run_steps(k0, k1, L, V, W, S):
     Returns 0 when done, else a failure code with W.fail = [step, index]:
     1 non-finite output Y[index], 2 non-finite state X[index], 3 step underflow,
     4 too many substeps.
+
+    One function, not a wrapper around the steps: every separately compiled
+    function links (and LLVM re-optimises) all it calls, so a level less
+    saves a re-optimisation of the whole loop at its first compile.
     """
+    b = _borrow
+    L = Layout(b(L.B), b(L.usrc), b(L.order), b(L.rorder), b(L.dblocks), b(L.cblocks), b(L.cidx),
+               b(L.hidx), b(L.log_idx), b(L.fout), b(L.fstep), b(L.rcopy))
+    V = Signals(b(V.X), b(V.U), b(V.P), b(V.Y), b(V.DX))
+    W = Work(b(W.XN), b(W.xc), b(W.xs), b(W.xn), b(W.x_save), b(W.K), b(W.RJ), b(W.RL), b(W.piv), b(W.RV),
+             b(W.hsug), b(W.hprev), b(W.fsal), b(W.jac), b(W.method), b(W.stats), b(W.fail), b(W.LOG))
+    S = Settings(S.h, S.nsteps, S.rtol, S.atol, S.max_sub, S.log_every, b(S.A), b(S.bw), b(S.bh), b(S.c),
+                 S.order_low)
     for k in range(k0, k1):
         t = k * S.h
         outputs(t, k, np.bool_(False), L.order, L, V)  # not a literal: see evaluate.rhs
