@@ -1,30 +1,39 @@
-"""Benchmark: where a first run's time goes, from an empty compiled-code cache.
+"""Benchmark: a first run's time, from an empty compiled-code cache onwards.
 
-Each measurement is a fresh Python process with its own ``SLIPSIM_CACHE_DIR``:
+Every measurement is a fresh process with its own ``SLIPSIM_CACHE_DIR`` (a new
+temporary folder), in this order, each row after the previous one's cache:
 
-* ``breakdown`` (empty cache, nothing in parallel): CPU and wall seconds of
-  importing ``slipsim.diagrams``, loading the diagram (blocks built: contact
-  tables, python-control models), compiling each distinct block kernel (in
-  link order), compiling the run loop, running 0.01 s; and which heavy
-  libraries the import pulled in;
-* ``cold``: the ordinary ``simulate()`` of a 0.01 s run from an empty cache,
-  wall and CPU (this process and its children: the loop's compile process);
-* ``second_diagram``: a fresh process, another diagram of known block types
-  (``--second``), with the cache the cold run left;
-* ``warm``: the first diagram again, everything cached.
+* ``cold``: empty cache, the first diagram (``--diagram``);
+* ``warm``: the same diagram again, everything cached;
+* ``second``: another diagram (``--second``) whose block types the first one
+  had: only its few new kernels compile or load;
+* ``edited``: after one block module (``--edit``) changed (a comment appended
+  to its source, removed again afterwards): which kernels were recompiled.
 
-CPU time is the honest figure on a shared machine; wall time is printed with the
-load average. Run: ``python benchmarks/bench_cold_start.py [--diagram NAME]``.
+Rows are run as ``simulate(load(NAME))`` in Python and as the command line
+``slipsim run NAME -o DIR --no-figure`` (the cold CLI row from an empty cache
+of its own; ``warm`` once more with the figure, to state its cost). Reported: wall and CPU seconds (the
+process and its children: the loop's compile process), the load average
+before the row, and for the Python rows the kernels compiled rather than
+loaded (numba's cache misses). CPU time is the honest figure on a shared
+machine.
+
+``--breakdown`` adds a sequential profile (import, load, each kernel, the
+loop) from another empty cache.
+
+Run: ``python benchmarks/bench_cold_start.py [--diagram NAME] [--second NAME] [--edit MODULE]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import subprocess
 import sys
 import tempfile
+import time
 
 BREAKDOWN = r"""
 import json, os, resource, sys, time
@@ -41,7 +50,6 @@ from slipsim import diagrams
 from slipsim.diagrams import plan as P, loop
 from slipsim.diagrams._calls import kernel_address
 t = mark("import slipsim.diagrams", t)
-out["heavy_imports"] = sorted(m for m in ("scipy", "control", "matplotlib", "pandas", "pyarrow") if m in sys.modules)
 d = diagrams.load(NAME).replace(duration=0.01)
 t = mark("load diagram (blocks built)", t)
 plan = P.build_plan(d)
@@ -62,62 +70,130 @@ work = P.new_work(plan, d, (s.nsteps // s.log_every + 1, len(d.log)))
 lay = P.link(plan, np.array([plan.y_index[n] for n in d.log], dtype=np.int64))
 loop.run_chunk(0, 0, lay, sig, work, s)
 t = mark("run loop", t)
-loop.run_chunk(0, s.nsteps + 1, lay, sig, work, s)
-t = mark("run 0.01 s", t)
 print(json.dumps(out))
 """
 
-FIRST_RUN = r"""
-import json, resource, time
-def cpu(who):
-    r = resource.getrusage(who)
-    return r.ru_utime + r.ru_stime
+SIMULATE = r"""
+import json, resource, sys, time
 w0 = time.perf_counter()
 from slipsim import diagrams
-d = diagrams.load(NAME).replace(duration=0.01)
+d = diagrams.load(NAME)
 r = diagrams.simulate(d)
 w = time.perf_counter() - w0
-print(json.dumps({"wall": w, "cpu_self": cpu(resource.RUSAGE_SELF), "cpu_children": cpu(resource.RUSAGE_CHILDREN),
-                  **r.meta["timing_s"]}))
+from slipsim.diagrams import loop
+compiled = sorted({f"{f.py_func.__module__}.{f.py_func.__qualname__}" for b in d.blocks.values()
+                   for f in (b.kernel.output, b.kernel.step) if f is not None and sum(f.stats.cache_misses.values())})
+if sum(loop.run_chunk.stats.cache_misses.values()):
+    compiled.append("the run loop")
+heavy = [m for m in ("control", "scipy.signal", "scipy.stats", "matplotlib") if m in sys.modules]
+print(json.dumps({"wall": w, "compiled": compiled, "heavy": heavy, **r.meta["timing_s"]}))
 """
 
 
-def _run(code: str, name: str, cache: str) -> dict:
+def _cpu_children() -> float:
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _timed(cmd: list[str], cache: str) -> tuple[float, float, str]:
+    """(wall s, CPU s of the process and all its children, stdout) of one fresh process."""
     env = dict(os.environ, SLIPSIM_CACHE_DIR=cache)
-    out = subprocess.run([sys.executable, "-c", code.replace("NAME", repr(name))], env=env, capture_output=True,
-                         text=True)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # an installed package has its bytecode: time it that way
+    c0, w0 = _cpu_children(), time.perf_counter()
+    out = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    w, c = time.perf_counter() - w0, _cpu_children() - c0
     if out.returncode != 0:
-        raise RuntimeError(out.stderr[-3000:])
-    return json.loads(out.stdout.strip().splitlines()[-1])
+        raise RuntimeError(f"{' '.join(cmd)}: {out.stderr[-3000:]}")
+    return w, c, out.stdout
+
+
+def _python_row(name: str, cache: str) -> dict:
+    w, c, out = _timed([sys.executable, "-c", SIMULATE.replace("NAME", repr(name))], cache)
+    return {"wall": w, "cpu": c, **json.loads(out.strip().splitlines()[-1])}
+
+
+def _cli_row(name: str, cache: str, out_dir: str, figure: bool = False) -> dict:
+    cmd = [sys.executable, "-m", "slipsim", "run", name, "-o", out_dir, "--quiet"] + ([] if figure else ["--no-figure"])
+    w, c, _ = _timed(cmd, cache)
+    return {"wall": w, "cpu": c}
+
+
+class _Edited:
+    """Append a comment line to a module's source for the duration (restored after)."""
+
+    def __init__(self, module: str) -> None:
+        spec = importlib.util.find_spec(module)
+        if spec is None or not spec.origin:
+            raise SystemExit(f"--edit: no module {module}")
+        self.path = spec.origin
+
+    def __enter__(self):
+        with open(self.path, "rb") as fh:
+            self.text = fh.read()
+        with open(self.path, "ab") as fh:
+            fh.write(b"\n# bench_cold_start: an edit (removed after the measurement)\n")
+        return self
+
+    def __exit__(self, *exc):
+        with open(self.path, "wb") as fh:
+            fh.write(self.text)
+
+
+def _rows(args, tmp: str) -> list[tuple[str, str, str, dict]]:
+    cache, out = os.path.join(tmp, "cache"), os.path.join(tmp, "out")
+    rows = []
+
+    def row(what: str, name: str, how: str, fn) -> None:
+        la = os.getloadavg()[0]
+        rows.append((what, name, how, {**fn(), "load": la}))
+
+    def both(what: str, name: str, cli_cache: str = cache) -> None:
+        row(what, name, "simulate()", lambda: _python_row(name, cache))
+        row(what, name, "slipsim run --no-figure", lambda: _cli_row(name, cli_cache, out))
+
+    both("cold (empty cache)", args.diagram, cli_cache=os.path.join(tmp, "cache-cli"))  # two empty caches
+    both("warm", args.diagram)
+    row("warm", args.diagram, "slipsim run (with figure)", lambda: _cli_row(args.diagram, cache, out, True))
+    both("second diagram", args.second)
+    with _Edited(args.edit):
+        row(f"edited {args.edit.rsplit('.', 1)[-1]}.py", args.diagram, "simulate()", lambda: _python_row(args.diagram, cache))
+    row("after the edit undone", args.diagram, "simulate()", lambda: _python_row(args.diagram, cache))
+    return rows
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--diagram", default="slip_avoidance", help="shipped name or file (default slip_avoidance)")
-    ap.add_argument("--second", default="exp2_small_resin", help="a second diagram of known block types")
-    ap.add_argument("--no-breakdown", action="store_true", help="skip the sequential breakdown")
+    ap.add_argument("--diagram", default="paper/exp1_big_resin", help="shipped name or file (default paper/exp1_big_resin)")
+    ap.add_argument("--second", default="paper/exp4_can_full", help="a second diagram of known block types")
+    ap.add_argument("--edit", default="slipsim.blocks.paper.pi", help="module whose edit is measured")
+    ap.add_argument("--breakdown", action="store_true", help="also the sequential breakdown of a cold start")
     ap.add_argument("--json", default=None, help="also write the numbers to this JSON file")
     args = ap.parse_args(argv)
-    report: dict = {"load_average": os.getloadavg()}
-    print(f"cold start of {args.diagram} (load average {report['load_average'][0]:.2f})")
+    report: dict = {"cpus": os.cpu_count()}
     with tempfile.TemporaryDirectory() as tmp:
-        if not args.no_breakdown:
-            b = _run(BREAKDOWN, args.diagram, os.path.join(tmp, "breakdown"))
-            report["breakdown"] = b
-            print("breakdown, empty cache, one process (wall s, CPU s):")
+        if args.breakdown:
+            _, _, out = _timed([sys.executable, "-c", BREAKDOWN.replace("NAME", repr(args.diagram))],
+                               os.path.join(tmp, "breakdown"))
+            b = report["breakdown"] = json.loads(out.strip().splitlines()[-1])
+            print(f"breakdown of a cold start of {args.diagram}, one process, nothing in parallel (wall s, CPU s):")
             for name, w, c in b["phases"]:
                 print(f"  {name:32s} {w:7.2f} {c:7.2f}")
-            print(f"  heavy libraries imported by 'from slipsim import diagrams': {', '.join(b['heavy_imports']) or 'none'}")
-            for name, w, c in sorted(b["kernels"], key=lambda k: -k[2]):
-                print(f"    kernel {name:60s} {w:6.2f} {c:6.2f}")
-        cache = os.path.join(tmp, "cache")
-        for what, name in (("cold", args.diagram), ("second_diagram", args.second), ("warm", args.diagram)):
-            r = _run(FIRST_RUN, name, cache)
-            report[what] = r
-            print(f"{what:15s} {name:18s} wall {r['wall']:6.2f} s, CPU {r['cpu_self']:6.2f} s "
-                  f"+ children {r['cpu_children']:5.2f} s (compile_or_load {r['compile_or_load']:.2f} s)")
-    report["load_average_end"] = os.getloadavg()
-    print(f"load average at the end {report['load_average_end'][0]:.2f}")
+            for name, w, c in sorted(b["kernels"], key=lambda k: -k[2])[:8]:
+                print(f"    kernel {name:56s} {w:6.2f} {c:6.2f}")
+        rows = _rows(args, tmp)
+    report["rows"] = [{"case": c, "diagram": d, "how": h, **r} for c, d, h, r in rows]
+    print(f"\n{'case':24s} {'diagram':22s} {'how':26s} {'wall s':>7s} {'CPU s':>7s} {'load':>5s}  compiled (Python rows)")
+    for c, d, h, r in rows:
+        comp = r.get("compiled")
+        what = "" if comp is None else (f"{len(comp)}: " + ", ".join(x.rsplit(".", 2)[-2] + "." + x.rsplit(".", 1)[-1]
+                                                                     if "." in x else x for x in comp[:6])
+                                        + (" ..." if len(comp) > 6 else "") if comp else "nothing")
+        print(f"{c:24s} {d:22s} {h:26s} {r['wall']:7.2f} {r['cpu']:7.2f} {r['load']:5.2f}  {what}")
+        if r.get("heavy"):
+            print(f"{'':24s} heavy libraries imported: {', '.join(r['heavy'])}")
+    print(f"(CPU = the process and its children; load = 1-min load average before the row; {report['cpus']} CPUs)")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(report, fh, indent=2)

@@ -115,6 +115,8 @@ def _discrete_updates(k, t, L, V, W):
             V.X[i] = W.XN[i]
 
 
+# inlined into run_chunk, its one caller: compiled on its own it was one more
+# level re-optimising both integrators (~1 s of the loop's first compile)
 @_inlined
 def _continuous_step(k, L, V, W, S):
     """All continuous states over [t_k, t_k + h], discrete outputs held.
@@ -166,7 +168,7 @@ def _continuous_step(k, L, V, W, S):
     return code
 
 
-@njit(cache=True, error_model="numpy")  # the one entry point called from Python
+@njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")  # the one entry point, called from Python only
 def run_chunk(k0, k1, L, V, W, S):
     """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs),
     on borrowed views of every array (see :func:`_borrow`).
