@@ -44,10 +44,11 @@ import numpy as np
 
 from slipsim.blocks._numba_cache import cache_dir
 from slipsim.diagrams import warmup
+from slipsim.diagrams._calls import KERNEL_SIGNATURE, kernel_address
 from slipsim.diagrams.integrators import TABLEAUS
 from slipsim.diagrams.loop import Layout, Settings, Signals, Work, run_chunk
 from slipsim.diagrams.model import Diagram
-from slipsim.diagrams.plan import Plan, build_plan, link, new_signals, new_work, settings
+from slipsim.diagrams.plan import Plan, build_plan, kernels_of, link, new_signals, new_work, settings
 from slipsim.diagrams.progress import Progress
 from slipsim.diagrams.result import Result, _plain, versions
 
@@ -174,16 +175,18 @@ def simulate(
     sig = new_signals(plan)
     work = new_work(plan, diagram, (s.nsteps // s.log_every + 1, len(log_names)))
     log_idx = np.array([plan.y_index[n] for n in log_names], dtype=np.int64)
-    # a fresh cache: the loop compiles in a second process while the kernels compile here
-    child = warmup.start(run_chunk, (0, 0, link(plan, log_idx, resolve=False), sig, work, s))
+    # a fresh cache: the loop compiles in a second process, and the kernels in both
+    kernels = warmup.Kernels(kernels_of(plan), KERNEL_SIGNATURE.args)
+    child = warmup.start(run_chunk, (0, 0, link(plan, log_idx, resolve=False), sig, work, s), kernels)
     try:
-        layout = link(plan, log_idx, on_kernel=bar.compiling)
+        warmup.compile_kernels(kernels, child, kernel_address, on_kernel=bar.compiling)
+        layout = link(plan, log_idx)  # every kernel compiled or loaded: addresses only
     except BaseException:  # a kernel that does not compile, Ctrl-C: the child is not left running
         warmup.kill(child)
         raise
     t_linked = time.perf_counter()
     if child is not None:
-        bar.waiting("the run loop (in a second process)")
+        bar.waiting("the second process (the run loop, kernels)")
     warmup.finish(child)
     run_chunk(0, 0, layout, sig, work, s)  # loads (or compiles) the loop, runs no step
     compile_s = bar.start_simulating()

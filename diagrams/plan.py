@@ -21,7 +21,7 @@ from slipsim.diagrams.integrators import TABLEAUS
 from slipsim.diagrams.loop import Layout, Settings, Signals, Work
 from slipsim.diagrams.model import Diagram, _order_groups
 
-__all__ = ["Plan", "build_plan", "link", "new_signals", "new_work", "settings", "step_count"]
+__all__ = ["Plan", "build_plan", "kernels_of", "link", "new_signals", "new_work", "settings", "step_count"]
 
 
 @dataclass
@@ -162,6 +162,16 @@ def _state_copies(blocks, types, B, names, rgroups, needed):
     return [(n, outs) for n, outs in rgroups if n not in skip], rcopy
 
 
+def kernels_of(plan: Plan) -> list[Any]:
+    """The distinct kernels of a plan's blocks, in link order."""
+    kernels: list[Any] = []
+    for blk in plan.blocks.values():
+        for f in (blk.kernel.output, blk.kernel.step if blk.nstates else None):
+            if f is not None and f not in kernels:
+                kernels.append(f)
+    return kernels
+
+
 def link(plan: Plan, log_idx: np.ndarray, *, on_kernel: Callable[[int, int, str], None] | None = None,
          resolve: bool = True) -> Layout:
     """The loop's :class:`~slipsim.diagrams.loop.Layout`: the plan's index arrays
@@ -172,11 +182,7 @@ def link(plan: Plan, log_idx: np.ndarray, *, on_kernel: Callable[[int, int, str]
     (for a progress display). ``resolve=False`` leaves every address 0 and
     compiles nothing: a layout of the right types, to compile the loop for.
     """
-    kernels: list[Any] = []
-    for blk in plan.blocks.values():
-        for f in (blk.kernel.output, blk.kernel.step if blk.nstates else None):
-            if f is not None and f not in kernels:
-                kernels.append(f)
+    kernels = kernels_of(plan)
     address: dict[int, int] = {id(f): 0 for f in kernels}
     for i, f in enumerate(kernels if resolve else ()):
         if on_kernel is not None:

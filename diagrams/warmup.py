@@ -22,20 +22,30 @@ each case the parent compiles the loop itself. The child runs in a session of
 its own (``setsid``): a scheduler that shares CPU per session (Linux autogroup)
 then gives it its own share next to the parent's, as two independent
 processes would have on a loaded machine; on an idle machine it changes nothing.
+
+Kernels are shared between the two processes (:class:`Kernels`): the parent
+compiles the kernels not in the cache in link order, the child, once the
+loop is done (or at once when the loop is cached), from the other end; each
+takes a kernel by marking it in a shared byte array, so the two meet
+wherever the work splits evenly (both cores busy until the end) and a
+kernel is compiled once. The parent then loads from the cache what the
+child compiled. A kernel the child could not compile is left to the parent,
+which reports its error as it would have alone.
 """
 
 from __future__ import annotations
 
 import ctypes
+import mmap
 import os
 import signal
 import sys
 import time
-from typing import Any
+from typing import Any, Callable
 
 from numba import typeof
 
-__all__ = ["start", "finish", "kill", "WAIT_S"]
+__all__ = ["Kernels", "start", "compile_kernels", "finish", "kill", "WAIT_S"]
 
 WAIT_S = 600.0  # the loop compiles in ~8 s of CPU; past this the child is stuck, not slow
 
@@ -45,14 +55,47 @@ def _signature(args: tuple) -> tuple:
 
 
 def _cached(dispatcher: Any, sig: tuple) -> bool:
-    """Is ``dispatcher`` compiled, or in the cache, for ``sig``? (never compiles)"""
+    """Is ``dispatcher`` compiled, or in the cache, for ``sig``? (never compiles)
+
+    Reads the cache's index only (a small pickle), not the compiled code: a
+    warm start would otherwise load every entry twice.
+    """
     if sig in dispatcher.overloads:
         return True
     cache = getattr(dispatcher, "_cache", None)
+    if cache is None or not hasattr(cache, "_cache_file"):  # not cached (NullCache)
+        return False
     try:
-        return cache is not None and cache.load_overload(sig, dispatcher.targetctx) is not None
+        key = cache._index_key(sig, dispatcher.targetctx.codegen())
+        return key in cache._cache_file._load_index()
     except Exception:  # an unreadable entry: let the ordinary path compile it
         return False
+
+
+class Kernels:
+    """The block kernels one run links, shared between the parent and the child.
+
+    ``flags[i]`` (a byte in memory shared across the fork): 0 free, 1 taken
+    (being compiled), 2 done (compiled and stored in the cache, or given up).
+    Only kernels not yet in the cache and cached by numba (``cache=True``) are
+    shared; the others are the parent's, as without a child.
+    """
+
+    FREE, TAKEN, DONE = 0, 1, 2
+
+    def __init__(self, kernels: list[Any], sig: tuple) -> None:
+        self.kernels, self.sig = list(kernels), sig
+        self.shared = [i for i, f in enumerate(self.kernels)
+                       if hasattr(getattr(f, "_cache", None), "_cache_file") and not _cached(f, sig)]
+        self.flags = mmap.mmap(-1, max(1, len(self.kernels)))  # MAP_SHARED | MAP_ANONYMOUS, all FREE
+
+    def take(self, i: int) -> bool:
+        """Claim kernel i (False: the other process has it). Two processes
+        claiming at once both compile it: wasted work, never a wrong entry."""
+        if self.flags[i] != self.FREE:
+            return False
+        self.flags[i] = self.TAKEN
+        return True
 
 
 def _die_with_parent() -> None:
@@ -64,12 +107,14 @@ def _die_with_parent() -> None:
         pass
 
 
-def start(dispatcher: Any, args: tuple) -> int | None:
-    """Fork a child compiling ``dispatcher`` for the types of ``args`` (pid), or None."""
+def start(dispatcher: Any, args: tuple, kernels: Kernels | None = None) -> int | None:
+    """Fork a child compiling ``dispatcher`` for the types of ``args`` and then
+    its share of ``kernels`` (pid), or None (nothing worth a second process)."""
     if sys.platform != "linux" or not hasattr(os, "fork"):
         return None
     sig = _signature(args)
-    if _cached(dispatcher, sig):
+    loop_cached = _cached(dispatcher, sig)
+    if loop_cached and (kernels is None or len(kernels.shared) < 2):
         return None
     sys.stdout.flush()
     sys.stderr.flush()
@@ -82,11 +127,58 @@ def start(dispatcher: Any, args: tuple) -> int | None:
             if os.getppid() != parent:  # the parent died before prctl took effect
                 os._exit(1)
             os.setsid()
-            dispatcher.compile(sig)
+            if not loop_cached:
+                dispatcher.compile(sig)
         except BaseException:
             code = 1
+        if kernels is not None:
+            _child_kernels(kernels)
         os._exit(code)
     return pid
+
+
+def _child_kernels(kernels: Kernels) -> None:
+    """The child's share: free kernels from the end of the link order."""
+    for i in reversed(kernels.shared):
+        if kernels.take(i):
+            try:
+                kernels.kernels[i].compile(kernels.sig)
+            except BaseException:  # the parent compiles it again and reports the error
+                pass
+            kernels.flags[i] = Kernels.DONE
+
+
+def _exited(pid: int | None) -> bool:
+    """Has the child exited? (without reaping it: :func:`finish` still can)"""
+    if pid is None:
+        return True
+    try:
+        return os.waitid(os.P_PID, pid, os.WEXITED | os.WNOHANG | os.WNOWAIT) is not None
+    except ChildProcessError:
+        return True
+
+
+def compile_kernels(kernels: Kernels, pid: int | None, compile_one: Callable[[Any], Any],
+                    on_kernel: Callable[[int, int, str], None] | None = None, timeout: float = WAIT_S) -> None:
+    """The parent's side: ``compile_one(kernel)`` (compile or load) for every kernel,
+    in order, taking the free ones and leaving those the child has taken until
+    it is done with them, has exited, or ``timeout`` seconds have passed."""
+    n = len(kernels.kernels)
+    waiting = []
+    for i, f in enumerate(kernels.kernels):
+        if on_kernel is not None:
+            on_kernel(i, n, f"{f.py_func.__module__}.{f.py_func.__qualname__}")
+        if kernels.take(i) or kernels.flags[i] == Kernels.DONE:
+            compile_one(f)
+            kernels.flags[i] = Kernels.DONE
+        else:
+            waiting.append(i)
+    pause, deadline = 0.005, time.monotonic() + timeout
+    for i in waiting:  # the child's: loaded from the cache once it has stored them
+        while kernels.flags[i] != Kernels.DONE and not _exited(pid) and time.monotonic() < deadline:
+            time.sleep(pause)
+            pause = min(2 * pause, 0.05)
+        compile_one(kernels.kernels[i])
 
 
 def kill(pid: int | None) -> None:

@@ -93,3 +93,54 @@ def test_child_dies_with_its_parent():
     while not _gone(pid) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert _gone(pid)
+
+
+class _CacheFile:
+    def __init__(self, index):
+        self.index = index
+
+    def _load_index(self):
+        return self.index
+
+
+class _FakeKernel:
+    """A cached dispatcher stand-in: compile() marks a file (who compiled it) and
+    stores it in a shared 'cache' (a folder), as numba would; cached ones load."""
+
+    def __init__(self, i, folder, delay, cached=False):
+        self.i, self.folder, self.delay, self.overloads = i, folder, delay, {}
+        self._cache = type("C", (), {"_cache_file": _CacheFile({("k", i): 1} if cached else {}),
+                                     "_index_key": lambda _, sig, cg: ("k", i)})()
+        self.targetctx = type("T", (), {"codegen": lambda _: None})()
+        self.py_func = type("F", (), {"__module__": "fake", "__qualname__": f"k{i}"})
+
+    def compile(self, sig):
+        if self._cache._cache_file.index or (self.folder / f"{self.i}.done").exists():
+            return  # "loaded from the cache"
+        time.sleep(self.delay)
+        (self.folder / f"{self.i}.{os.getpid()}").write_text("")
+        (self.folder / f"{self.i}.done").write_text("")
+
+
+@pytest.mark.parametrize("loop_cached", [True, False])
+def test_kernels_are_shared_and_each_compiled_once(tmp_path, loop_cached):
+    ks = [_FakeKernel(i, tmp_path, 0.15, cached=(i == 3)) for i in range(8)]
+    kernels = warmup.Kernels(ks, (1.0,))
+    assert kernels.shared == [0, 1, 2, 4, 5, 6, 7]  # the cached one is not shared
+    loop = _Fake(lambda: time.sleep(0.2))
+    if loop_cached:
+        loop.overloads = {warmup._signature((1.0,)): object()}
+    pid = warmup.start(loop, (1.0,), kernels)
+    assert pid is not None
+    warmup.compile_kernels(kernels, pid, lambda f: f.compile((1.0,)), timeout=60)
+    assert warmup.finish(pid, timeout=60) == "done"
+    compiled = sorted(p.name for p in tmp_path.iterdir() if not p.name.endswith(".done"))
+    assert sorted(int(n.split(".")[0]) for n in compiled) == [0, 1, 2, 4, 5, 6, 7]  # each once, none missing
+    assert all(kernels.flags[i] == warmup.Kernels.DONE for i in kernels.shared)
+
+
+def test_no_child_when_loop_cached_and_fewer_than_two_kernels_to_compile(tmp_path):
+    loop = _Fake(lambda: None)
+    loop.overloads = {warmup._signature((1.0,)): object()}
+    kernels = warmup.Kernels([_FakeKernel(0, tmp_path, 0.0), _FakeKernel(1, tmp_path, 0.0, cached=True)], (1.0,))
+    assert warmup.start(loop, (1.0,), kernels) is None
