@@ -196,3 +196,54 @@ def test_report_names_are_the_helper():
     from slipsim.analysis.linear import report
 
     assert report.json_ready is jsonio.plain and report.from_json is jsonio.restore
+
+
+_SMALL = """\
+duration: 0.1
+blocks:
+  stp: {type: step, params: {t_step: 0.05, final: 2.0}}
+  g: {type: lag, params: {tau: 0.05}}
+connections:
+  - stp.y -> g.u
+"""
+
+
+@pytest.mark.parametrize("cmd", ["run"])
+def test_cli_summary_with_nan_is_strict(tmp_path, monkeypatch, cmd):
+    """A NaN or an infinity in a command's summary gives strict JSON (null, listed under "infinite")."""
+    from slipsim.cli import main
+    from slipsim.diagrams import figure
+
+    real = figure.summary
+
+    def poisoned(d, result):
+        s = real(d, result)
+        s["signals"]["g.y"]["final"] = math.nan
+        s["signals"]["g.y"]["max"] = np.float32(np.inf)
+        return s
+
+    monkeypatch.setattr(figure, "summary", poisoned)
+    p = tmp_path / "small.yaml"
+    p.write_text(_SMALL)
+    assert main([cmd, str(p), "-o", str(tmp_path / "out"), "--quiet", "--no-figures"]) == 0
+    g = _strict_load((tmp_path / "out" / "summary.json").read_text())["signals"]["g.y"]
+    assert g["final"] is None and g["max"] is None and g["infinite"] == {"max": "+inf"}
+
+
+def test_no_json_writer_besides_the_helper():
+    """Every JSON file is written by slipsim.jsonio (``json.dump`` elsewhere writes NaN tokens).
+
+    ``slipsim blocks --json`` prints to stdout through ``jsonio.dumps``; the identification
+    files are another branch's (listed until they switch)."""
+    import re
+
+    root = Path(__file__).resolve().parents[1]
+    allowed = {"slipsim/jsonio.py", "slipsim/cli/cmd_identify.py", "analysis/paper/identification.py",
+               "analysis/paper/campaign_io.py", "analysis/paper/campaign.py"}
+    found = []
+    for folder in ("blocks", "diagrams", "analysis", "slipsim"):
+        for f in (root / folder).rglob("*.py"):
+            rel = f.relative_to(root).as_posix()
+            if rel not in allowed and re.search(r"\bjson\.dumps?\(", f.read_text(encoding="utf-8")):
+                found.append(rel)
+    assert found == []

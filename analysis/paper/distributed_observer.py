@@ -26,7 +26,6 @@ fitted (its ``params.yaml``) instead of fitting in process.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -34,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from slipsim import jsonio
 from slipsim.analysis.paper.campaign import save_campaign
 from slipsim.analysis.paper.distributed_campaign import distributed_campaign
 
@@ -196,7 +196,7 @@ def observer_check(out_dir, *, n_manoeuvres: int = 400, seed: int = 0, cells: in
         fitted["relative_error"] = {k: fitted["params"][k] / truth[k] - 1.0 for k in PARAM_NAMES}
         report["identified"] = fitted
     report["wall_seconds"] = time.perf_counter() - t0
-    (out / "observer_check.json").write_text(json.dumps(report, indent=2, default=float))
+    jsonio.write(out / "observer_check.json", report, fallback=float)
     (out / "observer_check.md").write_text(_markdown(report))
     regimes_figure(camp, ex, omega_hat, masks, out / "observer_regimes.png")
     return report

@@ -9,7 +9,6 @@ panels), each checked to reproduce its row of the table bit for bit.
 
 from __future__ import annotations
 
-import json
 import math
 import textwrap
 from pathlib import Path
@@ -17,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from slipsim import jsonio
 from slipsim.analysis.studies.montecarlo import Study, wilson
 
 __all__ = ["plot_distributions", "plot_p_fail", "worst_runs", "summarise", "metric_unit"]
@@ -214,7 +214,7 @@ def _this_run(r: dict[str, Any] | None) -> list[str]:
 
 def write_summary(summary: dict[str, Any], out: Path) -> tuple[Path, Path]:
     js = out / "summary.json"
-    js.write_text(json.dumps(summary, indent=2))
+    jsonio.write(js, summary)
     lines = [f"# Monte-Carlo study of {summary['study']['diagram_source']}", "",
              f"{summary['runs']} runs: {summary['ok']} ran to the end, {summary['stopped']} stopped; "
              f"{summary['failed']} failed ({' or '.join(summary['study']['fail']) or 'no criterion'}): "

@@ -34,6 +34,7 @@ from typing import Sequence
 
 import numpy as np
 
+from slipsim import jsonio
 from slipsim.analysis.studies.distributions import Distribution
 from slipsim.analysis.studies.metrics import Criterion, Metric, Summariser, check_metrics
 from slipsim.diagrams.batch import Batch, Case, RunRecord, split
@@ -151,11 +152,11 @@ class Study:
         return self.combine(out)
 
     def _claim(self, out: Path, overwrite: bool) -> None:
-        desc = self.description()
+        desc = jsonio.plain(self.description())
         f = out / "study.json"
         if f.exists() and not overwrite:
             try:
-                old = json.loads(f.read_text())
+                old = json.loads(f.read_text())  # as written: compared with the plain description
             except (OSError, ValueError):
                 old = None
             # the number of samples may change: a study of n samples is the first
@@ -171,7 +172,7 @@ class Study:
             for p in (out / "parts").glob("*.parquet"):
                 p.unlink()
         out.mkdir(parents=True, exist_ok=True)
-        f.write_text(json.dumps(desc, indent=2))
+        jsonio.write(f, desc)
 
     def _frame(self, recs: Sequence[RunRecord]):
         import pandas as pd

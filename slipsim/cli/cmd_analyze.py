@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 
 from slipsim.cli._args import number
+from slipsim.cli._common import input_argument, out_option, object_option
 
 HELP = "linearise a diagram at a hold: Bode/Nyquist figures and margins.json"
 DESCRIPTION = """\
@@ -34,18 +35,18 @@ controller settles at) is a result: reported as "no hold" in the table, the JSON
 and the uncertainty figure, never an abort."""
 
 
-def add_op_arguments(parser: argparse.ArgumentParser) -> None:
+def add_op_arguments(parser: argparse.ArgumentParser, default_out: str = "slipsim-analysis") -> None:
     """Options that choose the operating point (shared with ``slipsim sweep``)."""
-    parser.add_argument("file", metavar="FILE", help="diagram YAML file (or a shipped name)")
+    input_argument(parser, "diagram YAML file, or a shipped diagram name")
     parser.add_argument("--f-n", type=number(0, low_open=True), default=None, help="grasp force at the hold (N): the load's mass is solved for it")
-    parser.add_argument("--object", default=None, help="contact preset for every contact block (e.g. aluminum_can)")
+    object_option(parser, "contact preset for every contact block (e.g. aluminum_can)")
     parser.add_argument("--mass", type=number(0, low_open=True), default=None, help="object mass (kg)")
     parser.add_argument("--l-cog", type=number(0), default=None, help="CoG distance from the grasp axis (m)")
     parser.add_argument("--t", type=number(0, 1e9), default=None, help="time (s) at which sources are evaluated (default: end of the run, or just before a scheduled pivot)")
     parser.add_argument("--set", action="append", default=[], metavar="BLOCK.PARAM=VALUE",
                         help="change a block parameter (repeatable), e.g. pi.k_p=2")
     parser.add_argument("--from-sim", action="store_true", help="operating point from the end of a noiseless run")
-    parser.add_argument("-o", "--out", default="slipsim-analysis", help="output directory (default slipsim-analysis)")
+    out_option(parser, f"output directory (default {default_out})", default=default_out)
 
 
 def parse_sets(items) -> dict:

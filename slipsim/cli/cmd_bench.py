@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from slipsim.cli._args import number
+from slipsim.cli._common import out_option
 
 HELP = "benchmark the simulator against python-control (times, ratios, differences)"
 DESCRIPTION = """\
@@ -19,12 +20,12 @@ warm compile times. LSODA runs over the whole duration (about a minute), RK45 ov
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--diagram", default="slip_avoidance", help="diagram file or shipped name")
+    parser.add_argument("--diagram", default="slip_avoidance", metavar="FILE", help="diagram YAML file, or a shipped diagram name")
     parser.add_argument("--horizon", type=number(0, 1e6, low_open=True), default=None, help="LSODA horizon (s), default the whole duration")
     parser.add_argument("--rk45-horizon", type=number(0, 1e6, low_open=True), default=5.0, help="RK45 horizon (s), default 5")
     parser.add_argument("--full", action="store_true", help="python-control over the whole duration (slow)")
     parser.add_argument("--no-cold", action="store_true", help="skip the cold-compile measurements")
-    parser.add_argument("--json", default=None, help="also write the numbers to this JSON file")
+    out_option(parser, "also write the numbers to this JSON file", file=True, aliases=("--json",))
     parser.add_argument("--all", action="store_true", help="also run every other benchmarks/bench_*.py")
 
 
@@ -44,8 +45,8 @@ def run(args: argparse.Namespace) -> int:
     from slipsim.cli._output import check_out_file
 
     diagrams.load(args.diagram)  # a bad name or file: one line, before any work
-    if args.json:
-        check_out_file(args.json)
+    if args.out:
+        check_out_file(args.out)
     root = Path(__file__).resolve().parents[2] / "benchmarks"
     main = root / "bench_sim.py"
     if not main.is_file():
@@ -57,8 +58,8 @@ def run(args: argparse.Namespace) -> int:
         argv.append("--full")
     if args.no_cold:
         argv.append("--no-cold")
-    if args.json:
-        argv += ["--json", args.json]
+    if args.out:
+        argv += ["--json", args.out]
     rc = int(_load(main).main(argv) or 0)
     if args.all:
         for other in sorted(root.glob("bench_*.py")):

@@ -10,7 +10,6 @@ admissible range and meaning.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 
 HELP = "list the block types a diagram can use (signals, units, parameters, rates)"
@@ -36,7 +35,9 @@ def _rate(dt: float) -> str:
 def _default_text(p) -> str:
     d = p.default
     if p.kind == "table":
-        return json.dumps([list(map(float, r)) for r in (d or [])])
+        from slipsim import jsonio
+
+        return jsonio.dumps([list(map(float, r)) for r in (d or [])], indent=None)
     if p.kind == "bool":
         return "true" if d else "false"
     if p.kind == "choice":
@@ -135,6 +136,7 @@ def format_block(bt) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from slipsim import jsonio
     from slipsim.blocks import registry
 
     reg = registry()
@@ -143,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise ValueError(f"unknown block type(s) {', '.join(unknown)} (known: {', '.join(reg)})")
     if args.json:
-        print(json.dumps([_as_dict(reg[n]) for n in names], indent=2))
+        print(jsonio.dumps([_as_dict(reg[n]) for n in names]))  # strict: an infinite bound is null + "infinite"
         return 0
     if args.brief:
         w = max(len(n) for n in names)

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from slipsim.cli._args import integer, number
+from slipsim.cli._common import out_option, quiet_option, seed_option, workers_option
 
 HELP = "simulate a sliding-manoeuvre campaign (slider plant + sensor noise) and write it as CSV"
 DESCRIPTION = """\
@@ -34,9 +35,9 @@ _UNITS = {"mu": "dimensionless", "beta_a": "N*s/m^3", "sigma0": "N*m/rad", "sigm
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("-o", "--out", required=True, metavar="FILE", help="output CSV file")
+    out_option(parser, "output CSV file", file=True, required=True)
     parser.add_argument("--manoeuvres", type=integer(1, 100000), default=1342, help="number of manoeuvres (default 1342, as the paper)")
-    parser.add_argument("--seed", type=integer(0, 2**32 - 1), default=0, help="seed of the manoeuvre design and the sensor noise (default 0)")
+    seed_option(parser, "seed of the manoeuvre design and the sensor noise (default 0)", high=2**32 - 1)
     parser.add_argument("--no-noise", action="store_true", help="noiseless sensor")
     parser.add_argument("--truth", metavar="FILE", default=None,
                         help="YAML file with the true contact parameters (any of mu, beta_a, sigma0, sigma_z, delta, gamma)")
@@ -56,11 +57,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="distributed plant: cells across the contact diameter (default 21, the block's)")
     parser.add_argument("--omega-range", type=number(0, 1e3, low_open=True), nargs=2, default=(0.05, 0.8), metavar=("LO", "HI"),
                         help="peak sliding velocity of the ramps, rising over the campaign, rad/s (default 0.05 0.8)")
-    parser.add_argument("--workers", type=integer(1, 1024), default=None, metavar="K",
-                        help="local worker processes for the bench diagram's batch (default: every core; 1: this process)")
+    workers_option(parser, "local worker processes for the bench diagram's batch (default: every core; 1: this process)")
     parser.add_argument("--bench", choices=("batch", "rk4"), default="batch",
                         help="batch (default): the bench diagram diagrams/paper/bench.yaml run by the batch API; "
                              "rk4: the reference RK4 loop (analysis/paper/campaign.py), to check against")
+    quiet_option(parser, "no progress line (the summary line is still printed)")
     parser.add_argument("--no-range", action="store_true",
                         help="do not limit the loads to the sensor's range (forces no fingertip sensor measures)")
 
@@ -123,7 +124,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {args.out}: {c.n_manoeuvres} manoeuvres, {c.n_samples} samples (distributed plant, "
               f"{args.cells} cells across; {time.perf_counter() - t0:.1f} s)", file=sys.stderr)
         return 0
-    print(f"simulating {args.manoeuvres} manoeuvres ...", file=sys.stderr, flush=True)
+    if not args.quiet:
+        print(f"simulating {args.manoeuvres} manoeuvres ...", file=sys.stderr, flush=True)
     c = synthetic_campaign(args.manoeuvres, args.seed, truth=truth, noise=not args.no_noise,
                            f_n_range=tuple(args.f_n_range), omega_range=tuple(args.omega_range), kinds=args.kinds,
                            twist_fraction=args.twist_fraction, sensor_range=not args.no_range, bench=args.bench,

@@ -13,6 +13,7 @@ import argparse
 import math
 
 from slipsim.cli._args import number
+from slipsim.cli._common import object_option
 
 HELP = "limit-surface table and quasi-static grasp forces of the paper's objects"
 DESCRIPTION = """\
@@ -25,7 +26,7 @@ ones the paper diagrams use), and each row says what fixed it. With
 --f-t/--tau, compute the force for your own load instead."""
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--object", default=None, help="object of Table 2 for --f-t/--tau (default: all four)")
+    object_option(parser, "object of Table 2 for --f-t/--tau (default: all four)")
     parser.add_argument("--f-t", type=number(), default=None, metavar="N",
                         help="tangential load f_t for a custom load, in N")
     parser.add_argument("--tau", type=number(), default=None, metavar="N_M",

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from slipsim.cli._args import integer, number
+from slipsim.cli._common import input_argument, out_option, seed_option, workers_option, scheduler_option, quiet_option, figures_option, duration_option
+
 HELP = "Monte-Carlo robustness study: N runs with varied parameters, Parquet table, figures"
 DESCRIPTION = """\
 Run the diagram FILE (a path or a shipped name) N times with parameters drawn from
@@ -44,25 +47,25 @@ Exit status: 0 done, 2 bad specification (one line), 130 interrupted (resumable)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", metavar="FILE", help="diagram YAML file, or a shipped diagram name")
-    parser.add_argument("--samples", "-n", type=int, required=True, metavar="N", help="number of runs")
+    input_argument(parser, "diagram YAML file, or a shipped diagram name")
+    parser.add_argument("--samples", "-n", type=integer(1, 10**9), required=True, metavar="N", help="number of runs")
     parser.add_argument("--vary", action="append", default=[], metavar="KEY=DIST(ARGS)", help="a varied parameter (repeatable)")
-    parser.add_argument("--seed", type=int, default=0, metavar="S", help="study seed: draws and per-run noise seeds (default 0)")
+    seed_option(parser, "study seed: draws and per-run noise seeds (default 0)")
     parser.add_argument("--fixed-seed", action="store_true", help="every run keeps the diagram's noise seed")
     parser.add_argument("--metric", action="append", default=[], metavar="NAME=RED(SIGNAL)", help="a per-run metric (repeatable; replaces the defaults)")
     parser.add_argument("--fail", action="append", default=[], metavar="METRIC>X", help="a failure criterion (repeatable)")
-    parser.add_argument("--duration", type=float, default=None, metavar="T", help="simulated time (s), overrides the file")
-    parser.add_argument("--max-substeps", type=int, default=None, metavar="K",
+    duration_option(parser)
+    parser.add_argument("--max-substeps", type=integer(1, 10**9), default=None, metavar="K",
                         help="integrator substeps allowed per base step (default: the diagram's); a lower cap stops hopeless runs sooner")
-    parser.add_argument("-o", "--out", metavar="DIR", default=None, help="output directory (default slipsim-montecarlo/<name>)")
-    parser.add_argument("--workers", type=int, default=None, metavar="K", help="local worker processes (default: every core; 1: this process)")
-    parser.add_argument("--scheduler", metavar="ADDRESS", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
-    parser.add_argument("--scheduler-timeout", type=float, default=10.0, metavar="S", help="time the scheduler has to answer (s, default 10)")
-    parser.add_argument("--chunk", type=int, default=25, metavar="C", help="runs per task and per part file (default 25)")
-    parser.add_argument("--worst", type=int, default=3, metavar="K", help="worst runs re-simulated with full traces (default 3)")
+    out_option(parser, "output directory (default slipsim-montecarlo/<name>)")
+    workers_option(parser)
+    scheduler_option(parser)
+    parser.add_argument("--scheduler-timeout", type=number(0, 1e6, low_open=True), default=10.0, metavar="S", help="time the scheduler has to answer (s, default 10)")
+    parser.add_argument("--chunk", type=integer(1, 10**6), default=25, metavar="C", help="runs per task and per part file (default 25)")
+    parser.add_argument("--worst", type=integer(0, 1000), default=3, metavar="K", help="worst runs re-simulated with full traces (default 3)")
     parser.add_argument("--overwrite", action="store_true", help="start afresh in a directory holding another study")
-    parser.add_argument("--no-figures", action="store_true", help="table and summary only")
-    parser.add_argument("--quiet", action="store_true", help="no progress")
+    figures_option(parser, "table and summary only")
+    quiet_option(parser, "no progress")
 
 
 def _spec(args, d):
@@ -87,24 +90,21 @@ def run(args: argparse.Namespace) -> int:
     from slipsim.analysis.studies import fig_montecarlo as fig
     from slipsim.analysis.studies.montecarlo import prepare
     from slipsim.diagrams.batch import make_executor
+    from slipsim.cli._output import check_out_dir
 
     from slipsim.cli.cmd_run import _resolve
 
     t0 = time.perf_counter()
     d = diagrams.load(_resolve(args.file))
+    out = check_out_dir(args.out if args.out else Path("slipsim-montecarlo") / Path(d.source).stem)  # before any work
     if args.duration is not None:
         d = d.replace(duration=args.duration)
     if args.max_substeps is not None:
-        if args.max_substeps < 1:
-            raise ValueError(f"--max-substeps must be at least 1, got {args.max_substeps}")
         d = d.replace(solver={"max_substeps": args.max_substeps})
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers must be at least 1, got {args.workers}")
     vary, metrics, criteria = _spec(args, d)
     study = prepare(d, vary, samples=args.samples, seed=args.seed, metrics=metrics, criteria=criteria,
                     per_run_seeds=not args.fixed_seed, chunk_size=args.chunk)
     executor = make_executor(args.scheduler, args.workers, timeout=args.scheduler_timeout)  # a silent scheduler: one line, before any run
-    out = Path(args.out) if args.out else Path("slipsim-montecarlo") / Path(d.source).stem
     if not args.quiet:
         where = f"Dask at {args.scheduler}" if args.scheduler else f"{executor.workers} local process(es)"
         print(f"{d.source}: {args.samples} runs of {d.duration:g} s on {where} -> {out}", file=sys.stderr)

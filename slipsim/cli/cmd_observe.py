@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from slipsim.cli._args import number
+from slipsim.cli._common import input_argument, out_option, quiet_option, figures_option, object_option
+
 HELP = "replay a recorded tactile log (CSV, NPZ, ROS 1/2 bag): omega_hat, c~, S, f_ref offline"
 DESCRIPTION = """\
 Run the CoR estimator (13)-(16), the velocity observer (21)-(22), the slippage
@@ -32,17 +35,16 @@ implausible units) stop with one line naming the file and the place; exit status
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", metavar="FILE", help="recorded log: .csv/.tsv/.txt, .npz, a ROS 1 .bag or a ROS 2 bag folder")
-    parser.add_argument("-o", "--out", metavar="DIR", default=None, help="output directory (default slipsim-observe/<name>)")
-    parser.add_argument("--diagram", default="slip_avoidance", metavar="D",
+    input_argument(parser, "recorded log: .csv/.tsv/.txt, .npz, a ROS 1 .bag or a ROS 2 bag folder")
+    out_option(parser, "output directory (default slipsim-observe/<name>)")
+    parser.add_argument("--diagram", default="slip_avoidance", metavar="FILE",
                         help="closed-loop diagram whose estimator and controller replay the log (default slip_avoidance)")
     parser.add_argument("--set", action="append", default=[], metavar="BLOCK.PARAM=VALUE",
                         help="override a parameter of the diagram (repeatable), e.g. observer.l=2000")
-    parser.add_argument("--object", default=None, metavar="NAME",
-                        help="contact object of the estimator side (sets 'object' on every block that has it)")
-    parser.add_argument("--rate", type=float, default=None, metavar="HZ",
+    object_option(parser, "contact object of the estimator side (sets 'object' on every block that has it)")
+    parser.add_argument("--rate", type=number(0, 1e6, low_open=True), default=None, metavar="HZ",
                         help="run the estimator at this rate (Hz) instead of the diagram's (default: the diagram's)")
-    parser.add_argument("--max-gap", type=float, default=None, metavar="S",
+    parser.add_argument("--max-gap", type=number(0, 1e9, low_open=True), default=None, metavar="S",
                         help="longest accepted interval between samples (s; default five median periods)")
     g = parser.add_argument_group("tables (CSV, NPZ)")
     g.add_argument("--time", default=None, metavar="COL", help="time column (s)")
@@ -61,8 +63,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--tangential", default="norm", choices=("norm", "x", "y", "z"),
                    help="f_t as the norm of the tangential force (default) or one signed axis")
     g.add_argument("--receive-stamps", action="store_true", help="use the bag's receive times, not header stamps")
-    parser.add_argument("--no-figure", action="store_true", help="skip observe.png")
-    parser.add_argument("--quiet", action="store_true", help="no progress, no summary lines")
+    figures_option(parser, "skip observe.png", aliases=("--no-figure",))
+    quiet_option(parser, "no progress, no summary lines")
 
 
 def _pairs(items: list[str], what: str) -> dict[str, str]:
@@ -122,22 +124,18 @@ def read_log(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
     import time
     from pathlib import Path
 
     import numpy as np
 
+    from slipsim import jsonio
     from slipsim.analysis.paper.fig_replay import plot_replay
     from slipsim.blocks.library.recordings import write_table
     from slipsim.analysis.paper.replay import observe
     from slipsim.cli._output import check_out_dir, staged_dir
     from slipsim.cli.cmd_run import _resolve
 
-    if args.rate is not None and not args.rate > 0:
-        raise ValueError(f"--rate must be > 0 Hz, got {args.rate}")
-    if args.max_gap is not None and not args.max_gap > 0:
-        raise ValueError(f"--max-gap must be > 0 s, got {args.max_gap}")
     overrides = {k: _number_or_text(v) for k, v in _pairs(args.set, "--set").items()}
     out = check_out_dir(args.out if args.out else Path("slipsim-observe") / Path(args.file).stem)  # before the work
     from slipsim import diagrams
@@ -160,8 +158,8 @@ def run(args: argparse.Namespace) -> int:
     with staged_dir(out, stale=("observe.png",)) as tmp:
         write_table(tmp / "observe.csv", rp.columns, rp.units)
         np.savez_compressed(tmp / "observe.npz", **rp.columns)
-        (tmp / "summary.json").write_text(json.dumps(summ, indent=2))
-        if not args.no_figure:
+        jsonio.write(tmp / "summary.json", summ)
+        if not args.no_figures:
             s_ref = next((b.param_values.get("S_a") for b in rp.diagram.blocks.values() if b.block_type == "pi_s"), None)
             plot_replay(rp.columns, tmp / "observe.png", title=f"{Path(args.file).name} replayed through {Path(d.source).stem}",
                         s_ref=s_ref, summary=summ)
@@ -171,5 +169,5 @@ def run(args: argparse.Namespace) -> int:
         for k in ("omega_rmse_rad_s", "S_max", "fraction_S_above_1", "omega_hat_abs_max_rad_s", "f_ref_final_N", "f_ref_max_N"):
             if k in summ:
                 print(f"  {k:26s} {summ[k]:.5g}")
-        print(f"wrote {out}/ (observe.csv, observe.npz, summary.json{'' if args.no_figure else ', observe.png'})")
+        print(f"wrote {out}/ (observe.csv, observe.npz, summary.json{'' if args.no_figures else ', observe.png'})")
     return 0

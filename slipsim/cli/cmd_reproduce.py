@@ -13,6 +13,8 @@ import argparse
 import sys
 import time
 
+from slipsim.cli._common import out_option, quiet_option, figures_option
+
 HELP = "reproduce the paper's four experiments: figures 11, 13, 15, 17 and a summary table"
 DESCRIPTION = """\
 Simulate the paper's four experiments (big resin block, small resin block,
@@ -25,9 +27,8 @@ the relative difference. The Markdown table is printed at the end."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("-o", "--out", "--output", dest="output", default="slipsim-out", metavar="DIR",
-                        help="output folder (default: slipsim-out)")
-    parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    out_option(parser, "output folder (default: slipsim-out)", default="slipsim-out", aliases=("--output",))
+    figures_option(parser, "skip the PNG figures")
     parser.add_argument("--save-signals", action="store_true",
                         help="also write each run's logged signals (CSV, NPZ, meta) under DIR/<case>/")
     parser.add_argument("--sensor-noise", action="store_true",
@@ -39,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="slider plant: the reduced LuGre-limit-surface model (default), the distributed "
                              "contact (blocks/paper/distributed_slider.py), or both side by side "
                              "(DIR/distributed/ and DIR/compare.md)")
-    parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines (the table is still printed)")
+    quiet_option(parser, "no progress lines (the table is still printed)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -49,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
 
     from slipsim.cli._output import check_out_dir, staged_dir
 
-    final = check_out_dir(args.output)
+    final = check_out_dir(args.out)
     with staged_dir(final) as out:
         return _reproduce(args, E, out, final)
 
@@ -115,8 +116,7 @@ def _note(args: argparse.Namespace, plant: str | None = None) -> str:
 
 def _run_both(args: argparse.Namespace, out, params, progress, t0: float) -> int:
     """Both plants; figures and summaries per plant, and the side-by-side table."""
-    import json
-
+    from slipsim import jsonio
     from slipsim.analysis.paper import experiments as E
     from slipsim.analysis.paper.plant_swap import comparison_rows, comparison_table
 
@@ -137,8 +137,8 @@ def _run_both(args: argparse.Namespace, out, params, progress, t0: float) -> int
         failed = failed or bool(r["errors"])
     comp = comparison_rows(rows["reduced"], rows["distributed"])
     table = comparison_table(comp)
-    (out / "compare.json").write_text(json.dumps({"rows": comp, "timing_s": {
-        "reduced": rows["reduced_timing"], "distributed": rows["distributed_timing"]}}, indent=2, default=str))
+    jsonio.write(out / "compare.json", {"rows": comp, "timing_s": {
+        "reduced": rows["reduced_timing"], "distributed": rows["distributed_timing"]}}, fallback=str)
     (out / "compare.md").write_text(
         "# The paper's experiments: reduced vs distributed plant vs paper\n\n"
         "SI units except torques (N·mm) and displacements (mm).\n\n" + table + "\n")

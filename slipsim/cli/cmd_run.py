@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from slipsim.cli._args import integer, number
+from slipsim.cli._common import input_argument, out_option, seed_option, quiet_option, figures_option, duration_option
 
 HELP = "simulate a diagram: signals (CSV, NPZ), a figure and summary.json"
 DESCRIPTION = """\
@@ -31,23 +31,21 @@ Inf appeared, or the integrator gave up: one line with time, block and signal)."
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", metavar="FILE", help="diagram YAML file, or a shipped diagram name")
-    parser.add_argument("-o", "--out", metavar="DIR", default=None, help="output directory (default slipsim-run/<name>)")
-    parser.add_argument("--duration", type=number(0, 1e9, low_open=True), default=None, metavar="T",
-                        help="simulated time (s), overrides the file")
-    parser.add_argument("--seed", type=integer(0, 2**52 - 1), default=None, metavar="S", help="noise seed, overrides the file")
+    input_argument(parser, "diagram YAML file, or a shipped diagram name")
+    out_option(parser, "output directory (default slipsim-run/<name>)")
+    duration_option(parser)
+    seed_option(parser, "noise seed, overrides the file", default=None)
     parser.add_argument("--continuous", action="store_true", help="all blocks continuous (dt = 0): the continuous idealisation")
-    parser.add_argument("--no-figure", action="store_true", help="skip figure.png")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary lines")
+    figures_option(parser, "skip figure.png", aliases=("--no-figure",))
+    quiet_option(parser, "no progress bar, no summary lines")
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
     import sys
     import time
     from pathlib import Path
 
-    from slipsim import diagrams
+    from slipsim import diagrams, jsonio
     from slipsim.diagrams.figure import plot_result, summary
 
     from slipsim.cli._output import check_out_dir, staged_dir
@@ -74,8 +72,8 @@ def run(args: argparse.Namespace) -> int:
     summ = summary(d, result)
     with staged_dir(out, stale=("figure.png",)) as tmp:
         result.save(tmp)
-        (tmp / "summary.json").write_text(json.dumps(summ, indent=2))
-        if not args.no_figure:
+        jsonio.write(tmp / "summary.json", summ)
+        if not args.no_figures:
             plot_result(d, result, tmp / "figure.png")
     if not args.quiet:
         rt = result.meta["timing_s"]["run"]
@@ -88,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
         for name in summ["key"][:8]:
             s = summ["signals"][name]
             print(f"  {name:28s} final {s['final']:11.5g}  peak {s['peak_abs']:11.5g} at {s['t_peak']:.3f} s  ({s['unit']})")
-        print(f"wrote {out}/ (signals.csv, signals.npz, meta.json, summary.json{'' if args.no_figure else ', figure.png'})")
+        print(f"wrote {out}/ (signals.csv, signals.npz, meta.json, summary.json{'' if args.no_figures else ', figure.png'})")
     return 0
 
 

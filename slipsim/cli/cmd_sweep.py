@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from slipsim.cli._common import quiet_option
+
 from slipsim.cli.cmd_analyze import add_op_arguments, operating_point_from_args
 
 HELP = "stability/margin maps over (k_p, k_i) and the C_d parameters (PNG + JSON)"
@@ -60,7 +62,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--kcd", default="1:100:15:log", help="k_cd grid, in N*s/rad (default 1:100:15:log)")
     parser.add_argument("--zcd", default="20:2500:15:log", help="z_cd grid, in rad/s (default 20:2500:15:log)")
     parser.add_argument("--pcd", default="3.5:14:3:log", help="p_cd grid, in rad/s (default 3.5:14:3:log: 3.5, 7, 14)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    quiet_option(parser, "no progress bar on stderr", aliases=("--no-progress",))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -97,7 +99,7 @@ def _maps(args, kp, ki, cd_axes, out, final) -> int:
         write_json(out / "map_kp_ki.json", {"file": str(args.file), "hold": False, "reason": str(e)})
         print(f"no hold: {e}; no map (wrote {final}/map_kp_ki.json)")
         return 0
-    m = gain_map(d, op, kp, ki, opening=args.open, progress=not args.no_progress)
+    m = gain_map(d, op, kp, ki, opening=args.open, progress=not args.quiet)
     from slipsim.cli.cmd_analyze import _fn
 
     f_star = _fn(op)
@@ -114,7 +116,7 @@ def _maps(args, kp, ki, cd_axes, out, final) -> int:
     print(f"(k_p, k_i) map: {m['points']} points in {m['seconds']:.2f} s; stable {int(m['stable'].sum())}; "
           f"diagram's gains {m['paper']}")
     if args.cd:
-        c = cd_map(d, op, *cd_axes, progress=not args.no_progress)
+        c = cd_map(d, op, *cd_axes, progress=not args.quiet)
         cdata = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in c.items()}
         cdata["null_means"] = {"radius": "z_cd <= p_cd (not the paper's lag network): not computed",
                                "gm": "no phase crossover (infinite) or not computed", "pm": "no gain crossover"}

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from slipsim.cli._common import input_argument, quiet_option
+
 HELP = "check a diagram file (every error as FILE:LINE: field: problem)"
 DESCRIPTION = """\
 Read and fully validate a YAML diagram FILE without simulating it: YAML syntax,
@@ -16,8 +18,8 @@ prints one line FILE:LINE: field: problem and exits 2."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", metavar="FILE", nargs="+", help="diagram YAML file(s), or shipped diagram names")
-    parser.add_argument("--quiet", action="store_true", help="print nothing when valid")
+    input_argument(parser, "diagram YAML file(s), or shipped diagram names", nargs="+")
+    quiet_option(parser, "print nothing when valid")
 
 
 def run(args: argparse.Namespace) -> int:
