@@ -67,7 +67,8 @@ def with_inputs(diagram: Diagram, inputs: Mapping[str, Any], *, interpolation: s
         try:
             rec = as_recording(value, name=sig, source=f"inputs[{key!r}]")
         except RecordingError as exc:
-            raise DiagramError(diagram.source, None, f"inputs[{key!r}]", str(exc).split(": ", 1)[-1]) from None
+            # the recording's place (inputs[...] and the sample) is the field: no text to split
+            raise DiagramError(diagram.source, None, exc.where or f"inputs[{key!r}]", exc.problem) from None
         name = _block_name(d, blk, sig)
         src = recorded(name=name, dt=b.kernel.dt, data=rec, interpolation=interpolation)
         old = [str(c) for c in d.connections if (c.dst, c.dst_signal) == (blk, sig)]

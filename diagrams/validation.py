@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterable
 
 
-from slipsim.blocks.core import BlockType, SlipBlock, registry
+from slipsim.blocks.core import BlockType, ParamError, SlipBlock, registry
 from slipsim.blocks import units as _units
 
 from slipsim.diagrams._yaml import clip
@@ -253,6 +253,8 @@ class _Validation:
                     try:
                         given[pname] = p.check(given[pname], bt.name)
                     except ValueError as exc:
+                        # the line and field come from pname; the text only loses the
+                        # "<type>: parameter '<name>' " this call asked Param.check to add
                         msg = str(exc)
                         pre = f"{bt.name}: parameter '{pname}' "
                         msg = msg[len(pre):] if msg.startswith(pre) else msg
@@ -298,7 +300,7 @@ class _Validation:
                 msg = " ".join(str(exc).split())
                 if not isinstance(exc, ValueError):
                     msg = f"{bt.name} rejected its parameters: {type(exc).__name__}: {msg}"
-                elif "parameter" not in msg and bt.name not in msg:  # e.g. numpy's "Array must not contain infs"
+                elif not isinstance(exc, ParamError):  # not the block's own check, e.g. numpy's "Array must not contain infs"
                     msg = f"{bt.name} could not be built from its parameters: {msg}"
                 line, fld = s.line, f"blocks.{name}"
                 param = getattr(exc, "param", None)  # a ParamError names its parameter

@@ -102,7 +102,7 @@ def replay_diagram(diagram: diagrams.Diagram | str, recording: Recording, *, rat
         )
     missing = [s for s in ("f_t", "tau", "f_n") if s not in recording]
     if missing:
-        raise RecordingError(f"{recording.source}: missing signal(s) {', '.join(missing)} (has {', '.join(recording.names)})")
+        raise RecordingError(f"missing signal(s) {', '.join(missing)} (has {', '.join(recording.names)})", where=recording.source)
     raw = d.to_dict()
     dt = float(d.blocks[sensor].kernel.dt)
     blocks = {n: raw["blocks"][n] for n in keep}

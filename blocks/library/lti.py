@@ -91,19 +91,20 @@ def pack_ss(sys: control.StateSpace) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate(parts))
 
 
-def sample(sys_c: Any, dt: float, method: str) -> control.StateSpace:
+def sample(sys_c: Any, dt: float, method: str, block_type: str = "lti") -> control.StateSpace:
     """State-space model of ``sys_c`` at sample time ``dt`` (0 = keep continuous).
 
     ``method`` is one of :data:`METHODS`; ``'matched'`` (pole-zero matching, DC
-    gain kept) works on SISO systems only.
+    gain kept) works on SISO systems only. A bad method is a ParamError of
+    ``block_type``'s parameter ``method``.
     """
     if method not in METHODS:
-        raise ValueError(f"parameter 'method' must be one of {', '.join(METHODS)}, got {method!r}")
+        raise param_error(block_type, "method", f"must be one of {', '.join(METHODS)}, got {method!r}")
     if dt == 0:
         return control.ss(sys_c)
     if method == "matched":
         if sys_c.ninputs != 1 or sys_c.noutputs != 1:
-            raise ValueError("parameter 'method': 'matched' needs a SISO system")
+            raise param_error(block_type, "method", "'matched' needs a SISO system")
         return control.ss(control.sample_system(control.tf(sys_c), dt, method="matched"))
     return control.ss(control.sample_system(control.ss(sys_c), dt, method=method))
 
@@ -187,10 +188,7 @@ def lti(*, name: str | None = None, dt: float = 0.0, **given: Any) -> SlipBlock:
     v = params(LTI, given)
     dt = check_dt(dt, LTI)
     sys_c = _model_of(v)
-    try:
-        sys_d = sample(sys_c, dt, v["method"])
-    except ValueError as exc:
-        raise param_error(LTI, "method", str(exc).replace("parameter 'method': ", "")) from None
+    sys_d = sample(sys_c, dt, v["method"], LTI.name)
     inputs = v["inputs"] if v["inputs"] is not None else _default_names(sys_c.ninputs, "u")
     outputs = v["outputs"] if v["outputs"] is not None else _default_names(sys_c.noutputs, "y")
     for key, names, n in (("inputs", inputs, sys_c.ninputs), ("outputs", outputs, sys_c.noutputs)):

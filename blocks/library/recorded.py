@@ -133,10 +133,10 @@ def recorded(*, name: str | None = None, dt: float = 0.0, **given: Any):
         raise param_error(RECORDED, "interpolation", "must be zoh or linear")
     try:
         rec = _recording(v)
-    except RecordingError as exc:
-        raise ValueError(f"recorded: {exc}") from None
+    except RecordingError as exc:  # pointed at the parameter that gave the recording
+        raise param_error(RECORDED, "file" if v["file"] else "data", f"could not be read: {exc}") from None
     if not rec.names:
-        raise ValueError(f"recorded: {rec.source} has no signal to play")
+        raise param_error(RECORDED, "file" if v["file"] else "data", f"gives no signal to play ({rec.source})")
     if v["align"] == "first_sample":
         rec = rec.shifted(float(rec.t[0]))
     n, m = rec.t.size, len(rec.names)

@@ -44,7 +44,17 @@ _HEADER_UNIT = re.compile(r"^\s*([A-Za-z_][A-Za-z_0-9]*)\s*(?:[\[(]\s*([^\])]*?)
 
 
 class RecordingError(ValueError):
-    """A recorded log that cannot be used; the message is one line naming the place."""
+    """A recorded log that cannot be used; the message is one line naming the place.
+
+    ``str(exc)`` is ``"<where>: <problem>"``; ``where`` (file, ``FILE:LINE``, topic
+    and message, or the caller's label) and ``problem`` are kept apart so a caller
+    can re-place the problem (the diagram's ``inputs[...]``) without reading the text.
+    """
+
+    def __init__(self, problem: str, *, where: object = "") -> None:
+        self.where = str(where)
+        self.problem = problem
+        super().__init__(f"{self.where}: {problem}" if self.where else problem)
 
 
 def _one_line(text: str, limit: int = 300) -> str:
@@ -58,7 +68,7 @@ def to_si(unit: str, *, where: str) -> tuple[float, str]:
     if hit is not None:
         return hit
     known = ", ".join(sorted(SPELLINGS))
-    raise RecordingError(f"{where}: unknown unit {unit!r} (known: {known})")
+    raise RecordingError(f"unknown unit {unit!r} (known: {known})", where=where)
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,13 +104,13 @@ class Recording:
                     source: str = "<array>") -> "Recording":
         """A recording from a time vector and named columns (each of the same length)."""
         if not isinstance(columns, Mapping) or not columns:
-            raise RecordingError(f"{source}: expected named columns (a mapping name -> array)")
+            raise RecordingError("expected named columns (a mapping name -> array)", where=source)
         tv = np.asarray(t, dtype=float).reshape(-1)
         cols = []
         for n, v in columns.items():
             a = np.asarray(v, dtype=float).reshape(-1)
             if a.size != tv.size:
-                raise RecordingError(f"{source}: column '{n}' has {a.size} samples for {tv.size} time stamps")
+                raise RecordingError(f"column '{n}' has {a.size} samples for {tv.size} time stamps", where=source)
             cols.append(a)
         units = dict(units or {})
         return cls(tv, np.column_stack(cols), tuple(columns), tuple(units.get(n, "1") for n in columns), source)
@@ -142,7 +152,7 @@ class Recording:
         """The same recording with only ``names`` (in that order)."""
         for n in names:
             if n not in self.names:
-                raise RecordingError(f"{self.source}: no signal '{n}' (signals: {', '.join(self.names)})")
+                raise RecordingError(f"no signal '{n}' (signals: {', '.join(self.names)})", where=self.source)
         idx = [self.names.index(n) for n in names]
         return Recording(self.t, self.values[:, idx], tuple(names), tuple(self.units[i] for i in idx),
                          self.source, self.places)
@@ -160,33 +170,33 @@ class Recording:
         """
         src, t, v = self.source, self.t, self.values
         if t.ndim != 1 or v.ndim != 2 or v.shape[0] != t.size:
-            raise RecordingError(f"{src}: time and values disagree in length ({t.shape} vs {v.shape})")
+            raise RecordingError(f"time and values disagree in length ({t.shape} vs {v.shape})", where=src)
         if t.size < 2:
-            raise RecordingError(f"{src}: needs at least two samples, got {t.size}")
+            raise RecordingError(f"needs at least two samples, got {t.size}", where=src)
         for n in self.names:
             if not isinstance(n, str) or not re.match(r"^[A-Za-z_][A-Za-z_0-9]*$", n):
-                raise RecordingError(f"{src}: signal name {n!r} is not an identifier")
+                raise RecordingError(f"signal name {n!r} is not an identifier", where=src)
         bad = ~np.isfinite(t)
         if bad.any():
             i = int(np.argmax(bad))
-            raise RecordingError(f"{self.where(i)}: time stamp is {float(t[i])}")
+            raise RecordingError(f"time stamp is {float(t[i])}", where=self.where(i))
         bad = ~np.isfinite(v)
         if bad.any():
             i, j = (int(a[0]) for a in np.nonzero(bad))
-            raise RecordingError(f"{self.where(i)}: '{self.names[j]}' is {float(v[i, j])} (t = {t[i]:.6g} s)")
+            raise RecordingError(f"'{self.names[j]}' is {float(v[i, j])} (t = {t[i]:.6g} s)", where=self.where(i))
         dt = np.diff(t)
         if (dt <= 0).any():
             i = int(np.argmax(dt <= 0)) + 1
             what = "repeats" if dt[i - 1] == 0 else "goes back from"
             raise RecordingError(
-                f"{self.where(i)}: time stamps not increasing: t = {t[i]:.9g} s {what} {t[i - 1]:.9g} s"
+                f"time stamps not increasing: t = {t[i]:.9g} s {what} {t[i - 1]:.9g} s", where=self.where(i)
             )
         limit = 5.0 * float(np.median(dt)) if max_gap is None else float(max_gap)
         if dt.max() > limit:
             i = int(np.argmax(dt)) + 1
             raise RecordingError(
-                f"{self.where(i)}: gap of {dt[i - 1]:.6g} s after t = {t[i - 1]:.9g} s "
-                f"(median period {np.median(dt):.3g} s; allowed {limit:.3g} s: set max_gap to accept it)"
+                f"gap of {dt[i - 1]:.6g} s after t = {t[i - 1]:.9g} s "
+                f"(median period {np.median(dt):.3g} s; allowed {limit:.3g} s: set max_gap to accept it)", where=self.where(i)
             )
         return self
 
@@ -203,12 +213,12 @@ def _parse_header(cells: list[str], where: str) -> tuple[list[str], list[str]]:
     for c in cells:
         m = _HEADER_UNIT.match(c)
         if not m:
-            raise RecordingError(f"{where}: header cell {c.strip()!r} is not 'name' or 'name [unit]'")
+            raise RecordingError(f"header cell {c.strip()!r} is not 'name' or 'name [unit]'", where=where)
         names.append(m.group(1))
         units.append(m.group(2) or "")
     dup = {n for n in names if names.count(n) > 1}
     if dup:
-        raise RecordingError(f"{where}: header names {sorted(dup)} more than once")
+        raise RecordingError(f"header names {sorted(dup)} more than once", where=where)
     return names, units
 
 
@@ -232,7 +242,7 @@ def _read_text(path: Path) -> tuple[list[str], list[str], np.ndarray, Any]:
                 break
     header_no = len(head_lines)
     if not head_lines or not head_lines[-1].strip() or head_lines[-1].lstrip().startswith(b"#"):
-        raise RecordingError(f"{src}: no header line (expected names such as 't,f_t,tau,f_n')")
+        raise RecordingError("no header line (expected names such as 't,f_t,tau,f_n')", where=src)
     try:
         header = head_lines[-1].decode("utf-8").strip()
     except UnicodeDecodeError:
@@ -251,9 +261,9 @@ def _read_text(path: Path) -> tuple[list[str], list[str], np.ndarray, Any]:
     except ValueError:
         raise RecordingError(_first_bad_line(path, header_no, delim, len(names))) from None
     except UnicodeDecodeError:
-        raise RecordingError(f"{src}: not UTF-8 text after line {header_no}") from None
+        raise RecordingError(f"not UTF-8 text after line {header_no}", where=src) from None
     if data.size == 0:
-        raise RecordingError(f"{src}: no data rows after the header (line {header_no})")
+        raise RecordingError(f"no data rows after the header (line {header_no})", where=src)
     if data.shape[1] != len(names):
         raise RecordingError(f"{src}:{header_no}: {len(names)} header names for {data.shape[1]} columns of data")
 
@@ -331,7 +341,7 @@ def _read_npz(path: Path) -> tuple[list[str], list[str], np.ndarray, Any]:
     try:
         z = np.load(path, allow_pickle=False)
     except Exception as exc:  # zip/format errors of every kind: one line
-        raise RecordingError(f"{src}: not a readable NPZ file ({type(exc).__name__}: {_one_line(exc, 120)})") from None
+        raise RecordingError(f"not a readable NPZ file ({type(exc).__name__}: {_one_line(exc, 120)})", where=src) from None
     with z:
         keys = list(z.files)
         cols, names = [], []
@@ -347,10 +357,10 @@ def _read_npz(path: Path) -> tuple[list[str], list[str], np.ndarray, Any]:
             if len(ulist) == len(names):
                 units = ulist
     if not names:
-        raise RecordingError(f"{src}: no 1-D numeric arrays (expected one per signal, e.g. t, f_t, tau, f_n)")
+        raise RecordingError("no 1-D numeric arrays (expected one per signal, e.g. t, f_t, tau, f_n)", where=src)
     sizes = {len(c) for c in cols}
     if len(sizes) != 1:
-        raise RecordingError(f"{src}: arrays of different lengths ({dict(zip(names, map(len, cols)))})")
+        raise RecordingError(f"arrays of different lengths ({dict(zip(names, map(len, cols)))})", where=src)
     return names, units, np.column_stack(cols), lambda i: f"row {i}"
 
 
@@ -388,30 +398,30 @@ def read_table(path: str | os.PathLike, *, time: str | None = None, columns: Seq
     p = Path(path)
     src = str(p)
     if not p.exists():
-        raise RecordingError(f"{src}: no such file")
+        raise RecordingError("no such file", where=src)
     if not p.is_file():
-        raise RecordingError(f"{src}: not a regular file")
+        raise RecordingError("not a regular file", where=src)
     reader = _read_npz if p.suffix.lower() == ".npz" else _read_text
     names, file_units, data, place = reader(p)
     if rename:
         names = [rename.get(n, n) for n in names]
     tname = time or next((n for n in _TIME_NAMES if n in names), None)
     if tname is None or tname not in names:
-        raise RecordingError(f"{src}: no time column {time or ' / '.join(_TIME_NAMES)!r} (columns: {', '.join(names)})")
+        raise RecordingError(f"no time column {time or ' / '.join(_TIME_NAMES)!r} (columns: {', '.join(names)})", where=src)
     keep = list(columns) if columns is not None else [n for n in names if n != tname]
     for c in keep:
         if c not in names:
-            raise RecordingError(f"{src}: no column '{c}' (columns: {', '.join(names)})")
+            raise RecordingError(f"no column '{c}' (columns: {', '.join(names)})", where=src)
     given = dict(units or {})
     for c in given:
         if c not in names:
-            raise RecordingError(f"{src}: unit given for '{c}', which is not a column (columns: {', '.join(names)})")
+            raise RecordingError(f"unit given for '{c}', which is not a column (columns: {', '.join(names)})", where=src)
 
     def column(name: str) -> tuple[np.ndarray, str]:
         i = names.index(name)
         fu, gu = file_units[i], given.get(name)
         if fu and gu and to_si(fu, where=src) != to_si(gu, where=src):
-            raise RecordingError(f"{src}: column '{name}' is in {fu} by its header but {gu} was given")
+            raise RecordingError(f"column '{name}' is in {fu} by its header but {gu} was given", where=src)
         u = gu or fu
         if not u:
             return data[:, i], "1"
@@ -457,7 +467,7 @@ def _open_bag(path: Path):
         from rosbags.highlevel import AnyReader
         from rosbags.typesys import Stores, get_typestore
     except ImportError as exc:  # declared dependency: say so plainly if it is missing
-        raise RecordingError(f"{path}: reading bags needs the 'rosbags' package ({exc})") from None
+        raise RecordingError(f"reading bags needs the 'rosbags' package ({exc})", where=path) from None
     return AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
 
 
@@ -505,13 +515,13 @@ def read_bag(
     p = Path(path)
     src = str(p)
     if not p.exists():
-        raise RecordingError(f"{src}: no such bag")
+        raise RecordingError("no such bag", where=src)
     if (wrench_topic is None) == (array_topic is None):
-        raise RecordingError(f"{src}: give exactly one of a wrench topic and an array topic")
+        raise RecordingError("give exactly one of a wrench topic and an array topic", where=src)
     if normal_axis not in _AXES:
-        raise RecordingError(f"{src}: normal axis must be x, y or z, got {normal_axis!r}")
+        raise RecordingError(f"normal axis must be x, y or z, got {normal_axis!r}", where=src)
     if tangential != "norm" and (tangential not in _AXES or tangential == normal_axis):
-        raise RecordingError(f"{src}: tangential must be 'norm' or an axis other than the normal, got {tangential!r}")
+        raise RecordingError(f"tangential must be 'norm' or an axis other than the normal, got {tangential!r}", where=src)
     topic = wrench_topic or array_topic
     try:
         reader = _open_bag(p)
@@ -519,18 +529,18 @@ def read_bag(
     except RecordingError:
         raise
     except Exception as exc:  # rosbags raises its own errors for unreadable bags
-        raise RecordingError(f"{src}: not a readable ROS bag ({type(exc).__name__}: {_one_line(exc, 160)})") from None
+        raise RecordingError(f"not a readable ROS bag ({type(exc).__name__}: {_one_line(exc, 160)})", where=src) from None
     try:
         topics = {c.topic: c.msgtype for c in reader.connections}
         for tp in [topic] + ([omega_topic] if omega_topic else []):
             if tp not in topics:
                 listing = ", ".join(f"{k} ({v})" for k, v in sorted(topics.items())) or "none"
-                raise RecordingError(f"{src}: no topic '{tp}' (topics: {listing})")
+                raise RecordingError(f"no topic '{tp}' (topics: {listing})", where=src)
         mtype = topics[topic]
         if wrench_topic and mtype not in ("geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/Wrench"):
-            raise RecordingError(f"{src}: topic '{topic}' is {mtype}, expected geometry_msgs/WrenchStamped or Wrench")
+            raise RecordingError(f"topic '{topic}' is {mtype}, expected geometry_msgs/WrenchStamped or Wrench", where=src)
         if array_topic and mtype != "std_msgs/msg/Float64MultiArray":
-            raise RecordingError(f"{src}: topic '{topic}' is {mtype}, expected std_msgs/Float64MultiArray")
+            raise RecordingError(f"topic '{topic}' is {mtype}, expected std_msgs/Float64MultiArray", where=src)
         t, rows = _read_stream(reader, topic, src, normal=_AXES[normal_axis], tangential=tangential,
                                array_layout=None if wrench_topic else list(layout), header_stamps=header_stamps,
                                progress=progress)
@@ -547,7 +557,7 @@ def read_bag(
         if omega_topic:
             tw, w = _read_omega(reader, omega_topic, topics[omega_topic], src, _AXES[normal_axis], header_stamps)
             if tw.size < 2 or tw[0] > t[0] + 1e-6 or tw[-1] < t[-1] - 1e-6:
-                raise RecordingError(f"{src}: topic '{omega_topic}' does not cover the wrench stream's time range")
+                raise RecordingError(f"topic '{omega_topic}' does not cover the wrench stream's time range", where=src)
             values = np.column_stack([values, np.interp(t, tw, w)])
             names.append("omega")
             out_units.append("rad/s")
@@ -608,7 +618,7 @@ def _read_stream(reader, topic, src, *, normal, tangential, array_layout, header
         try:
             msg = reader.deserialize(raw, conn.msgtype)
         except Exception as exc:
-            raise RecordingError(f"{src}: topic '{topic}' message {k}: cannot be decoded ({_one_line(exc, 120)})") from None
+            raise RecordingError(f"topic '{topic}' message {k}: cannot be decoded ({_one_line(exc, 120)})", where=src) from None
         t.append(_stamp(msg, stamp, header_stamps))
         if array_layout is None:
             rows.append(_wrench_row(msg, normal, tangential))
@@ -616,13 +626,13 @@ def _read_stream(reader, topic, src, *, normal, tangential, array_layout, header
             d = np.asarray(msg.data, dtype=float)
             if d.size != len(array_layout):
                 raise RecordingError(
-                    f"{src}: topic '{topic}' message {k}: {d.size} values for the layout {', '.join(array_layout)}"
+                    f"topic '{topic}' message {k}: {d.size} values for the layout {', '.join(array_layout)}", where=src
                 )
             rows.append(d)
         if progress is not None and k % 50000 == 0:
             progress(k, total)
     if not rows:
-        raise RecordingError(f"{src}: topic '{topic}' has no messages")
+        raise RecordingError(f"topic '{topic}' has no messages", where=src)
     return t, rows
 
 
@@ -647,7 +657,7 @@ def _read_omega(reader, topic, mtype, src, normal, header_stamps):
             ang = getattr(msg, "twist", msg).angular
             val = float((ang.x, ang.y, ang.z)[normal])
         else:
-            raise RecordingError(f"{src}: topic '{topic}' is {mtype}, expected std_msgs/Float64 or geometry_msgs/TwistStamped")
+            raise RecordingError(f"topic '{topic}' is {mtype}, expected std_msgs/Float64 or geometry_msgs/TwistStamped", where=src)
         tw.append(_stamp(msg, stamp, header_stamps))
         w.append(val)
     tw_a, w_a = np.asarray(tw, dtype=float), np.asarray(w, dtype=float)
@@ -663,21 +673,20 @@ def plausible_wrench(rec: Recording, *, radius_max: float = 0.02) -> None:
     torque hundreds of times larger is N·mm read as N·m; a normal force above
     1000 N is not a fingertip's.
     """
-    src = rec.source
     if "f_n" in rec:
         fn = np.abs(rec["f_n"])
         if fn.max() > 1000.0:
             i = int(np.argmax(fn))
-            raise RecordingError(f"{rec.where(i)}: f_n = {fn[i]:.4g} N is not a fingertip force: wrong unit (mN?)")
+            raise RecordingError(f"f_n = {fn[i]:.4g} N is not a fingertip force: wrong unit (mN?)", where=rec.where(i))
     if "tau" in rec and "f_n" in rec:
         tau, fn = np.abs(rec["tau"]), np.abs(rec["f_n"])
         bound = 3.0 * radius_max * np.maximum(fn, 0.5)
         i = int(np.argmax(tau - bound))
         if tau[i] > 10.0 * bound[i]:
             raise RecordingError(
-                f"{rec.where(i)}: |tau| = {tau[i]:.4g} N*m at f_n = {fn[i]:.3g} N exceeds what a "
+                f"|tau| = {tau[i]:.4g} N*m at f_n = {fn[i]:.3g} N exceeds what a "
                 f"{1000 * radius_max:g} mm contact can carry ({bound[i]:.3g} N*m): is the torque in N*mm? "
-                "(give its unit, e.g. tau=N*mm)"
+                "(give its unit, e.g. tau=N*mm)", where=rec.where(i)
             )
 
 
@@ -689,7 +698,7 @@ def as_recording(value: Any, *, name: str = "u", source: str = "<array>") -> Rec
     """
     if isinstance(value, Recording):
         if len(value.names) != 1:
-            raise RecordingError(f"{source}: a recording for one input must have one signal, has {list(value.names)}")
+            raise RecordingError(f"a recording for one input must have one signal, has {list(value.names)}", where=source)
         return value.checked()
     if isinstance(value, tuple) and len(value) == 2:
         t, y = value
@@ -697,7 +706,7 @@ def as_recording(value: Any, *, name: str = "u", source: str = "<array>") -> Rec
     a = np.asarray(value, dtype=float) if not isinstance(value, (str, bytes)) else None
     if a is not None and a.ndim == 2 and a.shape[1] == 2:
         return Recording.from_arrays(a[:, 0], {name: a[:, 1]}, source=source).checked()
-    raise RecordingError(f"{source}: expected (t, values), a 2-column array or a Recording, got {type(value).__name__}")
+    raise RecordingError(f"expected (t, values), a 2-column array or a Recording, got {type(value).__name__}", where=source)
 
 
 def write_table(path: str | os.PathLike, columns: Mapping[str, np.ndarray], units: Mapping[str, str] | None = None) -> Path:

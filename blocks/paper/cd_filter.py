@@ -124,7 +124,7 @@ def cd_filter(*, name: str | None = None, dt: float = TACTILE_DT, **given: Any) 
         )
     k, z, pc = v["k_cd"], v["z_cd"], v["p_cd"]
     sys_c = control.ss([[-pc]], [[1.0]], [[k * (z - pc)]], [[k]])
-    sys_d = sample(sys_c, dt, v["method"])
+    sys_d = sample(sys_c, dt, v["method"], CD_FILTER.name)
     if v["mode_input"]:
         block = build_block(
             CD_FILTER, name=name, dt=dt, p=CD_FILTER.pack(ss=pack_ss(sys_d)), x0=[0.0],

@@ -77,7 +77,7 @@ from numba import njit
 from slipsim.blocks import roles
 from slipsim.blocks._build import build_block, check_dt, params
 from slipsim.blocks.core import Param, Signal
-from slipsim.blocks.declare import declare
+from slipsim.blocks.declare import declare, param_error
 from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, contact_from
 from slipsim.blocks.paper.distributed_contact import (
     GRID_SHAPES,
@@ -351,11 +351,9 @@ def distributed_slider(*, name=None, dt=None, **given):
     v = params(DISTRIBUTED_SLIDER, given)
     dt = check_dt(DISTRIBUTED_SLIDER.default_dt if dt is None else dt, DISTRIBUTED_SLIDER)
     if dt <= 0.0:
-        raise ValueError(
-            f"distributed_slider: parameter 'dt' must be > 0 (a discrete block integrating its cells), got {dt!r}"
-        )
+        raise param_error(DISTRIBUTED_SLIDER, "dt", f"must be > 0 (a discrete block integrating its cells), got {dt!r}")
     if v["cells"] % 2 == 0:
-        raise ValueError(f"distributed_slider: parameter 'cells' must be odd (a cell at the centre), got {v['cells']}")
+        raise param_error(DISTRIBUTED_SLIDER, "cells", f"must be odd (a cell at the centre), got {v['cells']}")
     cp = contact_from(v, given)
     grid = _grid_cached(int(v["cells"]), v["grid"], float(cp.k))
     n = grid.shape[0]

@@ -95,7 +95,7 @@ def read_log(args: argparse.Namespace):
     is_bag = p.is_dir() or p.suffix.lower() in (".bag", ".db3", ".mcap")
     if args.wrench_topic or args.array_topic or is_bag:
         if not (args.wrench_topic or args.array_topic):
-            raise RecordingError(f"{p}: a bag needs --wrench-topic or --array-topic")
+            raise RecordingError("a bag needs --wrench-topic or --array-topic", where=p)
 
         def progress(done: int, total: int) -> None:
             if not args.quiet and total > 100000:
@@ -115,8 +115,8 @@ def read_log(args: argparse.Namespace):
         missing = [s for s in ("f_t", "tau", "f_n") if s not in rec]
         if missing:
             raise RecordingError(
-                f"{p}: no column for {', '.join(missing)} (columns: {', '.join(rec.names)}; "
-                "name them with --f-t/--tau/--f-n COLUMN)"
+                f"no column for {', '.join(missing)} (columns: {', '.join(rec.names)}; "
+                "name them with --f-t/--tau/--f-n COLUMN)", where=p
             )
         rec = rec.select(keep)
     plausible_wrench(rec)
