@@ -30,7 +30,6 @@ def _bad_series(rng: np.random.Generator):
         t[i] = t[i - 1]
     elif kind == "back":
         t[i] = t[i - 1] - 0.5 * (t[i - 1] - (t[i - 2] if i > 1 else 0.0)) - 1e-6
-        t[i + 1:] = t[i + 1:]  # only the stamp at i goes back
     else:
         y[i] = np.nan
     return t, y, i, kind

@@ -63,7 +63,7 @@ import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import reduce
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import control
 import numpy as np
@@ -184,64 +184,93 @@ def block_jacobians(
             f"block '{sys.name}': operating point has {nx} states / {nu} inputs, "
             f"block has {sys.nstates} / {sys.ninputs}"
         )
-    d0, y0 = f(t, x, u)
-    f0 = np.concatenate([d0, y0])
     v0 = np.concatenate([x, u])
-    J = np.zeros((f0.size, v0.size))
     rows = list(sys.state_labels) + list(sys.output_labels)
     cols = list(sys.state_labels) + list(sys.input_labels)
-    events: list[NonSmooth] = []
 
     def ev(v):
         d, y = f(t, np.ascontiguousarray(v[:nx]), np.ascontiguousarray(v[nx:]))
         return np.concatenate([d, y])
 
+    J = np.zeros((len(rows), v0.size))
+    events: list[NonSmooth] = []
     for j in range(v0.size):
         h = rel_step * abs(v0[j]) + abs_step
-        f_at = {}
-        for k in (-2, -1, 1, 2):
-            v = v0.copy()
-            v[j] += k * h
-            f_at[k] = ev(v)
-        # one-sided slopes measured *beside* the point, so that a kink or jump
-        # lying within one step of it (|w| ~ 1e-12 at a hold) does not pollute them
-        right = (f_at[2] - f_at[1]) / h
-        left = (f_at[-1] - f_at[-2]) / h
-        central = (f_at[1] - f_at[-1]) / (2.0 * h)
-        tol = 1e-4 * (np.abs(right) + np.abs(left)) + 1e-8
-        col = central.copy()
-        kinked = np.abs(right - left) > tol
-        if kinked.any():
-            # curvature also separates the offset slopes (by 3 h f''): a true kink
-            # keeps its slope jump when the step shrinks, curvature does not
-            g_at = {}
-            for k in (-2, -1, 1, 2):
-                v = v0.copy()
-                v[j] += k * h * 0.1
-                g_at[k] = ev(v)
-            r2 = (g_at[2] - g_at[1]) / (0.1 * h)
-            l2 = (g_at[-1] - g_at[-2]) / (0.1 * h)
-            kinked &= np.abs(r2 - l2) > 0.5 * np.abs(right - left)
-        jumped = ~kinked & (np.abs(central - 0.5 * (right + left)) > tol + 1e-4 * np.abs(central))
-        for i in np.nonzero(kinked | jumped)[0]:
-            if jumped[i]:
-                kind, used = "jump", 0.5 * (right[i] + left[i])
-            else:
-                kind = "kink"
-                used = right[i] if kink == "plus" else left[i] if kink == "minus" else 0.5 * (right[i] + left[i])
+        s = _slopes(ev, v0, j, h)
+        J[:, j] = s.column(kink)
+        events += [NonSmooth(sys.name, rows[i], cols[j], kind, float(s.left[i]), float(s.right[i]), float(used))
+                   for i, kind, used in s.events(kink)]
+    return J[:nx, :nx], J[:nx, nx:], J[nx:, :nx], J[nx:, nx:], events
+
+
+def _shifted(ev: Callable, v0: np.ndarray, j: int, h: float) -> dict[int, np.ndarray]:
+    """``ev(v0 + k h e_j)`` for k = -2, -1, 1, 2."""
+    out = {}
+    for k in (-2, -1, 1, 2):
+        v = v0.copy()
+        v[j] += k * h
+        out[k] = ev(v)
+    return out
+
+
+@dataclass(frozen=True)
+class _Slopes:
+    """The finite-difference slopes of every output along one variable, classified.
+
+    ``kinked``: the one-sided slopes differ (and keep differing when the step
+    shrinks); ``jumped``: the central difference disagrees with both (a step in
+    the value); ``floor``: the finite-difference noise of each slope (its own
+    units) below which a derivative is not resolved.
+    """
+
+    central: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    kinked: np.ndarray
+    jumped: np.ndarray
+    floor: np.ndarray
+
+    def used(self, i: int, kink: str) -> float:
+        if self.jumped[i]:
+            return 0.5 * (self.right[i] + self.left[i])
+        return self.right[i] if kink == "plus" else self.left[i] if kink == "minus" else 0.5 * (self.right[i] + self.left[i])
+
+    def events(self, kink: str) -> list[tuple[int, str, float]]:
+        """(output index, "kink" or "jump", slope used) of each non-smooth output."""
+        return [(int(i), "jump" if self.jumped[i] else "kink", self.used(i, kink))
+                for i in np.nonzero(self.kinked | self.jumped)[0]]
+
+    def column(self, kink: str) -> np.ndarray:
+        col = self.central.copy()
+        for i, _, used in self.events(kink):
             col[i] = used
-            events.append(NonSmooth(sys.name, rows[i], cols[j], kind, float(left[i]), float(right[i]), float(used)))
-        # below the finite-difference noise floor (rounding of f over the step) a
-        # derivative is not resolved: structural zero (e.g. d sin(phi)/d theta at
-        # phi = pi/2), so that pruning sees the true coupling pattern
-        floor = 100.0 * np.finfo(float).eps * np.max(np.abs(np.stack([f_at[k] for k in f_at])), axis=0) / h
-        col[np.abs(col) < floor] = 0.0
-        J[:, j] = col
-    A = J[:nx, :nx]
-    B = J[:nx, nx:]
-    C = J[nx:, :nx]
-    D = J[nx:, nx:]
-    return A, B, C, D, events
+        # below the finite-difference noise floor a derivative is not resolved:
+        # structural zero (e.g. d sin(phi)/d theta at phi = pi/2), so that pruning
+        # sees the true coupling pattern
+        col[np.abs(col) < self.floor] = 0.0
+        return col
+
+
+def _slopes(ev: Callable, v0: np.ndarray, j: int, h: float) -> _Slopes:
+    """Slopes of ``ev`` along variable ``j`` at ``v0`` with step ``h``, kinks and jumps told apart."""
+    f_at = _shifted(ev, v0, j, h)
+    # one-sided slopes measured *beside* the point, so that a kink or jump
+    # lying within one step of it (|w| ~ 1e-12 at a hold) does not pollute them
+    right = (f_at[2] - f_at[1]) / h
+    left = (f_at[-1] - f_at[-2]) / h
+    central = (f_at[1] - f_at[-1]) / (2.0 * h)
+    tol = 1e-4 * (np.abs(right) + np.abs(left)) + 1e-8
+    kinked = np.abs(right - left) > tol
+    if kinked.any():
+        # curvature also separates the offset slopes (by 3 h f''): a true kink
+        # keeps its slope jump when the step shrinks, curvature does not
+        g_at = _shifted(ev, v0, j, 0.1 * h)
+        r2 = (g_at[2] - g_at[1]) / (0.1 * h)
+        l2 = (g_at[-1] - g_at[-2]) / (0.1 * h)
+        kinked &= np.abs(r2 - l2) > 0.5 * np.abs(right - left)
+    jumped = ~kinked & (np.abs(central - 0.5 * (right + left)) > tol + 1e-4 * np.abs(central))
+    floor = 100.0 * np.finfo(float).eps * np.max(np.abs(np.stack(list(f_at.values()))), axis=0) / h
+    return _Slopes(central, left, right, kinked, jumped, floor)
 
 
 # --------------------------------------------------------------------------- #
@@ -356,6 +385,66 @@ class _Group:
     outputs: list[Key]
     states: list[str]
 
+
+
+@dataclass
+class _Layout:
+    """Where each group's states, held outputs, inputs and outputs sit in the lifted vectors.
+
+    ``xo``: first state; ``ho``: first held output (groups slower than the base
+    step hold their outputs between their ticks); ``uo``/``yo``: first input/output.
+    """
+
+    xo: dict[str, int]
+    ho: dict[str, int]
+    uo: dict[str, int]
+    yo: dict[str, int]
+    nX: int
+    nU: int
+    nY: int
+    in_keys: list[Key]
+    out_keys: list[Key]
+
+    @classmethod
+    def of(cls, groups: list[_Group]) -> "_Layout":
+        xo, ho, uo, yo = {}, {}, {}, {}
+        nX = nU = nY = 0
+        in_keys: list[Key] = []
+        out_keys: list[Key] = []
+        for g in groups:
+            xo[g.name] = nX
+            nX += g.A.shape[-1]
+        for g in groups:
+            if g.period > 1:
+                ho[g.name] = nX
+                nX += len(g.outputs)
+        for g in groups:
+            uo[g.name] = nU; nU += len(g.inputs); in_keys += g.inputs
+            yo[g.name] = nY; nY += len(g.outputs); out_keys += g.outputs
+        return cls(xo, ho, uo, yo, nX, nU, nY, in_keys, out_keys)
+
+    def phase(self, groups: list[_Group], k: int, batch: tuple[int, ...]):
+        """Block-diagonal ``A, B, C, D`` and the hold map ``H`` of base step ``k``: a group
+        updates on its ticks and holds its state and outputs in between."""
+        nX, nU, nY = self.nX, self.nU, self.nY
+        Ab = np.zeros(batch + (nX, nX)); Bb = np.zeros(batch + (nX, nU))
+        Cb = np.zeros(batch + (nY, nX)); Db = np.zeros(batch + (nY, nU)); Hb = np.zeros((nX, nY))
+        for g in groups:
+            nx, nu, ny = g.A.shape[-1], len(g.inputs), len(g.outputs)
+            i, j, r = self.xo[g.name], self.uo[g.name], self.yo[g.name]
+            if k % g.period == 0:
+                Ab[..., i:i + nx, i:i + nx] = g.A
+                Bb[..., i:i + nx, j:j + nu] = g.B
+                Cb[..., r:r + ny, i:i + nx] = g.C
+                Db[..., r:r + ny, j:j + nu] = g.D
+                if g.period > 1:
+                    Hb[self.ho[g.name]:self.ho[g.name] + ny, r:r + ny] = np.eye(ny)
+            else:
+                Ab[..., i:i + nx, i:i + nx] = np.eye(nx)
+                hh = self.ho[g.name]
+                Ab[..., hh:hh + ny, hh:hh + ny] = np.eye(ny)
+                Cb[..., r:r + ny, hh:hh + ny] = np.eye(ny)
+        return Ab, Bb, Cb, Db, Hb
 
 
 def _inv(X: np.ndarray) -> np.ndarray:
@@ -715,70 +804,13 @@ class LinearDiagram:
     def _phase_maps(self, groups: list[_Group], w_key: Key | None, v_key: Key | None, N: int,
                     batch: tuple[int, ...] = (), gains: Mapping[Key, float] | None = None):
         """Per-phase maps ``X+ = P_k X + Q_k w``, ``v = R_k X + S_k w`` (k = 0..N-1)."""
-        # keep only outputs that drive an input here (or are v) and inputs that are
-        # driven here (or are w): the others carry zero deviation
-        all_out = {k for g in groups for k in g.outputs}
-        needed_out = {self.driver[k] for g in groups for k in g.inputs if k in self.driver and k != w_key}
-        needed_out = (needed_out & all_out) | ({v_key} if v_key is not None else set())
-        red = []
-        for g in groups:
-            ro = [i for i, k in enumerate(g.outputs) if k in needed_out]
-            ri = [i for i, k in enumerate(g.inputs) if k == w_key or (k in self.driver and self.driver[k] in all_out)]
-            red.append(_Group(g.name, g.period, g.A, g.B[..., :, ri], g.C[..., ro, :], g.D[..., ro, :][..., :, ri],
-                              [g.inputs[i] for i in ri], [g.outputs[i] for i in ro], g.states))
-        groups = red
-        # layout
-        xo, ho, uo, yo = {}, {}, {}, {}
-        nX = nU = nY = 0
-        in_keys: list[Key] = []
-        out_keys: list[Key] = []
-        for g in groups:
-            nx = g.A.shape[-1]
-            xo[g.name] = nX
-            nX += nx
-        for g in groups:
-            if g.period > 1:
-                ho[g.name] = nX
-                nX += len(g.outputs)
-        for g in groups:
-            uo[g.name] = nU; nU += len(g.inputs); in_keys += g.inputs
-            yo[g.name] = nY; nY += len(g.outputs); out_keys += g.outputs
-        yidx = {k: i for i, k in enumerate(out_keys)}
-        M = np.zeros((nU, nY))
-        for n, key in enumerate(in_keys):
-            if key == w_key:
-                continue
-            s = self.driver.get(key)
-            if s is not None and s in yidx:
-                M[n, yidx[s]] = float((gains or {}).get(key, 1.0))
-        E = np.zeros((nU, 1))
-        if w_key is not None:
-            if w_key not in in_keys:
-                raise ValueError(f"opening input {w_key} not on the loop")
-            E[in_keys.index(w_key), 0] = 1.0
-        F = np.zeros((1, nY))
-        if v_key is not None:
-            F[0, yidx[v_key]] = 1.0
+        groups = self._reduced(groups, w_key, v_key)
+        lay = _Layout.of(groups)
+        M, E, F = self._wiring(lay, w_key, v_key, gains)
         maps = []
-        eyeY = np.eye(nY)
+        eyeY = np.eye(lay.nY)
         for k in range(N):
-            Ab = np.zeros(batch + (nX, nX)); Bb = np.zeros(batch + (nX, nU))
-            Cb = np.zeros(batch + (nY, nX)); Db = np.zeros(batch + (nY, nU)); Hb = np.zeros((nX, nY))
-            for g in groups:
-                nx, nu, ny = g.A.shape[-1], len(g.inputs), len(g.outputs)
-                i, j, r = xo[g.name], uo[g.name], yo[g.name]
-                if k % g.period == 0:
-                    Ab[..., i:i + nx, i:i + nx] = g.A
-                    Bb[..., i:i + nx, j:j + nu] = g.B
-                    Cb[..., r:r + ny, i:i + nx] = g.C
-                    Db[..., r:r + ny, j:j + nu] = g.D
-                    if g.period > 1:
-                        Hb[ho[g.name]:ho[g.name] + ny, r:r + ny] = np.eye(ny)
-                else:
-                    Ab[..., i:i + nx, i:i + nx] = np.eye(nx)
-                    hh = ho[g.name]
-                    Ab[..., hh:hh + ny, hh:hh + ny] = np.eye(ny)
-                    Cb[..., r:r + ny, hh:hh + ny] = np.eye(ny)
+            Ab, Bb, Cb, Db, Hb = lay.phase(groups, k, batch)
             K = _inv(eyeY - Db @ M)
             G = Bb @ M + Hb
             KC = K @ Cb
@@ -788,7 +820,42 @@ class LinearDiagram:
             R = F @ KC
             S = F @ KDE
             maps.append((P, Q, R, S))
-        return maps, nX
+        return maps, lay.nX
+
+    def _reduced(self, groups: list[_Group], w_key: Key | None, v_key: Key | None) -> list[_Group]:
+        """``groups`` keeping only outputs that drive an input here (or are v) and inputs
+        that are driven here (or are w): the others carry zero deviation."""
+        all_out = {k for g in groups for k in g.outputs}
+        needed_out = {self.driver[k] for g in groups for k in g.inputs if k in self.driver and k != w_key}
+        needed_out = (needed_out & all_out) | ({v_key} if v_key is not None else set())
+        red = []
+        for g in groups:
+            ro = [i for i, k in enumerate(g.outputs) if k in needed_out]
+            ri = [i for i, k in enumerate(g.inputs) if k == w_key or (k in self.driver and self.driver[k] in all_out)]
+            red.append(_Group(g.name, g.period, g.A, g.B[..., :, ri], g.C[..., ro, :], g.D[..., ro, :][..., :, ri],
+                              [g.inputs[i] for i in ri], [g.outputs[i] for i in ro], g.states))
+        return red
+
+    def _wiring(self, lay: "_Layout", w_key: Key | None, v_key: Key | None,
+                gains: Mapping[Key, float] | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``u = M y + E w`` (the connections, with ``gains`` on their inputs) and ``v = F y``."""
+        yidx = {k: i for i, k in enumerate(lay.out_keys)}
+        M = np.zeros((lay.nU, lay.nY))
+        for n, key in enumerate(lay.in_keys):
+            if key == w_key:
+                continue
+            s = self.driver.get(key)
+            if s is not None and s in yidx:
+                M[n, yidx[s]] = float((gains or {}).get(key, 1.0))
+        E = np.zeros((lay.nU, 1))
+        if w_key is not None:
+            if w_key not in lay.in_keys:
+                raise ValueError(f"opening input {w_key} not on the loop")
+            E[lay.in_keys.index(w_key), 0] = 1.0
+        F = np.zeros((1, lay.nY))
+        if v_key is not None:
+            F[0, yidx[v_key]] = 1.0
+        return M, E, F
 
     def _period(self, groups: list[_Group]) -> int:
         return reduce(lambda a, b: a * b // math.gcd(a, b), [g.period for g in groups], 1)

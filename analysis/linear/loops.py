@@ -94,7 +94,7 @@ def resolve_opening(ld: LinearDiagram, types: Mapping[str, str], opening: str) -
             raise ValueError(f"opening '{opening}': no block of the diagram offers it (role 'opening')")
         key = dsts[0]
         if key not in ld.driver:
-            raise ValueError(f"opening '{opening}': {dsts[0]}.{sig} is not connected")
+            raise ValueError(f"opening '{opening}': {key[0]}.{key[1]} is not connected")
         s = ld.driver[key]
         return f"{s[0]}.{s[1]} -> {key[0]}.{key[1]}"
     src, dst = ld._parse_opening(opening)
@@ -276,8 +276,19 @@ def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist
         return out
     out["zero_loop"] = False
     mag, ph = np.abs(Ljw), np.unwrap(np.angle(Ljw))
-    pms, wcs = _gain_crossovers(w, mag, ph, evaluate)
-    gms, wpcs = _phase_crossovers(w, mag, ph, evaluate)
+    out.update(_phase_margin(*_gain_crossovers(w, mag, ph, evaluate), mag))
+    out.update(_gain_margin(*_phase_crossovers(w, mag, ph, evaluate), nyquist, dt))
+    if stable is False:
+        out.update(Ms=math.nan, w_Ms=math.nan, Mt=math.nan, stability_margin=math.nan, disk_alpha=math.nan,
+                   disk_gm_db=math.nan, disk_pm=math.nan)
+        return out
+    out.update(_sensitivity_margins(w, Ljw))
+    return out
+
+
+def _phase_margin(pms: list[float], wcs: list[float], mag: np.ndarray) -> dict[str, Any]:
+    """Phase margin (the crossover of smallest |PM|), delay margin and the gain crossovers."""
+    out: dict[str, Any] = {}
     if pms:
         k = int(np.argmin(np.abs(pms)))
         out["pm"], out["w_c"] = float(pms[k]), float(wcs[k])
@@ -292,6 +303,12 @@ def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist
                    note="|L| > 1 up to the highest frequency analysed: no gain crossover")
     else:
         out.update(pm=math.inf, w_c=math.nan, delay_margin=math.inf, crossovers=[])
+    return out
+
+
+def _gain_margin(gms: list[float], wpcs: list[float], nyquist: complex | None, dt: float) -> dict[str, Any]:
+    """Gain margin over the phase crossovers (and the Nyquist frequency of a discrete loop)."""
+    out: dict[str, Any] = {}
     if nyquist is not None and dt:
         # at the Nyquist frequency a discrete L is real: a negative value is a
         # phase crossover the open grid cannot bracket
@@ -307,10 +324,12 @@ def response_margins(w: np.ndarray, Ljw: np.ndarray, *, dt: float = 0.0, nyquist
         out["gm_db"] = 20.0 * math.log10(gms[k])
     else:
         out.update(gm=math.inf, gm_db=math.inf, w_pc=math.nan)
-    if stable is False:
-        out.update(Ms=math.nan, w_Ms=math.nan, Mt=math.nan, stability_margin=math.nan, disk_alpha=math.nan,
-                   disk_gm_db=math.nan, disk_pm=math.nan)
-        return out
+    return out
+
+
+def _sensitivity_margins(w: np.ndarray, Ljw: np.ndarray) -> dict[str, Any]:
+    """Ms (and where), Mt, the stability margin 1/Ms and the symmetric disk margin of a stable loop."""
+    out: dict[str, Any] = {}
     Sjw = 1.0 / (1.0 + Ljw)
     Tjw = Ljw * Sjw
     i = int(np.argmax(np.abs(Sjw)))
@@ -411,27 +430,7 @@ def analyze_loop(
     elif kind == "d2d":
         L = ld.sampled_loop(opening, method="d2d")
     elif kind == "harmonic":
-        src, dst = ld._parse_opening(opening)
-        reader_dt = ld.blocks[dst[0]].dt or ld.sampled_loop(opening).dt
-        w = np.logspace(-2, math.log10(0.999 * math.pi / reader_dt), 800) if omega is None else np.asarray(omega)
-        H, Tr = ld.harmonic_response(opening, w)
-        Phi, _ = ld.monodromy()
-        rad = float(spectral_radius(Phi))
-        Hny = complex(ld.harmonic_response(opening, np.array([math.pi / Tr]))[0][0])
-        m = response_margins(w, H, dt=Tr, nyquist=Hny, stable=rad < 1.0, max_cl_pole=rad,
-                             evaluate=lambda ww: ld.harmonic_response(opening, ww)[0])
-        if abs(Hny.imag) <= 1e-9 * abs(Hny) + 1e-15 and w[-1] < math.pi / Tr:
-            # the reader's Nyquist frequency, where L_00 is real, closes the FRD
-            w, H = np.append(w, math.pi / Tr), np.append(H, Hny.real)
-        L = control.frd(H, w, dt=Tr, smooth=True)
-        k_high = ld.gain_margin_exact(opening)[1]
-        return LoopResult(name, opening, kind, kinks, L, m,
-                          {"note": "fundamental-harmonic response L_00 of the multi-rate loop (a "
-                                   "FrequencyResponseData): exactly what a sinusoid test measures, but the loop "
-                                   "is periodically time varying here, so margins read from L_00 are not the "
-                                   "loop's; the loop's gain margin is gm_exact (closed-loop monodromy)",
-                           "gm_exact": k_high,
-                           "gm_exact_db": 20 * math.log10(k_high) if 0 < k_high < math.inf else k_high})
+        return _harmonic_loop(ld, name, opening, kinks, omega)
     else:
         raise ValueError(f"kind must be 'sampled', 'harmonic', 'd2d' or 'continuous', got {kind!r}")
     dst = opening.split("->")[1].strip().split(".")[0]
@@ -448,6 +447,32 @@ def analyze_loop(
                             f"exact gain margin")
         return res
     return LoopResult(name, opening, kind, kinks, L, margins(L, omega))
+
+
+def _harmonic_loop(ld: LinearDiagram, name: str, opening: str, kinks: str, omega: np.ndarray | None) -> LoopResult:
+    """:func:`analyze_loop` of kind ``"harmonic"``: the FRD of L_00 and its margins,
+    with the loop's exact gain margin from the closed-loop monodromy."""
+    src, dst = ld._parse_opening(opening)
+    reader_dt = ld.blocks[dst[0]].dt or ld.sampled_loop(opening).dt
+    w = np.logspace(-2, math.log10(0.999 * math.pi / reader_dt), 800) if omega is None else np.asarray(omega)
+    H, Tr = ld.harmonic_response(opening, w)
+    Phi, _ = ld.monodromy()
+    rad = float(spectral_radius(Phi))
+    Hny = complex(ld.harmonic_response(opening, np.array([math.pi / Tr]))[0][0])
+    m = response_margins(w, H, dt=Tr, nyquist=Hny, stable=rad < 1.0, max_cl_pole=rad,
+                         evaluate=lambda ww: ld.harmonic_response(opening, ww)[0])
+    if abs(Hny.imag) <= 1e-9 * abs(Hny) + 1e-15 and w[-1] < math.pi / Tr:
+        # the reader's Nyquist frequency, where L_00 is real, closes the FRD
+        w, H = np.append(w, math.pi / Tr), np.append(H, Hny.real)
+    L = control.frd(H, w, dt=Tr, smooth=True)
+    k_high = ld.gain_margin_exact(opening)[1]
+    return LoopResult(name, opening, "harmonic", kinks, L, m,
+                      {"note": "fundamental-harmonic response L_00 of the multi-rate loop (a "
+                               "FrequencyResponseData): exactly what a sinusoid test measures, but the loop "
+                               "is periodically time varying here, so margins read from L_00 are not the "
+                               "loop's; the loop's gain margin is gm_exact (closed-loop monodromy)",
+                       "gm_exact": k_high,
+                       "gm_exact_db": 20 * math.log10(k_high) if 0 < k_high < math.inf else k_high})
 
 
 def loop_table(results: list[LoopResult]) -> str:

@@ -302,11 +302,7 @@ def solve(
         When no steady state is found (the residual stays above ``1e-6``).
     """
     x0 = {n: np.asarray(x_guess.get(n, b.x0), dtype=float).copy() for n, b in blocks.items()}
-    clocks = _clock_states(blocks, connections, x0, t)
-    for n, b in blocks.items():
-        for s in role_of(b, roles.HOLD_COORDINATES) or ():
-            if s in b.state_labels:
-                clocks.add((n, b.state_labels.index(s)))
+    clocks = _held_states(blocks, connections, x0, t)
     free = [(n, i) for n, b in blocks.items() for i in range(b.nstates) if (n, i) not in clocks]
     # scale: states of very different sizes (z ~ 1e-3 rad, x_i ~ 5 N)
     scale = np.array([max(abs(x0[n][i]), 1e-3) for n, i in free])
@@ -329,31 +325,48 @@ def solve(
         return np.asarray(out)
 
     v0 = np.array([x0[n][i] for n, i in free]) / scale
-    if free:
-        # square system: Powell's hybrid Newton first, least squares as fallback
-        sol = scipy.optimize.root(F, v0, method="hybr", options={"xtol": 1e-14, "maxfev": max_nfev * 10})
-        best = sol.x
-        if not np.all(np.isfinite(best)) or np.max(np.abs(F(best))) > 1e-10:
-            ls = scipy.optimize.least_squares(F, v0, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=max_nfev,
-                                              method="trf", x_scale="jac")
-            if not np.all(np.isfinite(best)) or np.max(np.abs(F(ls.x))) < np.max(np.abs(F(best))):
-                best = ls.x
-        x = unpack(best)
-    else:
-        x = x0
-    r = residual(blocks, connections, x, t)
-    live = [abs(v[i]) for n, v in r.items() for i in range(v.size) if (n, i) not in clocks]
-    res = float(max(live, default=0.0))
-    if not np.isfinite(res) or res > 1e-6:
-        worst = max(((n, i, abs(v[i])) for n, v in r.items() for i in range(v.size) if (n, i) not in clocks),
-                    key=lambda a: a[2])
-        where = f"{worst[0]}.{blocks[worst[0]].state_labels[worst[1]]}"
-        raise NoHoldError(f"no steady state found near the guess: residual {res:.3g} at {where}", res, where)
+    x = unpack(_root(F, v0, max_nfev)) if free else x0
+    res = _hold_residual(blocks, connections, x, t, clocks)
     u, y = evaluate(blocks, connections, x, t)
     return OperatingPoint(
         t=float(t), x=x, u=u, y=y, names=_names(blocks), residual=res,
         held=[f"{n}.{blocks[n].state_labels[i]}" for n, i in sorted(clocks)], source=source,
     )
+
+
+def _held_states(blocks, connections, x, t) -> set[tuple[str, int]]:
+    """States kept at their guess by :func:`solve`: clocks (counters) and the
+    coordinates a block declares free at a hold (``roles.HOLD_COORDINATES``)."""
+    held = _clock_states(blocks, connections, x, t)
+    for n, b in blocks.items():
+        for s in role_of(b, roles.HOLD_COORDINATES) or ():
+            if s in b.state_labels:
+                held.add((n, b.state_labels.index(s)))
+    return held
+
+
+def _root(F, v0: np.ndarray, max_nfev: int) -> np.ndarray:
+    """A zero of the square system ``F``: Powell's hybrid Newton first, least squares as fallback."""
+    sol = scipy.optimize.root(F, v0, method="hybr", options={"xtol": 1e-14, "maxfev": max_nfev * 10})
+    best = sol.x
+    if not np.all(np.isfinite(best)) or np.max(np.abs(F(best))) > 1e-10:
+        ls = scipy.optimize.least_squares(F, v0, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=max_nfev,
+                                          method="trf", x_scale="jac")
+        if not np.all(np.isfinite(best)) or np.max(np.abs(F(ls.x))) < np.max(np.abs(F(best))):
+            best = ls.x
+    return best
+
+
+def _hold_residual(blocks, connections, x, t, held) -> float:
+    """Largest residual of the states not held; NoHoldError above 1e-6, naming the worst state."""
+    r = residual(blocks, connections, x, t)
+    live = [(n, i, abs(v[i])) for n, v in r.items() for i in range(v.size) if (n, i) not in held]
+    res = float(max((a[2] for a in live), default=0.0))
+    if not np.isfinite(res) or res > 1e-6:
+        worst = max(live, key=lambda a: a[2])
+        where = f"{worst[0]}.{blocks[worst[0]].state_labels[worst[1]]}"
+        raise NoHoldError(f"no steady state found near the guess: residual {res:.3g} at {where}", res, where)
+    return res
 
 
 # --------------------------------------------------------------------------- #
@@ -381,17 +394,7 @@ def block_steady_state(b: Any, u: Sequence[float], t: float, x_guess: Sequence[f
         return d if cont else d - xx
 
     r0 = res_of(x)
-    # a clock's update ignores the state and every input
-    moved = np.zeros(b.nstates, dtype=bool)
-    for j in range(b.nstates + b.ninputs):
-        xx, uu = x.copy(), u.copy()
-        if j < b.nstates:
-            xx[j] += 1e-3 * (1.0 + abs(x[j]))
-        else:
-            uu[j - b.nstates] += 1e-3 * (1.0 + abs(u[j - b.nstates]))
-        d = _call_step(b, t, np.ascontiguousarray(xx), np.ascontiguousarray(uu))
-        rr = d if cont else d - xx
-        moved |= np.abs(rr - r0) > 1e-12 * np.maximum(1.0, np.abs(r0))
+    moved = _responding_states(b, x, u, t, r0)
     free = [i for i in range(b.nstates) if moved[i] or abs(r0[i]) <= 1e-12]
     if not free:
         return x
@@ -412,6 +415,29 @@ def block_steady_state(b: Any, u: Sequence[float], t: float, x_guess: Sequence[f
         return x  # already at rest for these inputs (a later Gauss-Seidel sweep)
     if tg:
         starts.append(np.full(len(free), tg[0][1]) / sc)
+    x[free] = _best_fit(F, starts) * sc
+    return x
+
+
+def _responding_states(b: Any, x: np.ndarray, u: np.ndarray, t: float, r0: np.ndarray) -> np.ndarray:
+    """Mask of the states whose residual moves when a state or an input is nudged
+    (a clock's update ignores the state and every input: it never moves)."""
+    cont = b.kernel.dt == 0
+    moved = np.zeros(b.nstates, dtype=bool)
+    for j in range(b.nstates + b.ninputs):
+        xx, uu = x.copy(), u.copy()
+        if j < b.nstates:
+            xx[j] += 1e-3 * (1.0 + abs(x[j]))
+        else:
+            uu[j - b.nstates] += 1e-3 * (1.0 + abs(u[j - b.nstates]))
+        d = _call_step(b, t, np.ascontiguousarray(xx), np.ascontiguousarray(uu))
+        rr = d if cont else d - xx
+        moved |= np.abs(rr - r0) > 1e-12 * np.maximum(1.0, np.abs(r0))
+    return moved
+
+
+def _best_fit(F, starts: list[np.ndarray]) -> np.ndarray:
+    """The least-squares solution of ``F`` of lowest cost over ``starts`` (stops at a zero)."""
     best = None
     for v0 in starts:
         sol = scipy.optimize.least_squares(F, v0, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200)
@@ -419,8 +445,7 @@ def block_steady_state(b: Any, u: Sequence[float], t: float, x_guess: Sequence[f
             best = sol
         if best.cost < 1e-20:
             break
-    x[free] = best.x * sc
-    return x
+    return best.x
 
 
 def all_outputs(diagram: Any) -> list[str]:
@@ -632,6 +657,33 @@ def hold_point(
         No steady state, no mass for ``f_n``, or the plant's own indicator is
         >= 1 at the force the controller settles at (the real object slips).
     """
+    d, load, lr = _loaded(diagram, obj, mass, l_cog, params)
+    t_op = float(default_hold_time(d) if t is None else t)
+    if f_n is not None:
+        d = d.with_params({f"{load}.{lr['mass']}": mass_for_force(d, float(f_n), t_op)})
+    f_star = quasi_static_force(d, t_op)
+    # the controller settles at f*; if the *plant* is past its limit surface there
+    # the object cannot rest (the solver may still meet its tolerance at
+    # breakaway, where the sliding is that slow, or fail on it): no hold
+    s_plant = plant_indicator(d, f_star, t_op)
+    if s_plant >= 1.0:
+        raise NoHoldError(f"it slips: the plant's slippage indicator is {s_plant:.4f} >= 1 at the "
+                          f"{f_star:.4g} N the controller settles at (the object is past breakaway)")
+    blocks, conns, types = d.blocks, diagram_connections(d), _types(d)
+    op = solve(blocks, conns, _hold_guess(blocks, conns, types, f_star, t_op), t_op, source="solved")
+    op.info["f_star"] = f_star
+    fin = _first(d, roles.GRASP_FORCE)
+    op.info["f_n"] = float(op[f"{fin}.{role_of(types[fin], roles.GRASP_FORCE)}"]) if fin else f_star
+    op.info["S_plant"] = plant_indicator(d, op.info["f_n"], t_op)
+    op.info["mass"] = float(blocks[load].param_values[lr["mass"]]) if load else float("nan")
+    op.info["object"] = obj or "diagram"
+    return d, op
+
+
+def _loaded(diagram: Any, obj: str | None, mass: float | None, l_cog: float | None,
+            params: Mapping[str, Any] | None) -> tuple[Any, str | None, dict[str, str]]:
+    """The noiseless diagram with ``params``, the object and the load's mass and
+    lever set; the load block's name and its role map (``mass``, ``lever``)."""
     d = noiseless(diagram)
     if params:
         d = d.with_params(dict(params))
@@ -644,37 +696,20 @@ def hold_point(
         ch[f"{load}.{lr['lever']}"] = float(l_cog)
     if mass is not None:
         ch[f"{load}.{lr['mass']}"] = float(mass)
-    if ch:
-        d = d.with_params(ch)
-    t_op = float(default_hold_time(d) if t is None else t)
-    if f_n is not None:
-        d = d.with_params({f"{load}.{lr['mass']}": mass_for_force(d, float(f_n), t_op)})
-    f_star = quasi_static_force(d, t_op)
-    # the controller settles at f*; if the *plant* is past its limit surface there
-    # the object cannot rest (the solver may still meet its tolerance at
-    # breakaway, where the sliding is that slow, or fail on it): no hold
-    s_plant = plant_indicator(d, f_star, t_op)
-    if s_plant >= 1.0:
-        raise NoHoldError(f"it slips: the plant's slippage indicator is {s_plant:.4f} >= 1 at the "
-                          f"{f_star:.4g} N the controller settles at (the object is past breakaway)")
-    blocks = d.blocks
-    conns = diagram_connections(d)
+    return (d.with_params(ch) if ch else d), load, lr
+
+
+def _hold_guess(blocks, conns, types, f_star: float, t: float) -> dict[str, np.ndarray]:
+    """Every force-carrying block (role HOLD_FORCE) at ``f_star``, every other at rest
+    for its inputs: three Gauss-Seidel sweeps over the blocks."""
     x = {n: b.x0.copy() for n, b in blocks.items()}
-    types = _types(d)
     for _sweep in range(3):
         for n, b in blocks.items():
-            u, _ = evaluate(blocks, conns, x, t_op)
+            u, _ = evaluate(blocks, conns, x, t)
             seed = role_of(types[n], roles.HOLD_FORCE)
             targets = {seed: f_star} if seed else None
-            x[n] = block_steady_state(b, u[n], t_op, x[n], targets, use_residual=seed is None)
-    op = solve(blocks, conns, x, t_op, source="solved")
-    op.info["f_star"] = f_star
-    fin = _first(d, roles.GRASP_FORCE)
-    op.info["f_n"] = float(op[f"{fin}.{role_of(types[fin], roles.GRASP_FORCE)}"]) if fin else f_star
-    op.info["S_plant"] = plant_indicator(d, op.info["f_n"], t_op)
-    op.info["mass"] = float(blocks[load].param_values[lr["mass"]]) if load else float("nan")
-    op.info["object"] = obj or "diagram"
-    return d, op
+            x[n] = block_steady_state(b, u[n], t, x[n], targets, use_residual=seed is None)
+    return x
 
 
 # --------------------------------------------------------------------------- #

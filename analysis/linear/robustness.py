@@ -134,11 +134,23 @@ def batched_loop_margins(A, B, C, D, T: float, w: np.ndarray) -> dict[str, np.nd
     frequency response ``L`` on the grid.
     """
     A = np.asarray(A); B = np.asarray(B); C = np.asarray(C); D = np.asarray(D)
-    m, n = A.shape[0], A.shape[-1]
     w = np.asarray(w, dtype=float)
+    Lf = _batched_grid_response(A, B, C, D, T, w)
+    L = Lf[:, :-1]
+    out: dict[str, np.ndarray] = {}
+    out["pm"], out["w_c"] = _batched_phase_margin(A, B, C, D, T, w, L)
+    out["gm"], out["w_pc"] = _batched_gain_margin(A, B, C, D, T, w, L, Lf[:, -1])
+    out["Ms"] = np.max(1.0 / np.abs(1.0 + L), axis=1)
+    out["L"] = L
+    return out
+
+
+def _batched_grid_response(A, B, C, D, T: float, w: np.ndarray) -> np.ndarray:
+    """``L_k(e^{jωT})`` on ``w`` and, last, at the Nyquist frequency (z = -1 exactly: L is real there)."""
+    m, n = A.shape[0], A.shape[-1]
     wn = np.concatenate([w, [math.pi / T]])
     z = np.exp(1j * wn * T)
-    z[-1] = -1.0  # exactly: L is real at the Nyquist frequency
+    z[-1] = -1.0
     Lf = np.empty((m, wn.size), dtype=complex)
     eye = np.eye(n)
     for j0 in range(0, wn.size, 64):
@@ -148,13 +160,15 @@ def batched_loop_margins(A, B, C, D, T: float, w: np.ndarray) -> dict[str, np.nd
         Cb = np.broadcast_to(C.reshape(-1, 1, n), (m, 1, n))
         Db = np.broadcast_to(D.reshape(-1, 1), (m, 1))
         Lf[:, j0:j0 + zz.size] = (Cb[:, None] @ X)[..., 0, 0] + Db
-    L = Lf[:, :-1]
-    Lny = Lf[:, -1]
+    return Lf
+
+
+def _batched_phase_margin(A, B, C, D, T: float, w: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Phase margin (deg) at the first gain crossover (|L| falls through 1), solved exactly,
+    and that crossover (rad/s); inf without crossover, NaN when |L| > 1 up to Nyquist."""
+    m = L.shape[0]
     mag = np.abs(L)
-    ph = np.unwrap(np.angle(L), axis=1)
-    out: dict[str, np.ndarray] = {}
     r = np.arange(m)
-    # first gain crossover (|L| falls through 1), solved exactly
     cross = (mag[:, :-1] >= 1.0) & (mag[:, 1:] < 1.0)
     has = cross.any(axis=1)
     i = np.argmax(cross, axis=1)
@@ -166,10 +180,19 @@ def batched_loop_margins(A, B, C, D, T: float, w: np.ndarray) -> dict[str, np.nd
         p = np.degrees(np.mod(np.angle(Lk) + math.pi, 2 * math.pi))
         pm[has] = np.where(p > 180.0, p - 360.0, p)
         wc[has] = wk
-    out["pm"] = np.where(has, pm, np.where(mag[:, -1] > 1.0, np.nan, np.inf))  # nan: |L| > 1 to Nyquist
-    out["w_c"] = wc
-    # phase crossovers of any odd multiple of -180 deg, each solved exactly:
-    # angle(-L) is 0 there and continuous (its branch cut is on the positive axis)
+    return np.where(has, pm, np.where(mag[:, -1] > 1.0, np.nan, np.inf)), wc
+
+
+def _batched_gain_margin(A, B, C, D, T: float, w: np.ndarray, L: np.ndarray,
+                         Lny: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gain margin (factor; inf without phase crossover) and its phase crossover (rad/s).
+
+    Phase crossovers of any odd multiple of -180 deg are each solved exactly:
+    angle(-L) is 0 there and continuous (its branch cut is on the positive axis).
+    The Nyquist frequency counts when L is real and negative there.
+    """
+    m = L.shape[0]
+    ph = np.unwrap(np.angle(L), axis=1)
     kk = np.floor((ph - math.pi) / (2 * math.pi))
     pr, pi_ = np.nonzero(kk[:, 1:] != kk[:, :-1])
     # the reported crossover is the one whose |L| is closest to 1 in log (the
@@ -187,11 +210,8 @@ def batched_loop_margins(A, B, C, D, T: float, w: np.ndarray) -> dict[str, np.nd
     wpc = np.where(ny, math.pi / T, wpc)
     inv_gm = np.where(ny, np.abs(Lny), inv_gm)
     with np.errstate(divide="ignore"):
-        out["gm"] = np.where(inv_gm > 0, 1.0 / np.where(inv_gm > 0, inv_gm, 1.0), np.inf)
-    out["w_pc"] = wpc
-    out["Ms"] = np.max(1.0 / np.abs(1.0 + L), axis=1)
-    out["L"] = L
-    return out
+        gm = np.where(inv_gm > 0, 1.0 / np.where(inv_gm > 0, inv_gm, 1.0), np.inf)
+    return gm, wpc
 
 
 # --------------------------------------------------------------------------- #
@@ -292,21 +312,12 @@ def gain_map(
     KP, KI = np.meshgrid(kp, ki, indexing="ij")
     pts = np.column_stack([KP.ravel(), KI.ravel()])
     aff = _affine_pi(diagram, op, name, kp0, ki0)
-    base = ld.blocks[name]
     res = {k: np.empty(len(pts)) for k in ("radius", "pm", "gm", "w_c", "w_pc", "Ms")}
     with Progress(len(pts), "sweep (k_p, k_i)", progress) as bar:  # closed on errors too
         w = None
         for s in range(0, len(pts), chunk):
             P = pts[s:s + chunk]
-            if aff is not None:
-                L00, d = aff
-                mats = {m: d[m][0][None] + (P[:, 0] - kp0)[:, None, None] * d[m][1][None]
-                        + (P[:, 1] - ki0)[:, None, None] * d[m][2][None] for m in "ABCD"}
-                blk = LinearBlock(name, base.type, base.dt, mats["A"], mats["B"], mats["C"], mats["D"],
-                                  base.inputs, base.outputs, L00.states)
-            else:  # not affine (e.g. a saturated PI): rebuild every point
-                blk = _stack([_relinearize(diagram, op, name, {"k_p": a, "k_i": b}) for a, b in P])
-            over = {name: blk}
+            over = {name: _pi_batch(diagram, op, name, ld.blocks[name], aff, P, (kp0, ki0))}
             Phi, _ = ld.monodromy(override=over, batch=(len(P),))
             res["radius"][s:s + len(P)] = spectral_radius(Phi)
             A, B, C, D, T = ld.sampled_loop(opening_s, override=over, batch=(len(P),), raw=True)
@@ -323,6 +334,20 @@ def gain_map(
     out.update(kp=kp, ki=ki, opening=opening_s, paper=(kp0, ki0), points=len(pts),
                seconds=time.perf_counter() - t0, affine=aff is not None, period=T)
     return out
+
+
+def _pi_batch(diagram: Any, op: Any, name: str, base: LinearBlock, aff, P: np.ndarray,
+              k0: tuple[float, float]) -> LinearBlock:
+    """The PI's linear block at each gain pair of ``P`` (rows k_p, k_i), stacked on a
+    batch axis: from its affine form around the diagram's gains ``k0`` when it has
+    one, else relinearised point by point (e.g. a saturated PI)."""
+    if aff is None:
+        return _stack([_relinearize(diagram, op, name, {"k_p": a, "k_i": b}) for a, b in P])
+    L00, d = aff
+    mats = {m: d[m][0][None] + (P[:, 0] - k0[0])[:, None, None] * d[m][1][None]
+            + (P[:, 1] - k0[1])[:, None, None] * d[m][2][None] for m in "ABCD"}
+    return LinearBlock(name, base.type, base.dt, mats["A"], mats["B"], mats["C"], mats["D"],
+                       base.inputs, base.outputs, L00.states)
 
 
 # --------------------------------------------------------------------------- #
@@ -503,36 +528,47 @@ def uncertainty(
     m0 = op0.info["mass"]
     slider = _first(d0, roles.PLANT)
     load = _first(d0, roles.LOAD)
-    rows = []
     combos = [(a, b, c) for a in mu for b in beta_a for c in mass]
-    keys = ("gm_db", "pm", "w_c", "delay_margin", "disk_alpha", "Ms", "stable")
+    rows = []
     with Progress(len(combos), "uncertainty", progress) as bar:
         for a, b, c in combos:
             ch = {f"{slider}.mu": c0.mu * a, f"{slider}.beta_a": c0.beta_a * b, f"{load}.mass": m0 * c}
-            dc = d0.with_params(ch)
-            # the real object at the force the controller settles at (its own model)
-            f_star = opm.quasi_static_force(dc, op0.t)
-            s_true = opm.plant_indicator(dc, f_star, op0.t)
-            row = {"mu_factor": a, "beta_a_factor": b, "mass_factor": c, "f_n": f_star, "S_true": s_true}
-            try:
-                d, op = opm.hold_point(d0, params=ch, t=op0.t)  # NoHoldError where S_true >= 1
-            except opm.NoHoldError as e:
-                why = str(e)
-                rows.append({**row, "hold": False, "reason": f"no hold ({why})",
-                             **{k: (False if k == "stable" else math.nan) for k in keys}})
-                bar.update()
-                continue
-            loops, ld, _ = _loops_at(d, op, [opening], kinds=("sampled",), kinks=kinks)
-            r = loops[(opening, "sampled")]
-            rows.append({**row, "f_n": op.info["f_n"], "hold": True, **{k: r.margins[k] for k in keys}})
+            row = {"mu_factor": a, "beta_a_factor": b, "mass_factor": c}
+            rows.append(_corner(d0, op0.t, ch, row, opening, kinks))
             bar.update()
+    return {"rows": rows, "worst": _worst_corners(rows), "nominal_mass": m0, "object": obj or "diagram", "f_n": f_n,
+            "opening": opening, "kinks": kinks}
+
+
+_CORNER_KEYS = ("gm_db", "pm", "w_c", "delay_margin", "disk_alpha", "Ms", "stable")
+
+
+def _corner(d0: Any, t: float, ch: Mapping[str, float], row: dict, opening: str, kinks: str) -> dict[str, Any]:
+    """One corner of :func:`uncertainty`: the plant changed by ``ch``, its hold and margins
+    (or ``hold`` False with the reason, NaN margins)."""
+    dc = d0.with_params(ch)
+    # the real object at the force the controller settles at (its own model)
+    f_star = opm.quasi_static_force(dc, t)
+    row = {**row, "f_n": f_star, "S_true": opm.plant_indicator(dc, f_star, t)}
+    try:
+        d, op = opm.hold_point(d0, params=ch, t=t)  # NoHoldError where S_true >= 1
+    except opm.NoHoldError as e:
+        return {**row, "hold": False, "reason": f"no hold ({e})",
+                **{k: (False if k == "stable" else math.nan) for k in _CORNER_KEYS}}
+    loops, _, _ = _loops_at(d, op, [opening], kinds=("sampled",), kinks=kinks)
+    r = loops[(opening, "sampled")]
+    return {**row, "f_n": op.info["f_n"], "hold": True, **{k: r.margins[k] for k in _CORNER_KEYS}}
+
+
+def _worst_corners(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The worst of each margin over the stable corners that hold, and the corners without a hold."""
     held = [r for r in rows if r["hold"]]
 
     def worst(key, fun):
         vals = [r[key] for r in held if r["stable"] and not math.isnan(r[key])]
         return fun(vals) if vals else math.nan
 
-    summary = {
+    return {
         "pm": worst("pm", min),
         "gm_db": worst("gm_db", min),
         "delay_margin": worst("delay_margin", min),
@@ -544,8 +580,6 @@ def uncertainty(
                     for r in rows if not r["hold"]],
         "S_true_max": max(r["S_true"] for r in rows),
     }
-    return {"rows": rows, "worst": summary, "nominal_mass": m0, "object": obj or "diagram", "f_n": f_n,
-            "opening": opening, "kinks": kinks}
 
 
 def _has(d, role) -> bool:
