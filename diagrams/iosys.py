@@ -57,17 +57,10 @@ def to_iosys(
         An unknown signal in ``inputs`` or ``outputs``.
     """
     blocks = diagram.build_blocks(continuous=True)
-    cut = []
-    for s in inputs:
-        m = _SIG.match(s) if isinstance(s, str) else None
-        if not m or m.group(1) not in blocks or m.group(2) not in blocks[m.group(1)].input_labels:
-            raise DiagramError(diagram.source, None, "inputs", f"{s!r} is not an input 'block.signal' of the diagram")
-        cut.append((m.group(1), m.group(2)))
+    cut = [_signal(diagram, blocks, s, "inputs") for s in inputs]
     outs = list(diagram.log) if outputs is None else list(outputs)
     for s in outs:
-        m = _SIG.match(s) if isinstance(s, str) else None
-        if not m or m.group(1) not in blocks or m.group(2) not in blocks[m.group(1)].output_labels:
-            raise DiagramError(diagram.source, None, "outputs", f"{s!r} is not an output 'block.signal' of the diagram")
+        _signal(diagram, blocks, s, "outputs")
     connections = [
         [f"{dst}.{dsig}", f"{c.src}.{c.src_signal}"]
         for (dst, dsig), c in diagram.drivers.items()
@@ -95,3 +88,13 @@ def to_iosys(
     if sys.x0.size != sys.nstates:  # pragma: no cover - python-control changed its state layout
         raise RuntimeError("to_iosys: initial state does not match the interconnection's states")
     return sys
+
+
+def _signal(diagram: Diagram, blocks: dict, s: object, kind: str) -> tuple[str, str]:
+    """(block, signal) of ``s``, an input (``kind="inputs"``) or output of the diagram's blocks."""
+    m = _SIG.match(s) if isinstance(s, str) else None
+    labels = "input_labels" if kind == "inputs" else "output_labels"
+    if not m or m.group(1) not in blocks or m.group(2) not in getattr(blocks[m.group(1)], labels):
+        raise DiagramError(diagram.source, None, kind,
+                           f"{s!r} is not an {kind[:-1]} 'block.signal' of the diagram")
+    return m.group(1), m.group(2)

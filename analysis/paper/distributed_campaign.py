@@ -245,14 +245,7 @@ def distributed_campaign(n_manoeuvres: int = 1342, seed: int = 0, *, truth: dict
     cp = contact_from(pv, kw)
     sen = _sensor_factory(seed=int(seed)) if noise else _sensor_factory(std_f_t=0.0, std_tau=0.0, std_f_n=0.0)
     d = design_ if design_ is not None else design(n_manoeuvres, seed, **design_kw)
-    m = d.f_n0.size
-    # beyond |c~| = 1.5 the peak ω falls as 1.5/|c~|: the contact centre then slides at
-    # most as fast as at c~ = 1.5 (the reduced campaign's saturated translation); a
-    # translation at ω_peak c~ ρ would need kN against Table 1's β_A
-    w_pk = d.sign_omega * d.omega_peak * np.minimum(1.0, 1.5 / np.abs(d.c_tilde))
-    loads = np.array([steady_load(plant, d.f_n0[j], d.c_tilde[j], w_pk[j]) for j in range(m)])
-    f_dir = np.ascontiguousarray(loads[:, 0])
-    tau_dir = np.ascontiguousarray(loads[:, 1])
+    f_dir, tau_dir = _directions(plant, d)
     dur = T_REST0 + d.t_ramp + T_HOLD + T_RELEASE + T_REST1
     n_samples = np.floor(dur / dt + 1e-9).astype(np.int64) + 1
     starts = np.concatenate([[0], np.cumsum(n_samples)]).astype(np.int64)
@@ -263,13 +256,7 @@ def distributed_campaign(n_manoeuvres: int = 1342, seed: int = 0, *, truth: dict
               plant.kernel.x0, sen.kernel.p, *arrays)
     sim_s = time.perf_counter() - t0
     ft, tau, fn, w, ct, speed, rho, rate, slide = arrays
-    t = np.empty(n)
-    man = np.empty(n, dtype=np.int64)
-    t_start = 0.0
-    for j in range(m):
-        t[starts[j]:starts[j + 1]] = t_start + np.arange(n_samples[j]) * dt
-        man[starts[j]:starts[j + 1]] = j
-        t_start += n_samples[j] * dt
+    t, man = _clock(n_samples, starts, dt)
     meta = {f"truth.{k}": float(getattr(cp, k)) for k in PARAM_NAMES}
     meta["truth.zeta"] = float(cp.zeta)
     meta.update({"plant_cells": float(pv["cells"]), "plant_substeps": float(pv["substeps"]),
@@ -281,3 +268,28 @@ def distributed_campaign(n_manoeuvres: int = 1342, seed: int = 0, *, truth: dict
     falling = np.repeat(d.fall > 0, n_samples)
     return camp, Extras(c_tilde=ct, speed=speed, rho=rho, f_n_rate=rate, slide=slide, falling=falling)
 
+
+def _directions(plant, d: Design) -> tuple[np.ndarray, np.ndarray]:
+    """Per manoeuvre, the steady (f_t, tau) that slide the plant at its peak velocity.
+
+    Beyond |c~| = 1.5 the peak ω falls as 1.5/|c~|: the contact centre then slides at
+    most as fast as at c~ = 1.5 (the reduced campaign's saturated translation); a
+    translation at ω_peak c~ ρ would need kN against Table 1's β_A.
+    """
+    w_pk = d.sign_omega * d.omega_peak * np.minimum(1.0, 1.5 / np.abs(d.c_tilde))
+    loads = np.array([steady_load(plant, d.f_n0[j], d.c_tilde[j], w_pk[j]) for j in range(d.f_n0.size)])
+    return np.ascontiguousarray(loads[:, 0]), np.ascontiguousarray(loads[:, 1])
+
+
+def _clock(n_samples: np.ndarray, starts: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Time stamps (s, manoeuvres back to back, each starting where the previous ended)
+    and the manoeuvre index of every sample."""
+    n = int(starts[-1])
+    t = np.empty(n)
+    man = np.empty(n, dtype=np.int64)
+    t_start = 0.0
+    for j in range(n_samples.size):
+        t[starts[j]:starts[j + 1]] = t_start + np.arange(n_samples[j]) * dt
+        man[starts[j]:starts[j + 1]] = j
+        t_start += n_samples[j] * dt
+    return t, man

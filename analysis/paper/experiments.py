@@ -382,63 +382,86 @@ def summary_rows(measures: dict[str, Any], errors: dict[str, str] | None = None)
     displacements, quasi-static forces are ours).
     """
     rows: list[dict[str, Any]] = []
-
-    def add(exp: str, q: str, unit: str, paper: float | None, sim: float | None, note: str = ""):
-        note = note or _NOTES.get(f"{exp}.{q}", "")
-        rows.append({"experiment": exp, "quantity": q, "unit": unit, "paper": paper,
-                     "sim": None if sim is None else float(sim), "rel_diff": _rel(paper, sim), "note": note})
-
     for e in EXPERIMENTS:
         for c in e.cases:
             if errors and c.key in errors:
-                add(c.key, "run", "", None, None, f"simulation failed: {errors[c.key]}")
+                rows.append(_row(c.key, "run", "", None, None, f"simulation failed: {errors[c.key]}"))
             if c.key not in measures:
-                # the paper's numbers stay in the table (with their notes), unmatched
-                pre = "" if len(e.cases) == 1 else f"{c.key}."
-                units = {"f_n": "N", "S": "1", "c_tilde": "1", "f_t": "N", "tau": "N*m", "t_pivot_start": "s",
-                         "t_pivot_end": "s", "c_tilde_end": "1"}
-                for q, unit in units.items():
-                    v = e.paper.get(pre + q, e.paper.get(q) if not pre or q == "S" else None)
-                    if v is not None:
-                        add(c.key, q, unit, v, None)
+                rows += _unmatched_rows(e, c)
                 continue
-            m = measures[c.key]
-            h = m["hold"]
-            pre = "" if len(e.cases) == 1 else f"{c.key}."
-            pv = (lambda k: e.paper.get(pre + k, e.paper.get(k))) if pre else e.paper.get
-            add(c.key, "f_n", "N", pv("f_n"), h["f_n"])
-            add(c.key, "S", "1", e.paper.get("S"), h["S"], f"std {h['S_std']:.3g} over the hold window")
-            add(c.key, "c_tilde", "1", pv("c_tilde"), h["c_tilde"])
-            if pv("f_t") is not None:
-                add(c.key, "f_t", "N", pv("f_t"), h["f_t"], "the paper's load (input of the design)")
-            if pv("tau") is not None:
-                add(c.key, "tau", "N*m", pv("tau"), h["tau"], "the paper's load (input of the design)")
-            add(c.key, "f_n_qs", "N", None, h["f_n_qs"], f"quasi-static force of the load; sim f_n off by "
-                f"{100 * h['qs_rel_err']:+.2f} %")
-            add(c.key, "slip", "m", None, h["slip"], "contact-centre translation, lift start to end of hold")
-            add(c.key, "omega_peak_lift", "rad/s", None, m["omega_peak_lift"],
-                f"paper: figure only; peak S {m['S_peak_lift']:.3g}, peak f_n {m['f_n_peak_lift']:.3g} N")
-            if "omega_peak_dist" in m:
-                add(c.key, "omega_peak_dist", "rad/s", None, m["omega_peak_dist"], "paper: figure only")
-            if "pivot" in m and m["pivot"].get("pivoted"):
-                p = m["pivot"]
-                add(c.key, "t_pivot_start", "s", e.paper.get("t_pivot_start"), p["t_pivot_start"])
-                add(c.key, "t_pivot_end", "s", e.paper.get("t_pivot_end"), p.get("t_pivot_end"))
-                add(c.key, "c_tilde_end", "1", e.paper.get("c_tilde_end"), p["c_tilde_end"],
-                    "the paper's threshold: pivoting ends when c~ > 1")
-                if "decay_time_constant" in p:
-                    add(c.key, "pivot_decay_tau", "s", None, p["decay_time_constant"],
-                        f"exponential fit of f_n during pivoting, R^2 = {p.get('decay_r2', math.nan):.4f}")
-                add(c.key, "phi_end", "deg", None, p["phi_end_deg"],
-                    f"CoG lever angle from the vertical, {p['phi_start_deg']:.1f} deg at the start")
-            if "post_hold" in m:
-                ph = m["post_hold"]
-                add(c.key, "post_pivot_f_n", "N", None, ph["f_n"],
-                    f"hold after pivoting: S {ph['S']:.3f}, quasi-static {ph['f_n_qs']:.3f} N "
-                    f"({100 * ph['qs_rel_err']:+.2f} %)")
+            rows += _hold_rows(e, c, measures[c.key])
+            rows += _pivot_rows(e, c, measures[c.key])
         if e.key == "exp4" and {"exp4_full", "exp4_empty"} <= set(measures):
             ratio = measures["exp4_full"]["hold"]["f_n"] / measures["exp4_empty"]["hold"]["f_n"]
-            add("exp4", "ratio", "1", e.paper.get("ratio"), ratio)
+            rows.append(_row("exp4", "ratio", "1", e.paper.get("ratio"), ratio))
+    return rows
+
+
+def _row(exp: str, q: str, unit: str, paper: float | None, sim: float | None, note: str = "") -> dict[str, Any]:
+    note = note or _NOTES.get(f"{exp}.{q}", "")
+    return {"experiment": exp, "quantity": q, "unit": unit, "paper": paper,
+            "sim": None if sim is None else float(sim), "rel_diff": _rel(paper, sim), "note": note}
+
+
+def _paper_value(e: Experiment, c: Case):
+    """The paper's number of a quantity for case ``c`` (``<case>.<q>`` first when the
+    experiment has several cases, then the experiment's own)."""
+    pre = "" if len(e.cases) == 1 else f"{c.key}."
+    return (lambda k: e.paper.get(pre + k, e.paper.get(k))) if pre else e.paper.get
+
+
+def _unmatched_rows(e: Experiment, c: Case) -> list[dict[str, Any]]:
+    """A case without measures: the paper's numbers stay in the table (with their notes), unmatched."""
+    pre = "" if len(e.cases) == 1 else f"{c.key}."
+    units = {"f_n": "N", "S": "1", "c_tilde": "1", "f_t": "N", "tau": "N*m", "t_pivot_start": "s",
+             "t_pivot_end": "s", "c_tilde_end": "1"}
+    rows = []
+    for q, unit in units.items():
+        v = e.paper.get(pre + q, e.paper.get(q) if not pre or q == "S" else None)
+        if v is not None:
+            rows.append(_row(c.key, q, unit, v, None))
+    return rows
+
+
+def _hold_rows(e: Experiment, c: Case, m: dict[str, Any]) -> list[dict[str, Any]]:
+    """The hold of case ``c``: f_n, S, c~, the load, the quasi-static force, slip, ω̂ peaks."""
+    h, pv, k = m["hold"], _paper_value(e, c), c.key
+    rows = [_row(k, "f_n", "N", pv("f_n"), h["f_n"]),
+            _row(k, "S", "1", e.paper.get("S"), h["S"], f"std {h['S_std']:.3g} over the hold window"),
+            _row(k, "c_tilde", "1", pv("c_tilde"), h["c_tilde"])]
+    if pv("f_t") is not None:
+        rows.append(_row(k, "f_t", "N", pv("f_t"), h["f_t"], "the paper's load (input of the design)"))
+    if pv("tau") is not None:
+        rows.append(_row(k, "tau", "N*m", pv("tau"), h["tau"], "the paper's load (input of the design)"))
+    rows.append(_row(k, "f_n_qs", "N", None, h["f_n_qs"], f"quasi-static force of the load; sim f_n off by "
+                     f"{100 * h['qs_rel_err']:+.2f} %"))
+    rows.append(_row(k, "slip", "m", None, h["slip"], "contact-centre translation, lift start to end of hold"))
+    rows.append(_row(k, "omega_peak_lift", "rad/s", None, m["omega_peak_lift"],
+                     f"paper: figure only; peak S {m['S_peak_lift']:.3g}, peak f_n {m['f_n_peak_lift']:.3g} N"))
+    if "omega_peak_dist" in m:
+        rows.append(_row(k, "omega_peak_dist", "rad/s", None, m["omega_peak_dist"], "paper: figure only"))
+    return rows
+
+
+def _pivot_rows(e: Experiment, c: Case, m: dict[str, Any]) -> list[dict[str, Any]]:
+    """Pivoting (start, end, final c~, the f_n decay, the lever angle) and the hold after it."""
+    rows, k = [], c.key
+    if "pivot" in m and m["pivot"].get("pivoted"):
+        p = m["pivot"]
+        rows.append(_row(k, "t_pivot_start", "s", e.paper.get("t_pivot_start"), p["t_pivot_start"]))
+        rows.append(_row(k, "t_pivot_end", "s", e.paper.get("t_pivot_end"), p.get("t_pivot_end")))
+        rows.append(_row(k, "c_tilde_end", "1", e.paper.get("c_tilde_end"), p["c_tilde_end"],
+                         "the paper's threshold: pivoting ends when c~ > 1"))
+        if "decay_time_constant" in p:
+            rows.append(_row(k, "pivot_decay_tau", "s", None, p["decay_time_constant"],
+                             f"exponential fit of f_n during pivoting, R^2 = {p.get('decay_r2', math.nan):.4f}"))
+        rows.append(_row(k, "phi_end", "deg", None, p["phi_end_deg"],
+                         f"CoG lever angle from the vertical, {p['phi_start_deg']:.1f} deg at the start"))
+    if "post_hold" in m:
+        ph = m["post_hold"]
+        rows.append(_row(k, "post_pivot_f_n", "N", None, ph["f_n"],
+                         f"hold after pivoting: S {ph['S']:.3f}, quasi-static {ph['f_n_qs']:.3f} N "
+                         f"({100 * ph['qs_rel_err']:+.2f} %)"))
     return rows
 
 

@@ -92,17 +92,11 @@ def replay_diagram(diagram: diagrams.Diagram | str, recording: Recording, *, rat
     d = diagrams.load(diagram) if not isinstance(diagram, diagrams.Diagram) else diagram
     if params:
         d = d.with_params(dict(params))
-    sensor, fsum = _one(d, "sensor"), _one(d, "grasp_sum")
-    keep = _upstream(d, fsum, stop=sensor)
-    plant_side = [n for n in keep if d.blocks[n].kernel.dt == 0 and d.blocks[n].nstates > 0]
-    if plant_side:
-        raise ValueError(
-            f"{d.source}: the force reference depends on {', '.join(plant_side)} other than through the "
-            f"sensor '{sensor}': it cannot be replayed from a log"
-        )
+    sensor, keep = _estimator_side(d)
     missing = [s for s in ("f_t", "tau", "f_n") if s not in recording]
     if missing:
-        raise RecordingError(f"missing signal(s) {', '.join(missing)} (has {', '.join(recording.names)})", where=recording.source)
+        raise RecordingError(f"missing signal(s) {', '.join(missing)} (has {', '.join(recording.names)})",
+                             where=recording.source)
     raw = d.to_dict()
     dt = float(d.blocks[sensor].kernel.dt)
     blocks = {n: raw["blocks"][n] for n in keep}
@@ -113,16 +107,7 @@ def replay_diagram(diagram: diagrams.Diagram | str, recording: Recording, *, rat
         for b in blocks.values():
             if b.get("dt"):
                 b["dt"] = dt
-    conns, fed = [], []
-    for c in d.connections:
-        if c.dst in blocks and c.src in blocks:
-            conns.append(str(c))
-        elif c.dst in blocks and c.src == sensor:
-            if c.src_signal not in SENSOR_SIGNALS:
-                raise ValueError(f"{d.source}: '{c}' reads sensor output '{c.src_signal}', which a wrench log does not hold")
-            fed.append((SENSOR_SIGNALS[c.src_signal], f"{c.dst}.{c.dst_signal}"))
-        elif c.dst in blocks:
-            raise ValueError(f"{d.source}: '{c}' feeds the estimator from '{c.src}', which replay leaves out")
+    conns, fed = _cut_connections(d, blocks, sensor)
     # placeholders make the cut a valid diagram; add_block then drives the same
     # inputs from the recording (the placeholders end up driving nothing)
     for k, (sig, dst) in enumerate(fed):
@@ -144,6 +129,36 @@ def replay_diagram(diagram: diagrams.Diagram | str, recording: Recording, *, rat
     drop = [f"hold{k}.y -> {dst}" for k, (_, dst) in enumerate(fed)]
     out = base.add_block("log", log, [f"log.{sig} -> {dst}" for sig, dst in fed], remove=drop)
     return out.replace(log=["log", *keep])
+
+
+def _estimator_side(d: diagrams.Diagram) -> tuple[str, list[str]]:
+    """The sensor block and the blocks between it and the grasp-force sum (estimator and
+    controller); ValueError when the force reference also depends on the plant."""
+    sensor, fsum = _one(d, "sensor"), _one(d, "grasp_sum")
+    keep = _upstream(d, fsum, stop=sensor)
+    plant_side = [n for n in keep if d.blocks[n].kernel.dt == 0 and d.blocks[n].nstates > 0]
+    if plant_side:
+        raise ValueError(
+            f"{d.source}: the force reference depends on {', '.join(plant_side)} other than through the "
+            f"sensor '{sensor}': it cannot be replayed from a log"
+        )
+    return sensor, keep
+
+
+def _cut_connections(d: diagrams.Diagram, blocks: Mapping[str, Any], sensor: str) -> tuple[list[str], list[tuple[str, str]]]:
+    """The connections among ``blocks``, and (log signal, ``"block.input"``) for each
+    input the sensor fed (a wrench log feeds them instead)."""
+    conns, fed = [], []
+    for c in d.connections:
+        if c.dst in blocks and c.src in blocks:
+            conns.append(str(c))
+        elif c.dst in blocks and c.src == sensor:
+            if c.src_signal not in SENSOR_SIGNALS:
+                raise ValueError(f"{d.source}: '{c}' reads sensor output '{c.src_signal}', which a wrench log does not hold")
+            fed.append((SENSOR_SIGNALS[c.src_signal], f"{c.dst}.{c.dst_signal}"))
+        elif c.dst in blocks:
+            raise ValueError(f"{d.source}: '{c}' feeds the estimator from '{c.src}', which replay leaves out")
+    return conns, fed
 
 
 @dataclass

@@ -178,14 +178,10 @@ def _envelope_forces(text):
 
 
 def _analyze(args, out, final, forces) -> int:
-    import re
-    from pathlib import Path
-
-    from slipsim.analysis.linear import fig_analysis as fa
     from slipsim.analysis.linear.loops import loop_table
     from slipsim.analysis.linear.operating_point import NoHoldError
     from slipsim.analysis.linear.report import write_json
-    from slipsim.analysis.linear.robustness import envelope, rate_comparison, types_of, uncertainty
+    from slipsim.analysis.linear.robustness import rate_comparison, types_of
 
     try:
         d, op = operating_point_from_args(args)
@@ -193,50 +189,18 @@ def _analyze(args, out, final, forces) -> int:
         write_json(out / "margins.json", {"file": str(args.file), "hold": False, "reason": str(e)})
         print(f"no hold: {e}; nothing to linearise (wrote {final}/margins.json)")
         return 0
-    types = types_of(d)
     rules = ("regularized", "plus", "minus") if args.kinks == "all" else (args.kinks,)
     openings = args.open or ["f_ref"]
-    lds, per_open, loops = _loops(d, op, openings, rules, types)
-    ld0 = lds[rules[0]][0]
-    report = {"file": str(args.file), "hold": True, "operating_point": op.as_dict(),
-              "sign_convention": "L = -dv/dw at the opening src.out -> dst.in (negative feedback: w = -L w)",
-              "removed_states": ld0.removed_states, "nonsmooth": [e.as_dict() for e in ld0.nonsmooth],
-              "loops": loops}
-    jumps = sorted({f"{e.block}.{e.row}/{e.col}" for e in ld0.nonsmooth if e.kind == "jump"})
-    if jumps:
-        report["warnings"] = [
-            "the hold sits on a discontinuity (a sign that flips with the perturbation, e.g. the CoR sign "
-            "of (13) at zero torque): the linear model holds only for perturbations that keep that sign; "
-            "jumps at " + ", ".join(jumps)]
+    lds, per_open, loops = _loops(d, op, openings, rules, types_of(d))
+    report = _report(args, op, lds[rules[0]][0], loops)
     write_json(out / "margins.json", report)  # the results first; figures and extras follow
     print(f"hold: f_n = {_fn(op):.4g} N (residual {op.residual:.1e}); "
           f"removed decoupled states: {', '.join(report['removed_states']) or 'none'}")
     print(loop_table([r for o in openings for k in rules for r in per_open[o][0][k]]))
-    for o in openings:
-        per, worst = per_open[o]
-        tag = re.sub(r"[^A-Za-z0-9_]+", "_", o).strip("_")
-        shown = per[worst.kinks]
-        title = (f"{Path(args.file).stem}: opening {shown[0].opening}, hold f_n = {_fn(op):.3g} N, "
-                 f"|.| slope: {worst.kinks}" + (" (the worst rule)" if len(rules) > 1 else ""))
-        fa.bode_figure(shown, out / f"bode_{tag}.png", title=title)
-        fa.nyquist_figure(shown, out / f"nyquist_{tag}.png", title=title)
-        fa.sensitivity_figure(shown, out / f"sensitivity_{tag}.png", title=title)
+    _loop_figures(args, op, openings, rules, per_open, out)
     report["rates"] = rate_comparison(d, op, openings=[o for o in openings if o != "omega_hat"] or ["f_ref"])
     write_json(out / "margins.json", report)
-    if forces:
-        rows = envelope(d, forces=forces, l_cog=args.l_cog, t=op.t, openings=[openings[0]],
-                        kinks=per_open[openings[0]][1].kinks)
-        write_json(out / "envelope.json", rows)
-        fa.envelope_figure(rows, out / "envelope.png", opening=openings[0])
-        missing = [r for r in rows if not r["hold"]]
-        print(f"envelope: {len(rows)} holds sought, {len(missing)} without a hold"
-              + "".join(f"\n  no hold: {r['object']} at {r['f_n']:g} N ({r['reason']})" for r in missing))
-    if args.uncertainty:
-        u = uncertainty(d, obj=args.object, f_n=float(_fn(op)), l_cog=args.l_cog, t=op.t, opening=openings[0],
-                        kinks=per_open[openings[0]][1].kinks)
-        write_json(out / "uncertainty.json", u)
-        fa.uncertainty_figure(u, out / "uncertainty.png")
-        print(uncertainty_table(u))
+    _extras(args, d, op, forces, openings[0], per_open[openings[0]][1].kinks, out)
     report["figures"] = sorted(p.name for p in out.glob("*.png"))
     write_json(out / "margins.json", report)
     neutral = max((r.margins.get("neutral_modes", 0) for o in openings for k in rules for r in per_open[o][0][k]),
@@ -248,6 +212,60 @@ def _analyze(args, out, final, forces) -> int:
         print(f"warning: {w}")
     print(f"wrote {final}/margins.json and Bode/Nyquist/sensitivity PNGs")
     return 0
+
+
+def _report(args, op, ld0, loops) -> dict:
+    """margins.json before the figures: the hold, the loops, the non-smooth points met."""
+    report = {"file": str(args.file), "hold": True, "operating_point": op.as_dict(),
+              "sign_convention": "L = -dv/dw at the opening src.out -> dst.in (negative feedback: w = -L w)",
+              "removed_states": ld0.removed_states, "nonsmooth": [e.as_dict() for e in ld0.nonsmooth],
+              "loops": loops}
+    jumps = sorted({f"{e.block}.{e.row}/{e.col}" for e in ld0.nonsmooth if e.kind == "jump"})
+    if jumps:
+        report["warnings"] = [
+            "the hold sits on a discontinuity (a sign that flips with the perturbation, e.g. the CoR sign "
+            "of (13) at zero torque): the linear model holds only for perturbations that keep that sign; "
+            "jumps at " + ", ".join(jumps)]
+    return report
+
+
+def _loop_figures(args, op, openings, rules, per_open, out) -> None:
+    """Bode, Nyquist and sensitivity figures per opening, for its worst kink rule."""
+    import re
+    from pathlib import Path
+
+    from slipsim.analysis.linear import fig_analysis as fa
+
+    for o in openings:
+        per, worst = per_open[o]
+        tag = re.sub(r"[^A-Za-z0-9_]+", "_", o).strip("_")
+        shown = per[worst.kinks]
+        title = (f"{Path(args.file).stem}: opening {shown[0].opening}, hold f_n = {_fn(op):.3g} N, "
+                 f"|.| slope: {worst.kinks}" + (" (the worst rule)" if len(rules) > 1 else ""))
+        fa.bode_figure(shown, out / f"bode_{tag}.png", title=title)
+        fa.nyquist_figure(shown, out / f"nyquist_{tag}.png", title=title)
+        fa.sensitivity_figure(shown, out / f"sensitivity_{tag}.png", title=title)
+
+
+def _extras(args, d, op, forces, opening, kinks, out) -> None:
+    """--envelope and --uncertainty: their JSON, figure and table."""
+    from slipsim.analysis.linear import fig_analysis as fa
+    from slipsim.analysis.linear.report import write_json
+    from slipsim.analysis.linear.robustness import envelope, uncertainty
+
+    if forces:
+        rows = envelope(d, forces=forces, l_cog=args.l_cog, t=op.t, openings=[opening], kinks=kinks)
+        write_json(out / "envelope.json", rows)
+        fa.envelope_figure(rows, out / "envelope.png", opening=opening)
+        missing = [r for r in rows if not r["hold"]]
+        print(f"envelope: {len(rows)} holds sought, {len(missing)} without a hold"
+              + "".join(f"\n  no hold: {r['object']} at {r['f_n']:g} N ({r['reason']})" for r in missing))
+    if args.uncertainty:
+        u = uncertainty(d, obj=args.object, f_n=float(_fn(op)), l_cog=args.l_cog, t=op.t, opening=opening,
+                        kinks=kinks)
+        write_json(out / "uncertainty.json", u)
+        fa.uncertainty_figure(u, out / "uncertainty.png")
+        print(uncertainty_table(u))
 
 
 def uncertainty_table(u) -> str:
