@@ -260,16 +260,8 @@ def declare(
     BlockType
         The registered type.
     """
-    params = tuple(params)
-    states = tuple(states)
-    pnames = {p.name for p in params}
-    for s in states:
-        if s.init and s.init not in pnames:
-            raise TypeError(f"{name}: state '{s.name}' init names unknown parameter '{s.init}'")
-    outputs, feedthrough = tuple(outputs), tuple(feedthrough)
-    for y, x in dict(state_outputs or {}).items():
-        if y not in {o.name for o in outputs} or x not in {s.name for s in states} or y in feedthrough:
-            raise TypeError(f"{name}: state_outputs {y!r}: {x!r} must map an output without feedthrough to a state")
+    params, states, outputs, feedthrough = tuple(params), tuple(states), tuple(outputs), tuple(feedthrough)
+    _check_declaration(name, params, states, outputs, feedthrough, dict(state_outputs or {}))
     bt = BlockType(
         name=name,
         factory=factory,
@@ -289,6 +281,18 @@ def declare(
     factory.__doc__ = _with_parameters(factory.__doc__, parameters_section(params, bt.default_dt), name, params)
     factory.block_type = bt
     return register(bt)
+
+
+def _check_declaration(name: str, params: tuple[Param, ...], states: tuple[Signal, ...], outputs: tuple[Signal, ...],
+                       feedthrough: tuple[str, ...], state_outputs: dict[str, str]) -> None:
+    """A state's ``init`` names a parameter; ``state_outputs`` maps outputs without feedthrough to states."""
+    pnames = {p.name for p in params}
+    for s in states:
+        if s.init and s.init not in pnames:
+            raise TypeError(f"{name}: state '{s.name}' init names unknown parameter '{s.init}'")
+    for y, x in state_outputs.items():
+        if y not in {o.name for o in outputs} or x not in {s.name for s in states} or y in feedthrough:
+            raise TypeError(f"{name}: state_outputs {y!r}: {x!r} must map an output without feedthrough to a state")
 
 
 def param_error(block_type: str | BlockType, param: str, problem: str) -> ParamError:

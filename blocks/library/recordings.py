@@ -405,13 +405,7 @@ def read_table(path: str | os.PathLike, *, time: str | None = None, columns: Seq
     names, file_units, data, place = reader(p)
     if rename:
         names = [rename.get(n, n) for n in names]
-    tname = time or next((n for n in _TIME_NAMES if n in names), None)
-    if tname is None or tname not in names:
-        raise RecordingError(f"no time column {time or ' / '.join(_TIME_NAMES)!r} (columns: {', '.join(names)})", where=src)
-    keep = list(columns) if columns is not None else [n for n in names if n != tname]
-    for c in keep:
-        if c not in names:
-            raise RecordingError(f"no column '{c}' (columns: {', '.join(names)})", where=src)
+    tname, keep = _time_and_columns(names, time, columns, src)
     given = dict(units or {})
     for c in given:
         if c not in names:
@@ -419,20 +413,39 @@ def read_table(path: str | os.PathLike, *, time: str | None = None, columns: Seq
 
     def column(name: str) -> tuple[np.ndarray, str]:
         i = names.index(name)
-        fu, gu = file_units[i], given.get(name)
-        if fu and gu and to_si(fu, where=src) != to_si(gu, where=src):
-            raise RecordingError(f"column '{name}' is in {fu} by its header but {gu} was given", where=src)
-        u = gu or fu
-        if not u:
-            return data[:, i], "1"
-        factor, si = to_si(u, where=f"{src}: column '{name}'")
-        return data[:, i] * factor, si
+        return _si_column(data[:, i], name, file_units[i], given.get(name), src)
 
     t, _ = column(tname)
     cols = [column(c) for c in keep]
     rec = Recording(t, np.column_stack([c for c, _ in cols]) if cols else np.zeros((t.size, 0)),
                     tuple(keep), tuple(u for _, u in cols), src, place)
     return rec.checked(max_gap=max_gap)
+
+
+def _time_and_columns(names: list[str], time: str | None, columns: Sequence[str] | None,
+                      src: str) -> tuple[str, list[str]]:
+    """The time column (``time``, else the first of the usual names) and the kept columns."""
+    tname = time or next((n for n in _TIME_NAMES if n in names), None)
+    if tname is None or tname not in names:
+        raise RecordingError(f"no time column {time or ' / '.join(_TIME_NAMES)!r} (columns: {', '.join(names)})",
+                             where=src)
+    keep = list(columns) if columns is not None else [n for n in names if n != tname]
+    for c in keep:
+        if c not in names:
+            raise RecordingError(f"no column '{c}' (columns: {', '.join(names)})", where=src)
+    return tname, keep
+
+
+def _si_column(values: np.ndarray, name: str, file_unit: str, given_unit: str | None,
+               src: str) -> tuple[np.ndarray, str]:
+    """A column in SI and its SI unit, from the header's unit or the one given (both: they must agree)."""
+    if file_unit and given_unit and to_si(file_unit, where=src) != to_si(given_unit, where=src):
+        raise RecordingError(f"column '{name}' is in {file_unit} by its header but {given_unit} was given", where=src)
+    u = given_unit or file_unit
+    if not u:
+        return values, "1"
+    factor, si = to_si(u, where=f"{src}: column '{name}'")
+    return values * factor, si
 
 
 # ---------------------------------------------------------------------------
@@ -514,33 +527,12 @@ def read_bag(
     """
     p = Path(path)
     src = str(p)
-    if not p.exists():
-        raise RecordingError("no such bag", where=src)
-    if (wrench_topic is None) == (array_topic is None):
-        raise RecordingError("give exactly one of a wrench topic and an array topic", where=src)
-    if normal_axis not in _AXES:
-        raise RecordingError(f"normal axis must be x, y or z, got {normal_axis!r}", where=src)
-    if tangential != "norm" and (tangential not in _AXES or tangential == normal_axis):
-        raise RecordingError(f"tangential must be 'norm' or an axis other than the normal, got {tangential!r}", where=src)
+    _check_bag_request(p, wrench_topic, array_topic, normal_axis, tangential)
     topic = wrench_topic or array_topic
-    try:
-        reader = _open_bag(p)
-        reader.open()
-    except RecordingError:
-        raise
-    except Exception as exc:  # rosbags raises its own errors for unreadable bags
-        raise RecordingError(f"not a readable ROS bag ({type(exc).__name__}: {_one_line(exc, 160)})", where=src) from None
+    reader = _opened_bag(p)
     try:
         topics = {c.topic: c.msgtype for c in reader.connections}
-        for tp in [topic] + ([omega_topic] if omega_topic else []):
-            if tp not in topics:
-                listing = ", ".join(f"{k} ({v})" for k, v in sorted(topics.items())) or "none"
-                raise RecordingError(f"no topic '{tp}' (topics: {listing})", where=src)
-        mtype = topics[topic]
-        if wrench_topic and mtype not in ("geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/Wrench"):
-            raise RecordingError(f"topic '{topic}' is {mtype}, expected geometry_msgs/WrenchStamped or Wrench", where=src)
-        if array_topic and mtype != "std_msgs/msg/Float64MultiArray":
-            raise RecordingError(f"topic '{topic}' is {mtype}, expected std_msgs/Float64MultiArray", where=src)
+        _check_topics(topics, topic, omega_topic, "wrench" if wrench_topic else "array", src)
         t, rows = _read_stream(reader, topic, src, normal=_AXES[normal_axis], tangential=tangential,
                                array_layout=None if wrench_topic else list(layout), header_stamps=header_stamps,
                                progress=progress)
@@ -548,12 +540,7 @@ def read_bag(
         values = np.asarray(rows, dtype=float).reshape(len(rows), len(names))
         out_units = ["N", "N*m", "N"] if wrench_topic else ["1"] * len(names)
         if array_topic:
-            for k, n in enumerate(names):
-                u = (units or {}).get(n) or {"f_t": "N", "tau": "N*m", "f_n": "N", "omega": "rad/s"}.get(n, "")
-                if u:
-                    factor, si = to_si(u, where=f"{src}: topic '{topic}' '{n}'")
-                    values[:, k] *= factor
-                    out_units[k] = si
+            _array_to_si(values, names, out_units, units, f"{src}: topic '{topic}'")
         if omega_topic:
             tw, w = _read_omega(reader, omega_topic, topics[omega_topic], src, _AXES[normal_axis], header_stamps)
             if tw.size < 2 or tw[0] > t[0] + 1e-6 or tw[-1] < t[-1] - 1e-6:
@@ -565,6 +552,58 @@ def read_bag(
         reader.close()
     places = (lambda i, _tp=topic: f"topic '{_tp}' message {i}")
     return Recording(np.asarray(t, dtype=float), values, tuple(names), tuple(out_units), src, places).checked(max_gap=max_gap)
+
+
+def _check_bag_request(p: Path, wrench_topic: str | None, array_topic: str | None, normal_axis: str,
+                       tangential: str) -> None:
+    """The arguments of :func:`read_bag`, checked before the bag is opened."""
+    src = str(p)
+    if not p.exists():
+        raise RecordingError("no such bag", where=src)
+    if (wrench_topic is None) == (array_topic is None):
+        raise RecordingError("give exactly one of a wrench topic and an array topic", where=src)
+    if normal_axis not in _AXES:
+        raise RecordingError(f"normal axis must be x, y or z, got {normal_axis!r}", where=src)
+    if tangential != "norm" and (tangential not in _AXES or tangential == normal_axis):
+        raise RecordingError(f"tangential must be 'norm' or an axis other than the normal, got {tangential!r}", where=src)
+
+
+def _opened_bag(p: Path):
+    """The bag's reader, opened; an unreadable bag is a RecordingError (rosbags raises its own)."""
+    try:
+        reader = _open_bag(p)
+        reader.open()
+    except RecordingError:
+        raise
+    except Exception as exc:  # rosbags raises its own errors for unreadable bags
+        raise RecordingError(f"not a readable ROS bag ({type(exc).__name__}: {_one_line(exc, 160)})",
+                             where=str(p)) from None
+    return reader
+
+
+def _check_topics(topics: Mapping[str, str], topic: str, omega_topic: str | None, kind: str, src: str) -> None:
+    """The topics read are in the bag, ``topic`` of the message type ``kind`` ("wrench" or "array") needs."""
+    for tp in [topic] + ([omega_topic] if omega_topic else []):
+        if tp not in topics:
+            listing = ", ".join(f"{k} ({v})" for k, v in sorted(topics.items())) or "none"
+            raise RecordingError(f"no topic '{tp}' (topics: {listing})", where=src)
+    mtype = topics[topic]
+    if kind == "wrench" and mtype not in ("geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/Wrench"):
+        raise RecordingError(f"topic '{topic}' is {mtype}, expected geometry_msgs/WrenchStamped or Wrench", where=src)
+    if kind == "array" and mtype != "std_msgs/msg/Float64MultiArray":
+        raise RecordingError(f"topic '{topic}' is {mtype}, expected std_msgs/Float64MultiArray", where=src)
+
+
+def _array_to_si(values: np.ndarray, names: list[str], out_units: list[str], units: Mapping[str, str] | None,
+                 where: str) -> None:
+    """An array layout's columns converted to SI in place (``units`` given, else the usual
+    unit of a known signal name); ``out_units`` receives the SI units."""
+    for k, n in enumerate(names):
+        u = (units or {}).get(n) or {"f_t": "N", "tau": "N*m", "f_n": "N", "omega": "rad/s"}.get(n, "")
+        if u:
+            factor, si = to_si(u, where=f"{where} '{n}'")
+            values[:, k] *= factor
+            out_units[k] = si
 
 
 def _fast_wrench(raws: list[bytes], ros2: bool) -> tuple[np.ndarray, np.ndarray] | None:

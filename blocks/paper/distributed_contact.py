@@ -354,6 +354,51 @@ def _solve3(a, b, x):
     x[2] = (c02 * b[0] + c12 * b[1] + c22 * b[2]) / det
 
 
+# The two helpers below are inlined into _cells_implicit at Numba's IR level
+# (inline="always"): the loop compiles as it did in one function (checked when it
+# was split: the same wrench, Jacobian and cells bit for bit on generated cells,
+# and the same time per call).
+@njit(inline="always", fastmath=True, error_model="numpy")
+def _bristle_decay(s, h, zmax, izmax):
+    """Exact solution of ż = v − a z over h, a = |v|/z_max = s/z_max: z⁺ = e z + φ v.
+
+    Returns e, φ, their derivatives e' = ∂e/∂a, φ' = ∂φ/∂a, and 1/s (0 at s = 0).
+    """
+    ah = s * izmax * h
+    if ah < 1e-8:
+        e = 1.0 - ah
+        phi = h * (1.0 - 0.5 * ah)
+        de = -h
+        dphi = -0.5 * h * h
+        inv_s = 1.0 / s if s > 0.0 else 0.0
+    else:
+        inv_s = 1.0 / s
+        inv_a = zmax * inv_s
+        if ah > 745.0:
+            e = 0.0
+            phi = inv_a
+        else:
+            e = math.exp(-ah)
+            phi = (1.0 - e) * inv_a
+        de = -h * e
+        dphi = (h * e - phi) * inv_a
+    return e, phi, de, dphi, inv_s
+
+
+@njit(inline="always", fastmath=True, error_model="numpy")
+def _store_relaxed(wnew, i, zx, zy, zmax, er, inv_rho):
+    """Cell i's advanced deflection z⁺/ρ into ``wnew``; beyond a bound that shrank with
+    f_n it is relaxed toward the bound by the factor ``er``."""
+    zn2 = zx * zx + zy * zy
+    if zn2 > zmax * zmax:
+        f = zmax / math.sqrt(zn2)
+        wnew[2 * i] = (zx * f + (zx - zx * f) * er) * inv_rho
+        wnew[2 * i + 1] = (zy * f + (zy - zy * f) * er) * inv_rho
+    else:
+        wnew[2 * i] = zx * inv_rho
+        wnew[2 * i + 1] = zy * inv_rho
+
+
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _cells_implicit(V, w, rho, cc, h, er, W, G, wnew):
     """Friction wrench W (3,) on the object after one substep ending at velocity V,
@@ -379,28 +424,9 @@ def _cells_implicit(V, w, rho, cc, h, er, W, G, wnew):
         ux = vx - om * y
         uy = vy + om * x
         s = math.sqrt(ux * ux + uy * uy)
-        a = s * izmax
-        ah = a * h
         zx0 = rho * w[2 * i]
         zy0 = rho * w[2 * i + 1]
-        # exact solution of ż = v − a z over h: z⁺ = e z + φ v, and e' = ∂e/∂a, φ' = ∂φ/∂a
-        if ah < 1e-8:
-            e = 1.0 - ah
-            phi = h * (1.0 - 0.5 * ah)
-            de = -h
-            dphi = -0.5 * h * h
-            inv_s = 1.0 / s if s > 0.0 else 0.0
-        else:
-            inv_s = 1.0 / s
-            inv_a = zmax * inv_s
-            if ah > 745.0:
-                e = 0.0
-                phi = inv_a
-            else:
-                e = math.exp(-ah)
-                phi = (1.0 - e) * inv_a
-            de = -h * e
-            dphi = (h * e - phi) * inv_a
+        e, phi, de, dphi, inv_s = _bristle_decay(s, h, zmax, izmax)
         zx = e * zx0 + phi * ux
         zy = e * zy0 + phi * uy
         dh = D * inv_h
@@ -410,14 +436,7 @@ def _cells_implicit(V, w, rho, cc, h, er, W, G, wnew):
         w0 += fx
         w1 += fy
         w2 += x * fy - y * fx
-        zn2 = zx * zx + zy * zy
-        if zn2 > zmax * zmax:  # beyond a bound that shrank with f_n: relax toward it
-            f = zmax / math.sqrt(zn2)
-            wnew[2 * i] = (zx * f + (zx - zx * f) * er) * inv_rho
-            wnew[2 * i + 1] = (zy * f + (zy - zy * f) * er) * inv_rho
-        else:
-            wnew[2 * i] = zx * inv_rho
-            wnew[2 * i + 1] = zy * inv_rho
+        _store_relaxed(wnew, i, zx, zy, zmax, er, inv_rho)
         # ∂z⁺/∂v = φ I + (e' z + φ' v) ⊗ v̂ / z_max
         g00 = phi
         g11 = phi
