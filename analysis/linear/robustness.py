@@ -703,6 +703,29 @@ def _fourier(t: np.ndarray, x: np.ndarray, w: float) -> complex:
     return complex(np.sum(x * np.exp(-1j * w * t)) * 2.0 / t.size)
 
 
+def _measured_loop(base: Any, opening: str, src: str, v0: float, w: float, amplitude: float, settle: float,
+                   periods: int, T: float) -> tuple[complex, float]:
+    """-V/W at ``w`` (rad/s) from a run of ``base`` with a sine added on ``opening``, and the run's
+    duration: the signals at the destination's hits (period ``T``) over whole periods after ``settle``."""
+    import slipsim.diagrams as dg
+
+    per = 2 * math.pi / w
+    n_per = max(periods, int(math.ceil(1.0 / per)))  # at least ~1 s of data
+    dur = settle + n_per * per
+    dd = base.add_block("probe", {"type": "sine", "params": {"amplitude": amplitude, "frequency": w / (2 * math.pi),
+                                                             "start": 0.5}})
+    dd = dd.insert("inj", {"type": "add"}, between=opening, connections=["probe.y -> inj.u2"])
+    dd = dd.replace(duration=dur, log=[src, "inj.y"])
+    r = dg.simulate(dd)
+    t = r.t
+    hits = np.round(t / T, 9) == np.round(np.round(t / T), 9)
+    sel = hits & (t >= dur - n_per * per - 1e-9) & (t < dur - 1e-9)
+    ts = t[sel]
+    V = _fourier(ts, r[src][sel] - v0, w)
+    W = _fourier(ts, r["inj.y"][sel] - v0, w)
+    return -V / W, dur
+
+
 def sinusoid_check(
     d: Any,
     op: Any,
@@ -728,8 +751,6 @@ def sinusoid_check(
     Returns rows: ``w`` (rad/s), measured and predicted gain and phase (deg), the
     gain error (relative) and the phase error (deg).
     """
-    import slipsim.diagrams as dg
-
     types = types_of(d)
     ld = linearize_diagram(d, op)
     o = resolve_opening(ld, types, opening) if opening in OPENINGS else opening
@@ -743,24 +764,7 @@ def sinusoid_check(
     rows = []
     for w in freqs_rad_s:
         w = float(w)
-        per = 2 * math.pi / w
-        n_per = max(periods, int(math.ceil(1.0 / per)))  # at least ~1 s of data
-        dur = settle + n_per * per
-        dd = base.add_block("probe", {"type": "sine", "params": {"amplitude": amplitude, "frequency": w / (2 * math.pi),
-                                                                 "start": 0.5}})
-        dd = dd.insert("inj", {"type": "add"}, between=o, connections=["probe.y -> inj.u2"])
-        dd = dd.replace(duration=dur, log=[src, "inj.y"])
-        r = dg.simulate(dd)
-        t = r.t
-        # samples at the destination's hits (period T), over whole periods after settle
-        hits = np.round(t / T, 9) == np.round(np.round(t / T), 9)
-        sel = hits & (t >= dur - n_per * per - 1e-9) & (t < dur - 1e-9)
-        # trim to a whole number of periods on the hit grid
-        ts = t[sel]
-        v = r[src][sel] - op[src]
-        wv = r["inj.y"][sel] - op[src]
-        V, W = _fourier(ts, v, w), _fourier(ts, wv, w)
-        meas = -V / W
+        meas, dur = _measured_loop(base, o, src, op[src], w, amplitude, settle, periods, T)
         pred = complex(L(np.exp(1j * w * L.dt))) if L is not None else complex(ld.harmonic_response(o, np.array([w]))[0][0])
         rows.append({"w": w, "gain_meas": abs(meas), "gain_pred": abs(pred),
                      "phase_meas": math.degrees(np.angle(meas)), "phase_pred": math.degrees(np.angle(pred)),
