@@ -354,7 +354,7 @@ def _solve3(a, b, x):
     x[2] = (c02 * b[0] + c12 * b[1] + c22 * b[2]) / det
 
 
-# The two helpers below are inlined into _cells_implicit at Numba's IR level
+# The three helpers below are inlined into _cells_implicit at Numba's IR level
 # (inline="always"): the loop compiles as it did in one function (checked when it
 # was split: the same wrench, Jacobian and cells bit for bit on generated cells,
 # and the same time per call).
@@ -399,6 +399,19 @@ def _store_relaxed(wnew, i, zx, zy, zmax, er, inv_rho):
         wnew[2 * i + 1] = zy * inv_rho
 
 
+@njit(inline="always", fastmath=True, error_model="numpy")
+def _cell_force_jacobian(phi, de, dphi, zx0, zy0, ux, uy, q, kd, B):
+    """∂F/∂v (2 × 2, row-major) of one cell's force F = −(kd z⁺ − (D/h) z + B v),
+    with ∂z⁺/∂v = φ I + (e' z + φ' v) ⊗ v̂ / z_max (``q`` = 1/(z_max |v|))."""
+    px = (de * zx0 + dphi * ux) * q
+    py = (de * zy0 + dphi * uy) * q
+    g00 = phi + px * ux
+    g01 = px * uy
+    g10 = py * ux
+    g11 = phi + py * uy
+    return -(kd * g00 + B), -kd * g01, -kd * g10, -(kd * g11 + B)
+
+
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _cells_implicit(V, w, rho, cc, h, er, W, G, wnew):
     """Friction wrench W (3,) on the object after one substep ending at velocity V,
@@ -437,21 +450,8 @@ def _cells_implicit(V, w, rho, cc, h, er, W, G, wnew):
         w1 += fy
         w2 += x * fy - y * fx
         _store_relaxed(wnew, i, zx, zy, zmax, er, inv_rho)
-        # ∂z⁺/∂v = φ I + (e' z + φ' v) ⊗ v̂ / z_max
-        g00 = phi
-        g11 = phi
-        q = izmax * inv_s
-        px = (de * zx0 + dphi * ux) * q
-        py = (de * zy0 + dphi * uy) * q
-        g00 += px * ux
-        g01 = px * uy
-        g10 = py * ux
-        g11 += py * uy
-        # ∂F/∂v = −(kd ∂z⁺/∂v + B I); W's Jacobian is Bᵀ (∂F/∂v) B, B = [[1, 0, −y], [0, 1, x]]
-        a00 = -(kd * g00 + B)
-        a01 = -kd * g01
-        a10 = -kd * g10
-        a11 = -(kd * g11 + B)
+        a00, a01, a10, a11 = _cell_force_jacobian(phi, de, dphi, zx0, zy0, ux, uy, izmax * inv_s, kd, B)
+        # W's Jacobian is Bᵀ (∂F/∂v) B, B = [[1, 0, −y], [0, 1, x]]
         c0 = -y * a00 + x * a01
         c1 = -y * a10 + x * a11
         g00s += a00
