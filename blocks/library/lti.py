@@ -45,7 +45,7 @@ if TYPE_CHECKING:  # python-control is imported only where a SlipBlock is made
 
     from slipsim.blocks.iosystem import SlipBlock
 
-__all__ = ["lti_output", "lti_step", "pack_ss", "sample", "lti", "lti_block", "lti_params", "LTI", "METHODS"]
+__all__ = ["lti_output", "lti_step", "pack_ss", "pack_matrices", "sample", "sample_matrices", "lti", "lti_block", "lti_params", "LTI", "METHODS"]
 
 #: Discretisation methods offered (python-control ``sample_system`` names).
 
@@ -99,21 +99,33 @@ def pack_matrices(A, B, C, D, nx: int, nu: int, ny: int) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate(parts))
 
 
-def sample(sys_c: Any, dt: float, method: str) -> control.StateSpace:
-    """State-space model of ``sys_c`` at sample time ``dt`` (0 = keep continuous).
+def sample_matrices(A, B, C, D, dt: float, method: str, block_type: str = "lti"):
+    """(Ad, Bd, Cd, Dd) of the continuous model (A, B, C, D) at sample time ``dt``
+    (0 = unchanged), by :func:`slipsim.blocks.library.discretize.discretize`
+    (python-control's formulas, without importing it).
 
     ``method`` is one of :data:`METHODS`; ``'matched'`` (pole-zero matching, DC
-    gain kept) works on SISO systems only. The matrices are those of
-    :func:`slipsim.blocks.library.discretize.discretize` (python-control's).
+    gain kept) works on SISO systems without a pole at s = 0 only. A bad
+    method is a ParamError of ``block_type``'s parameter ``method``.
     """
+    if method not in METHODS:
+        raise param_error(block_type, "method", f"must be one of {', '.join(METHODS)}, got {method!r}")
+    if dt == 0:
+        return A, B, C, D
+    try:
+        return discretize(A, B, C, D, dt, method)
+    except ValueError as exc:
+        raise param_error(block_type, "method", str(exc).replace("parameter 'method': ", "")) from None
+
+
+def sample(sys_c: Any, dt: float, method: str, block_type: str = "lti") -> control.StateSpace:
+    """State-space model of ``sys_c`` at sample time ``dt`` (0 = keep continuous):
+    :func:`sample_matrices` as a python-control system."""
     import control
 
-    if method not in METHODS:
-        raise ValueError(f"parameter 'method' must be one of {', '.join(METHODS)}, got {method!r}")
     ss = control.ss(sys_c)
-    if dt == 0:
-        return ss
-    return control.ss(*discretize(ss.A, ss.B, ss.C, ss.D, dt, method), dt)
+    mats = sample_matrices(ss.A, ss.B, ss.C, ss.D, dt, method, block_type)
+    return ss if dt == 0 else control.ss(*mats, dt)
 
 
 def _feedthrough(D: np.ndarray, inputs: list[str], outputs: list[str]) -> dict[str, tuple[str, ...]]:
@@ -199,10 +211,7 @@ def lti(*, name: str | None = None, dt: float = 0.0, **given: Any) -> SlipBlock:
     v = params(LTI, given)
     dt = check_dt(dt, LTI)
     sys_c = _model_of(v)
-    try:
-        sys_d = sample(sys_c, dt, v["method"])
-    except ValueError as exc:
-        raise param_error(LTI, "method", str(exc).replace("parameter 'method': ", "")) from None
+    sys_d = sample(sys_c, dt, v["method"], LTI.name)
     inputs = v["inputs"] if v["inputs"] is not None else _default_names(sys_c.ninputs, "u")
     outputs = v["outputs"] if v["outputs"] is not None else _default_names(sys_c.noutputs, "y")
     for key, names, n in (("inputs", inputs, sys_c.ninputs), ("outputs", outputs, sys_c.noutputs)):

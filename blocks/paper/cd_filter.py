@@ -15,8 +15,7 @@ from slipsim.blocks import roles
 from slipsim.blocks._build import build_block, check_dt, params
 from slipsim.blocks.core import Param, Signal, building_plain
 from slipsim.blocks.declare import declare, param_error
-from slipsim.blocks.library.discretize import discretize
-from slipsim.blocks.library.lti import METHODS, lti_output, lti_step, pack_matrices
+from slipsim.blocks.library.lti import METHODS, lti_output, lti_step, pack_matrices, sample_matrices
 from slipsim.blocks.rates import TACTILE_DT
 
 if TYPE_CHECKING:  # python-control is imported only where a SlipBlock is made
@@ -133,7 +132,7 @@ def cd_filter(*, name: str | None = None, dt: float = TACTILE_DT, **given: Any) 
         )
     k, z, pc = v["k_cd"], v["z_cd"], v["p_cd"]
     sys_c = ([[-pc]], [[1.0]], [[k * (z - pc)]], [[k]])
-    sys_d = discretize(*sys_c, dt, v["method"]) if dt > 0 else sys_c
+    sys_d = sample_matrices(*sys_c, dt, v["method"], CD_FILTER.name)
     p = CD_FILTER.pack(ss=pack_matrices(*sys_d, 1, 1, 1))
     if v["mode_input"]:
         block = build_block(
