@@ -15,8 +15,8 @@ Rows are run as ``simulate(load(NAME))`` in Python and as the command line
 of its own; ``warm`` once more with the figure, to state its cost). Reported: wall and CPU seconds (the
 process and its children: the loop's compile process), the load average
 before the row, and for the Python rows the kernels compiled rather than
-loaded (numba's cache misses). CPU time is the honest figure on a shared
-machine.
+loaded (those not in the cache before the run; the parent and the compile
+child share them). CPU time is the honest figure on a shared machine.
 
 ``--breakdown`` adds a sequential profile (import, load, each kernel, the
 loop) from another empty cache.
@@ -78,13 +78,14 @@ import json, resource, sys, time
 w0 = time.perf_counter()
 from slipsim import diagrams
 d = diagrams.load(NAME)
+t_stale = time.perf_counter()
+# what this run has to compile (in either process): kernels and loop not in the cache before it
+from slipsim.diagrams import _calls, plan, warmup
+compiled = sorted(f"{f.py_func.__module__}.{f.py_func.__qualname__}" for f in plan.kernels_of(plan.build_plan(d))
+                  if not warmup._cached(f, _calls.KERNEL_SIGNATURE.args))
+t_stale = time.perf_counter() - t_stale
 r = diagrams.simulate(d)
-w = time.perf_counter() - w0
-from slipsim.diagrams import loop
-compiled = sorted({f"{f.py_func.__module__}.{f.py_func.__qualname__}" for b in d.blocks.values()
-                   for f in (b.kernel.output, b.kernel.step) if f is not None and sum(f.stats.cache_misses.values())})
-if sum(loop.run_chunk.stats.cache_misses.values()):
-    compiled.append("the run loop")
+w = time.perf_counter() - w0 - t_stale  # the check above is the benchmark's, not the run's
 heavy = [m for m in ("control", "scipy.signal", "scipy.stats", "matplotlib") if m in sys.modules]
 print(json.dumps({"wall": w, "compiled": compiled, "heavy": heavy, **r.meta["timing_s"]}))
 """
