@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import zlib
+
 import numpy as np
 import pytest
 
@@ -151,11 +153,14 @@ def test_local_processes_give_the_serial_numbers(noisy):
 def test_every_shipped_diagram_batches_bit_identically(name):
     d = diagrams.load(name).replace(duration=4.0)
     b = Batch(d)
-    rng = np.random.default_rng(hash(name) % 2**32)
+    # crc32, not hash(): str hashes change per process, and so would the cases
+    rng = np.random.default_rng(zlib.crc32(name.encode()))
     keys = [f"{n}.{p.name}" for n, blk in d.blocks.items() for p in d.block_types[n].params
             if p.kind == "float" and isinstance(blk.param_values.get(p.name), float) and blk.param_values[p.name] > 0]
     compared = 0
-    for i in range(3):
+    for i in range(12):  # about a quarter of the keys are refused (shared or bounded): draw until 3 compare
+        if compared == 3:
+            break
         key = keys[int(rng.integers(len(keys)))]
         value = b.plan.blocks[key.split(".")[0]].param_values[key.split(".")[1]] * float(rng.uniform(0.9, 1.1))
         case = Case(i, {key: value}, int(rng.integers(0, 1000)))
@@ -168,7 +173,7 @@ def test_every_shipped_diagram_batches_bit_identically(name):
         for s in ref.signals:
             assert np.array_equal(ref[s], rec.value[s]), (name, key, s)
         compared += 1
-    assert compared >= 1, name
+    assert compared == 3, name
 
 
 def test_continuous_idealisation_batches_like_simulate(noisy):
