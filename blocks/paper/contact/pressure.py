@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from slipsim.blocks._memo import disk_memo
 
 ZETA_HERTZ = 3.0 * math.pi / 16.0
 ZETA_UNIFORM = 2.0 / 3.0
@@ -47,8 +48,15 @@ def zeta_from_k(k: float) -> float:
     float
         ζ (dimensionless), in [3π/16, 2/3].
     """
-    k = _check_k(k)
+    return _zeta_memo(_check_k(k))
+
+
+def _zeta(k: float) -> float:
     return _moment(2, k) / _moment(1, k)
+
+
+# a warm start then does not import scipy.special (~0.1 s) for the check of a preset's (k, ζ)
+_zeta_memo = disk_memo(_zeta)
 
 
 def k_from_zeta(zeta: float) -> float:
@@ -64,16 +72,26 @@ def k_from_zeta(zeta: float) -> float:
     float
         k >= 2 (``math.inf`` for the uniform pressure).
     """
-    from scipy.optimize import brentq
-
     z = _check_zeta(zeta)
     if z <= ZETA_HERTZ:
         return 2.0
-    k_hi = 1e12
-    if z >= ZETA_UNIFORM or z >= zeta_from_k(k_hi):
+    if z >= ZETA_UNIFORM:
+        return math.inf
+    return _k_root(z)
+
+
+_K_HI = 1e12  # past this the pressure is uniform to double precision
+
+
+@disk_memo  # a warm start then needs neither the root finder nor scipy.optimize's import (~0.25 s)
+def _k_root(z: float) -> float:
+    """k with ζ(k) = z for 3π/16 < z < 2/3 (Brent on ln k; ``inf`` past ``_K_HI``)."""
+    from scipy.optimize import brentq
+
+    if z >= _zeta(_K_HI):
         return math.inf
     return math.exp(
-        brentq(lambda lk: zeta_from_k(math.exp(lk)) - z, math.log(2.0), math.log(k_hi), xtol=1e-14, rtol=1e-14)
+        brentq(lambda lk: _zeta(math.exp(lk)) - z, math.log(2.0), math.log(_K_HI), xtol=1e-14, rtol=1e-14)
     )
 
 

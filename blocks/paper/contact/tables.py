@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from slipsim.blocks._memo import disk_memo
 from slipsim.blocks.paper.contact.params import ContactParams
 from slipsim.blocks.paper.contact.pressure import _moment
 from slipsim.blocks.paper.contact.layout import (
@@ -77,7 +78,7 @@ def _grid_u() -> np.ndarray:
     return np.linspace(0.0, C_TAB / (1.0 + C_TAB), NGRID)
 
 
-@functools.lru_cache(maxsize=32)
+@disk_memo  # ~0.1 s of quadrature and scipy.interpolate's import (~0.2 s) a warm start does without
 def _ls_table(k: float):
     """LS table of one pressure shape: (f, df/du, tau, dtau/du, a, b, s0, du)."""
     from scipy.interpolate import CubicSpline

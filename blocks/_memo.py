@@ -1,0 +1,143 @@
+"""Results of slow pure-Python computations kept in slipsim's cache, bit-exact.
+
+A warm start should not import ``scipy.optimize`` to find the contact's k(ζ)
+again, nor rebuild the limit-surface quadrature table it built last time.
+:func:`disk_memo` stores a function's result under the cache directory of
+:mod:`slipsim.blocks._numba_cache` (same private directory, same writer),
+keyed by the exact arguments (``float.hex``), the function's source stamp (its
+file and every slipsim module it imports, as for compiled code) and the
+numpy/scipy versions. A hit returns the stored bits; anything else (a miss, a
+changed source, an unreadable or foreign file, an unusable cache directory)
+computes the result as if there were no memo.
+
+Files: ``<cache>/memo/<module>.<function>/<stamp>-<key>.npz``, read with
+``allow_pickle=False`` (numbers and float arrays only, never code). Writing an
+entry removes that function's entries of other stamps (the memo cleans up
+after itself); at most :data:`MAX_ENTRIES` per function are written.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import io
+import os
+import sys
+import zipfile
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+__all__ = ["MAX_ENTRIES", "disk_memo", "memo_dir"]
+
+MAX_ENTRIES = 512  # per function: past this (e.g. a Monte-Carlo over ζ) results are computed, not stored
+
+
+def memo_dir(fn: Callable) -> Path:
+    """The folder of ``fn``'s entries (not created)."""
+    from slipsim.blocks._numba_cache import cache_dir
+
+    return cache_dir() / "memo" / f"{fn.__module__}.{fn.__qualname__}"
+
+
+def _key(args: tuple) -> str:
+    parts = []
+    for a in args:
+        if isinstance(a, (bool, np.bool_)) or not isinstance(a, (int, float, np.integer, np.floating)):
+            raise TypeError(f"disk_memo: arguments must be numbers, got {a!r}")
+        parts.append(float(a).hex())
+    return hashlib.sha256(",".join(parts).encode()).hexdigest()[:24]
+
+
+def _versions() -> str:
+    import scipy
+
+    return f"numpy {np.__version__} scipy {scipy.__version__} python {sys.version_info[:2]}"
+
+
+def _stamp(fn: Callable) -> str:
+    from slipsim.blocks._numba_cache import source_stamp
+
+    return hashlib.sha256((source_stamp(fn.__module__, fn.__code__.co_filename) + _versions()).encode()).hexdigest()[:24]
+
+
+def _pack(value: Any) -> bytes:
+    """A float, or a tuple of floats and float arrays, as npz bytes."""
+    items = value if isinstance(value, tuple) else (value,)
+    arrays = {}
+    for i, v in enumerate(items):
+        if isinstance(v, np.ndarray):
+            if v.dtype != np.float64:
+                raise TypeError("disk_memo: arrays must be float64")
+            arrays[f"a{i}"] = v
+        elif isinstance(v, float):
+            arrays[f"f{i}"] = np.float64(v)
+        else:
+            raise TypeError(f"disk_memo: results must be floats or float arrays, got {type(v).__name__}")
+    arrays["tuple"] = np.bool_(isinstance(value, tuple))
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    return buf.getvalue()
+
+
+def _unpack(path: Path) -> Any:
+    with np.load(path, allow_pickle=False) as z:
+        names = [n for n in z.files if n != "tuple"]
+        names.sort(key=lambda n: int(n[1:]))
+        items = []
+        for n in names:
+            v = z[n]
+            if n[0] == "f":
+                items.append(float(v))
+            else:
+                v.setflags(write=False)  # as the computed tables: shared, never written
+                items.append(v)
+        return tuple(items) if bool(z["tuple"]) else items[0]
+
+
+def _store(folder: Path, stamp: str, name: str, value: Any) -> None:
+    from slipsim.blocks._numba_cache import _make_private, write_private
+
+    _make_private(folder.parent)
+    _make_private(folder)
+    entries = os.listdir(folder)
+    for e in entries:  # entries of an older source: never read again
+        if not e.startswith(stamp + "-"):
+            try:
+                os.unlink(folder / e)
+            except OSError:
+                pass
+    if sum(e.startswith(stamp + "-") for e in entries) < MAX_ENTRIES:
+        write_private(folder / name, _pack(value))
+
+
+def disk_memo(fn: Callable) -> Callable:
+    """Decorator: ``fn(*numbers)`` memoised on disk (see the module docstring).
+
+    ``fn`` must be pure, take numbers only and return a float or a tuple of
+    floats and float64 arrays (arrays come back read-only). A process keeps
+    what it has read or computed (``functools.lru_cache``).
+    """
+
+    @functools.lru_cache(maxsize=64)
+    @functools.wraps(fn)
+    def memoised(*args):
+        try:
+            folder, stamp = memo_dir(fn), _stamp(fn)
+            name = f"{stamp}-{_key(args)}.npz"
+        except (OSError, TypeError):  # no usable cache: just compute
+            return fn(*args)
+        try:
+            return _unpack(folder / name)
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):  # a miss, or an entry not of ours
+            pass
+        value = fn(*args)
+        try:
+            _store(folder, stamp, name, value)
+        except (OSError, TypeError):
+            pass
+        return value
+
+    memoised.uncached = fn
+    return memoised
