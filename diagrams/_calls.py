@@ -2,8 +2,9 @@
 
 Each block kernel is compiled and cached by numba on its own, for one
 signature: ``kernel(t, x, u, p, y)`` with ``t`` a float64 and four 1-D
-C-contiguous float64 arrays. numba gives every compiled function a C-callable
-wrapper; :func:`kernel_address` returns its address, and :func:`call_kernel`
+C-contiguous float64 arrays. The kernel is compiled with its C-callable wrapper and
+without the CPython one (:func:`slipsim.blocks._compiled_only.linkable`);
+:func:`kernel_address` returns the C wrapper's address, and :func:`call_kernel`
 calls it from inside the run loop. The loop (``diagrams/loop.py``) is therefore
 compiled once, whatever the blocks, instead of one module that inlines every
 kernel of a diagram: a new diagram of known block types compiles nothing, and
@@ -21,6 +22,8 @@ from typing import Any
 import numba.experimental.function_type  # noqa: F401  (registers the FunctionPrototype data model)
 from numba import njit, types
 from numba.extending import intrinsic
+
+from slipsim.blocks._compiled_only import linkable
 
 __all__ = ["KERNEL_SIGNATURE", "call_kernel", "inlined", "internal", "kernel_address"]
 
@@ -68,8 +71,9 @@ def kernel_address(kernel: Any) -> int:
     if not hasattr(kernel, "get_compile_result") or not hasattr(kernel, "py_func"):
         raise TypeError(f"kernel {kernel!r} is not a numba-compiled function (@njit)")
     args = KERNEL_SIGNATURE.args
-    kernel.compile(args)  # or load it from the cache; the return type is inferred, then checked
-    cres = kernel.overloads[args]
+    compiled = linkable(kernel)  # its copy without a CPython wrapper (blocks/_compiled_only.py)
+    compiled.compile(args)  # or load it from the cache; the return type is inferred, then checked
+    cres = compiled.overloads[args]
     if cres.signature.return_type != types.none:
         name = f"{kernel.py_func.__module__}.{kernel.py_func.__qualname__}"
         raise TypeError(f"kernel {name} returns {cres.signature.return_type}; kernels write their outputs and return nothing")

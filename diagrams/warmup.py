@@ -167,7 +167,8 @@ def compile_kernels(kernels: Kernels, pid: int | None, compile_one: Callable[[An
     waiting = []
     for i, f in enumerate(kernels.kernels):
         if on_kernel is not None:
-            on_kernel(i, n, f"{f.py_func.__module__}.{f.py_func.__qualname__}")
+            shown = getattr(f, "copy_of", f).py_func  # the kernel's name, not its compiled-only copy's
+            on_kernel(i, n, f"{shown.__module__}.{shown.__qualname__}")
         if kernels.take(i) or kernels.flags[i] == Kernels.DONE:
             compile_one(f)
             kernels.flags[i] = Kernels.DONE

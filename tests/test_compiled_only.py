@@ -1,0 +1,102 @@
+"""blocks/_compiled_only.py: kernels and helpers linked without CPython wrappers, same numbers.
+
+The copies are what the run loop links; the originals stay callable from
+Python. Checked on every kernel of two shipped diagrams over generated inputs
+(the address call against the Python call of the original kernel, bit for bit),
+and that a user's numba function is left alone.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from numba import njit
+
+from slipsim import diagrams
+from slipsim.blocks import _compiled_only as co
+from slipsim.diagrams._calls import KERNEL_SIGNATURE, call_kernel, kernel_address
+
+ARGS = KERNEL_SIGNATURE.args
+
+
+@njit(cache=False)
+def _through_address(addr, t, x, u, p, y):
+    call_kernel(addr, t, x, u, p, y)
+
+
+def _kernels(name):
+    for blk in diagrams.load(name).blocks.values():
+        k = blk.kernel
+        yield blk, k.output, k.noutputs
+        if blk.nstates:
+            yield blk, k.step, blk.nstates
+
+
+@pytest.mark.parametrize("name", ["paper/exp1_big_resin", "paper/exp4_can_empty"])
+def test_linked_copy_computes_the_same_bits(name):
+    rng = np.random.default_rng(18)
+    for blk, f, n_out in _kernels(name):
+        k = blk.kernel
+        for _ in range(3):
+            # states and inputs around their initial values, loads of both signs
+            x = np.asarray(k.x0, float) + rng.normal(scale=0.01, size=len(k.x0))
+            u = rng.normal(scale=2.0, size=k.ninputs)
+            t = float(rng.uniform(0.0, 5.0))
+            y_py, y_addr = np.full(n_out, 7.0), np.full(n_out, 7.0)
+            f(t, x.copy(), u, k.p.copy(), y_py)
+            _through_address(kernel_address(f), t, x.copy(), u, k.p.copy(), y_addr)
+            assert np.array_equal(y_py, y_addr, equal_nan=True), (blk.name, f.py_func.__qualname__)
+
+
+PROBE = """
+import json
+from slipsim import diagrams
+from slipsim.blocks import _compiled_only as co
+from slipsim.blocks.paper.contact import nb_g
+from slipsim.diagrams._calls import KERNEL_SIGNATURE, kernel_address
+f = diagrams.load('paper/exp1_big_resin').blocks['indicator'].kernel.output
+kernel_address(f)  # compiles nb_g (fresh cache) through its copy
+ptr = lambda r, name: r.library.get_pointer_to_function(name)
+k = co.linkable(f).overloads[KERNEL_SIGNATURE.args]
+g = co._COPIES[(id(nb_g), False)][1]
+print(json.dumps({"routed": "get_call_template" in vars(nb_g), "copy_is_of": g.copy_of is nb_g,
+                  "kernel": [ptr(k, k.fndesc.llvm_cpython_wrapper_name), ptr(k, k.fndesc.llvm_cfunc_wrapper_name)],
+                  "helper": [[ptr(r, r.fndesc.llvm_cpython_wrapper_name), ptr(r, r.fndesc.llvm_cfunc_wrapper_name)]
+                             for r in g.overloads.values()],
+                  "original_overloads": len(nb_g.overloads)}))
+"""
+
+
+def test_the_copies_have_no_cpython_wrapper(tmp_path):
+    """In a fresh cache: the kernel's copy keeps only its C wrapper, the helper's copy has none,
+    and the helper's own dispatcher compiled nothing (no Python call)."""
+    env = dict(os.environ, SLIPSIM_CACHE_DIR=str(tmp_path / "c"))
+    out = subprocess.run([sys.executable, "-c", PROBE], env=env, capture_output=True, text=True, check=True)
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert r["routed"] and r["copy_is_of"]
+    assert r["kernel"][0] == 0 and r["kernel"][1] != 0
+    assert r["helper"] and all(h == [0, 0] for h in r["helper"])
+    assert r["original_overloads"] == 0
+
+
+def test_a_users_numba_function_is_not_routed():
+    @njit
+    def helper(a):
+        return 2.0 * a
+
+    @njit
+    def kernel(t, x, u, p, y):
+        y[0] = helper(u[0]) + t
+
+    co._SCANNED = 0
+    co.route_helpers()
+    assert kernel_address(kernel) > 0
+    assert "get_call_template" not in vars(helper) and "get_call_template" not in vars(kernel)
+    y = np.zeros(1)
+    _through_address(kernel_address(kernel), 1.0, np.zeros(0), np.array([3.0]), np.zeros(0), y)
+    assert y[0] == 7.0 and helper(1.5) == 3.0
