@@ -189,7 +189,8 @@ def simulate(
     if child is not None:
         bar.waiting("the second process (the run loop, kernels)")
     warmup.finish(child)
-    run_chunk(0, 0, layout, sig, work, s)  # loads (or compiles) the loop, runs no step
+    with warmup.scalar_codegen():  # as in the child, if the loop compiles here
+        run_chunk(0, 0, layout, sig, work, s)  # loads (or compiles) the loop, runs no step
     compile_s = bar.start_simulating()
     t_run = time.perf_counter()
     try:

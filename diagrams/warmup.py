@@ -35,17 +35,18 @@ which reports its error as it would have alone.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import mmap
 import os
 import signal
 import sys
 import time
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 from numba import typeof
 
-__all__ = ["Kernels", "start", "compile_kernels", "finish", "kill", "WAIT_S"]
+__all__ = ["Kernels", "start", "compile_kernels", "finish", "kill", "scalar_codegen", "WAIT_S"]
 
 WAIT_S = 600.0  # the loop compiles in ~8 s of CPU; past this the child is stuck, not slow
 
@@ -98,6 +99,28 @@ class Kernels:
         return True
 
 
+@contextlib.contextmanager
+def scalar_codegen() -> Iterator[None]:
+    """numba's LLVM loop vectoriser off for the compiles inside (restored after).
+
+    The run loop is scalar code over short, variable-length arrays: the
+    vectoriser finds nothing worth its cost there (the loop compiles in ~8 %
+    less CPU without it, the same machine speed, bit-identical logs; the
+    kernels gain nothing measurable). numba reads ``config.LOOP_VECTORIZE``
+    each time it optimises a module, so only compiles inside the ``with``
+    are affected: a user's numba code compiled elsewhere keeps the default
+    (one compiled from another thread while the loop compiles would not).
+    """
+    from numba.core import config
+
+    before = config.LOOP_VECTORIZE
+    config.LOOP_VECTORIZE = 0
+    try:
+        yield
+    finally:
+        config.LOOP_VECTORIZE = before
+
+
 def _die_with_parent() -> None:
     """Ask the kernel to SIGKILL this process when its parent dies (Linux prctl)."""
     try:
@@ -128,7 +151,8 @@ def start(dispatcher: Any, args: tuple, kernels: Kernels | None = None) -> int |
                 os._exit(1)
             os.setsid()
             if not loop_cached:
-                dispatcher.compile(sig)
+                with scalar_codegen():
+                    dispatcher.compile(sig)
         except BaseException:
             code = 1
         if kernels is not None:

@@ -144,3 +144,17 @@ def test_no_child_when_loop_cached_and_fewer_than_two_kernels_to_compile(tmp_pat
     loop.overloads = {warmup._signature((1.0,)): object()}
     kernels = warmup.Kernels([_FakeKernel(0, tmp_path, 0.0), _FakeKernel(1, tmp_path, 0.0, cached=True)], (1.0,))
     assert warmup.start(loop, (1.0,), kernels) is None
+
+
+def test_scalar_codegen_is_scoped():
+    """The loop vectoriser is off inside (the loop's compiles) and as it was after, even on an error."""
+    from numba.core import config
+
+    before = config.LOOP_VECTORIZE
+    with warmup.scalar_codegen():
+        assert config.LOOP_VECTORIZE == 0
+    assert config.LOOP_VECTORIZE == before
+    with pytest.raises(KeyError):
+        with warmup.scalar_codegen():
+            raise KeyError("x")
+    assert config.LOOP_VECTORIZE == before
