@@ -68,7 +68,9 @@ s = P.settings(d)
 sig = P.new_signals(plan)
 work = P.new_work(plan, d, (s.nsteps // s.log_every + 1, len(d.log)))
 lay = P.link(plan, np.array([plan.y_index[n] for n in d.log], dtype=np.int64))
-loop.run_chunk(0, 0, lay, sig, work, s)
+from slipsim.diagrams import warmup
+with warmup.scalar_codegen():  # as simulate() compiles it
+    loop.run_chunk(0, 0, lay, sig, work, s)
 t = mark("run loop", t)
 print(json.dumps(out))
 """
