@@ -30,12 +30,15 @@ from __future__ import annotations
 
 import sys
 import types as pytypes
+import weakref
 from typing import Any
 
-__all__ = ["linkable", "route_helpers"]
+__all__ = ["linkable", "original", "route_helpers"]
 
 _SUFFIX = "__compiled_only"
-_COPIES: dict[tuple[int, bool], Any] = {}  # (id of the dispatcher, keep the C wrapper) -> its copy
+# dispatcher -> {keep the C wrapper: its copy}; weak, so a user's closure kernels are
+# freed with their blocks (the copy refers to its original weakly too)
+_COPIES: "weakref.WeakKeyDictionary[Any, dict[bool, Any]]" = weakref.WeakKeyDictionary()
 _SCANNED = 0  # len(sys.modules) at the last route_helpers scan
 
 
@@ -53,8 +56,8 @@ def _is_slipsim(disp: Any) -> bool:
 def _copy(disp: Any, *, cfunc: bool) -> Any:
     """``disp``'s compiled-only copy (created once): same function, same options,
     no CPython wrapper (and no C wrapper unless ``cfunc``)."""
-    key = (id(disp), cfunc)
-    if key not in _COPIES:
+    copies = _COPIES.setdefault(disp, {})
+    if cfunc not in copies:
         from numba.core.registry import CPUDispatcher
 
         f = disp.py_func
@@ -65,16 +68,22 @@ def _copy(disp: Any, *, cfunc: bool) -> Any:
         copy = CPUDispatcher(py_func=g, locals=dict(disp.locals), targetoptions=options)
         if hasattr(getattr(disp, "_cache", None), "_cache_file"):  # the original is cached: so is its copy
             copy.enable_caching()
-        copy.copy_of = disp
-        _COPIES[key] = (disp, copy)  # the original kept alive: its id is never reused while the key is here
-    return _COPIES[key][1]
+        copy._original = weakref.ref(disp)
+        copies[cfunc] = copy
+    return copies[cfunc]
+
+
+def original(disp: Any) -> Any:
+    """The function a copy was made of (``disp`` itself if it is not a copy)."""
+    ref = getattr(disp, "_original", None)
+    return disp if ref is None else ref()
 
 
 def linkable(kernel: Any) -> Any:
     """The dispatcher to compile ``kernel`` with for linking by address: its copy
     without a CPython wrapper (``kernel`` itself if it is such a copy, or is not
     a slipsim-cacheable numba dispatcher of the plain CPU kind)."""
-    if getattr(kernel, "copy_of", None) is not None or not _is_dispatcher(kernel):
+    if getattr(kernel, "_original", None) is not None or not _is_dispatcher(kernel):
         return kernel
     if kernel.targetoptions.get("no_cpython_wrapper"):
         return kernel
@@ -108,7 +117,7 @@ def route_helpers() -> None:
         if not (name == "slipsim" or name.startswith("slipsim.")) or mod is None:
             continue
         for obj in list(vars(mod).values()):
-            if (_is_dispatcher(obj) and _is_slipsim(obj) and getattr(obj, "copy_of", None) is None
+            if (_is_dispatcher(obj) and _is_slipsim(obj) and getattr(obj, "_original", None) is None
                     and obj.targetoptions.get("inline", "never") == "never"
                     and not obj.targetoptions.get("no_cpython_wrapper")):
                 _route(obj)

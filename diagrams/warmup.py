@@ -46,6 +46,8 @@ from typing import Any, Callable, Iterator
 
 from numba import typeof
 
+from slipsim.blocks._compiled_only import original
+
 __all__ = ["Kernels", "start", "compile_kernels", "finish", "kill", "scalar_codegen", "WAIT_S"]
 
 WAIT_S = 600.0  # the loop compiles in ~8 s of CPU; past this the child is stuck, not slow
@@ -191,7 +193,7 @@ def compile_kernels(kernels: Kernels, pid: int | None, compile_one: Callable[[An
     waiting = []
     for i, f in enumerate(kernels.kernels):
         if on_kernel is not None:
-            shown = getattr(f, "copy_of", f).py_func  # the kernel's name, not its compiled-only copy's
+            shown = original(f).py_func  # the kernel's name, not its compiled-only copy's
             on_kernel(i, n, f"{shown.__module__}.{shown.__qualname__}")
         if kernels.take(i) or kernels.flags[i] == Kernels.DONE:
             compile_one(f)

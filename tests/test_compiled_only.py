@@ -63,8 +63,8 @@ f = diagrams.load('paper/exp1_big_resin').blocks['indicator'].kernel.output
 kernel_address(f)  # compiles nb_g (fresh cache) through its copy
 ptr = lambda r, name: r.library.get_pointer_to_function(name)
 k = co.linkable(f).overloads[KERNEL_SIGNATURE.args]
-g = co._COPIES[(id(nb_g), False)][1]
-print(json.dumps({"routed": "get_call_template" in vars(nb_g), "copy_is_of": g.copy_of is nb_g,
+g = co._COPIES[nb_g][False]
+print(json.dumps({"routed": "get_call_template" in vars(nb_g), "copy_is_of": co.original(g) is nb_g,
                   "kernel": [ptr(k, k.fndesc.llvm_cpython_wrapper_name), ptr(k, k.fndesc.llvm_cfunc_wrapper_name)],
                   "helper": [[ptr(r, r.fndesc.llvm_cpython_wrapper_name), ptr(r, r.fndesc.llvm_cfunc_wrapper_name)]
                              for r in g.overloads.values()],
@@ -100,3 +100,22 @@ def test_a_users_numba_function_is_not_routed():
     y = np.zeros(1)
     _through_address(kernel_address(kernel), 1.0, np.zeros(0), np.array([3.0]), np.zeros(0), y)
     assert y[0] == 7.0 and helper(1.5) == 3.0
+
+
+def test_copies_go_with_their_kernel():
+    """A user's closure kernel and its copy are freed with the block (no process-long table)."""
+    import gc
+
+    def make(gain):
+        @njit
+        def out(t, x, u, p, y):
+            y[0] = gain * u[0]
+
+        return out
+
+    k = make(2.0)
+    assert kernel_address(k) > 0 and k in co._COPIES
+    n = len(co._COPIES)
+    del k
+    gc.collect()
+    assert len(co._COPIES) == n - 1
