@@ -22,6 +22,24 @@ child share them). CPU time is the honest figure on a shared machine.
 loop) from another empty cache.
 
 Run: ``python benchmarks/bench_cold_start.py [--diagram NAME] [--second NAME] [--edit MODULE]``.
+
+Measured on the 2-core machine (wall s / CPU s, load average), exp. 1:
+
+=========================  ========================  ========================
+case                       d4f6a37 (load 2.7-3.9)    compiled-only copies,
+                                                     scalar loop, memo
+                                                     (load 4.7-4.9)
+=========================  ========================  ========================
+cold, simulate()           15.86 / 15.50             14.59 / 13.77
+cold, slipsim run          16.97 / 16.04             16.30 / 14.73
+warm, simulate()            1.55 /  1.28              1.16 /  1.03
+warm, slipsim run           2.36 /  1.61              1.99 /  1.36
+second diagram (exp4)       1.52 /  1.24              1.13 /  0.98
+edited pi.py                2.00 /  1.72              1.65 /  1.35
+=========================  ========================  ========================
+
+Same-process A/B (fresh caches, CPU s): the 23 kernels 6.55 -> 5.53, the loop
+6.9 -> 6.3, a warm ``simulate(load(...))`` 1.03 -> 0.81.
 """
 
 from __future__ import annotations
