@@ -40,6 +40,34 @@ def test_same_frequency_response_as_python_control(method, seed):
                                rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.parametrize("seed", range(40))
+def test_matched_strictly_proper_tf_models_keep_their_delay(seed):
+    """A num/den model of relative degree n >= 2 (D = 0, as the lti block builds it):
+    the ss -> tf residue must become neither a zero near z = 0 (a sample early) nor a
+    NaN matrix. python-control (scipy's 1e-14 trim) keeps a residue on about a third
+    of these, with one of those two results; where it keeps none, the same response."""
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(2, 5))
+    den = np.poly(-(10.0 ** rng.uniform(-1, 2, n)))
+    s = control.ss(control.tf([float(rng.uniform(0.5, 2.0))], den))
+    dt = 0.01
+    mats = discretize(s.A, s.B, s.C, s.D, dt, "matched")
+    assert all(np.isfinite(m).all() for m in mats)
+    ours = control.ss(*mats, dt)
+    k = np.arange(8)
+    y_ours = control.forced_response(ours, k * dt, np.ones(8)).outputs
+    assert np.flatnonzero(np.abs(y_ours) > 1e-12)[0] == n  # no finite zeros: n samples of delay
+    with np.errstate(all="ignore"):
+        ref = _reference(s.A, s.B, s.C, s.D, dt, "matched")
+    if np.isfinite(ref.C).all():
+        y_ref = control.forced_response(ref, k * dt, np.ones(8)).outputs
+        if np.flatnonzero(np.abs(y_ref) > 1e-12)[0] != n:
+            return  # python-control's residue zero: its response starts early
+        z = np.exp(1j * np.logspace(-2, np.log10(0.99 * np.pi / dt), 30) * dt)
+        assert np.max(np.abs(ours(z) - ref(z))) <= 1e-8 * np.max(np.abs(ref(z)))
+    assert np.isclose(ours.dcgain(), s.dcgain(), rtol=1e-7)  # poles near z = 1: conditioning
+
+
 def test_paper_cd_filter_matrices_match_python_control():
     """C_d of eq. (36) with the paper's values at 500 Hz, every method: same matrices
     (same realisation) to rounding."""

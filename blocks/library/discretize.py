@@ -67,7 +67,15 @@ def _matched(a, b, c, d, dt):
     num = np.poly(a - b @ c) + (d[0, 0] - 1.0) * den if a.size else d[0].copy()  # ss -> tf (as scipy's ss2tf)
     if den[-1] == 0.0:
         raise ValueError("parameter 'method': 'matched' keeps the DC gain, which a pole at s = 0 makes infinite")
-    num = np.trim_zeros(num, "f")
+    # leading coefficients that are rounding residue of ss -> tf: kept, each would be a
+    # zero far out on the real axis, mapped to z = 0 (the output one sample early) or to
+    # exp(+huge) (NaN matrices). scipy's normalize trims |c| <= 1e-14 (den monic) for
+    # python-control; the residue scales with den's coefficients, hence also 64 eps max|den|
+    residue = max(1e-14, 64.0 * np.finfo(float).eps * float(np.max(np.abs(den))))
+    lead = 0
+    while lead < num.size and abs(num[lead]) <= residue:
+        lead += 1
+    num = num[lead:]
     zeros, poles = np.roots(num) if num.size else np.zeros(0), np.roots(den)
     zz, zp = np.exp(zeros * dt), np.exp(poles * dt)
     zgain = np.prod(1.0 - zz) / np.prod(1.0 - zp)
