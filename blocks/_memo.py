@@ -102,8 +102,8 @@ def _store(folder: Path, stamp: str, name: str, value: Any) -> None:
     _make_private(folder.parent)
     _make_private(folder)
     entries = os.listdir(folder)
-    for e in entries:  # entries of an older source: never read again
-        if not e.startswith(stamp + "-"):
+    for e in entries:  # entries of an older source: never read again (not another writer's temporary)
+        if not e.startswith(stamp + "-") and not e.startswith("."):
             try:
                 os.unlink(folder / e)
             except OSError:

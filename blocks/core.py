@@ -357,6 +357,9 @@ class Block(metaclass=ABCMeta):
         self.remake: Callable[[dict[str, Any]], Any] | None = None
         #: unit of every input and output (``blocks.units``; "=" = the block's shared unit)
         self.signal_units: dict[str, str] = {}
+        #: attributes only the python-control form has (e.g. an LTI block's ``.lti``),
+        #: made on demand by :meth:`iosys` so a plain block needs no python-control
+        self.python_control_extras: Callable[[], dict[str, Any]] | None = None
         self._iosys: Any = None
 
     ninputs = property(lambda self: len(self.input_labels), doc="Number of inputs.")

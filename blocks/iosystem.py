@@ -137,10 +137,17 @@ class SlipBlock(control.NonlinearIOSystem):
     @classmethod
     def of(cls, block: Block) -> "SlipBlock":
         """The python-control form of a plain :class:`~slipsim.blocks.core.Block`
-        (same kernel, names, parameters, units and ``remake``)."""
+        (same kernel, names, parameters, units and ``remake``; the attributes a
+        factory set, e.g. ``.recording``; and the python-control extras, e.g. ``.lti``)."""
         out = cls(block.kernel, name=block.name, inputs=block.input_labels, outputs=block.output_labels,
                   states=block.state_labels, param_values=block.param_values)
         out.remake, out.signal_units = block.remake, dict(block.signal_units)
+        extras = getattr(block, "python_control_extras", None)
+        for key, value in vars(block).items():
+            if not key.startswith("_") and key != "python_control_extras" and not hasattr(out, key):
+                setattr(out, key, value)
+        for key, value in (extras() if extras is not None else {}).items():
+            setattr(out, key, value)
         return out
 
     def iosys(self) -> "SlipBlock":

@@ -37,6 +37,7 @@ import numpy as np
 from slipsim.diagrams import engine
 from slipsim.diagrams.plan import Plan, build_plan, link, new_signals, new_work, settings, step_count
 from slipsim.diagrams.model import Diagram, load
+from slipsim.diagrams.warmup import scalar_codegen
 
 __all__ = ["Batch", "Case", "RunRecord", "LocalExecutor", "DaskExecutor", "SerialExecutor", "parse_key", "make_executor"]
 
@@ -304,7 +305,8 @@ class _Runner:
         sig.P[:] = P
         sig.X[:] = X0
         work = new_work(self.plan, self.diagram, (self.rows, len(self.log_names)))
-        code, _ = engine.run(self.layout, sig, work, self.settings)
+        with scalar_codegen():  # if the loop compiles here, as simulate() compiles it
+            code, _ = engine.run(self.layout, sig, work, self.settings)
         if code != 0:
             return None, engine.failure(code, work.fail, self.plan, self.settings.h, self.diagram, sig.X, sig.DX)
         return {n: work.LOG[:, i] for i, n in enumerate(self.log_names)}, None

@@ -41,6 +41,7 @@ import mmap
 import os
 import signal
 import sys
+import threading
 import time
 from typing import Any, Callable, Iterator
 
@@ -115,12 +116,23 @@ def scalar_codegen() -> Iterator[None]:
     """
     from numba.core import config
 
-    before = config.LOOP_VECTORIZE
-    config.LOOP_VECTORIZE = 0
+    global _scalar_depth, _scalar_before
+    with _SCALAR_LOCK:  # nested or concurrent windows: the outermost restores
+        if _scalar_depth == 0:
+            _scalar_before = config.LOOP_VECTORIZE
+            config.LOOP_VECTORIZE = 0
+        _scalar_depth += 1
     try:
         yield
     finally:
-        config.LOOP_VECTORIZE = before
+        with _SCALAR_LOCK:
+            _scalar_depth -= 1
+            if _scalar_depth == 0:
+                config.LOOP_VECTORIZE = _scalar_before
+
+
+_SCALAR_LOCK = threading.Lock()
+_scalar_depth, _scalar_before = 0, 1
 
 
 def _die_with_parent() -> None:

@@ -59,3 +59,26 @@ def test_a_factory_called_directly_is_a_python_control_system():
 
     b = pi_s(name="pi")
     assert isinstance(b, control.NonlinearIOSystem) and isinstance(b, Block) and b.iosys() is b
+
+
+def test_the_python_control_form_keeps_what_the_factory_gives():
+    """A diagram's plain C_d gets its ``.lti`` models through .iosys(), the same
+    matrices as the factory called directly; a generic lti block keeps its own."""
+    import control
+
+    from slipsim.blocks.paper.cd_filter import cd_filter
+
+    d = diagrams.load("paper/exp1_big_resin")
+    plain = d.blocks["cd"]
+    assert not hasattr(plain, "lti")
+    io, direct = plain.iosys(), cd_filter(**{k: v for k, v in plain.param_values.items()}, dt=plain.dt)
+    for attr in ("lti", "lti_continuous"):
+        got, want = getattr(io, attr), getattr(direct, attr)
+        assert isinstance(got, control.StateSpace) and got.dt == want.dt
+        for m in "ABCD":
+            np.testing.assert_array_equal(getattr(got, m), getattr(want, m))
+    text = ("blocks:\n  src: {type: constant, params: {value: 1.0}}\n"
+            "  g: {type: lti, params: {num: [2.0], den: [0.1, 1.0]}}\n"
+            "connections: ['src.y -> g.u']\nduration: 0.1\n")
+    g = diagrams.load(text, name="lti-case").blocks["g"]
+    assert control.dcgain(g.iosys().lti) == pytest.approx(2.0, rel=1e-12)

@@ -141,3 +141,16 @@ def test_warm_start_imports_no_root_finder(tmp_path):
     second = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert "scipy.optimize" in first.stdout
     assert second.stdout.strip() == "[]"
+
+
+def test_a_write_leaves_another_writers_temporary_alone(cache, monkeypatch):
+    """Cleaning old entries must not delete a concurrent process's half-written file
+    (its rename would fail and the entry be lost)."""
+    pressure.k_from_zeta(0.62)
+    folder = cache / "memo" / f"{pressure._k_root.uncached.__module__}.{pressure._k_root.uncached.__qualname__}"
+    tmp = folder / ".entry.12345.abcd.tmp"
+    tmp.write_bytes(b"half")
+    monkeypatch.setattr(_memo, "_stamp", lambda fn: "1" * 24)  # a write that cleans older entries
+    pressure._k_root.cache_clear()
+    pressure.k_from_zeta(0.62)
+    assert tmp.exists()

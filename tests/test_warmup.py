@@ -158,3 +158,19 @@ def test_scalar_codegen_is_scoped():
         with warmup.scalar_codegen():
             raise KeyError("x")
     assert config.LOOP_VECTORIZE == before
+
+
+def test_scalar_codegen_windows_overlapping_out_of_order_restore_the_setting():
+    """Two windows (threads, nested calls) closed in either order: the vectoriser
+    stays off until the last one closes, then is back as it was."""
+    from numba.core import config
+
+    before = config.LOOP_VECTORIZE
+    for order in ((0, 1), (1, 0)):
+        a, b = warmup.scalar_codegen(), warmup.scalar_codegen()
+        a.__enter__()
+        b.__enter__()
+        (a, b)[order[0]].__exit__(None, None, None)
+        assert config.LOOP_VECTORIZE == 0
+        (a, b)[order[1]].__exit__(None, None, None)
+        assert config.LOOP_VECTORIZE == before

@@ -146,12 +146,17 @@ def cd_filter(*, name: str | None = None, dt: float = TACTILE_DT, **given: Any) 
             output=lti_output, step=lti_step,
             feedthrough={"f_cd": ("omega_hat",)}, param_values=v,
         )
-    if not building_plain():  # the python-control form (a diagram's plain blocks need no python-control)
+    def python_control_models() -> dict[str, Any]:
         import control
 
         names = dict(inputs=["omega_hat"], outputs=["f_cd"], states=["x_cd"])
-        block.lti = control.ss(*sys_d, dt, **names)
-        block.lti_continuous = control.ss(*sys_c, **names)
+        return {"lti": control.ss(*sys_d, dt, **names), "lti_continuous": control.ss(*sys_c, **names)}
+
+    if building_plain():  # a diagram's plain block: .lti made by .iosys(), without python-control here
+        block.python_control_extras = python_control_models
+    else:
+        for key, value in python_control_models().items():
+            setattr(block, key, value)
     return block
 
 
