@@ -147,3 +147,14 @@ def test_output_folder_that_is_a_file_is_status_2(cmd, capsys, tmp_path, monkeyp
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "taken" in err and "not a directory" in err, err
     assert (tmp_path / "taken").read_text() == "keep" and sorted(p.name for p in tmp_path.iterdir()) == ["taken"]
+
+
+@pytest.mark.parametrize("cmd", ["run", "observe", "reproduce", "montecarlo"])
+def test_an_abbreviation_shared_with_a_hidden_old_spelling_is_not_ambiguous(cmd):
+    """--no-fig abbreviates both --no-figures and its hidden alias --no-figure: one action."""
+    assert build_parser().parse_args(_argv(cmd, "--no-fig")).no_figures is True
+
+
+def test_a_truly_ambiguous_abbreviation_is_still_refused(capsys):
+    assert main(["montecarlo", "x.yaml", "--s", "2"]) == 2  # --samples, --seed, --scheduler
+    assert "ambiguous" in capsys.readouterr().err

@@ -50,6 +50,19 @@ class _Parser(argparse.ArgumentParser):
         msg = " ".join(message.split())
         self.exit(2, f"{self.prog}: error: {msg} (see {self.prog} --help)\n")
 
+    def _get_option_tuples(self, option_string: str) -> list:
+        # an abbreviation of an option and of its hidden old spelling (--no-fig:
+        # --no-figures, --no-figure) does one thing (same destination, kind and
+        # constant): not ambiguous
+        seen: set[tuple] = set()
+        out = []
+        for t in super()._get_option_tuples(option_string):
+            key = (t[0].dest, type(t[0]), repr(t[0].const))
+            if key not in seen:
+                seen.add(key)
+                out.append(t)
+        return out
+
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
