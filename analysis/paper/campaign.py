@@ -207,15 +207,9 @@ def design_campaign(
     """
     n = _check_int(n_manoeuvres, "manoeuvres", 1)
     seed = _check_int(seed, "seed", 0)
-    for name, (lo, hi) in (("f_n_range", f_n_range), ("omega_range", omega_range), ("t_ramp_range", t_ramp_range),
-                           ("omega_slow_range", omega_slow_range)):
-        if not (0.0 < lo <= hi and math.isfinite(hi)):
-            raise ValueError(f"design_campaign: parameter '{name}' must satisfy 0 < low <= high, got {(lo, hi)}")
+    _check_design_ranges(f_n_range=f_n_range, omega_range=omega_range, t_ramp_range=t_ramp_range,
+                         omega_slow_range=omega_slow_range, alpha_range_deg=alpha_range_deg, twist_fraction=twist_fraction)
     a_lo, a_hi = alpha_range_deg
-    if not (0.0 <= a_lo <= a_hi <= 90.0):
-        raise ValueError(f"design_campaign: parameter 'alpha_range_deg' must satisfy 0 <= low <= high <= 90, got {alpha_range_deg}")
-    if not (0.0 <= twist_fraction <= 1.0):
-        raise ValueError(f"design_campaign: parameter 'twist_fraction' must be in [0, 1], got {twist_fraction!r}")
     mix = parse_kinds(DEFAULT_KINDS if kinds is None else kinds)
     rng = np.random.default_rng(seed)
     # the paper's ramps first, in the draw order of the ramp-only bench (same seed, same ramps)
@@ -231,6 +225,26 @@ def design_campaign(
     names = list(mix)
     kind = np.array([KINDS[names[i]] for i in rng.choice(len(names), size=n, p=[mix[k] for k in names])],
                     dtype=np.int64)
+    freq = _slow_kinds(rng, kind, omega_peak, t_ramp, omega_slow_range, vibration_hz)
+    return CampaignDesign(f_n=f_n, alpha=alpha, sign_f=sign_f, sign_tau=sign_tau, omega_peak=omega_peak,
+                          t_ramp=t_ramp, kind=kind, freq_hz=freq)
+
+
+def _check_design_ranges(*, alpha_range_deg, twist_fraction, **ranges) -> None:
+    for name, (lo, hi) in ranges.items():
+        if not (0.0 < lo <= hi and math.isfinite(hi)):
+            raise ValueError(f"design_campaign: parameter '{name}' must satisfy 0 < low <= high, got {(lo, hi)}")
+    a_lo, a_hi = alpha_range_deg
+    if not (0.0 <= a_lo <= a_hi <= 90.0):
+        raise ValueError(f"design_campaign: parameter 'alpha_range_deg' must satisfy 0 <= low <= high <= 90, got {alpha_range_deg}")
+    if not (0.0 <= twist_fraction <= 1.0):
+        raise ValueError(f"design_campaign: parameter 'twist_fraction' must be in [0, 1], got {twist_fraction!r}")
+
+
+def _slow_kinds(rng, kind, omega_peak, t_ramp, omega_slow_range, vibration_hz) -> np.ndarray:
+    """Reversals, breakaway steps, vibrations: their slow peak velocity and load-phase length
+    (in place, the draw order of the former single function), and the vibration frequencies (Hz)."""
+    n = kind.size
     slow = kind != _RAMP
     omega_peak[slow] = np.exp(rng.uniform(math.log(omega_slow_range[0]), math.log(omega_slow_range[1]), slow.sum()))
     rev = kind == _REVERSAL
@@ -241,8 +255,7 @@ def design_campaign(
     t_ramp[vib] = rng.uniform(0.6, 1.0, vib.sum())
     freq = np.zeros(n)
     freq[vib] = np.exp(rng.uniform(math.log(vibration_hz[0]), math.log(vibration_hz[1]), vib.sum()))
-    return CampaignDesign(f_n=f_n, alpha=alpha, sign_f=sign_f, sign_tau=sign_tau, omega_peak=omega_peak,
-                          t_ramp=t_ramp, kind=kind, freq_hz=freq)
+    return freq
 
 
 def _check_int(v: Any, name: str, low: int) -> int:
@@ -466,24 +479,8 @@ def synthetic_campaign(
         ``range_limited`` (manoeuvres slowed by the range), ``n_<kind>``
         (manoeuvres of each kind); ``plant_substeps`` (rk4 only).
     """
-    if not (isinstance(dt, (int, float)) and 0 < dt < 1):
-        raise ValueError(f"synthetic_campaign: parameter 'dt' must be in (0, 1) s, got {dt!r}")
-    if not (0 < hrate <= 2.7):
-        raise ValueError(f"synthetic_campaign: parameter 'hrate' must be in (0, 2.7], got {hrate!r}")
-    if bench not in BENCHES:
-        raise ValueError(f"synthetic_campaign: parameter 'bench' must be one of {', '.join(BENCHES)}, got {bench!r}")
-    truth = dict(truth or {})
-    bad = [k for k in truth if k not in PARAM_NAMES + ("zeta",)]
-    if bad:
-        raise ValueError(f"synthetic_campaign: unknown parameter(s) {bad} in 'truth' (known: {PARAM_NAMES})")
-    kw: dict[str, Any] = dict(truth)
-    if J is not None:
-        kw["J"] = J
-    # the bench's truth saturates its CoR as the identified estimator does (1.5 unless
-    # given), not at the slider's Coulomb default of 10 (blocks/paper/slider.py)
-    kw["c_tilde_max"] = 1.5 if c_tilde_max is None else c_tilde_max
+    kw = _plant_params(truth, J, c_tilde_max, dt, hrate, bench)
     plant = _slider_factory(**kw)
-    pv = plant.param_values
     if design is None:
         design = design_campaign(n_manoeuvres, seed, **design_kw)
     t0 = _time.perf_counter()
@@ -496,24 +493,47 @@ def synthetic_campaign(
         extra["plant_substeps"] = float(nsub.sum())
     else:
         f_t, tau, f_n, omega = _run_batch(lo, design, kw, n_samples, starts, seed, noise, dt, workers, executor)
-    sim_s = _time.perf_counter() - t0
-    m = design.f_n.size
+    extra["sim_seconds"] = round(_time.perf_counter() - t0, 3)
     n = int(starts[-1])
     # campaign clock: manoeuvres one after another
-    t = np.empty(n)
-    man = np.repeat(np.arange(m, dtype=np.int64), n_samples)
     offs = np.concatenate([[0.0], np.cumsum(n_samples[:-1] * dt)])
-    t[:] = np.repeat(offs, n_samples) + (np.arange(n) - np.repeat(starts[:-1], n_samples)) * dt
+    t = np.repeat(offs, n_samples) + (np.arange(n) - np.repeat(starts[:-1], n_samples)) * dt
+    man = np.repeat(np.arange(design.f_n.size, dtype=np.int64), n_samples)
+    meta = _campaign_meta(plant.param_values, seed, noise, extra, f_t, tau, lo["limited"], design.kinds())
+    return Campaign(t=t, manoeuvre=man, f_n=f_n, f_t=f_t, tau=tau, omega=omega, starts=starts, meta=meta,
+                    source=f"<synthetic campaign seed={seed}>")
+
+
+def _plant_params(truth, J, c_tilde_max, dt, hrate, bench) -> dict[str, Any]:
+    """The slider's parameters of the bench from :func:`synthetic_campaign`'s arguments (checked)."""
+    if not (isinstance(dt, (int, float)) and 0 < dt < 1):
+        raise ValueError(f"synthetic_campaign: parameter 'dt' must be in (0, 1) s, got {dt!r}")
+    if not (0 < hrate <= 2.7):
+        raise ValueError(f"synthetic_campaign: parameter 'hrate' must be in (0, 2.7], got {hrate!r}")
+    if bench not in BENCHES:
+        raise ValueError(f"synthetic_campaign: parameter 'bench' must be one of {', '.join(BENCHES)}, got {bench!r}")
+    kw: dict[str, Any] = dict(truth or {})
+    bad = [k for k in kw if k not in PARAM_NAMES + ("zeta",)]
+    if bad:
+        raise ValueError(f"synthetic_campaign: unknown parameter(s) {bad} in 'truth' (known: {PARAM_NAMES})")
+    if J is not None:
+        kw["J"] = J
+    # the bench's truth saturates its CoR as the identified estimator does (1.5 unless
+    # given), not at the slider's Coulomb default of 10 (blocks/paper/slider.py)
+    kw["c_tilde_max"] = 1.5 if c_tilde_max is None else c_tilde_max
+    return kw
+
+
+def _campaign_meta(pv, seed, noise, extra, f_t, tau, limited, kind) -> dict[str, float]:
+    """The campaign's ``# key = value`` metadata: the truth, the bench, the extremes, the mix."""
     meta = {f"truth.{k}": float(pv[k]) for k in PARAM_NAMES}
     meta["truth.zeta"] = float(pv["zeta"])
     meta.update({"J": float(pv["J"]), "c_tilde_max": float(pv["c_tilde_max"]), "seed": float(seed),
-                 "noise": 1.0 if noise else 0.0, "sim_seconds": round(sim_s, 3), **extra,
+                 "noise": 1.0 if noise else 0.0, "sim_seconds": extra.pop("sim_seconds"), **extra,
                  "max_abs_f_t": float(np.abs(f_t).max()), "max_abs_tau": float(np.abs(tau).max()),
-                 "range_limited": float(lo["limited"].sum())})
-    kind = design.kinds()
+                 "range_limited": float(limited.sum())})
     meta.update({f"n_{k}": float(np.sum(kind == v)) for k, v in KINDS.items()})
-    return Campaign(t=t, manoeuvre=man, f_n=f_n, f_t=f_t, tau=tau, omega=omega, starts=starts, meta=meta,
-                    source=f"<synthetic campaign seed={seed}>")
+    return meta
 
 
 def _bench_loads(design: CampaignDesign, plant: Any, sensor_range: bool) -> dict[str, np.ndarray]:

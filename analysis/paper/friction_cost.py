@@ -45,8 +45,9 @@ from numba import njit, prange
 from slipsim.analysis.paper.campaign_io import Campaign
 from slipsim.analysis.paper.identification import ObserverCost
 from slipsim.blocks.paper.contact import (
-    BRISTLE_RELAX_RATE as _DEFAULT_RELAX, PC_SIGMA0, PC_SIGMA_Z, nb_bristle_rate, nb_g, nb_sigma1,
+    BRISTLE_RELAX_RATE as _DEFAULT_RELAX, PACK_SIZE, PC_SIGMA0, PC_SIGMA_Z, nb_bristle_rate, nb_g, nb_radius, nb_sigma1,
 )
+from slipsim.blocks.paper.slider import inertial_direction, slider as _slider
 
 __all__ = ["FrictionCost", "CRITERIA"]
 
@@ -58,38 +59,87 @@ _G_MIN = 1e-5  # N·m: the observer block's floor of g (fingers open)
 
 @njit(cache=True, error_model="numpy")
 def _advance_z(z, w, g, s0, h, r):
-    """z after a sample of length h at ω = w, g held: exact for z' = w − (σ0|w|/g) z, then R3."""
+    """z after a substep of length h at ω = w, g held: exact for (1) + R3, which are linear in z.
+
+    Inside the bound z' = w − a z (a = σ0|w|/g) tends to ±g/σ0 and never crosses it;
+    beyond it the relaxation adds −r (z ∓ g/σ0): rate a + r, until z is back on the bound.
+    """
+    zmax = g / s0
     a = s0 * abs(w) / g
+    if r > 0.0 and abs(z) > zmax:
+        sg = 1.0 if z > 0.0 else -1.0
+        zs = (w + r * sg * zmax) / (a + r)
+        z2 = zs + (z - zs) * math.exp(-(a + r) * h)
+        return z2 if sg * z2 >= zmax else sg * zmax
     if a * h > 1e-9:
         zs = w / a  # ± g/σ0: the steady deflection of a slide
-        z = zs + (z - zs) * math.exp(-a * h)
-    else:
-        z = z + w * h
-    zmax = g / s0
-    if r > 0.0 and abs(z) > zmax:
-        ex = (abs(z) - zmax) * math.exp(-r * h)
-        z = zmax + ex if z > 0.0 else -(zmax + ex)
-    return z
+        return zs + (z - zs) * math.exp(-a * h)
+    return z + w * h
+
+
+@njit(cache=True, error_model="numpy")
+def _omega_between(omega, k, first, end, s):
+    """ω at the fraction s of the sample interval [k, k+1]: Catmull–Rom cubic through k−1 .. k+2."""
+    w0 = omega[k]
+    w1 = omega[k + 1]
+    wm = omega[k - 1] if k > first else w0
+    w2 = omega[k + 2] if k + 2 < end else w1
+    return w0 + 0.5 * s * ((w1 - wm) + s * ((2.0 * wm - 5.0 * w0 + 4.0 * w1 - w2) + s * (3.0 * (w0 - w1) + w2 - wm)))
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
-def _replay_friction(omega, f_n, c_tilde, y, starts, pc, h, r, out):
-    """ŷ − y at every sample, every manoeuvre from z = 0 (at rest), in parallel."""
+def _replay_friction(omega, f_n, c_tilde, y, starts, pc, h, r, substeps, g_between, out):
+    """ŷ − y at every sample, every manoeuvre from z = 0 (at rest), in parallel.
+
+    z is carried over each sample in ``substeps`` exact steps of :func:`_advance_z`
+    with ω interpolated (cubic) and g held: at a reversal or across breakaway ω
+    changes within a sample, and the bristle rate ż that σ_z multiplies is the
+    small difference ω − σ0|ω|z/g (a 0.4 % error of z made 1.5 % of the torque).
+    """
     m = starts.size - 1
     s0 = pc[PC_SIGMA0]
     sz = pc[PC_SIGMA_Z]
+    hs = h / substeps
     for j in prange(m):
         z = 0.0
+        first = starts[j]
         end = starts[j + 1]
-        for k in range(starts[j], end):
+        for k in range(first, end):
             g = nb_g(f_n[k], c_tilde[k], pc)
             if g < _G_MIN:
                 g = _G_MIN
             w = omega[k]
             zd = nb_bristle_rate(z, w, g, s0, r)
             out[k] = s0 * z + sz * zd + nb_sigma1(f_n[k], c_tilde[k], pc) * w - y[k]
-            wm = 0.5 * (w + omega[k + 1]) if k + 1 < end else w
-            z = _advance_z(z, wm, g, s0, h, r)
+            if k + 1 < end:
+                g1 = nb_g(f_n[k + 1], c_tilde[k + 1], pc) if g_between else g
+                if g1 < _G_MIN:
+                    g1 = _G_MIN
+                for i in range(substeps):
+                    s = (i + 0.5) / substeps
+                    z = _advance_z(z, _omega_between(omega, k, first, end, s), g + (g1 - g) * s, s0, hs, r)
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def _add_inertia(f_t, tau, f_n, c_tilde, jw, starts, p_slider, out_f, out_tau):
+    """The load wrench: the sensed one plus the inertial wrench J ω̇ (d_f, d_τ) of the slider (R2, R4)."""
+    for j in prange(starts.size - 1):
+        u = np.zeros(3)
+        for k in range(starts[j], starts[j + 1]):
+            u[0] = f_t[k]
+            u[1] = tau[k]
+            u[2] = f_n[k]
+            c = c_tilde[k] * nb_radius(f_n[k], p_slider[p_slider.size - PACK_SIZE:])
+            df, dtau = inertial_direction(c_tilde[k], c, u, p_slider)
+            out_f[k] = f_t[k] + jw[k] * df
+            out_tau[k] = tau[k] + jw[k] * dtau
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def _torque_about_cor(f_t, tau, f_n, c_tilde, pc, out):
+    """y = τ − c f_t (20) of the sensed wrench about the CoR c = c~ρ(f_n)."""
+    for k in prange(f_t.size):
+        out[k] = tau[k] - c_tilde[k] * nb_radius(f_n[k], pc) * f_t[k]
 
 
 class FrictionCost(ObserverCost):
@@ -125,7 +175,7 @@ class FrictionCost(ObserverCost):
     unit = "N*m"
 
     def __init__(self, campaign: Campaign, *, model_relax_rate: float | None = None, prefilter_hz: float = 20.0,
-                 loss: str = "huber", **kw) -> None:
+                 loss: str = "huber", model_substeps: int = 8, inertia: float | None = None, g_between: bool = False, **kw) -> None:
         from slipsim.analysis.paper.identification import prefilter
 
         if isinstance(prefilter_hz, bool) or not isinstance(prefilter_hz, (int, float)) or not prefilter_hz >= 0:
@@ -149,8 +199,41 @@ class FrictionCost(ObserverCost):
             raise ValueError(f"FrictionCost: parameter 'loss' must be 'huber' or 'linear', got {loss!r}")
         # the CoR estimator's side flips (a CoR on the wrong side moves y by 2 c f_t) are outliers of y
         self.loss = loss
+        if isinstance(model_substeps, bool) or not isinstance(model_substeps, (int, np.integer)) or not 1 <= model_substeps <= 1000:
+            raise ValueError(f"FrictionCost: parameter 'model_substeps' must be an integer in [1, 1000], got {model_substeps!r}")
+        self.model_substeps = int(model_substeps)
+        self.g_between = bool(g_between)
+        self.inertia = self._check_inertia(campaign, inertia)
+        self._jw = self._inertial_torque(campaign) if self.inertia > 0.0 else None
+        self._p_slider = _slider(c_tilde_max=self.c_tilde_max).kernel.p.copy()
+        self._inputs_key: tuple | None = None
+        self._inputs: tuple[np.ndarray, np.ndarray] | None = None
         self.f_scale = self.huber_scale() if loss == "huber" else None
-        self._friction_options = {"model_relax_rate": model_relax_rate, "prefilter_hz": prefilter_hz, "loss": loss}
+        self._friction_options = {"model_relax_rate": model_relax_rate, "prefilter_hz": prefilter_hz, "loss": loss,
+                                  "model_substeps": model_substeps, "inertia": self.inertia, "g_between": g_between}
+
+    @staticmethod
+    def _check_inertia(campaign: Campaign, inertia: float | None) -> float:
+        """J (kg·m²): given, else the campaign's ``# J = ...`` metadata, else 0 (no inertial correction)."""
+        if inertia is None:
+            inertia = campaign.meta.get("J", 0.0)
+        if isinstance(inertia, bool) or not isinstance(inertia, (int, float, np.floating)) or not (
+                math.isfinite(inertia) and inertia >= 0.0):
+            raise ValueError(f"FrictionCost: parameter 'inertia' must be a finite number >= 0 (kg*m^2), got {inertia!r}")
+        return float(inertia)
+
+    def _inertial_torque(self, campaign: Campaign) -> np.ndarray:
+        """J ω̇ (N·m) per sample: ω̇ by central differences within each manoeuvre, low-passed as the wrench."""
+        w = np.asarray(campaign.omega, dtype=float)
+        wd = np.zeros_like(w)
+        for a, b in zip(campaign.starts[:-1], campaign.starts[1:]):
+            if b - a >= 2:
+                wd[a:b] = np.gradient(w[a:b], self.dt)
+        if self.prefilter_hz:
+            from slipsim.analysis.paper.identification import lowpass_manoeuvres
+
+            wd = lowpass_manoeuvres(wd, campaign.starts, self.prefilter_hz, self.dt)
+        return np.ascontiguousarray(self.inertia * wd)
 
     def on(self, campaign: Campaign) -> "FrictionCost":
         """The same criterion and options (and the same Huber scale) on another campaign."""
@@ -161,10 +244,10 @@ class FrictionCost(ObserverCost):
     def torque(self, params: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
         """(ŷ, y) (N·m) at every sample: the model's friction torque from ω, and (20) from the (low-passed) wrench."""
         self._set(params)
-        ct, yy = self._cor_outputs(params)
+        ct, yy = self._friction_inputs(params)
         e = np.empty(self._omega.size)
         _replay_friction(self._omega, self._f_n, ct, yy, self._starts, self._p_cor[self._p_cor.size - self._pack_size:],
-                         self.dt, self.model_relax_rate, e)
+                         self.dt, self.model_relax_rate, self.model_substeps, self.g_between, e)
         yhat = e + yy
         if self._sos is not None:
             # the same zero-phase low-pass as the measured wrench had: ŷ and y see one filter. Run over the
@@ -173,6 +256,35 @@ class FrictionCost(ObserverCost):
 
             yhat = sosfiltfilt(self._sos, yhat)
         return yhat, yy
+
+    def _friction_inputs(self, params: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """(c~, y) the model is driven by and compared with, at ``params`` (call after :meth:`_set`).
+
+        Without inertia: the CoR estimator's (13)–(15), (20). With it, the sensed wrench is
+        the load minus the slider's inertial wrench J ω̇ (d_f, d_τ) (R2 of the slider
+        block), which lies on the LS point of the CoR, not on the load's ray: (13)–(15)
+        of the sensed wrench then miss the CoR during every acceleration (by 0.03–0.1
+        in c~ on a ramp: g off by up to 7 %). So c~ is the estimator's on the load
+        wrench (the sensed one plus the inertial wrench at the first c~), and y
+        = τ − c f_t (20) of the sensed wrench about that CoR. Cached while μ, δ, γ stay.
+        """
+        if self._jw is None:
+            return self._cor_outputs(params)
+        key = (float(params["mu"]), float(params["delta"]), float(params["gamma"]))
+        if self._inputs_key != key:
+            ct0, _ = self._cor_outputs(params)
+            pc = self._p_cor[self._p_cor.size - self._pack_size:]
+            self._p_slider[self._p_slider.size - PACK_SIZE:] = pc
+            f_l, tau_l = np.empty(ct0.size), np.empty(ct0.size)
+            _add_inertia(self._f_t, self._tau, self._f_n, ct0, self._jw, self._starts, self._p_slider, f_l, tau_l)
+            ct, y_l = np.empty(ct0.size), np.empty(ct0.size)
+            from slipsim.analysis.paper.identification import _replay_cor
+
+            _replay_cor(f_l, tau_l, self._f_n, self._starts, self._p_cor, ct, y_l)
+            yy = np.empty(ct0.size)
+            _torque_about_cor(self._f_t, self._tau, self._f_n, ct, pc, yy)
+            self._inputs_key, self._inputs = key, (ct, yy)
+        return self._inputs
 
     def noise_scale(self, rest_samples: int = 10) -> float:
         """Robust standard deviation (N·m) of y over the first ``rest_samples`` of every manoeuvre.

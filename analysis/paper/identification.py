@@ -99,6 +99,7 @@ __all__ = [
     "gauss_newton_summary",
     "check_conventions",
     "prefilter",
+    "lowpass_manoeuvres",
 ]
 
 #: SI units of the identified parameters.
@@ -376,201 +377,19 @@ class ObserverCost:
 
 
 # ---------------------------------------------------------------------------
-# Initial guess
+# Initial guess: analysis/paper/initial_guess.py (names kept here for callers)
 # ---------------------------------------------------------------------------
 
-
-def _fit_line(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
-    A = np.column_stack([np.ones_like(x), x])
-    (b0, b1), *_ = np.linalg.lstsq(A, y, rcond=None)
-    return float(b0), float(b1)
+_GUESS_NAMES = ("initial_guess", "refine_guess", "offset_guess", "multistart_guess")
 
 
-def initial_guess(campaign: Campaign, *, c_tilde_max: float = 1.5, zeta: float | None = None,
-                  cost_options: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Rough parameters from two single manoeuvres (the paper's initial guess, §4).
+def __getattr__(name: str):
+    # lazily: initial_guess imports this module
+    if name in _GUESS_NAMES:
+        from slipsim.analysis.paper import initial_guess as _guess
 
-    In the regime of Table 1 the viscous friction dominates while sliding, so the
-    slopes of the sliding lines are well determined and their intercepts (the dry
-    friction, ~1 % of the signal) are not. The rules:
-
-    * Sliding line of a manoeuvre: the load ramp before the peak of |ω|, samples
-      with |ω| between 50 % and 90 % of the peak (bristles settled, z = g/σ0),
-      least squares signal = a + b |ω|.
-    * Among the manoeuvres with f_n in the upper half (the stick phase stands out
-      of the sensor noise), the *rotational* one has the largest median |τ|/|f_t|
-      while sliding (c~ ≈ 0), the *translational* one the smallest (c~ saturated
-      at ``c_tilde_max``).
-    * γ: one manoeuvre has one f_n, so γ is not seen; the middle of (0, 1/3), 1/6.
-    * Contact radius from the ratio of the slopes (17): rotational
-      d|τ|/d|ω| = (π/2) ρ_r⁴ β_A, translational d|f_t|/d|ω| = σ1(c~m)/c =
-      π ρ_t³ β_A (c~m² + 1/2)/c~m, with ρ_r/ρ_t = (f_n,r/f_n,t)^γ: ρ_t, then
-      δ = ρ_t / f_n,t^γ and β_A from the rotational slope.
-    * σ0, σ_z: stick phase of the rotational manoeuvre (ramp up to |ω| = 10 % of
-      its peak, |τ| above 3 noise levels and below the line's intercept):
-      |τ| = σ0 |θ| + (σ_z + σ1)|ω|, θ = ∫ω dt (LuGre presliding, z ≈ θ). When
-      the spring term explains < 10 % of the torque (the damper dominates, as with
-      Table 1's σ_z), σ_z from |τ| ≈ (σ_z + σ1)|ω| and σ0 = σ_z / 0.1 s (an
-      assumed presliding time constant). Last resort: σ0 = τ/θ where |τ| first
-      reaches half the intercept, σ_z = σ0 × 0.1 s.
-    * μ: the dry friction level, from the cost (32) of these two manoeuvres alone
-      along μ (log grid 0.05..3, the others as above): one-dimensional, cheap.
-
-    Returns
-    -------
-    dict
-        ``params`` (dict of :data:`PARAM_NAMES`, clipped into
-        :data:`PHYSICAL_BOUNDS`), ``rotational``/``translational`` (manoeuvre
-        indices) and ``notes`` (how each value was obtained).
-
-    Raises
-    ------
-    ValueError
-        No manoeuvre slides clearly.
-    """
-    zeta = float(contact_params().zeta if zeta is None else zeta)
-    c = campaign
-    ratios = np.full(c.n_manoeuvres, np.nan)
-    fns = np.zeros(c.n_manoeuvres)
-
-    def ramp(j):
-        s = slice(c.starts[j], c.starts[j + 1])
-        w = np.abs(c.omega[s])
-        k = int(np.argmax(w))
-        idx = np.arange(w.size)
-        sl = (w > 0.5 * w[k]) & (w < 0.9 * w[k]) & (idx < k)
-        return s, w, sl, k
-
-    for j in range(c.n_manoeuvres):
-        s, w, sl, k = ramp(j)
-        if w.size < 20 or w[k] <= 0 or sl.sum() < 10:
-            continue
-        ratios[j] = np.median(np.abs(c.tau[s][sl]) / np.maximum(np.abs(c.f_t[s][sl]), 1e-12))
-        fns[j] = np.median(c.f_n[s])
-    ok = np.flatnonzero(np.isfinite(ratios))
-    if ok.size == 0:
-        raise ValueError(f"{c.source}: no manoeuvre slides clearly (|omega| never well above 0); cannot guess")
-    strong = ok[fns[ok] >= np.median(fns[ok])]
-    j_tr = int(strong[np.argmin(ratios[strong])])
-    j_rot = int(strong[np.argmax(ratios[strong])])
-    notes = {}
-    gamma = 1.0 / 6.0
-    notes["gamma"] = "middle of (0, 1/3): a single manoeuvre has a single f_n"
-
-    def line(j, signal):
-        s, w, sl, k = ramp(j)
-        A = np.column_stack([np.ones(sl.sum()), w[sl]])
-        coef, *_ = np.linalg.lstsq(A, np.abs(signal[s][sl]), rcond=None)
-        return float(coef[0]), float(coef[1]), float(np.median(c.f_n[s]))
-
-    a_t, b_t, fn_r = line(j_rot, c.tau)
-    _, b_f, fn_t = line(j_tr, c.f_t)
-    cm = c_tilde_max
-    rho_t = (b_t / b_f) * 2.0 * (cm * cm + 0.5) / cm / (fn_r / fn_t) ** (4 * gamma)
-    delta = rho_t / fn_t**gamma
-    rho_r = delta * fn_r**gamma
-    sigma1 = max(b_t, 1e-12)
-    beta_a = 2.0 * sigma1 / (math.pi * rho_r**4)
-    notes["delta"] = (f"manoeuvres {j_rot} (rotational, f_n = {fn_r:.3g} N) and {j_tr} (translational, "
-                      f"f_n = {fn_t:.3g} N): ratio of the sliding slopes {b_t:.4g} N*m*s/rad, {b_f:.4g} N*s/rad "
-                      f"gives rho = {rho_t:.4g} m")
-    notes["beta_a"] = f"manoeuvre {j_rot}: slope d|tau|/d|omega| = (pi/2) rho^4 beta_A"
-    # stick phase of the rotational manoeuvre
-    s, w, sl, k = ramp(j_rot)
-    t = c.t[s] - c.t[s][0]
-    om = c.omega[s]
-    tq = c.tau[s]
-    theta = np.concatenate([[0.0], np.cumsum(0.5 * (om[1:] + om[:-1]) * np.diff(t))])
-    onset = int(np.argmax(w > 0.1 * w[k]))  # the slider leaves the presliding regime
-    n_rest = max(5, int(np.sum(np.abs(om[: max(onset, 1)]) < 1e-12)))
-    noise = float(np.std(tq[:n_rest])) if n_rest < tq.size else 0.0
-    a_ref = max(a_t, 6 * noise, 1e-9)
-    stick = np.arange(onset)
-    stick = stick[(np.abs(tq[stick]) > 3 * noise + 1e-12) & (np.abs(tq[stick]) < a_ref)]
-    sigma0 = sigma_z = float("nan")
-    if stick.size >= 5:
-        A = np.column_stack([np.abs(theta[stick]), np.abs(om[stick])])
-        coef, *_ = np.linalg.lstsq(A, np.abs(tq[stick]), rcond=None)
-        s0, sz = float(coef[0]), float(coef[1]) - sigma1
-        share = s0 * np.abs(theta[stick]).sum() / max(np.abs(tq[stick]).sum(), 1e-300)
-        if s0 > 0 and sz > 0 and share > 0.1:
-            sigma0, sigma_z = s0, sz
-            notes["sigma0"] = (f"manoeuvre {j_rot}: stick phase |tau| = sigma0 |theta| + (sigma_z + sigma1) |omega| "
-                               f"({stick.size} samples)")
-            notes["sigma_z"] = notes["sigma0"]
-        else:
-            # the damper carries the presliding torque (the spring term is < 10 %):
-            # σ_z from |τ| ≈ (σ_z + σ1)|ω|, σ0 from an assumed 0.1 s presliding time constant
-            sz = float(np.median(np.abs(tq[stick]) / np.maximum(np.abs(om[stick]), 1e-12))) - sigma1
-            if sz > 0:
-                sigma_z = sz
-                sigma0 = sz / 0.1
-                notes["sigma_z"] = (f"manoeuvre {j_rot}: stick phase |tau| = (sigma_z + sigma1) |omega| "
-                                    f"({stick.size} samples; the spring term is not resolved)")
-                notes["sigma0"] = "sigma_z / 0.1 s (assumed presliding time constant (sigma_z + sigma1)/sigma0)"
-    raw = {"mu": 0.5, "beta_a": beta_a, "sigma0": sigma0, "sigma_z": sigma_z, "delta": delta, "gamma": gamma}
-    params = {}
-    for k2, v in raw.items():
-        lo, hi = PHYSICAL_BOUNDS[k2]
-        params[k2] = float(min(max(v, lo), hi)) if math.isfinite(v) else float(math.sqrt(lo * hi))
-    # μ along the two-manoeuvre cost
-    pair = c.subset(sorted({j_rot, j_tr}))
-    pc = ObserverCost(pair, c_tilde_max=c_tilde_max, zeta=zeta, **(cost_options or {}))
-    grid = np.geomspace(PHYSICAL_BOUNDS["mu"][0], PHYSICAL_BOUNDS["mu"][1], 25)
-    vals = [pc({**params, "mu": float(m)}) for m in grid]
-    params["mu"] = float(grid[int(np.argmin(vals))])
-    notes["mu"] = f"manoeuvres {j_rot}, {j_tr}: minimum of their cost (32) along mu (25-point log grid)"
-    return {"params": params, "rotational": j_rot, "translational": j_tr, "notes": notes}
-
-
-def refine_guess(cost: "ObserverCost", guess: dict[str, float], *, decades: tuple[float, float] = (1.5, 3.0),
-                 points: tuple[int, int] = (7, 9)) -> dict[str, Any]:
-    """The guess with (σ0, σ_z) moved to the lowest cost on a joint log grid around it.
-
-    :func:`initial_guess` reads σ0, σ_z from one stick phase, where σ_z and the spring
-    term are confounded (σ_z can come out decades off, outside the fit's bounds, a
-    factor around the guess). The grid spans ``decades`` = (σ0's, σ_z's) either side
-    with ``points`` values each (within :data:`PHYSICAL_BOUNDS`); joint, because the
-    two trade against each other (a stiff spring makes up for a large damper: one
-    parameter at a time walks off along that ridge). β_A, σ0, σ_z reuse the CoR
-    estimator's outputs, so the grid is cheap. Returns ``{"params", "notes"}``.
-    """
-    if not (min(decades) > 0 and min(points) >= 3):
-        raise ValueError(f"refine_guess: 'decades' must be > 0 and 'points' >= 3, got {decades!r}, {points!r}")
-    p = _check_params(guess, "refine_guess")
-    grids = []
-    for k, d, n in zip(("sigma0", "sigma_z"), decades, points):
-        lo, hi = PHYSICAL_BOUNDS[k]
-        grids.append(np.unique(np.clip(p[k] * np.logspace(-d, d, int(n)), lo, hi)))
-    best = (math.inf, p["sigma0"], p["sigma_z"])
-    for s0 in grids[0]:
-        for sz in grids[1]:
-            v = cost(dict(p, sigma0=float(s0), sigma_z=float(sz)))
-            if v < best[0]:
-                best = (v, float(s0), float(sz))
-    notes = {k: f"{p[k]:.4g} -> {v:.4g}: lowest cost on a {grids[0].size} x {grids[1].size} log grid of (sigma0, sigma_z)"
-             for k, v in (("sigma0", best[1]), ("sigma_z", best[2]))}
-    p.update(sigma0=best[1], sigma_z=best[2])
-    return {"params": p, "notes": notes}
-
-
-def offset_guess(truth: dict[str, float], offset: float = 0.3) -> dict[str, float]:
-    """The truth moved by ``offset`` (relative) on every parameter, alternating signs.
-
-    μ, σ0, δ go up by the offset, β_A, σ_z, γ down (γ up would leave (0, 1/3) for
-    offsets above 0.31), so every parameter starts at least ``offset`` off.
-    """
-    if not (0.0 <= offset < 1.0):
-        raise ValueError(f"offset_guess: parameter 'offset' must be in [0, 1), got {offset!r}")
-    signs = {"mu": 1, "beta_a": -1, "sigma0": 1, "sigma_z": -1, "delta": 1, "gamma": -1}
-    out = {}
-    for k in PARAM_NAMES:
-        if k not in truth:
-            raise ValueError(f"offset_guess: the truth has no parameter '{k}'")
-        v = truth[k] * (1.0 + signs[k] * offset)
-        lo, hi = PHYSICAL_BOUNDS[k]
-        out[k] = min(max(v, lo), hi)
-    return out
+        return getattr(_guess, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 # ---------------------------------------------------------------------------
@@ -684,6 +503,18 @@ def identify(
         raise ValueError(f"identify: parameter 'free' must name some of {PARAM_NAMES}, got {free}")
     if method not in METHODS:
         raise ValueError(f"identify: parameter 'method' must be one of {', '.join(METHODS)}, got {method!r}")
+    bnd = _fit_bounds(guess, bounds, bound_factor)
+    if ftol is None:
+        ftol = 1e-6 if method == "least_squares" else 1e-10
+    if method == "least_squares":
+        return _identify_lsq(cost, guess, free, bnd, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
+                             fd_step=fd_step, progress=progress, max_nfev=max_nfev)
+    return _identify_sqp(cost, guess, free, bnd, method=method, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
+                         fd_step=fd_step, progress=progress)
+
+
+def _fit_bounds(guess: dict[str, float], bounds: dict | None, bound_factor: float) -> dict[str, tuple[float, float]]:
+    """Per parameter (low, high): the given ``bounds``, else the physical ones within ``bound_factor`` of the guess."""
     if not bound_factor > 1.0:
         raise ValueError(f"identify: parameter 'bound_factor' must be > 1, got {bound_factor!r}")
     bnd = {}
@@ -695,13 +526,7 @@ def identify(
             if not (0 < lo <= guess[k] <= hi):
                 raise ValueError(f"identify: bounds of '{k}' [{lo:g}, {hi:g}] must be > 0 and contain the guess {guess[k]:g}")
         bnd[k] = (lo, hi)
-    if ftol is None:
-        ftol = 1e-6 if method == "least_squares" else 1e-10
-    if method == "least_squares":
-        return _identify_lsq(cost, guess, free, bnd, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
-                             fd_step=fd_step, progress=progress, max_nfev=max_nfev)
-    return _identify_sqp(cost, guess, free, bnd, method=method, maxiter=maxiter, ftol=ftol, gtol=gtol, xtol=xtol,
-                         fd_step=fd_step, progress=progress)
+    return bnd
 
 
 def identify_in_stages(cost: ObserverCost, guess: dict[str, float], *, stage_manoeuvres: int = 300,
@@ -777,101 +602,111 @@ class _LogMap:
         return np.array([math.log(params[k] / s) for k, s in zip(self.free, self.scale)])
 
 
+class _LsqProblem:
+    """Residuals and their forward-difference Jacobian for ``least_squares``, in log coordinates.
+
+    Residuals are scaled so that the guess's cost is 1 (gtol and ftol relative to it);
+    the best point seen and one history row per Jacobian are kept.
+    """
+
+    def __init__(self, cost, guess, free, bnd, fd_step, progress):
+        self.cost, self.free, self.fd_step, self.progress = cost, free, fd_step, progress
+        self.mp = _LogMap(guess, free, bnd)
+        self.t0 = time.perf_counter()
+        self.n0, self.e0 = cost.n_evals, cost.eval_seconds
+        self.n = cost.campaign.n_samples
+        self.c_guess = cost.objective(cost.residual(guess))
+        self.norm = self.c_guess if self.c_guess > 0 else 1.0
+        self.sq = math.sqrt(self.n * self.norm)
+        self.history: list[dict[str, float]] = []
+        self.best = {"cost": math.inf, "x": np.zeros(len(free))}
+        self.last: dict[str, Any] = {}
+        self.iterations = 0
+
+    def raw(self, x):
+        e = self.cost.residual(self.mp.params(x))
+        with np.errstate(over="ignore", invalid="ignore"):
+            ok = bool(np.all(np.isfinite(e))) and float(np.max(np.abs(e))) < 1e3  # diverged otherwise
+        # a diverging candidate: a large, smooth-enough residual pushes the trust region back
+        return e / self.sq if ok else np.full(self.n, 1e3 / self.sq)
+
+    def fun(self, x):
+        r = self.raw(x)
+        c = self.cost.objective(r * self.sq)
+        if c < self.best["cost"]:
+            self.best.update(cost=c, x=np.array(x, dtype=float))
+        self.last.update(x=np.array(x, dtype=float), r=r)
+        return r
+
+    def jac(self, x, *args):
+        # least_squares asks the Jacobian at the point whose residuals it just had
+        r0 = self.last["r"] if "x" in self.last and np.array_equal(self.last["x"], x) else self.fun(x)
+        self.iterations += 1
+        J = np.empty((self.n, x.size))
+        # columns of β_A, σ0, σ_z first: they reuse the CoR estimator's outputs of x
+        for i in sorted(range(x.size), key=lambda i: self.free[i] in _COR_PARAMS):
+            xp = np.array(x, dtype=float)
+            step = self.fd_step if xp[i] + self.fd_step <= self.mp.ub[i] else -self.fd_step
+            xp[i] += step
+            J[:, i] = (self.raw(xp) - r0) / step
+        self._record(x, r0, J)
+        return J
+
+    def _record(self, x, r0, J):
+        c0 = self.cost.objective(r0 * self.sq)
+        grad = 2.0 * self.norm * (J.T @ (self.cost.loss_weights(r0 * self.sq) * r0))  # of the criterion, log coordinates
+        row = {"iteration": self.iterations, "cost": c0, "rmse": math.sqrt(c0), "evals": self.cost.n_evals - self.n0,
+               "elapsed": time.perf_counter() - self.t0, "grad_norm": float(np.max(np.abs(grad))) / max(c0, 1e-300)}
+        row.update(self.mp.params(x))
+        self.history.append(row)
+        if self.progress:
+            u = self.cost.unit
+            ps = " ".join(f"{k}={row[k]:.4g}" for k in self.free)
+            self.progress(f"iter {self.iterations:3d}  cost {c0:.6e} ({u})^2  rmse {math.sqrt(c0):.5g} {u}  "
+                          f"|grad|/cost {row['grad_norm']:.1e}  evals {row['evals']:4d}  {row['elapsed']:6.1f} s  {ps}")
+
+
+_LSQ_REASONS = {0: "iteration limit", 1: "gradient norm below gtol", 2: "relative cost change below ftol",
+                3: "step below xtol", 4: "cost change and step both small"}
+
+
 def _identify_lsq(cost, guess, free, bnd, *, maxiter, ftol, gtol, xtol, fd_step, progress, max_nfev=None):
     """(32) by ``scipy.optimize.least_squares`` (TRF, bounds, Jacobian scaling)."""
     from scipy.optimize import least_squares
 
-    mp = _LogMap(guess, free, bnd)
-    t0 = time.perf_counter()
-    n0, e0 = cost.n_evals, cost.eval_seconds
-    n_samp = cost.campaign.n_samples
-    c_guess = cost.objective(cost.residual(guess))
-    # residuals scaled so that the guess's cost is 1: gtol and ftol are relative to it
-    norm = c_guess if c_guess > 0 else 1.0
-    sq = math.sqrt(n_samp * norm)
-    history: list[dict[str, float]] = []
-    best = {"cost": math.inf, "x": np.zeros(len(free))}
-    it = [0]
-
-    def raw(x):
-        e = cost.residual(mp.params(x))
-        with np.errstate(over="ignore", invalid="ignore"):
-            ok = bool(np.all(np.isfinite(e))) and float(np.max(np.abs(e))) < 1e3  # diverged otherwise
-        # a diverging candidate: a large, smooth-enough residual pushes the trust region back
-        return e / sq if ok else np.full(n_samp, 1e3 / sq)
-
-    last: dict[str, Any] = {}
-
-    def fun(x):
-        r = raw(x)
-        c = cost.objective(r * sq)
-        if c < best["cost"]:
-            best.update(cost=c, x=np.array(x, dtype=float))
-        last.update(x=np.array(x, dtype=float), r=r)
-        return r
-
-    def jac(x, *args):
-        # least_squares asks the Jacobian at the point whose residuals it just had
-        r0 = last["r"] if "x" in last and np.array_equal(last["x"], x) else fun(x)
-        it[0] += 1
-        c0 = cost.objective(r0 * sq)
-        J = np.empty((n_samp, x.size))
-        # columns of β_A, σ0, σ_z first: they reuse the CoR estimator's outputs of x
-        for i in sorted(range(x.size), key=lambda i: free[i] in _COR_PARAMS):
-            xp = np.array(x, dtype=float)
-            step = fd_step if xp[i] + fd_step <= mp.ub[i] else -fd_step
-            xp[i] += step
-            J[:, i] = (raw(xp) - r0) / step
-        grad = 2.0 * norm * (J.T @ (cost.loss_weights(r0 * sq) * r0))  # of the criterion, log coordinates
-        row = {"iteration": it[0], "cost": c0, "rmse": math.sqrt(c0), "evals": cost.n_evals - n0,
-               "elapsed": time.perf_counter() - t0, "grad_norm": float(np.max(np.abs(grad))) / max(c0, 1e-300)}
-        row.update(mp.params(x))
-        history.append(row)
-        if progress:
-            ps = " ".join(f"{k}={row[k]:.4g}" for k in free)
-            progress(f"iter {it[0]:3d}  cost {c0:.6e} ({cost.unit})^2  rmse {math.sqrt(c0):.5g} {cost.unit}  "
-                     f"|grad|/cost {row['grad_norm']:.1e}  evals {row['evals']:4d}  {row['elapsed']:6.1f} s  {ps}")
-        return J
-
-    x0 = np.zeros(len(free))
+    pb = _LsqProblem(cost, guess, free, bnd, fd_step, progress)
     if progress:
-        progress(f"start (least_squares, trf, {cost.criterion} criterion, {cost.loss} loss): cost {c_guess:.6e} "
-                 f"({cost.unit})^2  rmse {math.sqrt(c_guess):.5g} {cost.unit}  "
+        progress(f"start (least_squares, trf, {cost.criterion} criterion, {cost.loss} loss): cost {pb.c_guess:.6e} "
+                 f"({cost.unit})^2  rmse {math.sqrt(pb.c_guess):.5g} {cost.unit}  "
                  f"({cost.campaign.n_manoeuvres} manoeuvres, {cost.campaign.n_samples} samples, "
                  f"{len(free)} free: {', '.join(free)})")
     # gtol of least_squares is the scaled gradient norm relative to the cost; ftol the relative
     # cost change: both say the criterion itself is flat, not only that the steps got small
-    res = least_squares(fun, x0, jac=jac, bounds=(mp.lb, mp.ub), method="trf", x_scale="jac",
-                        ftol=max(ftol, 1e-15), gtol=gtol, xtol=xtol * 0.1,
+    res = least_squares(pb.fun, np.zeros(len(free)), jac=pb.jac, bounds=(pb.mp.lb, pb.mp.ub), method="trf",
+                        x_scale="jac", ftol=max(ftol, 1e-15), gtol=gtol, xtol=xtol * 0.1,
                         max_nfev=max(5, 4 * maxiter) if max_nfev is None else max(1, int(max_nfev)),
-                        loss=cost.loss, f_scale=1.0 if cost.f_scale is None else cost.f_scale / sq)
-    x_best = res.x if float(res.fun @ res.fun) * norm <= best["cost"] else best["x"]
-    params = mp.params(x_best)
+                        loss=cost.loss, f_scale=1.0 if cost.f_scale is None else cost.f_scale / pb.sq)
+    x_best = res.x if float(res.fun @ res.fun) * pb.norm <= pb.best["cost"] else pb.best["x"]
+    params = pb.mp.params(x_best)
     c_best = cost.objective(cost.residual(params))
     # convergence by the criterion's own slope over ±1 % of each parameter (central differences of the
     # objective): the forward-difference Jacobian at 0.1 % sees the sample-level roughness of the cost (a CoR
     # side decided differently), which least_squares' res.grad inherits, while a 1 % change is the scale
     # GRAD_CONVERGED speaks of
     grad_norm, newton = _slope_at(cost, params, free, bnd, c_best)
-    reason = {0: "iteration limit", 1: "gradient norm below gtol", 2: "relative cost change below ftol",
-              3: "step below xtol", 4: "cost change and step both small"}.get(res.status, res.message)
     # a steep direction has a large slope a hair off its minimum: the Newton step |slope/curvature| says how far
     converged = grad_norm < GRAD_CONVERGED or newton < NEWTON_CONVERGED
-    message = (f"{reason}; max |gradient|/cost {grad_norm:.2e} per unit of ln P over +-1 % steps, Newton step "
-               f"{newton:.1e} ({'converged' if converged else 'NOT converged'}: thresholds {GRAD_CONVERGED:g}, "
-               f"{NEWTON_CONVERGED:g}), scaled optimality {res.optimality:.2e}")
+    message = (f"{_LSQ_REASONS.get(res.status, res.message)}; max |gradient|/cost {grad_norm:.2e} per unit of ln P "
+               f"over +-1 % steps, Newton step {newton:.1e} ({'converged' if converged else 'NOT converged'}: "
+               f"thresholds {GRAD_CONVERGED:g}, {NEWTON_CONVERGED:g}), scaled optimality {res.optimality:.2e}")
     if progress:
         progress(f"least_squares: {message}")
-    out = IdentificationResult(
-        params=params, guess=guess, cost=c_best, rmse=math.sqrt(c_best), cost_guess=c_guess,
-        n_evals=cost.n_evals - n0, n_iterations=it[0], seconds=time.perf_counter() - t0,
-        eval_seconds=cost.eval_seconds - e0, success=bool(converged), message=message, free=free, bounds=bnd,
-        history=history,
+    return IdentificationResult(
+        params=params, guess=guess, cost=c_best, rmse=math.sqrt(c_best), cost_guess=pb.c_guess,
+        n_evals=cost.n_evals - pb.n0, n_iterations=pb.iterations, seconds=time.perf_counter() - pb.t0,
+        eval_seconds=cost.eval_seconds - pb.e0, success=bool(converged), message=message, free=free, bounds=bnd,
+        history=pb.history, grad_norm=grad_norm, newton_step=newton, status=int(res.status),
     )
-    out.grad_norm = grad_norm
-    out.newton_step = newton
-    out.status = int(res.status)
-    return out
 
 
 def _slope_at(cost, params, free, bnd, c0, rel=0.01):
@@ -904,150 +739,149 @@ def _slope_at(cost, params, free, bnd, c0, rel=0.01):
     return float(worst), float(step)
 
 
+class _SqpProblem:
+    """(32) relative to the guess's cost, its gradient and Gauss–Newton Hessian for ``scipy.optimize.minimize``."""
+
+    def __init__(self, cost, guess, free, fd_step, progress):
+        self.cost, self.free, self.fd_step, self.progress = cost, free, fd_step, progress
+        self.t0 = time.perf_counter()
+        self.n0, self.e0 = cost.n_evals, cost.eval_seconds
+        self.n = cost.campaign.n_samples
+        self.history: list[dict[str, float]] = []
+        self.iterations = 0
+        self._cache: dict[bytes, Any] = {}
+        self._jac: dict[bytes, Any] = {}
+        self.r_guess = cost.residual(guess)
+        self.c_guess = _mse(self.r_guess, 0.0)
+        self.norm = self.c_guess if self.c_guess > 0 else 1.0
+
+    def setup(self, mp: _LogMap) -> None:
+        self.mp = mp
+        self._cache[np.zeros(len(self.free)).tobytes()] = self.r_guess
+
+    def residual(self, x):
+        """ω̂ − ω at x (cached: fun, jac and hess are asked at the same points); None if diverged."""
+        key = x.tobytes()
+        if key not in self._cache:
+            if len(self._cache) > 64:
+                self._cache.clear()
+            e = self.cost.residual(self.mp.params(x))
+            ok = np.all(np.isfinite(e)) and float(np.max(np.abs(e))) < 1e3  # diverged otherwise
+            self._cache[key] = e if ok else None
+        return self._cache[key]
+
+    def f(self, x):
+        r = self.residual(np.clip(np.asarray(x, dtype=float), self.mp.lb, self.mp.ub))
+        return min(float(r @ r) / self.n, 1e6) / self.norm if r is not None else 1e6 / self.norm
+
+    def jacobian(self, x):
+        """(r, ∂(ω̂ − ω)/∂x) by forward differences (one cost evaluation per column)."""
+        x = np.clip(np.asarray(x, dtype=float), self.mp.lb, self.mp.ub)
+        key = x.tobytes()
+        if key not in self._jac:
+            r0 = self.residual(x)
+            if r0 is None:
+                return None, None
+            J = np.empty((self.n, x.size))
+            for i in range(x.size):
+                xp = x.copy()
+                step = self.fd_step if xp[i] + self.fd_step <= self.mp.ub[i] else -self.fd_step
+                xp[i] += step
+                rp = self.residual(xp)
+                J[:, i] = 0.0 if rp is None else (rp - r0) / step
+            self._jac = {key: (r0, J)}
+        return self._jac[key]
+
+    def grad(self, x):
+        r0, J = self.jacobian(x)
+        return np.zeros(len(self.free)) if r0 is None else 2.0 * (J.T @ r0) / (self.n * self.norm)
+
+    def hess(self, x, *args):
+        # Gauss-Newton: the cost is a mean of squares, so 2 JᵀJ/N is its Hessian up to the residual
+        # curvature; it makes the SQP steps Newton-like on the ridges (β_A δ⁴ in σ1 (17)) where a
+        # quasi-Newton update zig-zags.
+        r0, J = self.jacobian(x)
+        return np.eye(len(self.free)) if r0 is None else 2.0 * (J.T @ J) / (self.n * self.norm)
+
+    def callback(self, xk, *args):
+        self.iterations += 1
+        fk = self.f(xk) * self.norm
+        row = {"iteration": self.iterations, "cost": fk, "rmse": math.sqrt(fk), "evals": self.cost.n_evals - self.n0,
+               "elapsed": time.perf_counter() - self.t0}
+        row.update(self.mp.params(np.clip(xk, self.mp.lb, self.mp.ub)))
+        self.history.append(row)
+        if self.progress:
+            ps = " ".join(f"{k}={row[k]:.4g}" for k in self.free)
+            self.progress(f"iter {self.iterations:3d}  cost {fk:.6e} (rad/s)^2  rmse {math.sqrt(fk):.5f} rad/s  "
+                          f"evals {row['evals']:4d}  {row['elapsed']:7.1f} s  {ps}")
+
+
 def _identify_sqp(cost, guess, free, bnd, *, method, maxiter, ftol, gtol, xtol, fd_step, progress):
     """(32) by the paper's SQP (``scipy.optimize.minimize``: trust-constr or SLSQP)."""
     from scipy.optimize import Bounds, minimize
 
-    scale = np.array([guess[k] for k in free])
-    lb = np.log(np.array([bnd[k][0] for k in free]) / scale)
-    ub = np.log(np.array([bnd[k][1] for k in free]) / scale)
-
-    def to_params(x):
-        p = dict(guess)
-        for k, s, xi in zip(free, scale, x):
-            p[k] = float(s * math.exp(xi))
-        return p
-
-    t0 = time.perf_counter()
-    n0, e0 = cost.n_evals, cost.eval_seconds
-    n_samp = cost.campaign.n_samples
-    r_guess = cost.residual(guess)
-    c_guess = _mse(r_guess, 0.0)
-    norm = c_guess if c_guess > 0 else 1.0
-    cache: dict[bytes, Any] = {}
-    history: list[dict[str, float]] = []
-
-    def residual(x):
-        """ω̂ − ω at x (cached: fun, jac and hess are asked at the same points)."""
-        key = x.tobytes()
-        if key not in cache:
-            if len(cache) > 64:
-                cache.clear()
-            e = cost.residual(to_params(x))
-            ok = np.all(np.isfinite(e)) and float(np.max(np.abs(e))) < 1e3  # diverged otherwise
-            cache[key] = e if ok else None
-        return cache[key]
-
-    def f(x):
-        x = np.clip(np.asarray(x, dtype=float), lb, ub)
-        r = residual(x)
-        return min(float(r @ r) / n_samp, 1e6) / norm if r is not None else 1e6 / norm
-
-    jac_cache: dict[bytes, Any] = {}
-
-    def jacobian(x):
-        """Residual Jacobian ∂(ω̂ − ω)/∂x by forward differences (one cost evaluation per column)."""
-        x = np.clip(np.asarray(x, dtype=float), lb, ub)
-        key = x.tobytes()
-        if key in jac_cache:
-            return jac_cache[key]
-        r0 = residual(x)
-        if r0 is None:
-            return None, None
-        J = np.empty((n_samp, x.size))
-        for i in range(x.size):
-            xp = x.copy()
-            step = fd_step if xp[i] + fd_step <= ub[i] else -fd_step
-            xp[i] += step
-            rp = residual(xp)
-            J[:, i] = 0.0 if rp is None else (rp - r0) / step
-        jac_cache.clear()
-        jac_cache[key] = (r0, J)
-        return r0, J
-
-    def grad(x):
-        r0, J = jacobian(x)
-        if r0 is None:
-            return np.zeros(len(free))
-        return 2.0 * (J.T @ r0) / (n_samp * norm)
-
-    def hess(x, *args):
-        # Gauss-Newton: the cost is a mean of squares, so 2 JᵀJ/N is its Hessian up to
-        # the residual curvature; it makes the SQP steps Newton-like on the ridges
-        # (β_A δ⁴ in σ1 (17)) where a quasi-Newton update zig-zags.
-        r0, J = jacobian(x)
-        if r0 is None:
-            return np.eye(len(free))
-        return 2.0 * (J.T @ J) / (n_samp * norm)
-
-    it = [0]
-
-    def callback(xk, *args):
-        it[0] += 1
-        fk = f(xk) * norm
-        row = {"iteration": it[0], "cost": fk, "rmse": math.sqrt(fk), "evals": cost.n_evals - n0,
-               "elapsed": time.perf_counter() - t0}
-        row.update(to_params(np.clip(xk, lb, ub)))
-        history.append(row)
-        if progress:
-            ps = " ".join(f"{k}={row[k]:.4g}" for k in free)
-            progress(f"iter {it[0]:3d}  cost {fk:.6e} (rad/s)^2  rmse {math.sqrt(fk):.5f} rad/s  "
-                     f"evals {row['evals']:4d}  {row['elapsed']:7.1f} s  {ps}")
-
+    pb = _SqpProblem(cost, guess, free, fd_step, progress)
+    mp = _LogMap(guess, free, bnd)
+    pb.setup(mp)
     if progress:
-        progress(f"start ({method}): cost {c_guess:.6e} (rad/s)^2  rmse {math.sqrt(c_guess):.5f} rad/s  "
+        progress(f"start ({method}): cost {pb.c_guess:.6e} (rad/s)^2  rmse {math.sqrt(pb.c_guess):.5f} rad/s  "
                  f"({cost.campaign.n_manoeuvres} manoeuvres, {cost.campaign.n_samples} samples)")
     x0 = np.zeros(len(free))
-    cache[x0.tobytes()] = r_guess
     if method == "SLSQP":
-        res = minimize(f, x0, jac=grad, method="SLSQP", bounds=Bounds(lb, ub), callback=callback,
+        res = minimize(pb.f, x0, jac=pb.grad, method="SLSQP", bounds=Bounds(mp.lb, mp.ub), callback=pb.callback,
                        options={"maxiter": maxiter, "ftol": ftol})
     else:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # "delta_grad == 0.0" notes of trust-constr
-            res = minimize(f, x0, jac=grad, hess=hess, method="trust-constr", bounds=Bounds(lb, ub, keep_feasible=True),
-                           callback=lambda xk, state: callback(xk),
+            res = minimize(pb.f, x0, jac=pb.grad, hess=pb.hess, method="trust-constr",
+                           bounds=Bounds(mp.lb, mp.ub, keep_feasible=True), callback=lambda xk, state: pb.callback(xk),
                            options={"maxiter": maxiter, "gtol": gtol, "xtol": xtol,
                                     "initial_tr_radius": 0.3, "initial_barrier_parameter": 1e-3})
-    x_best = np.clip(res.x, lb, ub)
+    x_best = np.clip(res.x, mp.lb, mp.ub)
     # the best point seen (a line search or barrier step may end elsewhere)
-    for row in history:
-        if row["cost"] < f(x_best) * norm:
-            x_best = np.array([math.log(row[k] / sc) for k, sc in zip(free, scale)])
-    best = to_params(x_best)
-    c_best = f(x_best) * norm
+    for row in pb.history:
+        if row["cost"] < pb.f(x_best) * pb.norm:
+            x_best = mp.x(row)
+    c_best = pb.f(x_best) * pb.norm
     return IdentificationResult(
-        params=best, guess=guess, cost=c_best, rmse=math.sqrt(c_best), cost_guess=c_guess,
-        n_evals=cost.n_evals - n0, n_iterations=int(getattr(res, "nit", it[0])),
-        seconds=time.perf_counter() - t0, eval_seconds=cost.eval_seconds - e0, success=bool(res.success),
-        message=str(res.message), free=free, bounds=bnd, history=history,
+        params=mp.params(x_best), guess=guess, cost=c_best, rmse=math.sqrt(c_best), cost_guess=pb.c_guess,
+        n_evals=cost.n_evals - pb.n0, n_iterations=int(getattr(res, "nit", pb.iterations)),
+        seconds=time.perf_counter() - pb.t0, eval_seconds=cost.eval_seconds - pb.e0, success=bool(res.success),
+        message=str(res.message), free=free, bounds=bnd, history=pb.history,
     )
 
 
-def prefilter(campaign: Campaign, cutoff_hz: float, order: int = 2) -> Campaign:
-    """The campaign with f_t, τ, f_n and ω low-passed forward and backward (zero phase).
+def lowpass_manoeuvres(x: np.ndarray, starts: np.ndarray, cutoff_hz: float, dt: float, order: int = 2) -> np.ndarray:
+    """``x`` low-passed forward and backward (zero phase), each manoeuvre on its own.
 
-    A Butterworth low-pass of ``order`` at ``cutoff_hz`` (Hz) run by
-    ``scipy.signal.filtfilt`` on each manoeuvre separately (each starts at rest: the
-    padding is its first/last value). The same filter on the ground truth ω keeps
-    the comparison (32) fair; zero phase adds no lag. Removes most of the sensor
-    noise (white up to 250 Hz at 500 Hz), which otherwise biases the minimum of (32).
+    A Butterworth low-pass of ``order`` at ``cutoff_hz`` (Hz, below Nyquist) by
+    ``scipy.signal.filtfilt``, padded with each manoeuvre's first/last value (each starts
+    at rest); manoeuvres too short to filter are left as they are.
     """
     from scipy.signal import butter, filtfilt
 
-    dt = _sample_period(campaign)
     nyq = 0.5 / dt
-    if not (isinstance(cutoff_hz, (int, float)) and 0.0 < cutoff_hz < nyq):
+    if isinstance(cutoff_hz, bool) or not (isinstance(cutoff_hz, (int, float)) and 0.0 < cutoff_hz < nyq):
         raise ValueError(f"prefilter: parameter 'cutoff_hz' must be in (0, {nyq:g}) Hz (below Nyquist), got {cutoff_hz!r}")
     b, a = butter(int(order), cutoff_hz / nyq)
-    out = {}
-    for k in ("f_t", "tau", "f_n", "omega"):
-        v = np.array(getattr(campaign, k), dtype=float)
-        for j in range(campaign.n_manoeuvres):
-            s = slice(campaign.starts[j], campaign.starts[j + 1])
-            if v[s].size > 3 * max(a.size, b.size):
-                v[s] = filtfilt(b, a, v[s], padtype="constant")
-        out[k] = v
+    v = np.array(x, dtype=float)
+    for j in range(starts.size - 1):
+        s = slice(starts[j], starts[j + 1])
+        if v[s].size > 3 * max(a.size, b.size):
+            v[s] = filtfilt(b, a, v[s], padtype="constant")
+    return v
+
+
+def prefilter(campaign: Campaign, cutoff_hz: float, order: int = 2) -> Campaign:
+    """The campaign with f_t, τ, f_n and ω low-passed by :func:`lowpass_manoeuvres` (zero phase).
+
+    The same filter on the ground truth ω keeps the comparison (32) fair; zero phase
+    adds no lag. Removes most of the sensor noise (white up to 250 Hz at 500 Hz), which
+    otherwise biases the minimum of (32).
+    """
+    dt = _sample_period(campaign)
+    out = {k: lowpass_manoeuvres(getattr(campaign, k), campaign.starts, cutoff_hz, dt, order)
+           for k in ("f_t", "tau", "f_n", "omega")}
     out["f_n"] = np.maximum(out["f_n"], 0.0)
     meta = dict(campaign.meta, prefilter_hz=float(cutoff_hz))
     return Campaign(t=campaign.t, manoeuvre=campaign.manoeuvre, starts=campaign.starts, meta=meta,

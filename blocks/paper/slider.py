@@ -148,7 +148,7 @@ from slipsim.blocks.core import Param, Signal
 from slipsim.blocks import roles
 from slipsim.blocks.declare import declare, param_error
 
-__all__ = ["PLANT_C_TILDE_MAX", "SLIDER", "rotation_share", "slider", "slider_stiffness", "slider_terms"]
+__all__ = ["PLANT_C_TILDE_MAX", "SLIDER", "inertial_direction", "rotation_share", "slider", "slider_stiffness", "slider_terms"]
 
 #: Default saturation of the plant's c~: the limit of a pure tangential load is
 #: 1.0011 mu f_n, (3) (module docstring, "Coulomb's limit").
@@ -201,9 +201,15 @@ def rotation_share(ct, u, p):
 
 
 @njit(cache=True, error_model="numpy")
-def _output(t, x, u, p, out):
-    ct, c, g, s1, te, zd, wd, y = slider_terms(x, u, p)
-    # inertial wrench J_c ω̇ = τ_e − y along the LS point of the CoR (R2)
+def inertial_direction(ct, c, u, p):
+    """(d_f, d_τ): the direction of the inertial wrench J_c ω̇ the sensor misses (R2, R4).
+
+    The LS point of the CoR c~ = ``ct`` (c = c~ρ, m) scaled to a unit torque about
+    it, d_τ − c d_f = 1; with the CoR saturated (R4) the torque part is k times the
+    LS point's (k of :func:`rotation_share` at the wrench ``u``). The sensed wrench is
+    ``(f_ext, tau_ext) − J_c ω̇ (d_f, d_τ)``; the identification's friction
+    criterion adds it back to the sensed wrench (``friction_cost``).
+    """
     df, dtau = nb_cor_direction(u[2], ct, p[_OFF:])
     k = rotation_share(ct, u, p)
     if k < 1.0:
@@ -211,6 +217,14 @@ def _output(t, x, u, p, out):
         # point's; d_τ − c d_f = 1 still holds (a pure force m c ω̇ as k → 0)
         dtau *= k
         df = (dtau - 1.0) / c
+    return df, dtau
+
+
+@njit(cache=True, error_model="numpy")
+def _output(t, x, u, p, out):
+    ct, c, g, s1, te, zd, wd, y = slider_terms(x, u, p)
+    # inertial wrench J_c ω̇ = τ_e − y along the LS point of the CoR (R2)
+    df, dtau = inertial_direction(ct, c, u, p)
     jw = te - y
     out[0] = u[0] - jw * df
     out[1] = u[1] - jw * dtau

@@ -65,6 +65,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "and the model torque alike (default 20); observer criterion: of f_t, tau, f_n and omega "
                              "(default 0; 20 removes most sensor noise, which otherwise biases (32))")
     parser.add_argument("--substeps", type=integer(1, 100000), default=None, help="observer RK4 substeps (default: the block's, 10)")
+    parser.add_argument("--inertia", type=number(0), default=None, metavar="J",
+                        help="friction criterion: the slider's inertia about the contact centre in kg*m^2, whose inertial "
+                             "wrench J*domega/dt the sensor misses, added back before the CoR estimator (default: the "
+                             "file's '# J = ...' line, else 0 = none)")
+    parser.add_argument("--multistart", type=integer(0, 10**6), default=60, metavar="N",
+                        help="initial guess: fits from a log grid of beta_a, sigma0, sigma_z on N evenly spread "
+                             "manoeuvres, the best kept (default 60; 0 = off)")
     parser.add_argument("--c-tilde-max", type=number(0, low_open=True), default=None, help="CoR saturation |c~|, dimensionless (default: the CoR estimator's, 1.5)")
 
 
@@ -96,7 +103,7 @@ def _lowest_free_point(scan: dict, params: dict, free: tuple) -> dict | None:
 
 def _fit(cost, guess: dict, free: tuple, args: argparse.Namespace, say):
     """The fit, then the profiles through its optimum; a profile point below it restarts the fit."""
-    from slipsim.analysis.paper.identification import PARAM_NAMES, identify, identify_in_stages, profile_scan
+    from slipsim.analysis.paper.identification import identify, identify_in_stages
 
     if args.stage_manoeuvres:
         res = identify_in_stages(cost, guess, stage_manoeuvres=args.stage_manoeuvres, free=free, method=args.method,
@@ -106,33 +113,39 @@ def _fit(cost, guess: dict, free: tuple, args: argparse.Namespace, say):
                        bound_factor=args.bound_factor, progress=say)
     say(f"fit: {res.message} ({res.n_iterations} iterations, {res.n_evals} cost evaluations, {res.seconds:.1f} s; "
         f"{res.eval_seconds / max(res.n_evals, 1):.3f} s per evaluation)")
-    scan = None
+    if args.no_scan:
+        return res, None, []
+    return _profiles_and_restarts(cost, res, free, args, say)
+
+
+def _profiles_and_restarts(cost, res, free: tuple, args: argparse.Namespace, say):
+    """Profiles ±30 % through ``res``; from a profile point below its cost, a short refit (``--restarts`` times)."""
+    from slipsim.analysis.paper.identification import PARAM_NAMES, identify, profile_scan
+
     restarts = []
-    if not args.no_scan:
-        for attempt in range(args.restarts + 1):
-            say(f"cost profiles +-30 % through the optimum ({len(PARAM_NAMES)} x 4 evaluations) ...")
-            scan = profile_scan(cost, res.params, points=5)
-            lower = _lowest_free_point(scan, res.params, free)
-            if lower is None or attempt == args.restarts:
-                break
-            say(f"profile of {lower['name']} falls below the optimum ({lower['cost']:.6e} < {scan['cost0']:.6e}); "
-                f"refit from there")
-            start = dict(res.params, **{lower["name"]: lower["value"]})
-            # a polish from a nearby point: a few iterations (a rough cost would otherwise stall long)
-            res2 = identify(cost, start, free=free, method=args.method, maxiter=min(args.maxiter, 8),
-                            bounds=res.bounds | {lower["name"]: (min(res.bounds[lower["name"]][0], lower["value"]),
-                                                                 max(res.bounds[lower["name"]][1], lower["value"]))},
-                            progress=say)
-            restarts.append({"from": lower, "cost": res2.cost, "message": res2.message})
-            if res2.cost >= res.cost:
-                break  # the same optimum again: the profile point was noise of the cost
-            if res2.cost < res.cost:
-                res2.guess, res2.cost_guess = res.guess, res.cost_guess
-                res2.n_evals += res.n_evals
-                res2.seconds += res.seconds
-                res2.eval_seconds += res.eval_seconds
-                res2.history = res.history + res2.history
-                res = res2
+    for attempt in range(args.restarts + 1):
+        say(f"cost profiles +-30 % through the optimum ({len(PARAM_NAMES)} x 4 evaluations) ...")
+        scan = profile_scan(cost, res.params, points=5)
+        lower = _lowest_free_point(scan, res.params, free)
+        if lower is None or attempt == args.restarts:
+            break
+        say(f"profile of {lower['name']} falls below the optimum ({lower['cost']:.6e} < {scan['cost0']:.6e}); "
+            f"refit from there")
+        k = lower["name"]
+        start = dict(res.params, **{k: lower["value"]})
+        # a polish from a nearby point: a few iterations (a rough cost would otherwise stall long)
+        res2 = identify(cost, start, free=free, method=args.method, maxiter=min(args.maxiter, 8),
+                        bounds=res.bounds | {k: (min(res.bounds[k][0], lower["value"]), max(res.bounds[k][1], lower["value"]))},
+                        progress=say)
+        restarts.append({"from": lower, "cost": res2.cost, "message": res2.message})
+        if res2.cost >= res.cost:
+            break  # the same optimum again: the profile point was noise of the cost
+        res2.guess, res2.cost_guess = res.guess, res.cost_guess
+        res2.n_evals += res.n_evals
+        res2.seconds += res.seconds
+        res2.eval_seconds += res.eval_seconds
+        res2.history = res.history + res2.history
+        res = res2
     return res, scan, restarts
 
 
@@ -162,19 +175,9 @@ def run(args: argparse.Namespace) -> int:
         return _identify(args, campaign, Path(out), final, say, t_all)
 
 
-def _identify(args, campaign, out, final, say, t_all) -> int:
-    import json
-    import math
-    import time
-    from pathlib import Path
-
-    import numpy as np
-
-    from slipsim.analysis.paper.fig_identification import figure5, profile_figure
-    from slipsim.analysis.paper.identification import (
-        PARAM_NAMES, ObserverCost, check_conventions, gauss_newton_summary, initial_guess,
-        offset_guess, prefilter, refine_guess,
-    )
+def _criterion(args: argparse.Namespace, campaign, say):
+    """(cost, campaign the observer sees) for ``--criterion``; sets ``args.prefilter`` to the one used."""
+    from slipsim.analysis.paper.identification import ObserverCost, prefilter
 
     relax = args.relax_rate if args.relax_rate is not None else (max(args.l, 1000.0) if args.l else None)
     if args.criterion == "friction":
@@ -183,34 +186,54 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
         hz = 20.0 if args.prefilter is None else args.prefilter
         say(f"friction criterion; zero-phase low-pass of the wrench at {hz:g} Hz ..." if hz else "friction criterion ...")
         cost = FrictionCost(campaign, prefilter_hz=hz, l=args.l, substeps=args.substeps, c_tilde_max=args.c_tilde_max,
-                            relax_rate=relax)
+                            relax_rate=relax, inertia=args.inertia)
         args.prefilter = hz
-    else:
-        args.prefilter = args.prefilter or 0.0
-        if args.prefilter:
-            say(f"zero-phase low-pass at {args.prefilter:g} Hz ...")
-            campaign = prefilter(campaign, args.prefilter)
-        cost = ObserverCost(campaign, l=args.l, substeps=args.substeps, c_tilde_max=args.c_tilde_max, relax_rate=relax)
+        return cost, campaign
+    args.prefilter = args.prefilter or 0.0
+    if args.prefilter:
+        say(f"zero-phase low-pass at {args.prefilter:g} Hz ...")
+        campaign = prefilter(campaign, args.prefilter)
+    return ObserverCost(campaign, l=args.l, substeps=args.substeps, c_tilde_max=args.c_tilde_max, relax_rate=relax), campaign
+
+
+def _guess(args: argparse.Namespace, campaign, cost, truth, say) -> tuple[dict, dict]:
+    """(guess, how it was obtained): the truth moved by --guess-offset, or the data's own
+    (single manoeuvres, the (sigma0, sigma_z) grid, then the multi-start on a subset)."""
+    from slipsim.analysis.paper.initial_guess import initial_guess, multistart_guess, offset_guess, refine_guess
+
+    if args.guess_offset is not None:
+        if truth is None:
+            raise ValueError(f"{args.file}: --guess-offset needs the true parameters ('# truth.<name> = value' lines)")
+        return offset_guess(truth, args.guess_offset), {
+            "rule": f"truth moved by {args.guess_offset:+.0%} (mu, sigma0, delta up; beta_a, sigma_z, gamma down)"}
+    relax = args.relax_rate if args.relax_rate is not None else (max(args.l, 1000.0) if args.l else None)
+    ig = initial_guess(campaign, c_tilde_max=cost.c_tilde_max,
+                       cost_options={"l": args.l, "substeps": args.substeps, "relax_rate": relax})
+    info = {"rule": "single manoeuvres", "rotational": ig["rotational"], "translational": ig["translational"],
+            "notes": ig["notes"]}
+    # sigma0, sigma_z of one stick phase can be decades off: a log grid of the criterion first
+    rg = refine_guess(cost, ig["params"])
+    info["refined"] = rg["notes"]
+    say("initial guess refined: " + "; ".join(f"{k} {v.split(':')[0]}" for k, v in rg["notes"].items()))
+    guess = rg["params"]
+    if args.multistart:
+        ms = multistart_guess(cost, guess, manoeuvres=args.multistart, progress=say)
+        info["multistart"] = {"notes": ms["notes"], "starts": ms["starts"]}
+        guess = ms["params"]
+    return guess, info
+
+
+def _identify(args, campaign, out, final, say, t_all) -> int:
+    import time
+
+    from slipsim.analysis.paper.identification import PARAM_NAMES, check_conventions, gauss_newton_summary
+
+    cost, campaign = _criterion(args, campaign, say)
     truth = campaign.truth()
     truth = {k: truth[k] for k in PARAM_NAMES} if truth and all(k in truth for k in PARAM_NAMES) else None
     say(f"{campaign.n_manoeuvres} manoeuvres, {campaign.n_samples} samples, dt = {cost.dt:g} s, "
         f"l = {cost.l:.6g}, substeps = {cost.substeps}; initial guess ...")
-    if args.guess_offset is not None:
-        if truth is None:
-            raise ValueError(f"{args.file}: --guess-offset needs the true parameters ('# truth.<name> = value' lines)")
-        guess = offset_guess(truth, args.guess_offset)
-        guess_info = {"rule": f"truth moved by {args.guess_offset:+.0%} (mu, sigma0, delta up; beta_a, sigma_z, gamma down)"}
-    else:
-        ig = initial_guess(campaign, c_tilde_max=cost.c_tilde_max,
-                           cost_options={"l": args.l, "substeps": args.substeps, "relax_rate": relax})
-        guess = ig["params"]
-        guess_info = {"rule": "single manoeuvres", "rotational": ig["rotational"],
-                      "translational": ig["translational"], "notes": ig["notes"]}
-        # sigma0, sigma_z of one stick phase can be decades off: a log grid of the criterion first
-        rg = refine_guess(cost, guess)
-        guess = rg["params"]
-        guess_info["refined"] = rg["notes"]
-        say("initial guess refined: " + "; ".join(f"{k} {v.split(':')[0]}" for k, v in rg["notes"].items()))
+    guess, guess_info = _guess(args, campaign, cost, truth, say)
     warn = check_conventions(cost, guess)
     for w in warn:
         say(f"WARNING: {w}")
@@ -219,67 +242,76 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
     say("Gauss-Newton (Fisher) summary ...")
     gn = gauss_newton_summary(cost, res.params, names=free)
     omega_hat = cost.omega_hat(res.params)
-    w_rmse = float(np.sqrt(np.mean((omega_hat - campaign.omega) ** 2)))
+    report = _report(args, campaign, cost, res, guess_info, warn, restarts, gn, omega_hat, truth)
+    _write_outputs(args, campaign, cost, res, scan, report, omega_hat, truth, out, say)
+    report["total_seconds"] = time.perf_counter() - t_all
+    from slipsim import jsonio
+
+    jsonio.write(out / "identification.json", report, indent=1)
+    _print_summary(args, cost, res, report, truth, warn, final)
+    return 0
+
+
+def _report(args, campaign, cost, res, guess_info, warn, restarts, gn, omega_hat, truth) -> dict:
+    """The content of identification.json (without the profiles and the total time)."""
+    import math
+
+    import numpy as np
+
+    from slipsim.analysis.paper.identification import PARAM_NAMES
+
     report = {
-        "file": str(args.file),
-        "n_manoeuvres": campaign.n_manoeuvres,
-        "n_samples": campaign.n_samples,
-        "dt": cost.dt,
+        "file": str(args.file), "n_manoeuvres": campaign.n_manoeuvres, "n_samples": campaign.n_samples, "dt": cost.dt,
         "observer": {"l": cost.l, "substeps": cost.substeps, "relax_rate": cost.relax_rate,
                      "c_tilde_max": cost.c_tilde_max, "zeta": cost.zeta},
-        "prefilter_hz": args.prefilter,
-        "method": args.method,
-        "free": list(res.free),
-        "guess": res.guess,
-        "guess_rule": guess_info,
-        "warnings": warn,
-        "bounds": {k: list(v) for k, v in res.bounds.items()},
-        "fitted": res.params,
-        "criterion": cost.criterion,
-        "criterion_unit": cost.unit,
-        "criterion_rmse": res.rmse,
-        "criterion_rmse_guess": math.sqrt(res.cost_guess),
-        "loss": cost.loss,
-        "huber_scale": cost.f_scale,
-        "rmse": w_rmse,
-        "rmse_paper": 0.0222,
-        "at_bound": res.at_bound,
-        "success": res.success,
-        "message": res.message,
-        "grad_norm": res.grad_norm,
-        "iterations": res.n_iterations,
-        "stages": res.stages,
-        "cost_evaluations": res.n_evals,
-        "restarts": restarts,
-        "seconds": res.seconds,
-        "seconds_per_evaluation": res.eval_seconds / max(res.n_evals, 1),
-        "history": res.history,
-        "gauss_newton": gn,
+        "prefilter_hz": args.prefilter, "method": args.method, "free": list(res.free), "guess": res.guess,
+        "guess_rule": guess_info, "warnings": warn, "bounds": {k: list(v) for k, v in res.bounds.items()},
+        "fitted": res.params, "criterion": cost.criterion, "criterion_unit": cost.unit, "criterion_rmse": res.rmse,
+        "criterion_rmse_guess": math.sqrt(res.cost_guess), "loss": cost.loss, "huber_scale": cost.f_scale,
+        "inertia": getattr(cost, "inertia", None),
+        "rmse": float(np.sqrt(np.mean((omega_hat - campaign.omega) ** 2))), "rmse_paper": 0.0222,
+        "at_bound": res.at_bound, "success": res.success, "message": res.message, "grad_norm": res.grad_norm,
+        "iterations": res.n_iterations, "stages": res.stages, "cost_evaluations": res.n_evals, "restarts": restarts,
+        "seconds": res.seconds, "seconds_per_evaluation": res.eval_seconds / max(res.n_evals, 1),
+        "history": res.history, "gauss_newton": gn,
     }
     if truth:
         report["truth"] = truth
         report["criterion_rmse_truth"] = cost.rmse(truth)
         report["rmse_truth"] = cost.omega_rmse(truth)
         report["relative_error"] = {k: res.params[k] / truth[k] - 1.0 for k in PARAM_NAMES}
+    return report
+
+
+def _write_outputs(args, campaign, cost, res, scan, report, omega_hat, truth, out, say) -> None:
+    """profiles.png (with the scan into ``report``), params.yaml, figure5.png."""
+    from pathlib import Path
+
+    from slipsim.analysis.paper.fig_identification import figure5, profile_figure
+
     if scan is not None:
         report["profiles"] = scan
         report["flat_parameters"] = [k for k, v in scan["rise_at_span"].items() if v < 0.01]
         label = "cost (32)" if cost.criterion == "observer" else "friction criterion (torque, N*m)"
-        profile_figure(scan, out / "profiles.png", truth=truth, fitted=res.params,
-                       criterion=f"{label}, {cost.loss} loss")
-    (out / "params.yaml").write_text(_yaml_text(res.params, Path(args.file).name, w_rmse, campaign.n_samples,
+        profile_figure(scan, out / "profiles.png", truth=truth, fitted=res.params, criterion=f"{label}, {cost.loss} loss")
+    (out / "params.yaml").write_text(_yaml_text(res.params, Path(args.file).name, report["rmse"], campaign.n_samples,
                                                 campaign.n_manoeuvres), encoding="utf-8")
     say("writing figures ...")
-    figure5(campaign, omega_hat, out / "figure5.png", rmse=w_rmse)
-    report["total_seconds"] = time.perf_counter() - t_all
-    (out / "identification.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
-    # the summary on stdout
+    figure5(campaign, omega_hat, out / "figure5.png", rmse=report["rmse"])
+
+
+def _print_summary(args, cost, res, report, truth, warn, final) -> None:
+    """The summary on stdout: RMSEs, the stop, one line per parameter."""
+    import math
+
+    from slipsim.analysis.paper.identification import PARAM_NAMES
+
     print(f"criterion '{cost.criterion}': RMSE {res.rmse:.5g} {cost.unit} (guess {math.sqrt(res.cost_guess):.5g}"
           + (f", truth {report['criterion_rmse_truth']:.5g}" if truth else "") + ")")
-    print(f"RMSE of omega_hat (32): {w_rmse:.5f} rad/s" + (f" (truth {report['rmse_truth']:.5f})" if truth else "")
+    print(f"RMSE of omega_hat (32): {report['rmse']:.5f} rad/s" + (f" (truth {report['rmse_truth']:.5f})" if truth else "")
           + "; paper 0.0222")
     print(f"stopped: {res.message}")
-    se = gn["relative_std_error"]
+    se = report["gauss_newton"]["relative_std_error"]
     for k in PARAM_NAMES:
         line = f"  {k:8s} {res.params[k]:12.6g}"
         if k in se and math.isfinite(se[k]):
@@ -288,7 +320,7 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
             line += f"   truth {truth[k]:12.6g}   error {100 * report['relative_error'][k]:+7.2f} %"
         if k in args.fix:
             line += "   (fixed)"
-        if "flat_parameters" in report and k in report["flat_parameters"]:
+        if k in report.get("flat_parameters", ()):
             line += "   (flat: < 1 % cost rise at +-30 %, poorly identified by these data)"
         if k in res.at_bound:
             line += "   (at its bound)"
@@ -297,4 +329,3 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
         print(f"WARNING: {w}")
     print(f"{res.n_evals} cost evaluations, {res.seconds:.1f} s of optimisation, total {report['total_seconds']:.1f} s; "
           f"wrote {final}/params.yaml, identification.json, figure5.png" + ("" if args.no_scan else ", profiles.png"))
-    return 0
