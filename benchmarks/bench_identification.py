@@ -12,6 +12,12 @@ and the identifiability profiles (cost rise at ±30 %). Also writes the JSON and
 figures to ``--out``.
 
 Run: ``python benchmarks/bench_identification.py [--manoeuvres 1342] [--out DIR]``
+
+Recovery table: ``python benchmarks/bench_identification.py --truths A,B,C,D`` runs the
+whole commands ``slipsim campaign`` (noise on, the truth of :data:`TRUTHS`) and
+``slipsim identify`` (the data's own initial guess) per truth, times each (wall, CPU
+of the child processes, load average) and writes the table to
+``benchmarks/results/identification_recovery/`` (README.md, recovery.json).
 """
 
 from __future__ import annotations
@@ -24,8 +30,92 @@ import time
 from pathlib import Path
 
 
+#: Hidden truths of the recovery table (mu, beta_a, sigma0, sigma_z, delta, gamma): away from Table 1
+#: (0.47, 4.9e9, 16.66, 2, 1.8e-3, 0.254), 0 < gamma < 1/3; B has a Table-2-like beta_a.
+TRUTHS = {
+    "A": (0.6, 3e8, 8.0, 0.3, 2.2e-3, 0.2),
+    "B": (0.8, 2e7, 30.0, 0.1, 1.5e-3, 0.3),
+    "C": (0.35, 1e9, 5.0, 0.05, 3e-3, 0.12),
+    "D": (1.0, 8e7, 20.0, 0.02, 2.5e-3, 0.28),
+}
+_NAMES = ("mu", "beta_a", "sigma0", "sigma_z", "delta", "gamma")
+
+
+def _timed(cmd: list[str], log: Path) -> dict:
+    """Run ``cmd`` (output to ``log``): wall and CPU seconds of the child, load average before and after."""
+    import os
+    import resource
+    import subprocess
+
+    load0 = os.getloadavg()[0]
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    with open(log, "w") as fh:
+        rc = subprocess.call(cmd, stdout=fh, stderr=subprocess.STDOUT)
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if rc != 0:
+        raise SystemExit(f"{' '.join(cmd)} failed (exit {rc}); see {log}")
+    return {"wall_s": wall, "cpu_s": (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime),
+            "load": [load0, os.getloadavg()[0]]}
+
+
+def recovery(names: list[str], out: Path, manoeuvres: int, extra: list[str]) -> int:
+    """The recovery table: per truth the whole ``slipsim campaign`` + ``slipsim identify``, errors and times."""
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for name in names:
+        truth = dict(zip(_NAMES, TRUTHS[name]))
+        csv = out / f"campaign_{name}.csv"
+        cmd = [sys.executable, "-m", "slipsim", "campaign", "-o", str(csv), "--manoeuvres", str(manoeuvres)]
+        for k, v in truth.items():
+            cmd += [f"--{k.replace('_', '-')}", repr(v)]
+        gen = _timed(cmd, out / f"campaign_{name}.log")
+        fit_dir = out / f"identify_{name}"
+        ident = _timed([sys.executable, "-m", "slipsim", "identify", str(csv), "-o", str(fit_dir)] + extra,
+                       out / f"identify_{name}.log")
+        rep = json.loads((fit_dir / "identification.json").read_text())
+        rows.append({"truth_name": name, "truth": truth, "fitted": rep["fitted"], "relative_error": rep["relative_error"],
+                     "success": rep["success"], "message": rep["message"], "campaign": gen, "identify": ident,
+                     "flat": rep.get("flat_parameters", []),
+                     "fisher_se": rep["gauss_newton"]["relative_std_error"],
+                     "criterion_rmse": rep["criterion_rmse"], "criterion_rmse_truth": rep["criterion_rmse_truth"]})
+        csv.unlink()  # 60 MB each: the command above regenerates it
+        print(_row_md(rows[-1]), flush=True)
+    _write_recovery(rows, out, manoeuvres, extra)
+    return 0
+
+
+def _row_md(r: dict) -> str:
+    errs = " | ".join(f"{100 * r['relative_error'][k]:+.1f}" for k in _NAMES)
+    g, i = r["campaign"], r["identify"]
+    return (f"| {r['truth_name']} | {errs} | {'yes' if r['success'] else 'no'} | {g['wall_s']:.0f} / {g['cpu_s']:.0f} "
+            f"| {i['wall_s']:.0f} / {i['cpu_s']:.0f} | {i['load'][0]:.1f}-{i['load'][1]:.1f} |")
+
+
+def _write_recovery(rows: list[dict], out: Path, manoeuvres: int, extra: list[str]) -> None:
+    from slipsim import jsonio
+
+    jsonio.write(out / "recovery.json", {"manoeuvres": manoeuvres, "identify_options": extra, "rows": rows}, indent=1)
+    head = ["| truth | mu % | beta_a % | sigma0 % | sigma_z % | delta % | gamma % | converged "
+            "| campaign wall / CPU s | identify wall / CPU s | load (1 min) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
+    truths = [f"- {r['truth_name']}: " + ", ".join(f"{k} = {r['truth'][k]:g}" for k in _NAMES) for r in rows]
+    text = ["# Identification recovery on hidden truths", "",
+            f"{manoeuvres} manoeuvres, sensor noise on, `slipsim identify` from the data's own initial guess "
+            f"(options: {' '.join(extra) or 'defaults'}). Relative error of the fit per parameter; times of the whole "
+            "commands (wall / CPU of the process and its workers, s) and the 1-minute load average before-after "
+            "the identify run (2 cores, shared).", "", *head, *(_row_md(r) for r in rows), "", "Truths:", "", *truths, "",
+            "Produced by `python benchmarks/bench_identification.py --truths " + ",".join(r["truth_name"] for r in rows)
+            + "`; per-truth logs and identify outputs next to this file."]
+    (out / "README.md").write_text("\n".join(text) + "\n", encoding="utf-8")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--truths", default="", help="recovery table over these of TRUTHS (e.g. A,B,C,D): whole commands")
+    ap.add_argument("--identify-option", action="append", default=[], metavar="OPT",
+                    help="extra option for slipsim identify in --truths mode (repeatable, e.g. --identify-option=--no-scan)")
     ap.add_argument("--manoeuvres", type=int, default=1342)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--offset", type=float, default=0.3)
@@ -39,6 +129,12 @@ def main(argv=None) -> int:
     ap.add_argument("--no-scan", action="store_true")
     ap.add_argument("--fix", action="append", default=[], help="keep a parameter at its (offset) guess")
     args = ap.parse_args(argv)
+    if args.truths:
+        bad = [t for t in args.truths.split(",") if t not in TRUTHS]
+        if bad:
+            ap.error(f"--truths: unknown {', '.join(bad)} (known: {', '.join(TRUTHS)})")
+        out = Path(args.out if args.out != "bench-identification" else "benchmarks/results/identification_recovery")
+        return recovery(args.truths.split(","), out, args.manoeuvres, args.identify_option)
 
     from slipsim.analysis.paper.campaign import save_campaign, synthetic_campaign
     from slipsim.analysis.paper.fig_identification import figure5, profile_figure

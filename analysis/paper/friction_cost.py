@@ -45,7 +45,7 @@ from numba import njit, prange
 from slipsim.analysis.paper.campaign_io import Campaign
 from slipsim.analysis.paper.identification import ObserverCost
 from slipsim.blocks.paper.contact import (
-    BRISTLE_RELAX_RATE as _DEFAULT_RELAX, PACK_SIZE, PC_SIGMA0, PC_SIGMA_Z, nb_bristle_rate, nb_g, nb_radius, nb_sigma1,
+    BRISTLE_RELAX_RATE as _DEFAULT_RELAX, PACK_SIZE, PC_SIGMA0, PC_SIGMA_Z, nb_bristle_rate, nb_cor, nb_g, nb_radius, nb_sigma1,
 )
 from slipsim.blocks.paper.slider import inertial_direction, slider as _slider
 
@@ -121,16 +121,23 @@ def _replay_friction(omega, f_n, c_tilde, y, starts, pc, h, r, substeps, g_betwe
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
-def _add_inertia(f_t, tau, f_n, c_tilde, jw, starts, p_slider, out_f, out_tau):
-    """The load wrench: the sensed one plus the inertial wrench J ω̇ (d_f, d_τ) of the slider (R2, R4)."""
+def _add_inertia(f_t, tau, f_n, jw, starts, c_tilde_max, p_slider, out_f, out_tau):
+    """The load wrench: the sensed one plus the inertial wrench J ω̇ (d_f, d_τ) of the slider (R2, R4).
+
+    The direction is that of the sensed wrench's CoR by (13)–(15) (``nb_cor``, the last
+    sample's c~ where the wrench vanishes): the correction is small, so the CoR it
+    leans on need not be the corrected one.
+    """
+    pc = p_slider[p_slider.size - PACK_SIZE:]
     for j in prange(starts.size - 1):
         u = np.zeros(3)
+        ct = 0.0
         for k in range(starts[j], starts[j + 1]):
             u[0] = f_t[k]
             u[1] = tau[k]
             u[2] = f_n[k]
-            c = c_tilde[k] * nb_radius(f_n[k], p_slider[p_slider.size - PACK_SIZE:])
-            df, dtau = inertial_direction(c_tilde[k], c, u, p_slider)
+            ct = nb_cor(f_t[k], tau[k], f_n[k], ct, c_tilde_max, pc)
+            df, dtau = inertial_direction(ct, ct * nb_radius(f_n[k], pc), u, p_slider)
             out_f[k] = f_t[k] + jw[k] * df
             out_tau[k] = tau[k] + jw[k] * dtau
 
@@ -265,23 +272,24 @@ class FrictionCost(ObserverCost):
         block), which lies on the LS point of the CoR, not on the load's ray: (13)–(15)
         of the sensed wrench then miss the CoR during every acceleration (by 0.03–0.1
         in c~ on a ramp: g off by up to 7 %). So c~ is the estimator's on the load
-        wrench (the sensed one plus the inertial wrench at the first c~), and y
+        wrench (the sensed one plus the inertial wrench along the sensed wrench's CoR), and y
         = τ − c f_t (20) of the sensed wrench about that CoR. Cached while μ, δ, γ stay.
         """
         if self._jw is None:
             return self._cor_outputs(params)
         key = (float(params["mu"]), float(params["delta"]), float(params["gamma"]))
         if self._inputs_key != key:
-            ct0, _ = self._cor_outputs(params)
+            n = self._omega.size
             pc = self._p_cor[self._p_cor.size - self._pack_size:]
             self._p_slider[self._p_slider.size - PACK_SIZE:] = pc
-            f_l, tau_l = np.empty(ct0.size), np.empty(ct0.size)
-            _add_inertia(self._f_t, self._tau, self._f_n, ct0, self._jw, self._starts, self._p_slider, f_l, tau_l)
-            ct, y_l = np.empty(ct0.size), np.empty(ct0.size)
+            f_l, tau_l = np.empty(n), np.empty(n)
+            _add_inertia(self._f_t, self._tau, self._f_n, self._jw, self._starts, self.c_tilde_max, self._p_slider,
+                         f_l, tau_l)
+            ct, y_l = np.empty(n), np.empty(n)
             from slipsim.analysis.paper.identification import _replay_cor
 
             _replay_cor(f_l, tau_l, self._f_n, self._starts, self._p_cor, ct, y_l)
-            yy = np.empty(ct0.size)
+            yy = np.empty(n)
             _torque_about_cor(self._f_t, self._tau, self._f_n, ct, pc, yy)
             self._inputs_key, self._inputs = key, (ct, yy)
         return self._inputs

@@ -186,7 +186,7 @@ def refine_guess(cost: ObserverCost, guess: dict[str, float], *, decades: tuple[
 
 
 def multistart_guess(cost: ObserverCost, guess: dict[str, float], *, manoeuvres: int = 60,
-                     factors: dict[str, tuple[float, ...]] | None = None, polish: int = 3, maxiter: int = 15,
+                     factors: dict[str, tuple[float, ...]] | None = None, polish: int = 2, maxiter: int = 12,
                      bound_factor: float = 100.0, progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """The lowest of a few fits from a log grid around ``guess``, on a subset of the campaign.
 

@@ -199,6 +199,8 @@ def _criterion(args: argparse.Namespace, campaign, say):
 def _guess(args: argparse.Namespace, campaign, cost, truth, say) -> tuple[dict, dict]:
     """(guess, how it was obtained): the truth moved by --guess-offset, or the data's own
     (single manoeuvres, the (sigma0, sigma_z) grid, then the multi-start on a subset)."""
+    import numpy as np
+
     from slipsim.analysis.paper.initial_guess import initial_guess, multistart_guess, offset_guess, refine_guess
 
     if args.guess_offset is not None:
@@ -211,13 +213,17 @@ def _guess(args: argparse.Namespace, campaign, cost, truth, say) -> tuple[dict, 
                        cost_options={"l": args.l, "substeps": args.substeps, "relax_rate": relax})
     info = {"rule": "single manoeuvres", "rotational": ig["rotational"], "translational": ig["translational"],
             "notes": ig["notes"]}
+    # the grids and the multi-start on evenly spread manoeuvres: a guess, not the fit
+    m = campaign.n_manoeuvres
+    n_sub = args.multistart or min(m, 300)
+    sub = cost.on(campaign.subset(np.unique(np.linspace(0, m - 1, min(n_sub, m)).round().astype(np.int64))))
     # sigma0, sigma_z of one stick phase can be decades off: a log grid of the criterion first
-    rg = refine_guess(cost, ig["params"])
+    rg = refine_guess(sub, ig["params"])
     info["refined"] = rg["notes"]
     say("initial guess refined: " + "; ".join(f"{k} {v.split(':')[0]}" for k, v in rg["notes"].items()))
     guess = rg["params"]
     if args.multistart:
-        ms = multistart_guess(cost, guess, manoeuvres=args.multistart, progress=say)
+        ms = multistart_guess(sub, guess, manoeuvres=sub.campaign.n_manoeuvres, progress=say)
         info["multistart"] = {"notes": ms["notes"], "starts": ms["starts"]}
         guess = ms["params"]
     return guess, info
