@@ -91,6 +91,8 @@ __all__ = [
     "IdentificationResult",
     "identify",
     "identify_in_stages",
+    "twist_manoeuvres",
+    "refit_sigma_z_on_twists",
     "METHODS",
     "initial_guess",
     "offset_guess",
@@ -567,6 +569,52 @@ def identify_in_stages(cost: ObserverCost, guess: dict[str, float], *, stage_man
     r2.eval_seconds += r1.eval_seconds
     r2.history = r1.history + r2.history
     return r2
+
+
+def twist_manoeuvres(cost: ObserverCost, params: dict[str, float], *, c_tilde_twist: float = 0.05) -> np.ndarray:
+    """Indices of the pure twists: manoeuvres whose CoR estimator's median |c~| while sliding
+    (|ω| above 20 % of the manoeuvre's peak) is below ``c_tilde_twist``."""
+    c = cost.campaign
+    cost._set(params)
+    ct, _ = cost._cor_outputs(params)
+    out = []
+    for j in range(c.n_manoeuvres):
+        s = slice(c.starts[j], c.starts[j + 1])
+        w = np.abs(c.omega[s])
+        sl = w > 0.2 * w.max() if w.size and w.max() > 0 else np.zeros(w.size, dtype=bool)
+        if sl.sum() >= 5 and float(np.median(np.abs(ct[s][sl]))) < c_tilde_twist:
+            out.append(j)
+    return np.array(out, dtype=np.int64)
+
+
+def refit_sigma_z_on_twists(cost: ObserverCost, params: dict[str, float], *, min_manoeuvres: int = 10,
+                            maxiter: int = 20, progress: Callable[[str], None] | None = None) -> dict[str, Any] | None:
+    """σ_z alone fitted on the pure twists (:func:`twist_manoeuvres`), the other parameters at ``params``.
+
+    Why: σ_z multiplies ż = ω − σ0|ω|z/g − r(|z| − g/σ0)⁺, which while sliding is the small
+    difference of large terms, so an error ε of g (18) gives σ_z ż ≈ σ_z (σ0|ω|/g + r) ε g/σ0;
+    sensor noise on the CoR c~ (through g) is such an error, and the fit shrinks σ_z to damp it
+    (−9…−38 % on all manoeuvres). On a twist c~ = 0, where ∂g/∂c~ = 0: the noise of c~ does
+    not reach g, and σ_z comes out within 1–2 % (README, 'Real sliding data'). Returns None
+    when fewer than ``min_manoeuvres`` twists are found, else ``{"sigma_z", "manoeuvres",
+    "before", "fisher_se", "message"}``.
+    """
+    idx = twist_manoeuvres(cost, params)
+    if idx.size < min_manoeuvres:
+        if progress:
+            progress(f"sigma_z on the pure twists: only {idx.size} twists (|c~| < 0.05 while sliding; need "
+                     f"{min_manoeuvres}); sigma_z stays from all manoeuvres")
+        return None
+    sub = cost.on(cost.campaign.subset(idx))
+    lo, hi = PHYSICAL_BOUNDS["sigma_z"]
+    r = identify(sub, params, free=("sigma_z",), maxiter=maxiter,
+                 bounds={"sigma_z": (max(lo, params["sigma_z"] / 100.0), min(hi, params["sigma_z"] * 100.0))})
+    se = gauss_newton_summary(sub, r.params, names=("sigma_z",))["relative_std_error"]["sigma_z"]
+    if progress:
+        progress(f"sigma_z on {idx.size} pure twists: {params['sigma_z']:.4g} -> {r.params['sigma_z']:.4g} "
+                 f"(Fisher s.e. {100 * se:.1f} %); {r.message.split(';')[0]}")
+    return {"sigma_z": r.params["sigma_z"], "manoeuvres": int(idx.size), "before": params["sigma_z"],
+            "fisher_se": se, "message": r.message}
 
 
 #: ... or when the Newton step slope/curvature along every parameter is below this (0.1 % in ln P).

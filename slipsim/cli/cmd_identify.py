@@ -72,6 +72,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--multistart", type=integer(0, 10**6), default=60, metavar="N",
                         help="initial guess: fits from a log grid of beta_a, sigma0, sigma_z on N evenly spread "
                              "manoeuvres, the best kept (default 60; 0 = off)")
+    parser.add_argument("--no-twist-sigma-z", action="store_true",
+                        help="keep sigma_z of the all-manoeuvre fit (default: refit sigma_z alone on the pure twists, "
+                             "|c~| < 0.05 while sliding, where the CoR's noise does not reach g; README)")
     parser.add_argument("--c-tilde-max", type=number(0, low_open=True), default=None, help="CoR saturation |c~|, dimensionless (default: the CoR estimator's, 1.5)")
 
 
@@ -245,10 +248,21 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
         say(f"WARNING: {w}")
     free = tuple(k for k in PARAM_NAMES if k not in args.fix)
     res, scan, restarts = _fit(cost, guess, free, args, say)
+    twists = None
+    if "sigma_z" in free and not args.no_twist_sigma_z:
+        from slipsim.analysis.paper.identification import refit_sigma_z_on_twists
+
+        # the profiles above are those of the all-manoeuvre optimum; sigma_z then comes from the pure twists
+        twists = refit_sigma_z_on_twists(cost, res.params, progress=say)
+        if twists is not None:
+            res.params = dict(res.params, sigma_z=twists["sigma_z"])
+            res.cost = cost(res.params)  # the criterion on all manoeuvres at the final parameters
+            res.rmse = res.cost ** 0.5
     say("Gauss-Newton (Fisher) summary ...")
     gn = gauss_newton_summary(cost, res.params, names=free)
     omega_hat = cost.omega_hat(res.params)
     report = _report(args, campaign, cost, res, guess_info, warn, restarts, gn, omega_hat, truth)
+    report["sigma_z_twists"] = twists
     _write_outputs(args, campaign, cost, res, scan, report, omega_hat, truth, out, say)
     report["total_seconds"] = time.perf_counter() - t_all
     from slipsim import jsonio
