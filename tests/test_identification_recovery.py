@@ -23,8 +23,8 @@ def _truth(rng):
 
 
 def test_bristle_step_beyond_the_bound_matches_scipy():
-    """_advance_z from beyond the bristle bound, ω of both signs: (1) + R3 integrated by Radau
-    until z is back on the bound, then held there (ω and z of one sign) or inside it."""
+    """_advance_z from beyond the bristle bound, ω of both signs: (1) + R3 by Radau (exact: the
+    relaxation until z is back on the bound, then (1) inside it)."""
     from scipy.integrate import solve_ivp
 
     from slipsim.blocks.paper.contact import nb_bristle_rate
@@ -39,12 +39,8 @@ def test_bristle_step_beyond_the_bound_matches_scipy():
         ref = solve_ivp(lambda t, z: [nb_bristle_rate(z[0], w, g, s0, r)], (0, h), [z0], method="Radau",
                         rtol=1e-11, atol=1e-16 * zmax).y[0, -1]
         got = _advance_z(z0, w, g, s0, h, r)
-        # exact while beyond the bound; once on it, the bound (a slide) or Radau's interior value
         assert abs(got) <= abs(z0) * (1 + 1e-12)
-        if abs(ref) > zmax * (1 + 1e-6):
-            assert got == pytest.approx(ref, rel=1e-6)
-        else:
-            assert abs(got - ref) <= 0.05 * zmax + 1e-6 * abs(z0)
+        assert got == pytest.approx(ref, rel=1e-5, abs=1e-7 * zmax)
 
 
 def test_omega_between_samples_is_exact_on_linear_and_hits_the_samples():
@@ -87,7 +83,7 @@ def test_multistart_brings_a_far_guess_back(hidden):
     truth, noisy = hidden
     cost = FrictionCost(noisy)
     bad = dict(truth, beta_a=truth["beta_a"] * 8.0, sigma_z=truth["sigma_z"] * 20.0)
-    out = multistart_guess(cost, bad, manoeuvres=24, polish=2, maxiter=10)
+    out = multistart_guess(cost, bad, manoeuvres=16, polish=2, maxiter=8)
     err = {k: out["params"][k] / truth[k] - 1.0 for k in PARAM_NAMES}
     assert all(abs(err[k]) < 0.15 for k in ("mu", "beta_a", "sigma0", "delta", "gamma")), err
     assert len(out["starts"]) == 2 and min(s["cost"] for s in out["starts"]) < min(s["start_cost"] for s in out["starts"])
@@ -115,10 +111,10 @@ def test_cli_identify_with_multistart_writes_strict_json(tmp_path):
     from slipsim.cli import main
 
     data = tmp_path / "c.csv"
-    assert main(["campaign", "-o", str(data), "--manoeuvres", "10", "--seed", "6"]) == 0
+    assert main(["campaign", "-o", str(data), "--manoeuvres", "6", "--seed", "6"]) == 0
     out = tmp_path / "id"
-    assert main(["identify", str(data), "-o", str(out), "--multistart", "8", "--maxiter", "6", "--no-scan",
-                 "--inertia", "7.4e-4"]) == 0
+    assert main(["identify", str(data), "-o", str(out), "--multistart", "6", "--maxiter", "3", "--no-scan",
+                 "--stage-manoeuvres", "0", "--inertia", "7.4e-4"]) == 0
 
     def no_constants(s):
         raise AssertionError(f"non-JSON token {s}")

@@ -25,13 +25,20 @@ model's inputs. σ0 and σ_z are seen where the torque is large and ω small (in
 presliding ŷ ≈ σ0 θ: the whole stick torque), not only through the tiny ω̂ they
 cause in (32).
 
-z is advanced over each sample exactly for ω held at the mean of the sample's two
-ends and g at the sample's value (z' = ω − a z is linear in z: an exponential
-step, stable at any rate σ0|ω|/g), then the excess beyond ±g/σ0 relaxes at r over
-the sample (the plant's R3; the slider block's default 1000 1/s). Every formula
-is the blocks' own: g, σ1 from :mod:`slipsim.blocks.paper.contact`, the relaxation
-and the bristle rate ż from ``nb_bristle_rate`` (as in the slider and the observer);
-ŷ = σ0 z + σ_z ż + σ1 ω as the slider's ``slider_terms``.
+z is carried over each sample in ``model_substeps`` (8) exact steps: (1) + R3 are
+linear in z on each side of the bound ±g/σ0 (an exponential step, stable at any rate
+σ0|ω|/g + r), with ω interpolated between the samples (cubic) and g held at the
+sample's value (interpolating g too is exact on noiseless data but passes the
+sample-to-sample noise of c~ into the model: ``g_between``). One step per sample with
+ω at the mean of its ends left a 0.4 % error of z at reversals, 1.5 % of the torque
+through σ_z ż. The slider's inertial wrench J ω̇, which the sensor misses and which
+lies on the LS point of the CoR rather than on the load's ray, is added back before
+the CoR estimator (``inertia``: J of the campaign's ``# J = ...``; 0 = off), so c~ is
+the load's CoR as in the plant (R2 of the slider block). Every formula is the
+blocks' own: g, σ1 from :mod:`slipsim.blocks.paper.contact`, the bristle rate ż
+from ``nb_bristle_rate`` (as in the slider and the observer), the inertial direction
+from the slider's ``inertial_direction``; ŷ = σ0 z + σ_z ż + σ1 ω as the slider's
+``slider_terms``.
 """
 
 from __future__ import annotations
@@ -70,7 +77,11 @@ def _advance_z(z, w, g, s0, h, r):
         sg = 1.0 if z > 0.0 else -1.0
         zs = (w + r * sg * zmax) / (a + r)
         z2 = zs + (z - zs) * math.exp(-(a + r) * h)
-        return z2 if sg * z2 >= zmax else sg * zmax
+        if sg * z2 >= zmax:
+            return z2
+        # back on the bound within the step (at t*): the rest of it inside, z' = w − a z
+        h = h - math.log((z - zs) / (sg * zmax - zs)) / (a + r)
+        z = sg * zmax
     if a * h > 1e-9:
         zs = w / a  # ± g/σ0: the steady deflection of a slide
         return zs + (z - zs) * math.exp(-a * h)
@@ -169,6 +180,13 @@ class FrictionCost(ObserverCost):
     loss : {"huber", "linear"}
         "huber" (default): squares up to ``f_scale`` = :meth:`huber_scale` (three
         torque-noise deviations), linear beyond; "linear": plain mean square.
+    model_substeps : int
+        Exact z steps per sample (default 8; 1: one per sample).
+    inertia : float, optional
+        Slider inertia J (kg·m²) whose inertial wrench is added back to the sensed one
+        before the CoR estimator; default the campaign's ``J`` metadata, else 0 (off).
+    g_between : bool
+        Interpolate g between samples within the z steps (default False: held).
 
     Notes
     -----

@@ -253,6 +253,8 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
         from slipsim.analysis.paper.identification import refit_sigma_z_on_twists
 
         # the profiles above are those of the all-manoeuvre optimum; sigma_z then comes from the pure twists
+        if scan is not None:
+            scan["centre"] = dict(res.params)  # the profiles' point (sigma_z of all manoeuvres)
         twists = refit_sigma_z_on_twists(cost, res.params, progress=say)
         if twists is not None:
             res.params = dict(res.params, sigma_z=twists["sigma_z"])
@@ -313,7 +315,8 @@ def _write_outputs(args, campaign, cost, res, scan, report, omega_hat, truth, ou
         report["profiles"] = scan
         report["flat_parameters"] = [k for k, v in scan["rise_at_span"].items() if v < 0.01]
         label = "cost (32)" if cost.criterion == "observer" else "friction criterion (torque, N*m)"
-        profile_figure(scan, out / "profiles.png", truth=truth, fitted=res.params, criterion=f"{label}, {cost.loss} loss")
+        profile_figure(scan, out / "profiles.png", truth=truth, fitted=scan.get("centre", res.params),
+                       criterion=f"{label}, {cost.loss} loss")
     (out / "params.yaml").write_text(_yaml_text(res.params, Path(args.file).name, report["rmse"], campaign.n_samples,
                                                 campaign.n_manoeuvres), encoding="utf-8")
     say("writing figures ...")

@@ -5,6 +5,6 @@
 mu: 1.0002744    # 1
 beta_a: 80851460    # N*s/m^3
 sigma0: 20.042889    # N*m/rad
-sigma_z: 0.015713006    # N*m*s/rad
+sigma_z: 0.017430731    # N*m*s/rad
 delta: 0.0024911712    # m/N^gamma
 gamma: 0.28084692    # 1
