@@ -29,6 +29,30 @@ def _fit_rows(cost, truth, guess, label):
     return (f"| {label} | {err} | {res.rmse * 1e3:.4f} | {', '.join(res.at_bound) or '-'} |", res)
 
 
+def _representable(noisy, clean, extras, truth) -> list[str]:
+    """The manoeuvres whose true CoR stays inside the estimator's saturation (median |c~| < 1):
+    the mismatch at the truth there, the fit from the truth, and the combinations g (μδ) and σ1 (β_A δ⁴) keep."""
+    from slipsim.analysis.paper.friction_cost import FrictionCost
+    from slipsim.analysis.paper.identification import PARAM_NAMES, identify
+
+    st = noisy.starts
+    med = np.array([np.nanmedian(np.abs(extras.c_tilde[a:b])) for a, b in zip(st[:-1], st[1:])])
+    idx = np.flatnonzero(med < 1.0)
+    out = ["", f"Manoeuvres whose true CoR stays inside the estimator's saturation (median |c~| < 1): "
+           f"{idx.size} of {med.size}.", "",
+           "| data | RMSE at the truth, N*mm | RMS of y, N*mm | " + " | ".join(f"{k} %" for k in PARAM_NAMES)
+           + " | mu*delta % | beta_a*delta^4 % |", "|" + "---|" * 11]
+    for label, camp, loss in (("noiseless", clean, "linear"), ("noise on", noisy, "huber")):
+        cost = FrictionCost(camp.subset(idx), loss=loss)
+        yh, y = cost.torque(truth)
+        r = identify(cost, truth, maxiter=25).params
+        e = {k: r[k] / truth[k] for k in PARAM_NAMES}
+        out.append(f"| {label} | {1e3 * np.sqrt(np.mean((yh - y) ** 2)):.3f} | {1e3 * np.sqrt(np.mean(y ** 2)):.3f} | "
+                   + " | ".join(f"{100 * (e[k] - 1):+.1f}" for k in PARAM_NAMES)
+                   + f" | {100 * (e['mu'] * e['delta'] - 1):+.1f} | {100 * (e['beta_a'] * e['delta'] ** 4 - 1):+.1f} |")
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--manoeuvres", type=int, default=300)
@@ -44,7 +68,7 @@ def main(argv=None) -> int:
 
     truth = dict(zip(_NAMES, TRUTHS[args.truth]))
     t0 = time.process_time()
-    noisy, _ = distributed_campaign(args.manoeuvres, 0, truth=truth)
+    noisy, extras = distributed_campaign(args.manoeuvres, 0, truth=truth)
     clean, _ = distributed_campaign(args.manoeuvres, 0, truth=truth, noise=False)
     gen_cpu = time.process_time() - t0
     lines = [f"# The reduced friction criterion on the distributed plant (truth {args.truth})", "",
@@ -70,6 +94,7 @@ def main(argv=None) -> int:
     lines.append(row)
     row, _ = _fit_rows(c_clean, truth, truth, "noiseless, from the truth")
     lines.append(row)
+    lines += _representable(noisy, clean, extras, truth)
     lines += ["", f"Produced by `python benchmarks/bench_identification_distributed.py --manoeuvres {args.manoeuvres} "
               f"--truth {args.truth}` ({time.process_time() - t0:.0f} s CPU in all)."]
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
