@@ -206,39 +206,44 @@ def parse_header(line: str, where: str = "<campaign>", delimiter: str = ",") -> 
             raise ValueError(f"{where}: column '{name}' appears twice in the header "
                              f"(as '{seen_as[name]}' and '{spelled}')")
         seen_as[name] = spelled
-        si = COLUMNS[name]
-        if si is None:
-            if unit is not None and _norm_unit(unit) not in ("", "-", "1"):
-                raise ValueError(f"{where}: column '{name}' is a count and takes no unit, got [{unit}]")
-            factor = 1.0
-        else:
-            if unit is None or not unit.strip():
-                raise ValueError(f"{where}: column '{name}' has no unit; write '{name} [{si}]'")
-            hit = spelling_to_si(unit, ignore_case=True)  # the one table of spellings (blocks.units)
-            if hit is None or hit[1] != si:
-                raise ValueError(
-                    f"{where}: column '{name}' has unit [{unit}], expected [{si}] "
-                    f"(accepted: {', '.join(spellings_of(si))})"
-                )
-            factor = hit[0]
+        factor = _unit_factor(name, unit, where)
         index[name] = pos
         scale[name] = factor
     missing = [n for n in COLUMNS if n not in index]
     if missing:
-        names = {m.group(1).lower() for m in map(_HEADER_RE.match, cells) if m}
-        if "f_t" in missing and {"f_x", "f_y"} <= names | {n.replace("_", "") for n in names}:
-            raise ValueError(
-                f"{where}: no column f_t but f_x, f_y: give the signed tangential force f_t perpendicular to "
+        raise ValueError(_missing_columns(missing, cells, line, where))
+    return index, scale
+
+
+def _unit_factor(name: str, unit: str | None, where: str) -> float:
+    """The factor from the header's unit of column ``name`` to SI (one-line ValueError if wrong)."""
+    si = COLUMNS[name]
+    if si is None:
+        if unit is not None and _norm_unit(unit) not in ("", "-", "1"):
+            raise ValueError(f"{where}: column '{name}' is a count and takes no unit, got [{unit}]")
+        return 1.0
+    if unit is None or not unit.strip():
+        raise ValueError(f"{where}: column '{name}' has no unit; write '{name} [{si}]'")
+    hit = spelling_to_si(unit, ignore_case=True)  # the one table of spellings (blocks.units)
+    if hit is None or hit[1] != si:
+        raise ValueError(f"{where}: column '{name}' has unit [{unit}], expected [{si}] "
+                         f"(accepted: {', '.join(spellings_of(si))})")
+    return hit[0]
+
+
+def _missing_columns(missing: list[str], cells: list[str], line: str, where: str) -> str:
+    """The one-line message for a header without the required ``missing`` columns."""
+    names = {m.group(1).lower() for m in map(_HEADER_RE.match, cells) if m}
+    if "f_t" in missing and {"f_x", "f_y"} <= names | {n.replace("_", "") for n in names}:
+        return (f"{where}: no column f_t but f_x, f_y: give the signed tangential force f_t perpendicular to "
                 f"the line through the contact centre and the CoR (README, 'Real sliding data'); it is not "
                 f"|f| (its sign carries the side of the CoR, sign(c~) = -sign(f_t) sign(tau))")
-        if len(cells) == 1 and any(d in line for d in (" ", "|")):
-            raise ValueError(f"{where}: the header has a single column; the delimiter must be a comma, "
-                             f"semicolon or tab")
-        expected = ",".join(f"{n} [{u}]" if u else n for n, u in COLUMNS.items())
-        accepted = "; ".join(f"{k}: {', '.join(v)}" for k, v in ALIASES.items() if k in missing)
-        raise ValueError(f"{where}: missing column(s) {', '.join(missing)}; the header must name {expected} "
-                         f"(also accepted: {accepted})")
-    return index, scale
+    if len(cells) == 1 and any(d in line for d in (" ", "|")):
+        return f"{where}: the header has a single column; the delimiter must be a comma, semicolon or tab"
+    expected = ",".join(f"{n} [{u}]" if u else n for n, u in COLUMNS.items())
+    accepted = "; ".join(f"{k}: {', '.join(v)}" for k, v in ALIASES.items() if k in missing)
+    return (f"{where}: missing column(s) {', '.join(missing)}; the header must name {expected} "
+            f"(also accepted: {accepted})")
 
 
 def _find_bad_cell(lines: list[str], first_line: int, ncols: int, index: dict[str, int], where: str,
@@ -295,26 +300,47 @@ def load_campaign(path: str | Path) -> Campaign:
 
 def _parse(text: str, where: str) -> Campaign:
     lines = text.splitlines()
+    header_at, meta = _header_and_meta(lines, where)
+    delim = sniff_delimiter(lines[header_at])
+    index, scale = parse_header(lines[header_at], f"{where}:{header_at + 1}", delim)
+    data, rows_lineno = _data_rows(lines, header_at, delim, index, where)
+    cols = {name: data[:, pos] * scale[name] for name, pos in index.items()}
+    for name, v in cols.items():
+        bad = ~np.isfinite(v)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise ValueError(f"{where}:{rows_lineno[k]}: column '{name}' is not finite ({float(data[k, index[name]])})")
+    man, starts = _manoeuvres(cols["manoeuvre"], rows_lineno, where)
+    _check_time(cols["t"], man, starts, rows_lineno, where)
+    if np.any(cols["f_n"] < 0.0):
+        k = int(np.argmax(cols["f_n"] < 0.0))
+        raise ValueError(f"{where}:{rows_lineno[k]}: column 'f_n' must be >= 0 N, got {cols['f_n'][k]:g}")
+    return Campaign(
+        t=cols["t"], manoeuvre=man, f_n=cols["f_n"], f_t=cols["f_t"], tau=cols["tau"], omega=cols["omega"],
+        starts=starts, meta=meta, source=where,
+    )
+
+
+def _header_and_meta(lines: list[str], where: str) -> tuple[int, dict[str, float]]:
+    """(index of the header row, the ``# key = number`` metadata above it)."""
     meta: dict[str, float] = {}
-    header_at = None
     for i, raw in enumerate(lines):
         s = raw.strip()
         if not s:
             continue
-        if s.startswith("#"):
-            m = _META_RE.match(s)
-            if m:
-                try:
-                    meta[m.group(1)] = float(m.group(2))
-                except ValueError:
-                    pass  # a free-text comment
-            continue
-        header_at = i
-        break
-    if header_at is None:
-        raise ValueError(f"{where}: empty file (no header row, no data)")
-    delim = sniff_delimiter(lines[header_at])
-    index, scale = parse_header(lines[header_at], f"{where}:{header_at + 1}", delim)
+        if not s.startswith("#"):
+            return i, meta
+        m = _META_RE.match(s)
+        if m:
+            try:
+                meta[m.group(1)] = float(m.group(2))
+            except ValueError:
+                pass  # a free-text comment
+    raise ValueError(f"{where}: empty file (no header row, no data)")
+
+
+def _data_rows(lines, header_at, delim, index, where) -> tuple[np.ndarray, np.ndarray]:
+    """(the numeric table after the header, the file's line number of each row)."""
     ncols = len(lines[header_at].split(delim))
     body = lines[header_at + 1:]
     if not any(r.strip() and not r.lstrip().startswith("#") for r in body):
@@ -326,18 +352,15 @@ def _parse(text: str, where: str) -> Campaign:
         raise  # pragma: no cover  (_find_bad_cell always raises)
     if data.shape[1] != ncols:
         _find_bad_cell(body, header_at + 2, ncols, index, where, delim)
-    # line numbers of the data rows, for messages
     rows_lineno = np.array(
         [header_at + 2 + i for i, r in enumerate(body) if r.strip() and not r.lstrip().startswith("#")],
         dtype=np.int64,
     )
-    cols = {name: data[:, pos] * scale[name] for name, pos in index.items()}
-    for name, v in cols.items():
-        bad = ~np.isfinite(v)
-        if bad.any():
-            k = int(np.argmax(bad))
-            raise ValueError(f"{where}:{rows_lineno[k]}: column '{name}' is not finite ({float(data[k, index[name]])})")
-    man = cols["manoeuvre"]
+    return data, rows_lineno
+
+
+def _manoeuvres(man: np.ndarray, rows_lineno: np.ndarray, where: str) -> tuple[np.ndarray, np.ndarray]:
+    """(integer manoeuvre ids, first row of each manoeuvre and the end): ids integer, exact, contiguous."""
     if np.any(man != np.round(man)):
         k = int(np.argmax(man != np.round(man)))
         raise ValueError(f"{where}:{rows_lineno[k]}: column 'manoeuvre' must be an integer id, got {man[k]!r}")
@@ -357,24 +380,20 @@ def _parse(text: str, where: str) -> Campaign:
                     f"(it also appears from line {rows_lineno[starts[seen[int(mid)]]]})"
                 )
             seen[int(mid)] = j
-    t = cols["t"]
-    dt = np.diff(t)
+    return man, starts
+
+
+def _check_time(t, man, starts, rows_lineno, where) -> None:
+    """Time strictly increasing within each manoeuvre (steps across boundaries are not checked)."""
     same = np.ones(t.size - 1, dtype=bool)
-    same[change - 1] = False  # steps across manoeuvre boundaries are not checked
-    bad = same & ~(dt > 0.0)
+    same[starts[1:-1] - 1] = False
+    bad = same & ~(np.diff(t) > 0.0)
     if bad.any():
         k = int(np.argmax(bad)) + 1
         raise ValueError(
             f"{where}:{rows_lineno[k]}: time is not strictly increasing within manoeuvre {int(man[k])} "
             f"(t = {t[k]:g} s after {t[k - 1]:g} s)"
         )
-    if np.any(cols["f_n"] < 0.0):
-        k = int(np.argmax(cols["f_n"] < 0.0))
-        raise ValueError(f"{where}:{rows_lineno[k]}: column 'f_n' must be >= 0 N, got {cols['f_n'][k]:g}")
-    return Campaign(
-        t=t, manoeuvre=man, f_n=cols["f_n"], f_t=cols["f_t"], tau=cols["tau"], omega=cols["omega"],
-        starts=starts, meta=meta, source=where,
-    )
 
 
 def save_campaign(campaign: Campaign, path: str | Path, comments: list[str] | None = None) -> None:

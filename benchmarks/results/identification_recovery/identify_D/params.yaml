@@ -2,9 +2,9 @@
 # RMSE of omega_hat 0.02913 rad/s over 917216 samples, 1342 manoeuvres
 # Use as a diagram's contact set, e.g.  shared: {contact: &contact {mu: ..., ...}}
 # (block parameter names and SI units; zeta stays at its default 0.6354)
-mu: 1.0002744    # 1
-beta_a: 80851460    # N*s/m^3
-sigma0: 20.042889    # N*m/rad
-sigma_z: 0.017430731    # N*m*s/rad
-delta: 0.0024911712    # m/N^gamma
-gamma: 0.28084692    # 1
+mu: 1.0003345    # 1
+beta_a: 80874293    # N*s/m^3
+sigma0: 20.040154    # N*m/rad
+sigma_z: 0.017401316    # N*m*s/rad
+delta: 0.0024909819    # m/N^gamma
+gamma: 0.28083503    # 1
