@@ -476,8 +476,7 @@ def identify(
     maxiter : int
         Iteration limit (least_squares: Jacobian evaluations).
     ftol : float, optional
-        Tolerance on the relative cost change; default 1e-6 (least_squares: below it
-        the parameters move by far less than their noise) or 1e-10 (SLSQP).
+        Tolerance on the relative cost change; default 1e-6 (least_squares) or 1e-10 (SLSQP).
     gtol : float
         Tolerance on the gradient norm (least_squares: its scaled first-order
         optimality relative to the cost; trust-constr: the Lagrangian gradient).
