@@ -92,25 +92,38 @@ def test_one_plan_many_parameter_sets_through_the_seam():
 @pytest.mark.slow
 def test_second_diagram_of_known_types_compiles_nothing(tmp_path):
     """A fresh cache: the first diagram compiles; a second one with the same block
-    types (another file, other parameters and rates) loads every kernel and the loop."""
+    types (another file, other parameters and rates) loads every kernel and the loop.
+
+    Compiling is seen where it lands, in numba's cache data files (the kernels compile as
+    wrapper-free copies, partly in the loop's compile process: the original
+    dispatchers' own miss counters see none of it); the memo's files are not code.
+    """
     probe = textwrap.dedent("""
         import json, sys
         from slipsim import diagrams
-        from slipsim.diagrams import loop
+        from slipsim.blocks._compiled_only import linkable
+        from slipsim.diagrams import _calls, plan, warmup
         d = diagrams.load(sys.argv[1]).replace(duration=0.05)
-        r = diagrams.simulate(d)
-        ks = {f for b in d.blocks.values() for f in (b.kernel.output, b.kernel.step) if f is not None}
-        misses = sum(sum(f.stats.cache_misses.values()) for f in ks | {loop.run_chunk})
-        print(json.dumps({"misses": misses, "types": sorted({s.type for s in d.specs.values()})}))
+        uncached = [f for f in plan.kernels_of(plan.build_plan(d))
+                    if not warmup._cached(linkable(f), _calls.KERNEL_SIGNATURE.args)]
+        diagrams.simulate(d)
+        print(json.dumps({"uncached": len(uncached), "types": sorted({s.type for s in d.specs.values()})}))
     """)
-    env = dict(os.environ, SLIPSIM_CACHE_DIR=str(tmp_path / "cache"))
-    out = []
+    cache = tmp_path / "cache"
+    env = dict(os.environ, SLIPSIM_CACHE_DIR=str(cache))
+
+    def code_files():  # compiled code (an index is also rewritten when an entry is only used)
+        return {(str(f), f.stat().st_mtime_ns) for f in cache.rglob("*.nbc")}
+
+    out, files = [], []
     for name in ("slip_avoidance", str(diagrams.shipped("exp2_small_resin"))):
         r = subprocess.run([sys.executable, "-c", probe, name], env=env, capture_output=True, text=True, timeout=900)
         assert r.returncode == 0, r.stderr
         out.append(json.loads(r.stdout.strip().splitlines()[-1]))
+        files.append(code_files())
     assert set(out[1]["types"]) <= set(out[0]["types"])
-    assert out[0]["misses"] > 0 and out[1]["misses"] == 0
+    assert out[0]["uncached"] > 0 and files[0]  # the first run compiled and cached
+    assert out[1]["uncached"] == 0 and files[1] == files[0]  # the second wrote no compiled code
 
 
 def test_progress_separates_compiling_from_simulating(monkeypatch):
