@@ -36,6 +36,7 @@ from typing import Any
 __all__ = ["linkable", "original", "route_helpers"]
 
 _SUFFIX = "__compiled_only"
+_SUFFIX_CFUNC = "__compiled_only_cfunc"
 # dispatcher -> {keep the C wrapper: its copy}; weak, so a user's closure kernels are
 # freed with their blocks (the copy refers to its original weakly too)
 _COPIES: "weakref.WeakKeyDictionary[Any, dict[bool, Any]]" = weakref.WeakKeyDictionary()
@@ -62,7 +63,10 @@ def _copy(disp: Any, *, cfunc: bool) -> Any:
 
         f = disp.py_func
         g = pytypes.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__, f.__closure__)
-        g.__qualname__ = f.__qualname__ + _SUFFIX  # its own cache entries (numba names them by qualname)
+        # its own cache entries (numba names them by qualname), and one name per kind: numba's
+        # cache key holds no compile flags, so a helper copy (no C wrapper) cached under the
+        # kernel copy's name would be loaded as the kernel, and its missing wrapper called
+        g.__qualname__ = f.__qualname__ + (_SUFFIX_CFUNC if cfunc else _SUFFIX)
         g.__kwdefaults__, g.__doc__ = f.__kwdefaults__, f.__doc__
         options = dict(disp.targetoptions, no_cpython_wrapper=True, no_cfunc_wrapper=not cfunc)
         copy = CPUDispatcher(py_func=g, locals=dict(disp.locals), targetoptions=options)

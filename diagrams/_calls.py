@@ -77,4 +77,9 @@ def kernel_address(kernel: Any) -> int:
     if cres.signature.return_type != types.none:
         name = f"{kernel.py_func.__module__}.{kernel.py_func.__qualname__}"
         raise TypeError(f"kernel {name} returns {cres.signature.return_type}; kernels write their outputs and return nothing")
-    return int(cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name))
+    addr = int(cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name))
+    if addr == 0:  # compiled (or cached) without its C wrapper: calling it would crash the loop
+        name = f"{kernel.py_func.__module__}.{kernel.py_func.__qualname__}"
+        raise RuntimeError(f"kernel {name} has no C wrapper in its compiled code; "
+                           "clear the compiled-code cache (slipsim cache clear) and run again")
+    return addr

@@ -119,3 +119,40 @@ def test_copies_go_with_their_kernel():
     del k
     gc.collect()
     assert len(co._COPIES) == n - 1
+
+
+_HELPER_FIRST = r"""
+import numpy as np
+from numba import njit
+from slipsim.blocks import _compiled_only as co
+from slipsim.blocks.paper import cor_estimator as ce
+co.route_helpers()
+
+@njit(cache=False)
+def caller(t, x, u, p, y):  # a compiled caller: links the kernel's helper copy (no C wrapper)
+    ce._step_d(t, x, u, p, y)
+
+a = np.zeros(8)
+caller(0.0, a, a, a, a)
+print("helper copy compiled")
+"""
+
+_KERNEL_AFTER = r"""
+from slipsim import diagrams
+d = diagrams.load("paper/exp1_big_resin").replace(duration=0.1)
+r = diagrams.simulate(d)
+print("ran", r.t.size)
+"""
+
+
+def test_a_kernel_also_called_from_compiled_code_keeps_its_c_wrapper(tmp_path):
+    """A kernel called by another numba function gets a helper copy without any
+    wrapper; numba's cache key holds no compile flags, so under the kernel copy's
+    name it was later loaded as the kernel and the loop called a null address
+    (a segfault). One process compiles the helper copy first, the next runs the
+    diagram from that cache."""
+    env = dict(os.environ, SLIPSIM_CACHE_DIR=str(tmp_path / "cache"))
+    for script, want in ((_HELPER_FIRST, "helper copy compiled"), (_KERNEL_AFTER, "ran")):
+        r = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=900)
+        assert r.returncode == 0, (r.returncode, r.stderr[-1500:])
+        assert want in r.stdout
