@@ -60,7 +60,7 @@ def _timed(cmd: list[str], log: Path) -> dict:
             "load": [load0, os.getloadavg()[0]]}
 
 
-def recovery(names: list[str], out: Path, manoeuvres: int, extra: list[str]) -> int:
+def recovery(names: list[str], out: Path, manoeuvres: int, extra: list[str], campaign_extra: list[str] = ()) -> int:
     """The recovery table: per truth the whole ``slipsim campaign`` + ``slipsim identify``, errors and times."""
     out.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -70,19 +70,20 @@ def recovery(names: list[str], out: Path, manoeuvres: int, extra: list[str]) -> 
         cmd = [sys.executable, "-m", "slipsim", "campaign", "-o", str(csv), "--manoeuvres", str(manoeuvres)]
         for k, v in truth.items():
             cmd += [f"--{k.replace('_', '-')}", repr(v)]
+        cmd += list(campaign_extra)
         gen = _timed(cmd, out / f"campaign_{name}.log")
         fit_dir = out / f"identify_{name}"
         ident = _timed([sys.executable, "-m", "slipsim", "identify", str(csv), "-o", str(fit_dir)] + extra,
                        out / f"identify_{name}.log")
         rep = json.loads((fit_dir / "identification.json").read_text())
-        rows.append({"truth_name": name, "truth": truth, "fitted": rep["fitted"], "relative_error": rep["relative_error"],
+        rows.append({"truth_name": name, "truth": truth, "campaign_options": list(campaign_extra), "fitted": rep["fitted"], "relative_error": rep["relative_error"],
                      "success": rep["success"], "message": rep["message"], "campaign": gen, "identify": ident,
                      "flat": rep.get("flat_parameters", []),
                      "fisher_se": rep["gauss_newton"]["relative_std_error"],
                      "criterion_rmse": rep["criterion_rmse"], "criterion_rmse_truth": rep["criterion_rmse_truth"]})
         csv.unlink()  # 60 MB each: the command above regenerates it
         print(_row_md(rows[-1]), flush=True)
-    _write_recovery(rows, out, manoeuvres, extra)
+    _write_recovery(rows, out, manoeuvres, extra, list(campaign_extra))
     return 0
 
 
@@ -93,20 +94,22 @@ def _row_md(r: dict) -> str:
             f"| {i['wall_s']:.0f} / {i['cpu_s']:.0f} | {i['load'][0]:.1f}-{i['load'][1]:.1f} |")
 
 
-def _write_recovery(rows: list[dict], out: Path, manoeuvres: int, extra: list[str]) -> None:
+def _write_recovery(rows: list[dict], out: Path, manoeuvres: int, extra: list[str], campaign_extra: list[str]) -> None:
     from slipsim import jsonio
 
-    jsonio.write(out / "recovery.json", {"manoeuvres": manoeuvres, "identify_options": extra, "rows": rows}, indent=1)
+    jsonio.write(out / "recovery.json", {"manoeuvres": manoeuvres, "identify_options": extra,
+                                         "campaign_options": campaign_extra, "rows": rows}, indent=1)
     head = ["| truth | mu % | beta_a % | sigma0 % | sigma_z % | delta % | gamma % | converged "
             "| campaign wall / CPU s | identify wall / CPU s | load (1 min) |",
             "|---|---|---|---|---|---|---|---|---|---|---|"]
     truths = [f"- {r['truth_name']}: " + ", ".join(f"{k} = {r['truth'][k]:g}" for k in _NAMES) for r in rows]
     text = ["# Identification recovery on hidden truths", "",
-            f"{manoeuvres} manoeuvres, sensor noise on, `slipsim identify` from the data's own initial guess "
-            f"(options: {' '.join(extra) or 'defaults'}). Relative error of the fit per parameter; times of the whole "
+            f"{manoeuvres} manoeuvres, sensor noise on (campaign options: {' '.join(campaign_extra) or 'defaults'}), "
+            f"`slipsim identify` from the data's own initial guess (options: {' '.join(extra) or 'defaults'}). Relative error of the fit per parameter; times of the whole "
             "commands (wall / CPU of the process and its workers, s) and the 1-minute load average before-after "
             "the identify run (2 cores, shared).", "", *head, *(_row_md(r) for r in rows), "", "Truths:", "", *truths, "",
             "Produced by `python benchmarks/bench_identification.py --truths " + ",".join(r["truth_name"] for r in rows)
+            + "".join(f" --campaign-option={o}" for o in campaign_extra) + "".join(f" --identify-option={o}" for o in extra)
             + "`; per-truth logs and identify outputs next to this file."]
     (out / "README.md").write_text("\n".join(text) + "\n", encoding="utf-8")
 
@@ -116,6 +119,8 @@ def main(argv=None) -> int:
     ap.add_argument("--truths", default="", help="recovery table over these of TRUTHS (e.g. A,B,C,D): whole commands")
     ap.add_argument("--identify-option", action="append", default=[], metavar="OPT",
                     help="extra option for slipsim identify in --truths mode (repeatable, e.g. --identify-option=--no-scan)")
+    ap.add_argument("--campaign-option", action="append", default=[], metavar="OPT",
+                    help="extra option for slipsim campaign in --truths mode (repeatable, e.g. --campaign-option=--twist-fraction=0.3)")
     ap.add_argument("--manoeuvres", type=int, default=1342)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--offset", type=float, default=0.3)
@@ -134,7 +139,7 @@ def main(argv=None) -> int:
         if bad:
             ap.error(f"--truths: unknown {', '.join(bad)} (known: {', '.join(TRUTHS)})")
         out = Path(args.out if args.out != "bench-identification" else "benchmarks/results/identification_recovery")
-        return recovery(args.truths.split(","), out, args.manoeuvres, args.identify_option)
+        return recovery(args.truths.split(","), out, args.manoeuvres, args.identify_option, args.campaign_option)
 
     from slipsim.analysis.paper.campaign import save_campaign, synthetic_campaign
     from slipsim.analysis.paper.fig_identification import figure5, profile_figure

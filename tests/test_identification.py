@@ -378,6 +378,8 @@ def test_identify_in_stages_matches_one_stage():
     assert two.n_evals == sum(s["evals"] for s in two.stages)
     with pytest.raises(ValueError, match="stage_manoeuvres"):
         identify_in_stages(cost, guess, stage_manoeuvres=3)
+    with pytest.raises(ValueError, match="polish_iterations"):
+        identify_in_stages(cost, guess, polish_iterations=0)
 
 
 def test_friction_cost_bad_input_is_one_line(clean):

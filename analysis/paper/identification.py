@@ -544,6 +544,8 @@ def identify_in_stages(cost: ObserverCost, guess: dict[str, float], *, stage_man
     m = cost.campaign.n_manoeuvres
     if isinstance(stage_manoeuvres, bool) or not isinstance(stage_manoeuvres, (int, np.integer)) or stage_manoeuvres < 10:
         raise ValueError(f"identify_in_stages: parameter 'stage_manoeuvres' must be an integer >= 10, got {stage_manoeuvres!r}")
+    if isinstance(polish_iterations, bool) or not isinstance(polish_iterations, (int, np.integer)) or polish_iterations < 1:
+        raise ValueError(f"identify_in_stages: parameter 'polish_iterations' must be an integer >= 1, got {polish_iterations!r}")
     if m <= 2 * stage_manoeuvres:
         res = identify(cost, guess, progress=progress, **kw)
         res.stages = [{"manoeuvres": m, "message": res.message, "evals": res.n_evals, "seconds": res.seconds}]

@@ -49,6 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="fit first on N evenly spread manoeuvres, then polish on all (default 300; 0 = one stage "
                              "on all; campaigns of at most 2N manoeuvres take one stage)")
     parser.add_argument("--maxiter", type=integer(1, 10**6), default=100, help="iteration limit (default 100)")
+    parser.add_argument("--polish-iterations", type=integer(1, 10**6), default=6, metavar="N",
+                        help="the second stage's (polish on all manoeuvres) step limit (default 6, at most --maxiter)")
     parser.add_argument("--bound-factor", type=number(1, 1e6, low_open=True), default=10.0,
                         help="bounds: guess divided/multiplied by this dimensionless factor, within the physical bounds (default 10)")
     parser.add_argument("--fix", action="append", default=[], metavar="NAME",
@@ -110,7 +112,8 @@ def _fit(cost, guess: dict, free: tuple, args: argparse.Namespace, say):
 
     if args.stage_manoeuvres:
         res = identify_in_stages(cost, guess, stage_manoeuvres=args.stage_manoeuvres, free=free, method=args.method,
-                                 maxiter=args.maxiter, bound_factor=args.bound_factor, progress=say)
+                                 maxiter=args.maxiter, polish_iterations=args.polish_iterations,
+                                 bound_factor=args.bound_factor, progress=say)
     else:
         res = identify(cost, guess, free=free, method=args.method, maxiter=args.maxiter,
                        bound_factor=args.bound_factor, progress=say)
