@@ -111,7 +111,15 @@ def _write_recovery(rows: list[dict], out: Path, manoeuvres: int, extra: list[st
             "Produced by `python benchmarks/bench_identification.py --truths " + ",".join(r["truth_name"] for r in rows)
             + "".join(f" --campaign-option={o}" for o in campaign_extra) + "".join(f" --identify-option={o}" for o in extra)
             + "`; per-truth logs and identify outputs next to this file."]
-    (out / "README.md").write_text("\n".join(text) + "\n", encoding="utf-8")
+    readme = out / "README.md"
+    # hand-written sections below the marker survive a rerun of the table
+    old = readme.read_text(encoding="utf-8") if readme.exists() else ""
+    kept = old[old.index(_KEEP):] if _KEEP in old else ""
+    readme.write_text("\n".join(text) + "\n" + ("\n" + kept if kept else ""), encoding="utf-8")
+
+
+#: Marker in the recovery README: what follows it is kept when the table is rewritten.
+_KEEP = "<!-- kept when the table above is rewritten -->"
 
 
 def main(argv=None) -> int:
