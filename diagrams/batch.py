@@ -298,6 +298,7 @@ class _Runner:
         log_idx = np.array([self.plan.y_index[n] for n in self.log_names], dtype=np.int64)
         self.layout = link(self.plan, log_idx)
         self.rows = self.settings.nsteps // self.settings.log_every + 1
+        self._loop_ready = False  # has a run loaded (or compiled) the loop in this process?
 
     def run(self, P: np.ndarray, X0: np.ndarray):
         """(logged signals, None), or (None, SimulationError) if the run stopped."""
@@ -305,8 +306,12 @@ class _Runner:
         sig.P[:] = P
         sig.X[:] = X0
         work = new_work(self.plan, self.diagram, (self.rows, len(self.log_names)))
-        with scalar_codegen():  # if the loop compiles here, as simulate() compiles it
+        if self._loop_ready:
             code, _ = engine.run(self.layout, sig, work, self.settings)
+        else:
+            with scalar_codegen():  # the loop may compile in this first run: as simulate() compiles it
+                code, _ = engine.run(self.layout, sig, work, self.settings)
+            self._loop_ready = True
         if code != 0:
             return None, engine.failure(code, work.fail, self.plan, self.settings.h, self.diagram, sig.X, sig.DX)
         return {n: work.LOG[:, i] for i, n in enumerate(self.log_names)}, None
