@@ -97,13 +97,14 @@ def _unpack(path: Path) -> Any:
 
 
 def _store(folder: Path, stamp: str, name: str, value: Any) -> None:
+    from slipsim.blocks._cache_clean import _is_tmp
     from slipsim.blocks._numba_cache import _make_private, write_private
 
     _make_private(folder.parent)
     _make_private(folder)
     entries = os.listdir(folder)
     for e in entries:  # entries of an older source: never read again (not another writer's temporary)
-        if not e.startswith(stamp + "-") and not e.startswith("."):
+        if not e.startswith(stamp + "-") and not _is_tmp(e):
             try:
                 os.unlink(folder / e)
             except OSError:
