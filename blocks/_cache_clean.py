@@ -20,9 +20,16 @@ nobody reads again. :func:`prune` removes, inside the cache directory only:
 * symbolic links and anything else that is not a cache file, in the version
   folders (slipsim makes neither);
 
-then, while the entries left add up to more than the size bound, the least
-recently used entries (index and data files together; loading an entry touches
-its index) until they fit.
+The memo (:mod:`slipsim.blocks._memo`: ``memo/<module>.<function>/<stamp>-<key>.npz``,
+one file per entry) follows the same rules: folders of functions whose module
+no longer exists, entries whose stamp is not the function's current stamp,
+temporaries of dead writers (young ones left alone), anything else that is not
+an entry.
+
+Then, while the entries left (compiled and memo together) add up to more than
+the size bound, the least recently used entries go (index and data files
+together; loading an entry touches its index, a memo hit its file) until they
+fit.
 
 Safety: every directory is opened relative to its parent's descriptor with
 ``O_NOFOLLOW`` and every removal is relative to a directory descriptor, so
@@ -39,6 +46,7 @@ make a wrong entry load.
 from __future__ import annotations
 
 import errno
+import functools
 import io
 import os
 import pickletools
@@ -55,6 +63,8 @@ DEFAULT_MAX_BYTES = 1 << 30  # 1 GiB: ~20x a full compile of every shipped block
 TMP_AGE_S = 3600.0  # a temporary file untouched this long belongs to a writer that died
 _DATA = re.compile(r"^(?P<base>.+)\.(?P<n>[0-9]+)\.nbc$")
 _OLD_ROOT_FILES = re.compile(r"^(slipsim_loop_.*\.py|\.write-test)$")
+MEMO = "memo"  # the memo's folder in the cache directory
+_MEMO_ENTRY = re.compile(r"^(?P<stamp>[0-9a-f]{24})-[0-9a-f]{24}\.npz$")
 _DIR_FLAGS = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0) | getattr(os, "O_NOFOLLOW", 0)
 
 
@@ -78,8 +88,10 @@ class CacheReport:
 
     removed_files: int = 0
     removed_bytes: int = 0
-    kept_entries: int = 0
+    kept_entries: int = 0  # compiled functions and memo entries
     kept_bytes: int = 0
+    memo_entries: int = 0  # the memo's share of the kept
+    memo_bytes: int = 0
     reasons: dict[str, int] = field(default_factory=dict)
 
     def _count(self, reason: str, n_files: int, n_bytes: int) -> None:
@@ -90,13 +102,14 @@ class CacheReport:
 
 @dataclass
 class _Entry:
-    """One compiled function: its index and the data files it names."""
+    """One compiled function (its index and the data files it names) or one memo entry (no data files)."""
 
-    folder: str
+    folder: str  # relative to the cache directory
     index: str
     size: int
     used: float  # mtime of the index: written, or touched on load
     data: list[tuple[str, int]]
+    memo: bool = False
 
 
 # ---------------------------------------------------------------------------
@@ -197,9 +210,8 @@ def _is_tmp(name: str) -> bool:
     return name.endswith(".tmp") or ".tmp." in name
 
 
-def _scan_module(folder: str, fd: int, *, version: str, stamp: str | None, now: float,
-                 report: CacheReport, dry_run: bool) -> list[_Entry]:
-    """Remove what is stale in one module folder; return its fresh entries."""
+def _regular_files(fd: int, report: CacheReport, dry_run: bool) -> dict[str, os.stat_result]:
+    """The regular files of the folder ``fd``; links and folders in it are removed (slipsim makes neither)."""
     files: dict[str, os.stat_result] = {}
     for e in os.scandir(fd):
         try:
@@ -208,9 +220,27 @@ def _scan_module(folder: str, fd: int, *, version: str, stamp: str | None, now: 
             continue
         if stat.S_ISREG(st.st_mode):
             files[e.name] = st
-        else:  # a link or a folder: slipsim makes neither here
+        else:
             n, s = _tree_size(e.name, fd) if stat.S_ISDIR(st.st_mode) else (1, 0)
             _remove(e.name, fd, "not a cache file", n, s, report, dry_run)
+    return files
+
+
+def _judge_unnamed(name: str, st: os.stat_result, fd: int, *, now: float, report: CacheReport,
+                   dry_run: bool) -> None:
+    """A file that is no entry: a young temporary (a writer at work) stays, anything else goes."""
+    if _is_tmp(name):
+        if now - st.st_mtime > TMP_AGE_S:
+            _remove(name, fd, "abandoned temporary", 1, st.st_size, report, dry_run)
+    else:  # an orphan data file, or something else
+        _remove(name, fd, "orphan data" if _DATA.match(name) else "not a cache file", 1, st.st_size,
+                report, dry_run)
+
+
+def _scan_module(folder: str, fd: int, *, version: str, stamp: str | None, now: float,
+                 report: CacheReport, dry_run: bool) -> list[_Entry]:
+    """Remove what is stale in one module folder (``folder``, relative to the root); return its fresh entries."""
+    files = _regular_files(fd, report, dry_run)
     entries: list[_Entry] = []
     named: set[str] = set()
     for name, st in files.items():
@@ -226,14 +256,23 @@ def _scan_module(folder: str, fd: int, *, version: str, stamp: str | None, now: 
         named.update(d for d, _ in data)
         entries.append(_Entry(folder, name, st.st_size + sum(s for _, s in data), st.st_mtime, data))
     for name, st in files.items():
-        if name.endswith(".nbi") or name in named:
-            continue
-        if _is_tmp(name):
-            if now - st.st_mtime > TMP_AGE_S:
-                _remove(name, fd, "abandoned temporary", 1, st.st_size, report, dry_run)
-        else:  # an orphan data file, or something else
-            _remove(name, fd, "orphan data" if _DATA.match(name) else "not a cache file", 1, st.st_size,
-                    report, dry_run)
+        if not (name.endswith(".nbi") or name in named):
+            _judge_unnamed(name, st, fd, now=now, report=report, dry_run=dry_run)
+    return entries
+
+
+def _scan_memo_function(folder: str, fd: int, *, stamp: str, now: float, report: CacheReport,
+                        dry_run: bool) -> list[_Entry]:
+    """Remove what is stale in one function's memo folder; return its fresh entries."""
+    entries: list[_Entry] = []
+    for name, st in _regular_files(fd, report, dry_run).items():
+        m = _MEMO_ENTRY.match(name)
+        if m is None:
+            _judge_unnamed(name, st, fd, now=now, report=report, dry_run=dry_run)
+        elif m["stamp"] != stamp:
+            _remove(name, fd, "stale stamp", 1, st.st_size, report, dry_run)
+        else:
+            entries.append(_Entry(folder, name, st.st_size, st.st_mtime, [], memo=True))
     return entries
 
 
@@ -243,12 +282,17 @@ def _remove(name: str, dir_fd: int, reason: str, n_files: int, n_bytes: int, rep
         report._count(reason, n_files, n_bytes)
 
 
-def _scan_version(fd: int, *, version: str, stamp_of: Callable[[str], str | None], now: float,
-                  report: CacheReport, dry_run: bool) -> list[_Entry]:
+def _scan_folders(parent: str, fd: int, *, stamp_of: Callable[[str], str | None],
+                  scan: Callable[..., list[_Entry]], report: CacheReport, dry_run: bool) -> list[_Entry]:
+    """The per-module (numba) or per-function (memo) folders of ``parent`` (relative to the root, open as ``fd``).
+
+    ``stamp_of(folder name)`` is the current stamp of what the folder holds, None
+    if its module is gone; ``scan(folder, fd, stamp=...)`` judges the files of one.
+    """
     entries: list[_Entry] = []
     for e in list(os.scandir(fd)):
         mfd = _open_dir(e.name, fd) if e.is_dir(follow_symlinks=False) else None
-        if mfd is None:  # a link or a file where module folders belong
+        if mfd is None:  # a link or a file where the folders belong
             _remove(e.name, fd, "not a cache file", 1, 0, report, dry_run)
             continue
         try:
@@ -262,16 +306,28 @@ def _scan_version(fd: int, *, version: str, stamp_of: Callable[[str], str | None
                 mfd = None
                 _remove(e.name, fd, "module gone", n, s, report, dry_run)
                 continue
-            entries += _scan_module(e.name, mfd, version=version, stamp=stamp, now=now, report=report,
-                                    dry_run=dry_run)
-        finally:  # the folder of a module that exists stays, even empty: numba may be about to write in it
+            entries += scan(os.path.join(parent, e.name), mfd, stamp=stamp)
+        finally:  # the folder of a module that exists stays, even empty: a writer may be about to write in it
             if mfd is not None:
                 os.close(mfd)
     return entries
 
 
+def _scan_subfolder(rfd: int, name: str, report: CacheReport, dry_run: bool, **scan_folders) -> list[_Entry]:
+    """:func:`_scan_folders` of the root's folder ``name`` (a link there is removed, never entered)."""
+    fd = _open_dir(name, rfd)
+    if fd is None:
+        _remove(name, rfd, "not a cache file", 1, 0, report, dry_run)
+        return []
+    try:
+        return _scan_folders(name, fd, report=report, dry_run=dry_run, **scan_folders)
+    finally:
+        os.close(fd)
+
+
 def prune(root: str | os.PathLike, current: str, *, version: str, stamp_of: Callable[[str], str | None],
-         limit: int | None = None, now: float | None = None, dry_run: bool = False) -> CacheReport:
+          limit: int | None = None, now: float | None = None, dry_run: bool = False,
+          memo_stamp_of: Callable[[str], str | None] | None = None) -> CacheReport:
     """Apply the module docstring's policy to the cache directory ``root``.
 
     Parameters
@@ -290,45 +346,45 @@ def prune(root: str | os.PathLike, current: str, *, version: str, stamp_of: Call
         The time (s since the epoch) ages are measured from.
     dry_run : bool
         Count what would be removed, remove nothing.
+    memo_stamp_of : callable, optional
+        Memo folder name (``<module>.<function>``) -> the current stamp of its
+        entries, or None if the module no longer exists. None: the memo is left
+        alone and not counted.
     """
     now = time.time() if now is None else now
     report = CacheReport()
     rfd = _open_dir(os.fspath(root))
     if rfd is None:
         return report
+    common = dict(report=report, dry_run=dry_run)
     try:
         entries: list[_Entry] = []
         for e in list(os.scandir(rfd)):
             if e.name == current:
-                vfd = _open_dir(e.name, rfd)
-                if vfd is None:  # a link where the version folder belongs
-                    _remove(e.name, rfd, "not a cache file", 1, 0, report, dry_run)
-                    continue
-                try:
-                    entries = _scan_version(vfd, version=version, stamp_of=stamp_of, now=now, report=report,
-                                            dry_run=dry_run)
-                finally:
-                    os.close(vfd)
+                scan = functools.partial(_scan_module, version=version, now=now, **common)
+                entries += _scan_subfolder(rfd, e.name, stamp_of=stamp_of, scan=scan, **common)
+            elif e.name == MEMO and memo_stamp_of is not None:
+                scan = functools.partial(_scan_memo_function, now=now, **common)
+                entries += _scan_subfolder(rfd, e.name, stamp_of=memo_stamp_of, scan=scan, **common)
             elif e.name.startswith("numba-"):
                 n, s = _tree_size(e.name, rfd) if e.is_dir(follow_symlinks=False) else (1, 0)
                 _remove(e.name, rfd, "other numba or Python", n, s, report, dry_run)
             elif _OLD_ROOT_FILES.match(e.name) and not e.is_dir(follow_symlinks=False):
                 _remove(e.name, rfd, "older slipsim layout", 1, 0, report, dry_run)
-        _bound(entries, root, current, limit, report, dry_run)
+        _bound(entries, root, limit, report, dry_run)
     finally:
         os.close(rfd)
     return report
 
 
-def _bound(entries: list[_Entry], root, current: str, limit: int | None, report: CacheReport,
-           dry_run: bool) -> None:
+def _bound(entries: list[_Entry], root, limit: int | None, report: CacheReport, dry_run: bool) -> None:
     """Drop the least recently used entries while the total exceeds ``limit``."""
     total = sum(e.size for e in entries)
     kept = sorted(entries, key=lambda e: e.used, reverse=True)
     while limit is not None and kept and total > limit:
         e = kept.pop()
         total -= e.size
-        fd = _open_dir(os.path.join(os.fspath(root), current, e.folder))  # not below a link: see _open_dir
+        fd = _open_dir(os.path.join(os.fspath(root), e.folder))  # not below a link: see _open_dir
         if fd is None:
             continue
         try:
@@ -339,6 +395,8 @@ def _bound(entries: list[_Entry], root, current: str, limit: int | None, report:
             os.close(fd)
     report.kept_entries = len(kept)
     report.kept_bytes = sum(e.size for e in kept)
+    report.memo_entries = sum(e.memo for e in kept)
+    report.memo_bytes = sum(e.size for e in kept if e.memo)
 
 
 def clear(root: str | os.PathLike) -> CacheReport:

@@ -13,7 +13,10 @@ computes the result as if there were no memo.
 Files: ``<cache>/memo/<module>.<function>/<stamp>-<key>.npz``, read with
 ``allow_pickle=False`` (numbers and float arrays only, never code). Writing an
 entry removes that function's entries of other stamps (the memo cleans up
-after itself); at most :data:`MAX_ENTRIES` per function are written.
+after itself); at most :data:`MAX_ENTRIES` per function are written. The
+cache's prune treats the memo as the compiled code (:func:`folder_stamp`):
+stale entries, dead writers' temporaries and the least recently used entries
+beyond the size bound go; a hit touches its file.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["MAX_ENTRIES", "disk_memo", "memo_dir"]
+__all__ = ["MAX_ENTRIES", "disk_memo", "folder_stamp", "memo_dir"]
 
 MAX_ENTRIES = 512  # per function: past this (e.g. a Monte-Carlo over ζ) results are computed, not stored
 
@@ -38,7 +41,9 @@ def memo_dir(fn: Callable) -> Path:
     """The folder of ``fn``'s entries (not created)."""
     from slipsim.blocks._numba_cache import cache_dir
 
-    return cache_dir() / "memo" / f"{fn.__module__}.{fn.__qualname__}"
+    from slipsim.blocks._cache_clean import MEMO
+
+    return cache_dir() / MEMO / f"{fn.__module__}.{fn.__qualname__}"
 
 
 def _key(args: tuple) -> str:
@@ -57,9 +62,30 @@ def _versions() -> str:
 
 
 def _stamp(fn: Callable) -> str:
+    return _module_stamp(fn.__module__, fn.__code__.co_filename)
+
+
+def _module_stamp(module: str, path: str) -> str:
     from slipsim.blocks._numba_cache import source_stamp
 
-    return hashlib.sha256((source_stamp(fn.__module__, fn.__code__.co_filename) + _versions()).encode()).hexdigest()[:24]
+    return hashlib.sha256((source_stamp(module, path) + _versions()).encode()).hexdigest()[:24]
+
+
+def folder_stamp(folder: str) -> str | None:
+    """The current stamp of the entries in the memo folder named ``folder``
+    (``<module>.<function>``), None if no slipsim module of that name exists.
+
+    The module is found without importing it; the prune
+    (:mod:`slipsim.blocks._cache_clean`) removes the entries of other stamps, as
+    :func:`disk_memo` does on a write.
+    """
+    from slipsim.blocks._numba_cache import _module_file
+
+    module = folder.rpartition(".")[0]  # memoised functions are module-level: no dot in the function's name
+    if not module.startswith("slipsim."):
+        return None
+    path = _module_file(module)
+    return _module_stamp(module, path) if path is not None else None
 
 
 def _pack(value: Any) -> bytes:
@@ -118,8 +144,11 @@ def disk_memo(fn: Callable) -> Callable:
 
     ``fn`` must be pure, take numbers only and return a float or a tuple of
     floats and float64 arrays (arrays come back read-only). A process keeps
-    what it has read or computed (``functools.lru_cache``).
+    what it has read or computed (``functools.lru_cache``). It must be a
+    module-level function: its folder's name gives the module (:func:`folder_stamp`).
     """
+    if "." in fn.__qualname__:
+        raise TypeError(f"disk_memo: {fn.__qualname__} is not a module-level function")
 
     @functools.lru_cache(maxsize=64)
     @functools.wraps(fn)
@@ -130,9 +159,15 @@ def disk_memo(fn: Callable) -> Callable:
         except (OSError, TypeError):  # no usable cache: just compute
             return fn(*args)
         try:
-            return _unpack(folder / name)
+            value = _unpack(folder / name)
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):  # a miss, or an entry not of ours
             pass
+        else:
+            try:  # touched as numba's index on a load: the cache's size bound drops the least recently used
+                os.utime(folder / name, follow_symlinks=False)
+            except OSError:
+                pass
+            return value
         value = fn(*args)
         try:
             _store(folder, stamp, name, value)

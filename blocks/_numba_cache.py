@@ -23,7 +23,8 @@ so it is trusted like code. Hence one policy, applied before anything is read:
   most once a day, when a process that compiled or loaded slipsim code exits,
   :func:`prune` removes stale entries (modules gone, stamps that no longer
   match, orphan data files, abandoned temporary files) and then the least
-  recently used entries beyond ``$SLIPSIM_CACHE_MAX_MB`` (default 1 GiB).
+  recently used entries beyond ``$SLIPSIM_CACHE_MAX_MB`` (default 1 GiB); the
+  memo (:mod:`slipsim.blocks._memo`) is pruned by the same rules.
   ``slipsim cache info|prune|clear`` does it on demand.
 * Files are written without following symlinks: exclusive create (``O_EXCL |
   O_NOFOLLOW``, mode 0600) of a temporary name, then an atomic rename.
@@ -340,7 +341,7 @@ def module_stamp(module: str) -> str | None:
 # ---------------------------------------------------------------------------
 
 def prune(*, dry_run: bool = False, limit: int | None = None):
-    """Remove the stale entries of :func:`cache_dir`, then bound its size.
+    """Remove the stale entries of :func:`cache_dir` (compiled code and memo), then bound its size.
 
     Parameters
     ----------
@@ -355,10 +356,11 @@ def prune(*, dry_run: bool = False, limit: int | None = None):
     """
     import numba
 
-    from slipsim.blocks import _cache_clean
+    from slipsim.blocks import _cache_clean, _memo
 
     return _cache_clean.prune(cache_dir(), _numba_folder(), version=numba.__version__, stamp_of=module_stamp,
-                              limit=_cache_clean.max_bytes() if limit is None else limit, dry_run=dry_run)
+                              limit=_cache_clean.max_bytes() if limit is None else limit, dry_run=dry_run,
+                              memo_stamp_of=_memo.folder_stamp)
 
 
 def clear():

@@ -41,6 +41,7 @@ class Tree:
         self.now = now
         self.keep: set[Path] = set()
         self.stamps: dict[str, str | None] = {}
+        self.memo_stamps: dict[str, str | None] = {}
         self.outside.mkdir()
         (self.outside / "precious").write_bytes(b"x" * 10)
         (self.outside / "dir").mkdir()
@@ -89,6 +90,44 @@ class Tree:
             (self.root / "numba-evil").symlink_to(self.outside / "dir")
         self.file(self.root / "slipsim_loop_feed.py", b"")
         self.file(self.root / "notes.txt", b"the user's", keep=True)  # not a name slipsim makes: left alone
+        if r.random() < 0.15:
+            (self.root / cc.MEMO).symlink_to(self.outside / "dir")  # a link where the memo belongs: removed
+        else:
+            self._memo(self.root / cc.MEMO)
+
+    def _hex(self) -> str:
+        return f"{self.rng.getrandbits(96):024x}"
+
+    def _memo(self, memo: Path) -> None:
+        """memo/<module>.<function>/<stamp>-<key>.npz entries: fresh, stale, temporaries, foreign files."""
+        r = self.rng
+        memo.mkdir()
+        for i in range(r.randint(1, 4)):
+            name = f"slipsim.m{i}.f{i}"
+            exists = r.random() < 0.75
+            stamp = self.memo_stamps[name] = self._hex() if exists else None
+            f = memo / name
+            f.mkdir()
+            for _ in range(r.randint(0, 6)):
+                fresh = exists and r.random() < 0.6
+                entry = f"{stamp if fresh else self._hex()}-{self._hex()}.npz"
+                self.file(f / entry, bytes(r.randint(50, 400)), r.uniform(0, 1e5), fresh)
+            if r.random() < 0.5:  # another process writing now: must survive (its rename would fail)
+                self.file(f / f".{self._hex()}-{self._hex()}.npz.{r.randint(2, 99999)}.{r.getrandbits(48):012x}.tmp",
+                          b"half", age=r.uniform(0, 0.9 * cc.TMP_AGE_S), keep=exists)
+            if r.random() < 0.5:  # a writer that died
+                self.file(f / f".e.npz.1.{r.getrandbits(48):012x}.tmp", b"dead", age=r.uniform(1.1, 50) * cc.TMP_AGE_S)
+            if r.random() < 0.3:
+                self.file(f / f"{self._hex()}.npz", b"not an entry's name")
+            if r.random() < 0.3:
+                (f / "link.npz").symlink_to(self.outside / "precious")
+            if r.random() < 0.2:
+                (f / "sub").mkdir()
+                (f / "sub" / "x").write_bytes(b"s")
+        if r.random() < 0.3:
+            self.file(memo / "stray", b"a file where function folders belong")
+        if r.random() < 0.3:
+            (memo / "slipsim.m9.link").symlink_to(self.outside / "dir")
 
     def _entry(self, m: Path, base: str, stamp: str | None) -> None:
         r = self.rng
@@ -108,6 +147,7 @@ class Tree:
             self.file(m / f"{base}.{k}.nbc", b"o" * 7, age)
 
     def prune(self, **kw) -> cc.CacheReport:
+        kw.setdefault("memo_stamp_of", self.memo_stamps.get)
         return cc.prune(self.root, CURRENT, version=VERSION, stamp_of=self.stamps.get, now=self.now, **kw)
 
     def files(self) -> set[Path]:
@@ -137,7 +177,10 @@ def test_prune_keeps_exactly_the_fresh_entries(tmp_path, seed):
     assert t.outside_intact()
     assert (rep.removed_files, rep.reasons) == (dry.removed_files, dry.reasons)
     assert rep.kept_bytes == sum(p.stat().st_size for p in t.keep
-                                 if p.suffix in (".nbi", ".nbc"))
+                                 if p.suffix in (".nbi", ".nbc", ".npz"))
+    memo = [p for p in t.keep if p.suffix == ".npz"]
+    assert (rep.memo_entries, rep.memo_bytes) == (len(memo), sum(p.stat().st_size for p in memo))
+    assert rep.kept_entries == rep.memo_entries + sum(p.suffix == ".nbi" for p in t.keep)
     again = t.prune()
     assert again.removed_files == 0 and t.files() == t.keep  # idempotent
 
@@ -147,15 +190,15 @@ def test_size_bound_drops_least_recently_used_whole_entries(tmp_path, seed):
     t = Tree(tmp_path, 100 + seed, time.time())
     full = t.prune()
     limit = int(full.kept_bytes * t.rng.uniform(0.2, 0.9))
-    used = {p: p.stat().st_mtime for p in t.keep if p.suffix == ".nbi"}
+    used = {p: p.stat().st_mtime for p in t.keep if p.suffix in (".nbi", ".npz")}
     rep = t.prune(limit=limit)
     assert rep.kept_bytes <= limit
     left = t.files()
     assert left <= t.keep and t.outside_intact()
-    indexes = {p for p in t.keep if p.suffix == ".nbi"}
-    kept_idx = {p for p in left if p.suffix == ".nbi"}
+    indexes = {p for p in t.keep if p.suffix in (".nbi", ".npz")}  # one LRU over compiled and memo entries
+    kept_idx = {p for p in left if p.suffix in (".nbi", ".npz")}
     dropped = indexes - kept_idx
-    for p in kept_idx:  # no half entries: an index keeps all its data files
+    for p in (p for p in kept_idx if p.suffix == ".nbi"):  # no half entries: an index keeps all its data files
         prefix = p.name[: -len(".nbi")]
         assert {d for d in t.keep if d.parent == p.parent and d.name.startswith(prefix + ".")} <= left
     for p in left:
@@ -307,3 +350,11 @@ def test_cli_cache_info_prune_clear(tmp_path, capsys, monkeypatch):
     assert list(root.iterdir()) == []
     assert main(["cache", "prune", "--max-mb", "-1"]) == 2
     assert "--max-mb" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("seed", SEEDS[:2])
+def test_without_memo_rule_the_memo_is_left_alone(tmp_path, seed):
+    t = Tree(tmp_path, 200 + seed, time.time())
+    memo = {p for p in t.files() if cc.MEMO in p.relative_to(t.root).parts[:1]}
+    rep = t.prune(memo_stamp_of=None)
+    assert memo <= t.files() and rep.memo_entries == 0

@@ -130,6 +130,8 @@ def test_bad_arguments_and_results_are_refused():
         _memo._pack(("x",))
     with pytest.raises(TypeError, match="float64"):
         _memo._pack((np.arange(3),))
+    with pytest.raises(TypeError, match="module-level"):
+        _memo.disk_memo(lambda x: x)
 
 
 def test_warm_start_imports_no_root_finder(tmp_path):
@@ -154,3 +156,53 @@ def test_a_write_leaves_another_writers_temporary_alone(cache, monkeypatch):
     pressure._k_root.cache_clear()
     pressure.k_from_zeta(0.62)
     assert tmp.exists()
+
+
+@pytest.mark.parametrize("memoised", [pressure._k_root, pressure._zeta_memo, tables._ls_table])
+def test_the_prune_computes_the_writers_stamp(memoised):
+    """The prune judges a memo folder by its name alone: the stamp must be the one the entries were written under."""
+    fn = memoised.uncached
+    assert _memo.folder_stamp(f"{fn.__module__}.{fn.__qualname__}") == _memo._stamp(fn)
+    assert _memo.folder_stamp("slipsim.no_such_module.f") is None
+    assert _memo.folder_stamp("numpy.linalg.norm") is None  # not slipsim's: never judged fresh
+
+
+def test_cache_prune_and_info_cover_the_memo(cache, capsys):
+    """`slipsim cache info` counts the memo, `prune` removes its stale entries and dead writers'
+    temporaries (a live writer's stays) and bounds it with the compiled code's LRU; a hit touches its entry."""
+    from slipsim.cli import main
+
+    fn = pressure._k_root.uncached
+    zs = (0.6, 0.61, 0.62)
+    ks = [pressure.k_from_zeta(z) for z in zs]
+    folder = _memo.memo_dir(fn)
+    fresh = set(os.listdir(folder))
+    stamp, size = _memo._stamp(fn), sum((folder / n).stat().st_size for n in fresh)
+    stale = folder / f"{'0' * 24}-{'1' * 24}.npz"
+    stale.write_bytes((folder / min(fresh)).read_bytes())
+    young = folder / f".{stamp}-{'2' * 24}.npz.4242.0123456789ab.tmp"
+    dead = folder / f".{stamp}-{'3' * 24}.npz.4243.0123456789ab.tmp"
+    for p, age in ((young, 60.0), (dead, 2 * 3600.0)):
+        p.write_bytes(b"half")
+        os.utime(p, (p.stat().st_mtime - age,) * 2)
+    gone = cache / "memo" / "slipsim.no_such_module.f"
+    gone.mkdir()
+    (gone / f"{stamp}-{'4' * 24}.npz").write_bytes(b"x")
+
+    assert main(["cache", "info"]) == 0
+    out = capsys.readouterr().out
+    assert f"memoised results (memo/): 3 ({size / 2**20:.1f} MiB)" in out
+    assert "1 abandoned temporary" in out and "1 stale stamp" in out and "module gone" in out
+    rep = nc.prune()
+    assert (rep.memo_entries, rep.memo_bytes) == (3, size)
+    assert set(os.listdir(folder)) == fresh | {young.name} and not gone.exists()
+
+    # a hit touches its entry; the least recently used entry goes first under the size bound
+    names = {z: f"{stamp}-{_memo._key((z,))}.npz" for z in zs}
+    for i, z in enumerate(zs):
+        os.utime(folder / names[z], (1e9 + i, 1e9 + i))
+    pressure._k_root.cache_clear()
+    assert pressure.k_from_zeta(zs[0]) == ks[0] and (folder / names[zs[0]]).stat().st_mtime > 1e9 + 10
+    rep = nc.prune(limit=size - 1)
+    assert rep.reasons == {"size bound": 1} and not (folder / names[zs[1]]).exists()
+    assert rep.memo_entries == 2 and young.exists()

@@ -9,12 +9,13 @@ from slipsim.cli._args import number
 HELP = "show (info), clean (prune) or empty (clear) the compiled-code cache"
 DESCRIPTION = """\
 The compiled-code cache holds numba's machine code of slipsim's kernels and run
-loop ($SLIPSIM_CACHE_DIR, else $XDG_CACHE_HOME/slipsim, else ~/.cache/slipsim).
+loop, and memoised results (memo/: the contact's k(zeta) and tables)
+($SLIPSIM_CACHE_DIR, else $XDG_CACHE_HOME/slipsim, else ~/.cache/slipsim).
   info   its directory, size, entries, and what a prune would remove (default)
-  prune  remove stale entries (modules gone, edited sources, other numba or
-         Python versions, orphan and abandoned files), then the least recently
-         used entries beyond the size bound (--max-mb, else $SLIPSIM_CACHE_MAX_MB,
-         else 1024 MiB). slipsim also does this by itself at most once a day.
+  prune  remove stale entries, compiled or memo (modules gone, edited sources,
+         other numba or Python versions, orphan and abandoned files), then the
+         least recently used entries beyond the size bound (--max-mb, else
+         $SLIPSIM_CACHE_MAX_MB, else 1024 MiB). slipsim also does this by itself at most once a day.
   clear  remove everything in it (it is rebuilt: the next run compiles again)."""
 
 
@@ -43,11 +44,12 @@ def run(args: argparse.Namespace) -> int:
     elif args.action == "prune":
         r = nc.prune(limit=limit)
         print(f"{nc.cache_dir()}: removed {r.removed_files} files ({_mib(r.removed_bytes)}: {_reasons(r)}); "
-              f"kept {r.kept_entries} entries ({_mib(r.kept_bytes)})")
+              f"kept {r.kept_entries} entries ({_mib(r.kept_bytes)}; memo {r.memo_entries}, {_mib(r.memo_bytes)})")
     else:
         r = nc.prune(dry_run=True, limit=limit)
         print(f"cache directory: {nc.cache_dir()}")
         print(f"this numba and Python: {nc.numba_dir().name}")
-        print(f"entries in use: {r.kept_entries} ({_mib(r.kept_bytes)})")
+        print(f"entries in use: {r.kept_entries} ({_mib(r.kept_bytes)}), of them memoised results "
+              f"(memo/): {r.memo_entries} ({_mib(r.memo_bytes)})")
         print(f"a prune would remove: {r.removed_files} files ({_mib(r.removed_bytes)}: {_reasons(r)})")
     return 0
