@@ -52,12 +52,14 @@ def check_dt(dt: Any, block_type: str | BlockType = "") -> float:
     """
     tname = block_type.name if isinstance(block_type, BlockType) else str(block_type)
     where = f"{tname}: parameter 'dt'" if tname else "parameter 'dt'"
+    problem = None
     if isinstance(dt, (bool, np.bool_)) or not isinstance(dt, (int, float, np.integer, np.floating)):
-        raise ParamError(f"{where} must be a number (s), got {dt!r}", param="dt", block_type=tname)
-    v = float(dt)
-    if not math.isfinite(v) or v < 0.0:
-        raise ParamError(f"{where} must be finite and >= 0 (0 = continuous), got {dt!r}", param="dt", block_type=tname)
-    return v
+        problem = f"must be a number (s), got {dt!r}"
+    elif not math.isfinite(float(dt)) or float(dt) < 0.0:
+        problem = f"must be finite and >= 0 (0 = continuous), got {dt!r}"
+    if problem is not None:
+        raise ParamError(f"{where} {problem}", param="dt", block_type=tname, problem=problem)
+    return float(dt)
 
 
 def _feedthrough_indices(

@@ -78,15 +78,17 @@ class Signal:
 class ParamError(ValueError):
     """A parameter a block rejects: ``param`` names it (``"dt"`` for the rate).
 
-    The message stays one readable line (``"pi_s: parameter 'k_p' ..."``); the
-    diagram loader points at the parameter's YAML line through ``param``, not
-    by reading the message.
+    The message stays one readable line (``"pi_s: parameter 'k_p' <problem>"``);
+    ``problem`` is what is wrong without that prefix (the whole message when
+    built without one). The diagram loader points at the parameter's YAML line
+    through ``param`` and shows ``problem``: it never reads the message.
     """
 
-    def __init__(self, message: str, *, param: str, block_type: str = "") -> None:
+    def __init__(self, message: str, *, param: str, block_type: str = "", problem: str | None = None) -> None:
         super().__init__(message)
         self.param = param
         self.block_type = block_type
+        self.problem = message if problem is None else problem
 
 
 _NON_NUMERIC = ("text", "path", "names", "object")
@@ -132,111 +134,111 @@ class Param:
         """Return ``value`` converted to this parameter's kind, or raise ValueError.
 
         The message names the block type and the parameter, so a user (or the
-        YAML loader, which adds file and line) knows exactly what to fix.
+        YAML loader, which adds file and line) knows exactly what to fix; a
+        :class:`ParamError` with the ``problem`` alone.
         """
         try:
-            return self._check(value, block_type)
-        except ParamError:
-            raise
-        except ValueError as exc:
-            raise ParamError(str(exc), param=self.name, block_type=block_type) from None
+            return self._check(value)
+        except ValueError as exc:  # the problems _check states, without the parameter's name
+            where = f"{block_type}: parameter '{self.name}'" if block_type else f"parameter '{self.name}'"
+            raise ParamError(f"{where} {exc}", param=self.name, block_type=block_type, problem=str(exc)) from None
 
-    def _check(self, value: Any, block_type: str) -> Any:
-        where = f"{block_type}: parameter '{self.name}'" if block_type else f"parameter '{self.name}'"
+    def _check(self, value: Any) -> Any:
         if self.kind == "bool":
             if isinstance(value, (bool, np.bool_)):
                 return bool(value)
-            raise ValueError(f"{where} must be true or false, got {_short(value)}")
+            raise ValueError(f"must be true or false, got {_short(value)}")
         if self.kind == "table":
-            return self._check_table(value, where)
+            return self._check_table(value)
         if self.kind == "choice":
             if isinstance(value, str) and value in self.choices:
                 return value
-            raise ValueError(f"{where} must be one of {', '.join(self.choices)}, got {_short(value)}")
+            raise ValueError(f"must be one of {', '.join(self.choices)}, got {_short(value)}")
         if self.kind in ("text", "path"):
             if not isinstance(value, str):
-                raise ValueError(f"{where} must be a string, got {type(value).__name__}")
+                raise ValueError(f"must be a string, got {type(value).__name__}")
             return value
         if self.kind == "names":
             if value is None and self.default is None:
                 return None  # not given (e.g. an lti block's default signal names)
             items = value.split(",") if isinstance(value, str) else value
             if not isinstance(items, (list, tuple)) or not all(isinstance(s, str) for s in items):
-                raise ValueError(f"{where} must be a list of names, got {type(value).__name__}")
+                raise ValueError(f"must be a list of names, got {type(value).__name__}")
             names = tuple(s.strip() for s in items if s.strip())
             for s in names:
                 if not s.isidentifier():
-                    raise ValueError(f"{where}: {s[:40]!r} is not a name (letters, digits, _)")
+                    raise ValueError(f"holds {s[:40]!r}, which is not a name (letters, digits, _)")
             return names
         if self.kind == "object":
             return value
         if self.kind == "vector":
-            return self._check_vector(value, where)
+            return self._check_vector(value)
         if self.kind == "matrix":
-            return self._check_matrix(value, where)
+            return self._check_matrix(value)
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise ValueError(f"{where} must be a number ({self.unit}), got {_short(value)}")
+            raise ValueError(f"must be a number ({self.unit}), got {_short(value)}")
         v = _finite_float(value)
         if v is None:
-            raise ValueError(f"{where} must be finite, got {_short(value)}")
+            raise ValueError(f"must be finite, got {_short(value)}")
         if self.kind == "int":
             if v != int(v):
-                raise ValueError(f"{where} must be an integer, got {_short(value)}")
+                raise ValueError(f"must be an integer, got {_short(value)}")
         bad_low = v < self.low or (self.low_open and v == self.low)
         bad_high = v > self.high or (self.high_open and v == self.high)
         if bad_low or bad_high:
             raise ValueError(
-                f"{where} = {_short(value)} is outside its range {self.range_text()} {self.unit}".rstrip()
+                f"= {_short(value)} is outside its range {self.range_text()} {self.unit}".rstrip()
             )
         return int(v) if self.kind == "int" else v
 
     @staticmethod
-    def _real(x: Any, where: str) -> float:
+    def _real(x: Any, part: str = "") -> float:
+        """``x`` as a finite float; ``part`` places it in the value (``"row 2 "``)."""
         if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
-            raise ValueError(f"{where} must hold numbers, got {x!r}")
+            raise ValueError(f"{part}must hold numbers, got {x!r}")
         if not math.isfinite(float(x)):
-            raise ValueError(f"{where} must be finite, got {x!r}")
+            raise ValueError(f"{part}must be finite, got {x!r}")
         return float(x)
 
-    def _check_vector(self, value: Any, where: str) -> np.ndarray | None:
+    def _check_vector(self, value: Any, part: str = "") -> np.ndarray | None:
         if value is None:
             return None  # not given (a parameter that is optional)
         if isinstance(value, np.ndarray):
             value = value.tolist()
         if not isinstance(value, (list, tuple)):
-            raise ValueError(f"{where} must be a list of numbers, got {value!r}")
-        return np.asarray([self._real(x, where) for x in value], dtype=float)
+            raise ValueError(f"{part}must be a list of numbers, got {value!r}")
+        return np.asarray([self._real(x, part) for x in value], dtype=float)
 
-    def _check_matrix(self, value: Any, where: str) -> np.ndarray | None:
+    def _check_matrix(self, value: Any) -> np.ndarray | None:
         if value is None:
             return None
         if isinstance(value, np.ndarray):
             value = np.atleast_2d(value).tolist() if value.size else []
         if not isinstance(value, (list, tuple)):
-            raise ValueError(f"{where} must be a list of rows (a matrix), got {value!r}")
-        rows = [self._check_vector(r, f"{where} row {i}") if isinstance(r, (list, tuple)) else
-                np.asarray([self._real(r, where)]) for i, r in enumerate(value)]
+            raise ValueError(f"must be a list of rows (a matrix), got {value!r}")
+        rows = [self._check_vector(r, f"row {i} ") if isinstance(r, (list, tuple)) else
+                np.asarray([self._real(r)]) for i, r in enumerate(value)]
         if rows and any(r.size != rows[0].size for r in rows):
-            raise ValueError(f"{where} rows must all have the same length, got {[r.size for r in rows]}")
+            raise ValueError(f"rows must all have the same length, got {[r.size for r in rows]}")
         return np.asarray(rows, dtype=float).reshape(len(rows), rows[0].size if rows else 0)
 
-    def _check_table(self, value: Any, where: str) -> np.ndarray:
+    def _check_table(self, value: Any) -> np.ndarray:
         if value is None:
             value = []
         if not isinstance(value, (list, tuple, np.ndarray)):
-            raise ValueError(f"{where} must be a list of rows {list(self.columns)}, got {_short(value)}")
+            raise ValueError(f"must be a list of rows {list(self.columns)}, got {_short(value)}")
         rows = []
         for i, row in enumerate(value):
             if not isinstance(row, (list, tuple, np.ndarray)) or len(row) != len(self.columns):
                 raise ValueError(
-                    f"{where} row {i} must have {len(self.columns)} numbers {list(self.columns)}, got {_short(row)}"
+                    f"row {i} must have {len(self.columns)} numbers {list(self.columns)}, got {_short(row)}"
                 )
             out = []
             for c, x in zip(self.columns, row):
                 if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
-                    raise ValueError(f"{where} row {i} column '{c}' must be a number, got {_short(x)}")
+                    raise ValueError(f"row {i} column '{c}' must be a number, got {_short(x)}")
                 if _finite_float(x) is None:
-                    raise ValueError(f"{where} row {i} column '{c}' must be finite, got {_short(x)}")
+                    raise ValueError(f"row {i} column '{c}' must be finite, got {_short(x)}")
                 out.append(float(x))
             rows.append(out)
         return np.asarray(rows, dtype=float).reshape(len(rows), len(self.columns))
@@ -307,10 +309,8 @@ def resolve_params(block_type: BlockType, given: dict[str, Any]) -> dict[str, An
     known = {p.name: p for p in block_type.params}
     for k in given:
         if k not in known:
-            raise ParamError(
-                f"{block_type.name}: unknown parameter '{k}' (known: {', '.join(sorted(known))})",
-                param=str(k), block_type=block_type.name,
-            )
+            problem = f"unknown parameter '{k}' (known: {', '.join(sorted(known))})"
+            raise ParamError(f"{block_type.name}: {problem}", param=str(k), block_type=block_type.name, problem=problem)
     return {n: p.check(given.get(n, p.default), block_type.name) for n, p in known.items()}
 
 

@@ -298,4 +298,4 @@ def _check_declaration(name: str, params: tuple[Param, ...], states: tuple[Signa
 def param_error(block_type: str | BlockType, param: str, problem: str) -> ParamError:
     """A :class:`ParamError` ``"<type>: parameter '<param>' <problem>"`` for a factory's own checks."""
     tname = block_type.name if isinstance(block_type, BlockType) else str(block_type)
-    return ParamError(f"{tname}: parameter '{param}' {problem}", param=param, block_type=tname)
+    return ParamError(f"{tname}: parameter '{param}' {problem}", param=param, block_type=tname, problem=problem)

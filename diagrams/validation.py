@@ -252,13 +252,9 @@ class _Validation:
                 if pname in given:
                     try:
                         given[pname] = p.check(given[pname], bt.name)
-                    except ValueError as exc:
-                        # the line and field come from pname; the text only loses the
-                        # "<type>: parameter '<name>' " this call asked Param.check to add
-                        msg = str(exc)
-                        pre = f"{bt.name}: parameter '{pname}' "
-                        msg = msg[len(pre):] if msg.startswith(pre) else msg
-                        raise self._err(s.param_lines.get(pname, s.line), f"blocks.{name}.params.{pname}", msg) from None
+                    except ParamError as exc:  # the line and field say which parameter: show the problem alone
+                        raise self._err(s.param_lines.get(pname, s.line), f"blocks.{name}.params.{pname}",
+                                        exc.problem) from None
                     given[pname] = _relative_to_diagram(given[pname], p.kind, f.file)
                 elif p.default is None and p.kind not in ("table", "object", "vector", "matrix", "names", "text"):
                     raise self._err(s.line, f"blocks.{name}.params.{pname}", f"missing required parameter of {bt.name} ({p.doc}, {p.unit})")
