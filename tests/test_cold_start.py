@@ -23,7 +23,19 @@ print(",".join(m for m in {heavy!r} if m in sys.modules))
 """
 
 
-@pytest.mark.parametrize("name", ["slip_avoidance", "paper/exp4_can_full"])
+# generic lti blocks: num/den sampled (tustin), a continuous state space, a static gain
+LTI_DIAGRAM = """\
+duration: 0.05
+blocks:
+  src: {type: constant, params: {value: 1.0}}
+  f: {type: lti, dt: 0.002, params: {num: [1.0, 3.0], den: [0.01, 1.0, 2.0], method: tustin}}
+  g: {type: lti, params: {A: [[-1.0]], B: [[1.0]], C: [[2.0]], D: [[0.0]]}}
+  k: {type: lti, params: {num: [4.0], den: [2.0]}}
+connections: ['src.y -> f.u', 'f.y -> g.u', 'g.y -> k.u']
+"""
+
+
+@pytest.mark.parametrize("name", ["slip_avoidance", "paper/exp4_can_full", LTI_DIAGRAM])
 def test_simulate_imports_no_heavy_library(name):
     env = dict(os.environ)
     out = subprocess.run([sys.executable, "-c", _CHECK.format(name=name, heavy=HEAVY)], env=env,
@@ -81,4 +93,14 @@ def test_the_python_control_form_keeps_what_the_factory_gives():
             "  g: {type: lti, params: {num: [2.0], den: [0.1, 1.0]}}\n"
             "connections: ['src.y -> g.u']\nduration: 0.1\n")
     g = diagrams.load(text, name="lti-case").blocks["g"]
-    assert control.dcgain(g.iosys().lti) == pytest.approx(2.0, rel=1e-12)
+    assert not hasattr(g, "lti") and control.dcgain(g.iosys().lti) == pytest.approx(2.0, rel=1e-12)
+    d = diagrams.load(LTI_DIAGRAM, name="lti-diagram")
+    for name in ("f", "g", "k"):
+        plain = d.blocks[name]
+        io, direct = plain.iosys(), d.block_types[name].factory(
+            dt=plain.dt, **d.effective_params[name])
+        for attr in ("lti", "lti_continuous"):
+            got, want = getattr(io, attr), getattr(direct, attr)
+            assert got.dt == want.dt and got.input_labels == want.input_labels
+            for m in "ABCD":
+                np.testing.assert_array_equal(getattr(got, m), getattr(want, m))

@@ -115,7 +115,7 @@ def test_lti_from_yaml_matches_python_control(seed):
     if dt:
         ref = control.sample_system(sys_c, dt, method=method)
         w = np.logspace(0, np.log10(0.9 * np.pi / dt), 20)
-        np.testing.assert_allclose(g.lti(np.exp(1j * w * dt)), ref(np.exp(1j * w * dt)), rtol=1e-9)
+        np.testing.assert_allclose(g.iosys().lti(np.exp(1j * w * dt)), ref(np.exp(1j * w * dt)), rtol=1e-9)
     else:  # the block's kernel stepped by python-control against the transfer function
         T = np.linspace(0.0, 1.0, 501)
         y = control.input_output_response(g.iosys(), T, np.ones_like(T), X0=g.x0,

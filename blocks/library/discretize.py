@@ -4,7 +4,8 @@
 (``zoh``, ``foh``, ``tustin``: the formulas of ``scipy.signal.cont2discrete``;
 ``matched``: pole-zero matching with the DC gain kept, as python-control's
 ``_c2d_matched``, realised in the controllable canonical form of
-``scipy.signal.tf2ss``). It is here so that building a diagram (the C_d filter
+``scipy.signal.tf2ss``: :func:`controllable_canonical`, which the generic
+``lti`` block's num/den uses too). It is here so that building a diagram (the C_d filter
 of every shipped experiment) does not import python-control and scipy.signal,
 about 1 s of every process start; ``tests/test_discretize.py`` compares it with
 python-control on generated systems.
@@ -15,7 +16,9 @@ from __future__ import annotations
 import numpy as np
 from scipy import linalg
 
-__all__ = ["discretize", "METHODS"]
+from slipsim.blocks.core import ParamError
+
+__all__ = ["controllable_canonical", "discretize", "METHODS"]
 
 METHODS = ("matched", "tustin", "zoh", "foh")
 
@@ -34,8 +37,9 @@ def discretize(A, B, C, D, dt: float, method: str) -> tuple[np.ndarray, np.ndarr
 
     Raises
     ------
-    ValueError
-        Unknown method, ``matched`` on a MIMO model or with a pole at s = 0.
+    ParamError
+        Of ``method`` (``.problem`` without the parameter's name): unknown,
+        ``matched`` on a MIMO model or with a pole at s = 0.
     """
     a, b, c, d = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C, D))
     n, m = a.shape[0] if a.size else 0, d.shape[1]
@@ -55,18 +59,22 @@ def discretize(A, B, C, D, dt: float, method: str) -> tuple[np.ndarray, np.ndarr
         return linalg.solve(ima, np.eye(n) + 0.5 * dt * a), bd, linalg.solve(ima.T, c.T).T, d + 0.5 * (c @ bd)
     if method == "matched":
         return _matched(a, b, c, d, dt)
-    raise ValueError(f"parameter 'method' must be one of {', '.join(METHODS)}, got {method!r}")
+    raise _method_error(f"must be one of {', '.join(METHODS)}, got {method!r}", " ")
+
+
+def _method_error(problem: str, sep: str = ": ") -> ParamError:
+    return ParamError(f"parameter 'method'{sep}{problem}", param="method", problem=problem)
 
 
 def _matched(a, b, c, d, dt):
     """Pole-zero matching: s-plane poles and finite zeros mapped by z = exp(s dt),
     gain set so the DC gains agree."""
     if d.shape != (1, 1):
-        raise ValueError("parameter 'method': 'matched' needs a SISO system")
+        raise _method_error("'matched' needs a SISO system")
     den = np.poly(a) if a.size else np.ones(1)
     num = np.poly(a - b @ c) + (d[0, 0] - 1.0) * den if a.size else d[0].copy()  # ss -> tf (as scipy's ss2tf)
     if den[-1] == 0.0:
-        raise ValueError("parameter 'method': 'matched' keeps the DC gain, which a pole at s = 0 makes infinite")
+        raise _method_error("'matched' keeps the DC gain, which a pole at s = 0 makes infinite")
     # leading coefficients that are rounding residue of ss -> tf: kept, each would be a
     # zero far out on the real axis, mapped to z = 0 (the output one sample early) or to
     # exp(+huge) (NaN matrices). scipy's normalize trims |c| <= 1e-14 (den monic) for
@@ -84,11 +92,13 @@ def _matched(a, b, c, d, dt):
     # np.poly of no roots is the scalar 1.0: keep 1-D coefficient arrays
     numd = (dc / zgain.real) * np.atleast_1d(np.poly(zz).real) if num.size else np.zeros(1)
     dend = np.atleast_1d(np.poly(zp).real)
-    return _canonical(numd, dend)
+    return controllable_canonical(numd, dend)
 
 
-def _canonical(num, den):
-    """The controllable canonical realisation of num(z)/den(z) (as scipy's tf2ss)."""
+def controllable_canonical(num, den):
+    """(A, B, C, D): the controllable canonical realisation of num/den, as scipy's
+    ``tf2ss`` builds it after its ``normalize`` (``num`` no longer than ``den``,
+    ``den[0] != 0``; no coefficient trimmed here)."""
     num, den = num / den[0], den / den[0]
     k = den.size - 1
     num = np.concatenate((np.zeros(den.size - num.size), num))

@@ -8,36 +8,40 @@ One pair of kernels, :func:`lti_output` / :func:`lti_step`, runs every LTI block
 
 with ``A, B, C, D`` packed in the parameter vector ``p`` by :func:`pack_ss`
 (layout ``[nx, nu, ny, A (row-major), B, C, D]``). A discrete block carries the
-*sampled* matrices: the factory discretises the continuous model once with
-python-control's ``sample_system``, so the simulator and python-control run the
-same numbers.
+*sampled* matrices: the factory discretises the continuous model once as
+python-control's ``sample_system`` does (:mod:`slipsim.blocks.library.discretize`),
+so the simulator and python-control run the same numbers. A transfer function
+is realised as python-control realises it (:func:`tf_matrices`, the same bits),
+so building an ``lti`` block imports no python-control.
 
 Block types
 -----------
 ``lti``
     Any continuous LTI model (``num``/``den`` or ``A, B, C, D``), continuous or
-    sampled at ``dt`` by python-control; :func:`lti_block` makes one from a
-    python-control system.
+    sampled at ``dt`` as python-control samples it; :func:`lti_block` makes one
+    from a python-control system.
 
 The paper's C_d filter (36) is built on these kernels in
 :mod:`slipsim.blocks.paper.cd_filter`.
 
 Every LTI block also carries its python-control model: ``block.lti`` (continuous
 for dt = 0, sampled for dt > 0) and ``block.lti_continuous`` (the continuous
-idealisation), for ``bode_plot``/``stability_margins``.
+idealisation), for ``bode_plot``/``stability_margins``; on a diagram's plain
+blocks they are made by ``.iosys()``.
 """
 
 from __future__ import annotations
 
+import warnings
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
-from slipsim.blocks.core import Param, Signal
+from slipsim.blocks.core import Param, ParamError, Signal, building_plain
 from slipsim.blocks.declare import declare, param_error
-from slipsim.blocks.library.discretize import METHODS, discretize
+from slipsim.blocks.library.discretize import METHODS, controllable_canonical, discretize
 from slipsim.blocks.units import SAME, dimension
 
 if TYPE_CHECKING:  # python-control is imported only where a SlipBlock is made
@@ -114,8 +118,10 @@ def sample_matrices(A, B, C, D, dt: float, method: str, block_type: str = "lti")
         return A, B, C, D
     try:
         return discretize(A, B, C, D, dt, method)
-    except ValueError as exc:
-        raise param_error(block_type, "method", str(exc).replace("parameter 'method': ", "")) from None
+    except ParamError as exc:
+        raise param_error(block_type, "method", exc.problem) from None
+    except ValueError as exc:  # numpy's, e.g. a singular I - A dt/2 (tustin)
+        raise param_error(block_type, "method", str(exc)) from None
 
 
 def sample(sys_c: Any, dt: float, method: str, block_type: str = "lti") -> control.StateSpace:
@@ -142,10 +148,54 @@ def _default_names(n: int, stem: str) -> list[str]:
     return [stem] if n == 1 else [f"{stem}{i}" for i in range(n)]
 
 
-def _model_of(v: dict[str, Any]) -> control.StateSpace:
-    """The continuous model an ``lti`` block's parameters describe (ParamError otherwise)."""
-    import control
+Matrices = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
+
+def tf_matrices(num: Any, den: Any) -> Matrices:
+    """(A, B, C, D) of the SISO transfer function num(s)/den(s), as python-control realises it.
+
+    python-control (without slycot) converts a transfer function with scipy's
+    ``tf2ss``: exact leading zeros trimmed, the polynomials divided by
+    ``den[0]``, leading numerator coefficients within 1e-14 of it dropped
+    (scipy's ``normalize``; a warning when a nonzero one goes), then the
+    controllable canonical form (:func:`~slipsim.blocks.library.discretize.controllable_canonical`)::
+
+        A = [[-a1, ..., -an], [I, 0]],  B = e1,  C = b[1:] - b0 a[1:],  D = b0
+
+    with ``a = den / den[0]`` and ``b`` the numerator over ``den[0]`` padded
+    in front to ``den``'s length. A constant (``den`` of degree 0) is the gain
+    ``num[0] / den[0]`` without states, and so is a zero numerator (python-control
+    sets its ``den`` to 1). Same arithmetic, so the same bits
+    (``tests/test_lti_realisation.py``), without importing python-control or
+    scipy.signal.
+
+    Parameters
+    ----------
+    num, den : array_like
+        Coefficients in descending powers of s; ``num`` not longer than ``den``
+        once leading zeros are trimmed, ``den`` not all zero.
+    """
+    num = np.trim_zeros(np.asarray(num, dtype=float).reshape(-1), "f")
+    den = np.trim_zeros(np.asarray(den, dtype=float).reshape(-1), "f")
+    if den.size == 0 or num.size > den.size:
+        raise ValueError(f"tf_matrices: need a proper num/den with den not all zero, got {num.size} and {den.size} "
+                         "coefficients")
+    if not np.any(num):  # python-control makes a zero transfer function the constant 0 (den = 1)
+        num, den = np.zeros(1), np.ones(1)
+    if den.size > 1:
+        b = num / den[0]
+        lead = 0
+        while lead < b.size - 1 and abs(b[lead]) <= 1e-14:
+            lead += 1
+        if np.any(num[:lead]):
+            warnings.warn(f"lti: numerator coefficients {num[:lead].tolist()} within 1e-14 of den[0] dropped "
+                          "(as python-control does): badly conditioned coefficients", UserWarning, stacklevel=2)
+        num = num[lead:]
+    return controllable_canonical(num, den)
+
+
+def _model_of(v: dict[str, Any]) -> Matrices:
+    """The continuous (A, B, C, D) an ``lti`` block's parameters describe (ParamError otherwise)."""
     has_tf = v["num"] is not None or v["den"] is not None
     mats = {k: v[k] for k in ("A", "B", "C", "D") if v[k] is not None}
     if has_tf and mats:
@@ -158,7 +208,7 @@ def _model_of(v: dict[str, Any]) -> control.StateSpace:
             raise param_error(LTI, "den", "must not be all zeros")
         if num.size > den.size:
             raise param_error(LTI, "num", f"degree {num.size - 1} exceeds the denominator's {den.size - 1} (not proper)")
-        return control.ss(control.tf(num if num.size else [0.0], den))
+        return tf_matrices(num, den)
     if not mats:
         raise param_error(LTI, "num", "missing: give num and den (a transfer function) or A, B, C, D")
     if "D" not in mats and ("B" not in mats or "C" not in mats):
@@ -175,10 +225,10 @@ def _model_of(v: dict[str, Any]) -> control.StateSpace:
         if m.shape != shape:
             raise param_error(LTI, k, f"must be {shape[0]}x{shape[1]} (A is {nx}x{nx}, {nu} inputs, {ny} outputs), "
                                       f"got {m.shape[0]}x{m.shape[1]}")
-        full[k] = m
+        full[k] = np.array(m, dtype=float)  # a copy, as python-control's StateSpace keeps
     if nu == 0 or ny == 0:
         raise param_error(LTI, "D" if nx == 0 else "B", "the system needs at least one input and one output")
-    return control.ss(full["A"], full["B"], full["C"], full["D"])
+    return full["A"], full["B"], full["C"], full["D"]
 
 
 def lti(*, name: str | None = None, dt: float = 0.0, **given: Any) -> SlipBlock:
@@ -187,7 +237,8 @@ def lti(*, name: str | None = None, dt: float = 0.0, **given: Any) -> SlipBlock:
     The model is continuous, given as a transfer function (``num``, ``den``:
     coefficients in descending powers of s, SISO) or in state space (``A``,
     ``B``, ``C``, ``D``; ``D`` alone is a static gain). With ``dt > 0`` it is
-    discretised once by python-control's ``sample_system`` with ``method``, so
+    discretised once with ``method`` as python-control's ``sample_system`` does
+    (num/den realised as python-control realises them, :func:`tf_matrices`), so
     the simulator runs the same matrices python-control does. In YAML::
 
         filt:
@@ -206,33 +257,42 @@ def lti(*, name: str | None = None, dt: float = 0.0, **given: Any) -> SlipBlock:
         With ``.lti`` (the model at ``dt``, python-control StateSpace with the
         block's signal names) and ``.lti_continuous``.
     """
-    import control
-
     v = params(LTI, given)
     dt = check_dt(dt, LTI)
     sys_c = _model_of(v)
-    sys_d = sample(sys_c, dt, v["method"], LTI.name)
-    inputs = v["inputs"] if v["inputs"] is not None else _default_names(sys_c.ninputs, "u")
-    outputs = v["outputs"] if v["outputs"] is not None else _default_names(sys_c.noutputs, "y")
-    for key, names, n in (("inputs", inputs, sys_c.ninputs), ("outputs", outputs, sys_c.noutputs)):
+    sys_d = sample_matrices(*sys_c, dt, v["method"], LTI.name)
+    nx, (ny, nu) = sys_d[0].shape[0], sys_d[3].shape
+    inputs = v["inputs"] if v["inputs"] is not None else _default_names(nu, "u")
+    outputs = v["outputs"] if v["outputs"] is not None else _default_names(ny, "y")
+    for key, names, n in (("inputs", inputs, nu), ("outputs", outputs, ny)):
         if len(names) != n:
             raise param_error(LTI, key, f"names {len(names)} signals, the system has {n}")
-    states = [f"x{i}" for i in range(sys_d.nstates)]
+    states = [f"x{i}" for i in range(nx)]
     x_init = v["x_init"] if v["x_init"] is not None else np.zeros(0)
-    if x_init.size not in (0, sys_d.nstates):
-        raise param_error(LTI, "x_init", f"has {x_init.size} values for {sys_d.nstates} states")
+    if x_init.size not in (0, nx):
+        raise param_error(LTI, "x_init", f"has {x_init.size} values for {nx} states")
     for key in ("input_unit", "output_unit"):
         if v[key] != SAME and dimension(v[key]) is None:
             raise param_error(LTI, key, f"{v[key]!r} is not a unit (SI symbols with integer powers, e.g. N*m, rad/s, 1; '=' as connected)")
     units = {**{s: v["input_unit"] for s in inputs}, **{s: v["output_unit"] for s in outputs}}
     block = build_block(
-        LTI, name=name, dt=dt, p=LTI.pack(ss=pack_ss(sys_d)),
-        x0=x_init if x_init.size else np.zeros(sys_d.nstates),
-        output=lti_output, step=lti_step, feedthrough=_feedthrough(sys_d.D, inputs, outputs),
+        LTI, name=name, dt=dt, p=LTI.pack(ss=pack_matrices(*sys_d, nx, nu, ny)),
+        x0=x_init if x_init.size else np.zeros(nx),
+        output=lti_output, step=lti_step, feedthrough=_feedthrough(sys_d[3], inputs, outputs),
         param_values=v, inputs=inputs, outputs=outputs, states=states, given=given, units=units,
     )
-    block.lti = control.ss(sys_d, inputs=inputs, outputs=outputs, states=states)
-    block.lti_continuous = control.ss(sys_c, inputs=inputs, outputs=outputs)
+
+    def python_control_models() -> dict[str, Any]:
+        import control
+
+        return {"lti": control.ss(*sys_d, dt, inputs=inputs, outputs=outputs, states=states),
+                "lti_continuous": control.ss(*sys_c, inputs=inputs, outputs=outputs)}
+
+    if building_plain():  # a diagram's plain block: .lti made by .iosys(), without python-control here
+        block.python_control_extras = python_control_models
+    else:
+        for key, value in python_control_models().items():
+            setattr(block, key, value)
     return block
 
 
