@@ -35,7 +35,7 @@ connections: ['src.y -> f.u', 'f.y -> g.u', 'g.y -> k.u']
 """
 
 
-@pytest.mark.parametrize("name", ["slip_avoidance", "paper/exp4_can_full", LTI_DIAGRAM])
+@pytest.mark.parametrize("name", ["slip_avoidance", "paper/exp4_can_full", pytest.param(LTI_DIAGRAM, id="lti_diagram")])
 def test_simulate_imports_no_heavy_library(name):
     env = dict(os.environ)
     out = subprocess.run([sys.executable, "-c", _CHECK.format(name=name, heavy=HEAVY)], env=env,
