@@ -101,9 +101,9 @@ d = diagrams.load(NAME)
 t_stale = time.perf_counter()
 # what this run has to compile (in either process): kernels and loop not in the cache before it
 from slipsim.diagrams import _calls, plan, warmup
-from slipsim.blocks._compiled_only import linkable
+from slipsim.blocks._compiled_only import compiled_copy
 compiled = sorted(f"{f.py_func.__module__}.{f.py_func.__qualname__}" for f in plan.kernels_of(plan.build_plan(d))
-                  if not warmup._cached(linkable(f), _calls.KERNEL_SIGNATURE.args))
+                  if compiled_copy(f, _calls.KERNEL_SIGNATURE.args) is None)
 t_stale = time.perf_counter() - t_stale
 r = diagrams.simulate(d)
 w = time.perf_counter() - w0 - t_stale  # the check above is the benchmark's, not the run's

@@ -24,23 +24,43 @@ kernels' copies, ~0.6 ms each, and loads them from the cache). Functions
 inlined by numba (``inline="always"``) and functions already without wrappers
 are left as they are. The machine code of a copy is that of the function
 (the same typed IR and optimisation: the logs are bit-identical).
+
+Reference counting: a copy is first compiled *lean*, without numba's
+reference-counting runtime (``_nrt=False``), and with it only when that does
+not compile. A kernel gets borrowed views from the loop (no memory-info record,
+:mod:`slipsim.diagrams._views`) and keeps none of its arguments, so the
+increments and decrements numba would emit around every array it touches are
+no-ops there, but they are code to type, lower and optimise: without them the
+kernels of exp. 1 compile in ~9 % less CPU, to the same numbers. A kernel that
+needs the runtime (it allocates an array, returns a new one, uses a typed
+list) is refused by numba's compiler at compile time, never at run time, and
+its copy is then compiled with the runtime, as before (:func:`compile_linkable`;
+a later process finds that copy in the cache and does not try again). The
+helpers a kernel calls are compiled in the kernel's kind (:func:`_route`);
+the two kinds are cached under different names, because numba's cache key holds
+no compile flags.
 """
 
 from __future__ import annotations
 
 import sys
+import threading
 import types as pytypes
 import weakref
 from typing import Any
 
-__all__ = ["linkable", "original", "route_helpers"]
+__all__ = ["compile_linkable", "compiled_copy", "in_cache", "linkable", "original", "route_helpers"]
 
-_SUFFIX = "__compiled_only"
-_SUFFIX_CFUNC = "__compiled_only_cfunc"
-# dispatcher -> {keep the C wrapper: its copy}; weak, so a user's closure kernels are
-# freed with their blocks (the copy refers to its original weakly too)
-_COPIES: "weakref.WeakKeyDictionary[Any, dict[bool, Any]]" = weakref.WeakKeyDictionary()
+# one name per kind of copy (C wrapper or none; with numba's runtime or lean)
+_SUFFIX = {(False, True): "__compiled_only", (True, True): "__compiled_only_cfunc",
+           (False, False): "__compiled_lean", (True, False): "__compiled_lean_cfunc"}
+# dispatcher -> {(keep the C wrapper, with the runtime): its copy}; weak, so a user's closure
+# kernels are freed with their blocks (the copy refers to its original weakly too)
+_COPIES: "weakref.WeakKeyDictionary[Any, dict[tuple[bool, bool], Any]]" = weakref.WeakKeyDictionary()
 _SCANNED = 0  # len(sys.modules) at the last route_helpers scan
+# the kind of copy a helper called from compiled code links: the kind of the kernel being
+# compiled in this thread (with the runtime outside compile_linkable: a user's numba code)
+_KIND = threading.local()
 
 
 def _is_dispatcher(obj: Any) -> bool:
@@ -54,11 +74,12 @@ def _is_slipsim(disp: Any) -> bool:
     return mod == "slipsim" or mod.startswith("slipsim.")
 
 
-def _copy(disp: Any, *, cfunc: bool) -> Any:
+def _copy(disp: Any, *, cfunc: bool, nrt: bool = True) -> Any:
     """``disp``'s compiled-only copy (created once): same function, same options,
-    no CPython wrapper (and no C wrapper unless ``cfunc``)."""
+    no CPython wrapper (and no C wrapper unless ``cfunc``; no reference-counting
+    runtime unless ``nrt``)."""
     copies = _COPIES.setdefault(disp, {})
-    if cfunc not in copies:
+    if (cfunc, nrt) not in copies:
         from numba.core.registry import CPUDispatcher
 
         f = disp.py_func
@@ -66,15 +87,17 @@ def _copy(disp: Any, *, cfunc: bool) -> Any:
         # its own cache entries (numba names them by qualname), and one name per kind: numba's
         # cache key holds no compile flags, so a helper copy (no C wrapper) cached under the
         # kernel copy's name would be loaded as the kernel, and its missing wrapper called
-        g.__qualname__ = f.__qualname__ + (_SUFFIX_CFUNC if cfunc else _SUFFIX)
+        g.__qualname__ = f.__qualname__ + _SUFFIX[cfunc, nrt]
         g.__kwdefaults__, g.__doc__ = f.__kwdefaults__, f.__doc__
         options = dict(disp.targetoptions, no_cpython_wrapper=True, no_cfunc_wrapper=not cfunc)
+        if not nrt:
+            options["_nrt"] = False
         copy = CPUDispatcher(py_func=g, locals=dict(disp.locals), targetoptions=options)
         if hasattr(getattr(disp, "_cache", None), "_cache_file"):  # the original is cached: so is its copy
             copy.enable_caching()
         copy._original = weakref.ref(disp)
-        copies[cfunc] = copy
-    return copies[cfunc]
+        copies[cfunc, nrt] = copy
+    return copies[cfunc, nrt]
 
 
 def original(disp: Any) -> Any:
@@ -83,28 +106,85 @@ def original(disp: Any) -> Any:
     return disp if ref is None else ref()
 
 
-def linkable(kernel: Any) -> Any:
+def linkable(kernel: Any, *, nrt: bool = False) -> Any:
     """The dispatcher to compile ``kernel`` with for linking by address: its copy
-    without a CPython wrapper (``kernel`` itself if it is such a copy, or is not
-    a slipsim-cacheable numba dispatcher of the plain CPU kind)."""
+    without a CPython wrapper, lean unless ``nrt`` (``kernel`` itself if it is
+    such a copy, or is not a slipsim-cacheable numba dispatcher of the plain CPU
+    kind). :func:`compile_linkable` chooses the kind."""
     if getattr(kernel, "_original", None) is not None or not _is_dispatcher(kernel):
         return kernel
     if kernel.targetoptions.get("no_cpython_wrapper"):
         return kernel
     route_helpers()
-    return _copy(kernel, cfunc=True)
+    return _copy(kernel, cfunc=True, nrt=nrt)
+
+
+def in_cache(dispatcher: Any, sig: tuple) -> bool:
+    """Is ``dispatcher`` compiled, or in the cache, for ``sig``? (never compiles)
+
+    Reads the cache's index only (a small pickle), not the compiled code: a
+    warm start would otherwise load every entry twice.
+    """
+    if sig in dispatcher.overloads:
+        return True
+    cache = getattr(dispatcher, "_cache", None)
+    if cache is None or not hasattr(cache, "_cache_file"):  # not cached (NullCache)
+        return False
+    try:
+        key = cache._index_key(sig, dispatcher.targetctx.codegen())
+        return key in cache._cache_file._load_index()
+    except Exception:  # an unreadable entry: let the ordinary path compile it
+        return False
+
+
+def compiled_copy(kernel: Any, sig: tuple) -> Any | None:
+    """The copy of ``kernel`` that is compiled or cached for ``sig`` (lean first), or None."""
+    for nrt in (False, True):
+        copy = linkable(kernel, nrt=nrt)
+        if in_cache(copy, sig):
+            return copy
+    return None
+
+
+def compile_linkable(kernel: Any, sig: tuple) -> Any:
+    """``kernel``'s copy for linking, compiled (or loaded from the cache) for ``sig``.
+
+    Lean when it compiles so; else with numba's runtime (the error of that
+    compile, if it fails too, is the one raised: the kernel's own).
+    """
+    from numba.core.errors import NumbaError
+
+    if linkable(kernel) is kernel:  # not a copy: compiled as it is
+        kernel.compile(sig)
+        return kernel
+    found = compiled_copy(kernel, sig)
+    kinds = (False, True) if found is None else (found is linkable(kernel, nrt=True),)
+    for nrt in kinds:
+        copy = linkable(kernel, nrt=nrt)
+        before = getattr(_KIND, "nrt", True)
+        _KIND.nrt = nrt
+        try:
+            copy.compile(sig)
+            return copy
+        except NumbaError:
+            if nrt:  # with the runtime too: the kernel's own error
+                raise
+        finally:
+            _KIND.nrt = before
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def _route(disp: Any) -> None:
-    """Compiled callers of ``disp`` type and link its copy (created on the first such call)."""
+    """Compiled callers of ``disp`` type and link its copy (created on the first such call),
+    of the kind (lean or with the runtime) of the kernel being compiled in this thread."""
     if "get_call_template" in vars(disp):  # routed already
         return
 
     def get_call_template(args, kws):
-        return _copy(disp, cfunc=False).get_call_template(args, kws)
+        return _copy(disp, cfunc=False, nrt=getattr(_KIND, "nrt", True)).get_call_template(args, kws)
 
     def get_overload(sig):
-        return _copy(disp, cfunc=False).get_overload(sig)
+        return _copy(disp, cfunc=False, nrt=getattr(_KIND, "nrt", True)).get_overload(sig)
 
     disp.get_call_template = get_call_template
     disp.get_overload = get_overload

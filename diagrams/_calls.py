@@ -23,7 +23,7 @@ import numba.experimental.function_type  # noqa: F401  (registers the FunctionPr
 from numba import njit, types
 from numba.extending import intrinsic
 
-from slipsim.blocks._compiled_only import linkable
+from slipsim.blocks._compiled_only import compile_linkable
 
 __all__ = ["KERNEL_SIGNATURE", "call_kernel", "inlined", "internal", "kernel_address"]
 
@@ -35,10 +35,10 @@ __all__ = ["KERNEL_SIGNATURE", "call_kernel", "inlined", "internal", "kernel_add
 #: Decorator of the loop's internal functions: compiled and cached, called only
 #: from compiled code, so numba builds neither a CPython nor a C wrapper for
 #: them (those wrappers, unboxing tuples of ~20 arrays, were half the compile time).
-internal = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
+internal = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy", _nrt=False)
 #: The same for a few-line helper: inlined into its callers by numba itself (no
 #: separate compilation at all).
-inlined = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always", error_model="numpy")
+inlined = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always", error_model="numpy", _nrt=False)
 
 _ARRAY = types.Array(types.float64, 1, "C")
 KERNEL_SIGNATURE = types.none(types.float64, _ARRAY, _ARRAY, _ARRAY, _ARRAY)
@@ -71,8 +71,9 @@ def kernel_address(kernel: Any) -> int:
     if not hasattr(kernel, "get_compile_result") or not hasattr(kernel, "py_func"):
         raise TypeError(f"kernel {kernel!r} is not a numba-compiled function (@njit)")
     args = KERNEL_SIGNATURE.args
-    compiled = linkable(kernel)  # its copy without a CPython wrapper (blocks/_compiled_only.py)
-    compiled.compile(args)  # or load it from the cache; the return type is inferred, then checked
+    # its copy without a CPython wrapper, compiled or loaded from the cache (blocks/_compiled_only.py);
+    # the return type is inferred, then checked
+    compiled = compile_linkable(kernel, args)
     cres = compiled.overloads[args]
     if cres.signature.return_type != types.none:
         name = f"{kernel.py_func.__module__}.{kernel.py_func.__qualname__}"

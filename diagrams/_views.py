@@ -3,45 +3,61 @@
 Slicing a numba array (``X[a:b]``) makes a view that shares the parent's
 memory-info record, so every slice passed to a kernel costs an atomic
 increment and decrement of its reference count: measured ~120 ns per kernel
-call, most of the simulator's time. :func:`view` builds the same 1-D C
-contiguous float64 view from the data pointer with no memory-info record
-(``numba.carray``), which costs nothing to create or drop. The caller keeps
-the parent array alive (the loop's arrays live for the whole run) and kernels
-never keep their arguments, so a borrowed view is safe here.
+call, most of the simulator's time. :func:`view` and :func:`row` build the same
+1-D C-contiguous float64 view straight from the parent's data pointer, with no
+memory-info record, which costs nothing to create or drop. The caller keeps the
+parent array alive (the loop's arrays live for the whole run) and kernels never
+keep their arguments, so a borrowed view is safe here.
+
+Both are intrinsics (code emitted in place, no function of their own): the loop
+is compiled without numba's reference-counting runtime (``_nrt=False``, see
+:mod:`slipsim.diagrams._calls`), where a compiled function may not return a new
+array, and an intrinsic is not a function.
 """
 
 from __future__ import annotations
 
-import numpy as np
-from numba import carray, njit, types
+from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
 __all__ = ["view", "row"]
 
+_VIEW = types.Array(types.float64, 1, "C")
+
+
+def _borrowed(context, builder, data, n):
+    """A 1-D C-contiguous float64 array value over ``n`` doubles at ``data``."""
+    out = context.make_array(_VIEW)(context, builder)
+    itemsize = context.get_constant(types.intp, 8)
+    context.populate_array(out, data=data, shape=[n], strides=[itemsize], itemsize=itemsize, meminfo=None)
+    return out._getvalue()
+
 
 @intrinsic
-def _voidptr(typingctx, addr):
-    """An integer address as a ``void*`` (for ``numba.carray``)."""
-    sig = types.voidptr(types.intp)
+def view(typingctx, a, offset, n):
+    """``a[offset:offset + n]`` of a 1-D contiguous float64 array, borrowed."""
+    if not (isinstance(a, types.Array) and a.dtype == types.float64 and a.ndim == 1 and a.layout == "C"):
+        return None
 
     def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], cgutils.voidptr_t)
+        arr = context.make_array(a)(context, builder, value=args[0])
+        start = builder.gep(arr.data, [context.cast(builder, args[1], signature.args[1], types.intp)])
+        return _borrowed(context, builder, start, context.cast(builder, args[2], signature.args[2], types.intp))
 
-    return sig, codegen
-
-
-@njit(cache=True, error_model="numpy")
-def view(a, offset, n):
-    """``a[offset:offset + n]`` of a 1-D contiguous float64 array, borrowed."""
-    return carray(_voidptr(a.ctypes.data + 8 * offset), n, dtype=np.float64)
+    return _VIEW(a, offset, n), codegen
 
 
-# inlined: called with constant row numbers, a separate function would be
-# compiled once per constant (numba specialises on literal arguments): ten
-# copies, a quarter of the loop's compile time
-@njit(cache=True, inline="always", error_model="numpy")
-def row(a, i):
+@intrinsic
+def row(typingctx, a, i):
     """``a[i]`` of a 2-D C-contiguous float64 array, borrowed."""
-    n = a.shape[1]
-    return carray(_voidptr(a.ctypes.data + 8 * i * n), n, dtype=np.float64)
+    if not (isinstance(a, types.Array) and a.dtype == types.float64 and a.ndim == 2 and a.layout == "C"):
+        return None
+
+    def codegen(context, builder, signature, args):
+        arr = context.make_array(a)(context, builder, value=args[0])
+        n = cgutils.unpack_tuple(builder, arr.shape, 2)[1]
+        start = builder.gep(arr.data, [builder.mul(context.cast(builder, args[1], signature.args[1], types.intp), n)])
+        return _borrowed(context, builder, start, n)
+
+    return _VIEW(a, i), codegen

@@ -42,7 +42,6 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from slipsim.blocks._compiled_only import linkable
 from slipsim.blocks._numba_cache import cache_dir
 from slipsim.diagrams import warmup
 from slipsim.diagrams._calls import KERNEL_SIGNATURE, kernel_address
@@ -177,7 +176,7 @@ def simulate(
     work = new_work(plan, diagram, (s.nsteps // s.log_every + 1, len(log_names)))
     log_idx = np.array([plan.y_index[n] for n in log_names], dtype=np.int64)
     # a fresh cache: the loop compiles in a second process, and the kernels in both
-    kernels = warmup.Kernels([linkable(f) for f in kernels_of(plan)], KERNEL_SIGNATURE.args)
+    kernels = warmup.Kernels(kernels_of(plan), KERNEL_SIGNATURE.args)
     child = warmup.start(run_chunk, (0, 0, link(plan, log_idx, resolve=False), sig, work, s), kernels)
     try:
         warmup.compile_kernels(kernels, child, kernel_address, on_kernel=bar.compiling)

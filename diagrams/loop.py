@@ -168,7 +168,7 @@ def _continuous_step(k, L, V, W, S):
     return code
 
 
-@njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")  # the one entry point, called from Python only
+@njit(cache=True, no_cfunc_wrapper=True, error_model="numpy", _nrt=False)  # the one entry point, called from Python only
 def run_chunk(k0, k1, L, V, W, S):
     """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs),
     on borrowed views of every array (see :func:`_borrow`).
@@ -186,14 +186,6 @@ def run_chunk(k0, k1, L, V, W, S):
     function links (and LLVM re-optimises) all it calls, so a level less
     saves a re-optimisation of the whole loop at its first compile.
     """
-    b = _borrow
-    L = Layout(b(L.B), b(L.usrc), b(L.order), b(L.rorder), b(L.dblocks), b(L.cblocks), b(L.cidx),
-               b(L.hidx), b(L.log_idx), b(L.fout), b(L.fstep), b(L.rcopy))
-    V = Signals(b(V.X), b(V.U), b(V.P), b(V.Y), b(V.DX))
-    W = Work(b(W.XN), b(W.xc), b(W.xs), b(W.xn), b(W.x_save), b(W.K), b(W.RJ), b(W.RL), b(W.piv), b(W.RV),
-             b(W.hsug), b(W.hprev), b(W.fsal), b(W.jac), b(W.method), b(W.stats), b(W.fail), b(W.LOG))
-    S = Settings(S.h, S.nsteps, S.rtol, S.atol, S.max_sub, S.log_every, b(S.A), b(S.bw), b(S.bh), b(S.c),
-                 S.order_low)
     for k in range(k0, k1):
         t = k * S.h
         outputs(t, k, np.bool_(False), L.order, L, V)  # not a literal: see evaluate.rhs

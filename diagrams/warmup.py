@@ -47,7 +47,7 @@ from typing import Any, Callable, Iterator
 
 from numba import typeof
 
-from slipsim.blocks._compiled_only import original
+from slipsim.blocks._compiled_only import compile_linkable, compiled_copy, in_cache as _cached, original
 
 __all__ = ["Kernels", "start", "compile_kernels", "finish", "kill", "scalar_codegen", "WAIT_S"]
 
@@ -56,24 +56,6 @@ WAIT_S = 600.0  # the loop compiles in ~8 s of CPU; past this the child is stuck
 
 def _signature(args: tuple) -> tuple:
     return tuple(typeof(a) for a in args)
-
-
-def _cached(dispatcher: Any, sig: tuple) -> bool:
-    """Is ``dispatcher`` compiled, or in the cache, for ``sig``? (never compiles)
-
-    Reads the cache's index only (a small pickle), not the compiled code: a
-    warm start would otherwise load every entry twice.
-    """
-    if sig in dispatcher.overloads:
-        return True
-    cache = getattr(dispatcher, "_cache", None)
-    if cache is None or not hasattr(cache, "_cache_file"):  # not cached (NullCache)
-        return False
-    try:
-        key = cache._index_key(sig, dispatcher.targetctx.codegen())
-        return key in cache._cache_file._load_index()
-    except Exception:  # an unreadable entry: let the ordinary path compile it
-        return False
 
 
 class Kernels:
@@ -90,7 +72,7 @@ class Kernels:
     def __init__(self, kernels: list[Any], sig: tuple) -> None:
         self.kernels, self.sig = list(kernels), sig
         self.shared = [i for i, f in enumerate(self.kernels)
-                       if hasattr(getattr(f, "_cache", None), "_cache_file") and not _cached(f, sig)]
+                       if hasattr(getattr(f, "_cache", None), "_cache_file") and compiled_copy(f, sig) is None]
         self.flags = mmap.mmap(-1, max(1, len(self.kernels)))  # MAP_SHARED | MAP_ANONYMOUS, all FREE
 
     def take(self, i: int) -> bool:
@@ -180,7 +162,7 @@ def _child_kernels(kernels: Kernels) -> None:
     for i in reversed(kernels.shared):
         if kernels.take(i):
             try:
-                kernels.kernels[i].compile(kernels.sig)
+                compile_linkable(kernels.kernels[i], kernels.sig)
             except BaseException:  # the parent compiles it again and reports the error
                 pass
             kernels.flags[i] = Kernels.DONE

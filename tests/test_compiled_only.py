@@ -62,8 +62,8 @@ from slipsim.diagrams._calls import KERNEL_SIGNATURE, kernel_address
 f = diagrams.load('paper/exp1_big_resin').blocks['indicator'].kernel.output
 kernel_address(f)  # compiles nb_g (fresh cache) through its copy
 ptr = lambda r, name: r.library.get_pointer_to_function(name)
-k = co.linkable(f).overloads[KERNEL_SIGNATURE.args]
-g = co._COPIES[nb_g][False]
+k = co.compiled_copy(f, KERNEL_SIGNATURE.args).overloads[KERNEL_SIGNATURE.args]
+g = co._COPIES[nb_g][False, False]  # the helper's lean copy: the kernel compiled lean
 print(json.dumps({"routed": "get_call_template" in vars(nb_g), "copy_is_of": co.original(g) is nb_g,
                   "kernel": [ptr(k, k.fndesc.llvm_cpython_wrapper_name), ptr(k, k.fndesc.llvm_cfunc_wrapper_name)],
                   "helper": [[ptr(r, r.fndesc.llvm_cpython_wrapper_name), ptr(r, r.fndesc.llvm_cfunc_wrapper_name)]
@@ -156,3 +156,28 @@ def test_a_kernel_also_called_from_compiled_code_keeps_its_c_wrapper(tmp_path):
         r = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=900)
         assert r.returncode == 0, (r.returncode, r.stderr[-1500:])
         assert want in r.stdout
+
+
+def test_a_kernel_that_allocates_links_with_the_runtime():
+    """numba refuses an allocation in a lean copy at compile time: the kernel then links its copy
+    with the reference-counting runtime, and computes the same numbers as its Python call."""
+    @njit
+    def out(t, x, u, p, y):
+        tmp = np.empty(2)  # needs numba's runtime
+        tmp[0], tmp[1] = u[0], 2.0 * u[0]
+        y[0] = tmp.sum() + t
+
+    y = np.zeros(1)
+    _through_address(kernel_address(out), 0.5, np.zeros(0), np.array([3.0]), np.zeros(0), y)
+    ref = np.zeros(1)
+    out(0.5, np.zeros(0), np.array([3.0]), np.zeros(0), ref)
+    assert y[0] == ref[0] == 9.5
+    assert co.compiled_copy(out, ARGS) is co.linkable(out, nrt=True)
+    assert ARGS not in co.linkable(out, nrt=False).overloads  # the lean try left nothing compiled
+
+
+def test_the_paper_kernels_link_lean():
+    """Every kernel of exp. 1 links its lean copy (no reference counting to compile)."""
+    for _, f, _ in _kernels("paper/exp1_big_resin"):
+        kernel_address(f)
+        assert co.compiled_copy(f, ARGS) is co.linkable(f, nrt=False), f.py_func.__qualname__

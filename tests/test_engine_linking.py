@@ -101,11 +101,11 @@ def test_second_diagram_of_known_types_compiles_nothing(tmp_path):
     probe = textwrap.dedent("""
         import json, sys
         from slipsim import diagrams
-        from slipsim.blocks._compiled_only import linkable
+        from slipsim.blocks._compiled_only import compiled_copy
         from slipsim.diagrams import _calls, plan, warmup
         d = diagrams.load(sys.argv[1]).replace(duration=0.05)
         uncached = [f for f in plan.kernels_of(plan.build_plan(d))
-                    if not warmup._cached(linkable(f), _calls.KERNEL_SIGNATURE.args)]
+                    if compiled_copy(f, _calls.KERNEL_SIGNATURE.args) is None]
         diagrams.simulate(d)
         print(json.dumps({"uncached": len(uncached), "types": sorted({s.type for s in d.specs.values()})}))
     """)
