@@ -25,7 +25,7 @@ from numba.extending import intrinsic
 
 from slipsim.blocks._compiled_only import compile_linkable
 
-__all__ = ["KERNEL_SIGNATURE", "call_kernel", "inlined", "internal", "kernel_address"]
+__all__ = ["KERNEL_SIGNATURE", "call_internal", "call_kernel", "inlined", "internal", "internal_address", "kernel_address"]
 
 # Every kernel and loop function is compiled with error_model="numpy": a float
 # division by zero gives inf/nan (which the loop's finite check reports, naming the
@@ -82,5 +82,49 @@ def kernel_address(kernel: Any) -> int:
     if addr == 0:  # compiled (or cached) without its C wrapper: calling it would crash the loop
         name = f"{kernel.py_func.__module__}.{kernel.py_func.__qualname__}"
         raise RuntimeError(f"kernel {name} has no C wrapper in its compiled code; "
+                           "clear the compiled-code cache (slipsim cache clear) and run again")
+    return addr
+
+
+@intrinsic
+def call_internal(typingctx, addr, t0, t1, xc, L, V, W, S, max_sub):
+    """``f(t0, t1, xc, L, V, W, S, max_sub) -> int64`` for the :data:`internal`
+    function (numba's own calling convention) whose code is at ``addr`` (int64).
+
+    How the loop calls its integrators: linked by address, their code is not
+    part of the loop's module (not re-optimised with it, compiled apart and
+    in parallel, and the stiff one only when a run first needs it). The callee
+    cannot raise (``error_model="numpy"``, no exceptions in the integrators), so
+    its status is not read.
+    """
+    argtys = (t0, t1, xc, L, V, W, S, max_sub)
+    sig = types.int64(addr, *argtys)
+
+    def codegen(context, builder, signature, args):
+        from llvmlite import ir
+        from numba.core import cgutils
+        from numba.core.callconv import excinfo_t
+
+        conv = context.call_conv
+        fnty = conv.get_function_type(types.int64, argtys)
+        fn = builder.inttoptr(args[0], fnty.as_pointer())
+        ret = cgutils.alloca_once(builder, conv.get_return_type(types.int64).pointee)
+        builder.store(cgutils.get_null_value(ret.type.pointee), ret)
+        excinfo = cgutils.alloca_once(builder, ir.PointerType(excinfo_t), name="excinfo")
+        packed = list(conv._get_arg_packer(argtys).as_arguments(builder, args[1:]))
+        builder.call(fn, [ret, excinfo] + packed)
+        return context.get_returned_value(builder, types.int64, builder.load(ret))
+
+    return sig, codegen
+
+
+def internal_address(function: Any, sig: tuple) -> int:
+    """Address of an :data:`internal` function compiled (or loaded from the
+    cache) for the argument types ``sig``, for :func:`call_internal`."""
+    function.compile(sig)
+    cres = function.overloads[sig]
+    addr = int(cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name))
+    if addr == 0:
+        raise RuntimeError(f"{function.py_func.__qualname__}: no code in its compiled library; "
                            "clear the compiled-code cache (slipsim cache clear) and run again")
     return addr

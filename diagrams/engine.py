@@ -38,15 +38,17 @@ from __future__ import annotations
 
 import os
 import time
+from contextlib import nullcontext
 from typing import Any, Mapping
 
 import numpy as np
+from numba import typeof, types
 
 from slipsim.blocks._numba_cache import cache_dir
 from slipsim.diagrams import warmup
-from slipsim.diagrams._calls import KERNEL_SIGNATURE, kernel_address
-from slipsim.diagrams.integrators import TABLEAUS
-from slipsim.diagrams.loop import Layout, Settings, Signals, Work, run_chunk
+from slipsim.diagrams._calls import KERNEL_SIGNATURE, internal_address, kernel_address
+from slipsim.diagrams.integrators import TABLEAUS, integrate_explicit, integrate_ros
+from slipsim.diagrams.loop import STIFF_UNLINKED, Layout, Settings, Signals, Work, run_chunk
 from slipsim.diagrams.model import Diagram
 from slipsim.diagrams.plan import Plan, build_plan, kernels_of, link, new_signals, new_work, settings
 from slipsim.diagrams.progress import Progress
@@ -97,11 +99,17 @@ def run(layout: Layout, sig: Signals, work: Work, s: Settings,
     """
     chunk = max(1000, (s.nsteps + 1) // 100)
     k, code, first = 0, 0, None
+    if layout.fint[0] == 0:
+        link_integrator(0, layout, sig, work, s)
     while k <= s.nsteps:
         k1 = min(s.nsteps + 1, k + chunk)
         tc = time.perf_counter()
         try:
             code = run_chunk(k, k1, layout, sig, work, s)
+            if code == STIFF_UNLINKED:  # the first step that needs it: link it, resume that step
+                with progress.compiling_midway("the stiff integrator (first use)") if progress else nullcontext():
+                    link_integrator(1, layout, sig, work, s)
+                code = run_chunk(int(work.fail[0]), k1, layout, sig, work, s)
         except ZeroDivisionError:  # numba's float division checks (e.g. a duration**2 that underflows)
             raise SimulationError(
                 f"between t = {k * s.h:.6g} s and {min(k1, s.nsteps) * s.h:.6g} s: a block's equations divided "
@@ -115,6 +123,19 @@ def run(layout: Layout, sig: Signals, work: Work, s: Settings,
         if progress is not None:
             progress.update(min(k, s.nsteps) * s.h)
     return code, first
+
+
+def integrator_signature(layout: Layout, sig: Signals, work: Work, s: Settings) -> tuple:
+    """The argument types of the loop's integrators (t0, t1, xc, L, V, W, S, max_sub)."""
+    return (types.float64, types.float64, typeof(work.xc), typeof(layout), typeof(sig), typeof(work), typeof(s),
+            types.int64)
+
+
+def link_integrator(i: int, layout: Layout, sig: Signals, work: Work, s: Settings) -> None:
+    """``layout.fint[i]`` = the address of integrator i (0 explicit, 1 Rosenbrock),
+    compiled or loaded from the cache (:mod:`slipsim.diagrams.integrators`)."""
+    with warmup.scalar_codegen():  # as the loop (its code, called by address)
+        layout.fint[i] = internal_address((integrate_explicit, integrate_ros)[i], integrator_signature(layout, sig, work, s))
 
 
 def simulate(
@@ -177,7 +198,11 @@ def simulate(
     log_idx = np.array([plan.y_index[n] for n in log_names], dtype=np.int64)
     # a fresh cache: the loop compiles in a second process, and the kernels in both
     kernels = warmup.Kernels(kernels_of(plan), KERNEL_SIGNATURE.args)
-    child = warmup.start(run_chunk, (0, 0, link(plan, log_idx, resolve=False), sig, work, s), kernels)
+    bare = link(plan, log_idx, resolve=False)
+    isig = integrator_signature(bare, sig, work, s)
+    # the integrators too; the stiff one where the solver may switch to it (else linked on first need)
+    integrators = [(integrate_explicit, isig)] + ([(integrate_ros, isig)] if work.method[0] != 0 else [])
+    child = warmup.start(run_chunk, (0, 0, bare, sig, work, s), kernels, also=integrators)
     try:
         warmup.compile_kernels(kernels, child, kernel_address, on_kernel=bar.compiling)
         layout = link(plan, log_idx)  # every kernel compiled or loaded: addresses only
@@ -188,6 +213,9 @@ def simulate(
     if child is not None:
         bar.waiting("the second process (the run loop, kernels)")
     warmup.finish(child)
+    link_integrator(0, layout, sig, work, s)
+    if work.method[0] != 0 and warmup.in_cache(integrate_ros, isig):  # compiled by the child (or before)
+        link_integrator(1, layout, sig, work, s)
     with warmup.scalar_codegen():  # as in the child, if the loop compiles here
         run_chunk(0, 0, layout, sig, work, s)  # loads (or compiles) the loop, runs no step
     compile_s = bar.start_simulating()

@@ -29,19 +29,23 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
 
-from slipsim.diagrams._calls import inlined as _inlined, internal as _internal
+from slipsim.diagrams._calls import call_internal, inlined as _inlined
 
 from slipsim.diagrams.evaluate import TK, XO, NX, _call_step, _gather, outputs
-from slipsim.diagrams.integrators import integrate_explicit, integrate_ros
 
-__all__ = ["Layout", "Signals", "Work", "Settings", "run_chunk"]
+__all__ = ["Layout", "Signals", "Work", "Settings", "run_chunk", "STIFF_UNLINKED"]
+
+#: run_chunk's return when a base step needs the Rosenbrock integrator and
+#: ``L.fint[1]`` is 0: the caller links it and calls again from step W.fail[0]
+#: (W.method[5] = 1 resumes that step where it stopped, see :func:`run_chunk`).
+STIFF_UNLINKED = 5
 
 #: The diagram as integer arrays (read-only in the loop).
-Layout = namedtuple("Layout", "B usrc order rorder dblocks cblocks cidx hidx log_idx fout fstep rcopy")
+#: ``fint`` = [address of integrate_explicit, of integrate_ros (0: not linked yet)]
+#: (:mod:`slipsim.diagrams.integrators`, called by :func:`~slipsim.diagrams._calls.call_internal`).
+Layout = namedtuple("Layout", "B usrc order rorder dblocks cblocks cidx hidx log_idx fout fstep rcopy fint")
 #: Block states, signals and every work array of the integrators (mutated).
 #: ``stats`` = [substeps, rejected, rhs evaluations, Rosenbrock substeps,
 #: Rosenbrock base steps]; ``fail`` = [step, index] of a failure; ``method``,
@@ -53,31 +57,6 @@ Signals = namedtuple("Signals", "X U P Y DX")
 #: Scalars: base step h (s), number of steps, tolerances, substep cap, log decimation,
 #: and the explicit tableau (A, b, b_hat, c, lower order as float).
 Settings = namedtuple("Settings", "h nsteps rtol atol max_sub log_every A bw bh c order_low")
-
-
-@intrinsic
-def _borrow(typingctx, a):
-    """The same array without its memory-info record (and parent): a borrowed
-    view, whose reference-count updates are no-ops.
-
-    Every time the loop takes an array out of one of its tuples numba adds a
-    reference-count increment and decrement, and each is an atomic operation on
-    the array's memory-info record: measured about 28 % of a 25 s run of exp. 1.
-    The caller (:func:`run_chunk`'s Python caller) keeps the arrays alive.
-    """
-    if not isinstance(a, types.Array):
-        return None
-
-    def codegen(context, builder, signature, args):
-        src = context.make_array(a)(context, builder, value=args[0])
-        out = context.make_array(a)(context, builder)
-        out.meminfo = cgutils.get_null_value(out.meminfo.type)
-        out.parent = cgutils.get_null_value(out.parent.type)
-        for name in ("nitems", "itemsize", "data", "shape", "strides"):
-            setattr(out, name, getattr(src, name))
-        return out._getvalue()
-
-    return a(a), codegen
 
 
 @_inlined
@@ -140,7 +119,7 @@ def _continuous_step(k, L, V, W, S):
         cap = S.max_sub if m[0] == 0 else m[1]
         for i in range(cidx.size):
             W.x_save[i] = xc[i]
-        code = integrate_explicit(t, t1, xc, L, V, W, S, cap)
+        code = call_internal(L.fint[0], t, t1, xc, L, V, W, S, cap)
         if code != 0 and m[0] == 2:
             # too stiff for the explicit method: redo this step implicitly
             for i in range(cidx.size):
@@ -148,11 +127,17 @@ def _continuous_step(k, L, V, W, S):
             use_ros = True
             m[3] = m[2]
     if use_ros:
+        if L.fint[1] == 0:
+            # not linked yet: the caller links it and resumes here, from the step's start
+            # (xc; the explicit attempt's right-hand sides left their trial states in X)
+            for i in range(cidx.size):
+                V.X[cidx[i]] = xc[i]
+            return STIFF_UNLINKED
         W.fsal[0] = 0
         if m[0] >= 2:
             for i in range(cidx.size):
                 W.x_save[i] = xc[i]
-        code = integrate_ros(t, t1, xc, L, V, W, S, S.max_sub if m[0] == 1 else m[4])
+        code = call_internal(L.fint[1], t, t1, xc, L, V, W, S, S.max_sub if m[0] == 1 else m[4])
         W.stats[4] += 1
         if m[3] > 0:
             m[3] -= 1
@@ -162,7 +147,7 @@ def _continuous_step(k, L, V, W, S):
             for i in range(cidx.size):
                 xc[i] = W.x_save[i]
             m[3] = 0
-            code = integrate_explicit(t, t1, xc, L, V, W, S, S.max_sub)
+            code = call_internal(L.fint[0], t, t1, xc, L, V, W, S, S.max_sub)
     for i in range(cidx.size):
         V.X[cidx[i]] = xc[i]
     return code
@@ -170,8 +155,10 @@ def _continuous_step(k, L, V, W, S):
 
 @njit(cache=True, no_cfunc_wrapper=True, error_model="numpy", _nrt=False)  # the one entry point, called from Python only
 def run_chunk(k0, k1, L, V, W, S):
-    """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs),
-    on borrowed views of every array (see :func:`_borrow`).
+    """Major steps k0 .. k1-1 (k1 <= nsteps + 1; step nsteps only logs outputs).
+
+    Arrays come from Python and are read without reference counting (the loop
+    is compiled without numba's runtime: the Python caller keeps them alive).
 
     First-same-as-last across base steps: when none of the discrete outputs the
     continuous blocks read (Y[hidx]) changed at this step, the last stage of the
@@ -180,7 +167,10 @@ def run_chunk(k0, k1, L, V, W, S):
 
     Returns 0 when done, else a failure code with W.fail = [step, index]:
     1 non-finite output Y[index], 2 non-finite state X[index], 3 step underflow,
-    4 too many substeps.
+    4 too many substeps; or :data:`STIFF_UNLINKED` (W.fail[0] = the step, and
+    W.method[5] = 1: called again from that step, the loop skips the step's
+    outputs and discrete updates, already done, and starts its continuous part
+    again, now with the Rosenbrock integrator linked).
 
     One function, not a wrapper around the steps: every separately compiled
     function links (and LLVM re-optimises) all it calls, so a level less
@@ -188,27 +178,32 @@ def run_chunk(k0, k1, L, V, W, S):
     """
     for k in range(k0, k1):
         t = k * S.h
-        outputs(t, k, np.bool_(False), L.order, L, V)  # not a literal: see evaluate.rhs
-        bad = _first_nonfinite(V.Y)
-        if bad >= 0:
-            W.fail[0] = k
-            W.fail[1] = bad
-            return 1
-        if k % S.log_every == 0:
-            r = k // S.log_every
-            for i in range(L.log_idx.size):
-                W.LOG[r, i] = V.Y[L.log_idx[i]]
-        if k >= S.nsteps:
-            continue
-        if _held_inputs_changed(L, V, W):
-            W.fsal[0] = 0
-            W.fsal[1] = 0
-        _discrete_updates(k, t, L, V, W)
+        resumed = W.method[5] == 1
+        W.method[5] = 0
+        if not resumed:
+            outputs(t, k, np.bool_(False), L.order, L, V)  # not a literal: see evaluate.rhs
+            bad = _first_nonfinite(V.Y)
+            if bad >= 0:
+                W.fail[0] = k
+                W.fail[1] = bad
+                return 1
+            if k % S.log_every == 0:
+                r = k // S.log_every
+                for i in range(L.log_idx.size):
+                    W.LOG[r, i] = V.Y[L.log_idx[i]]
+            if k >= S.nsteps:
+                continue
+            if _held_inputs_changed(L, V, W):
+                W.fsal[0] = 0
+                W.fsal[1] = 0
+            _discrete_updates(k, t, L, V, W)
         if L.cidx.size > 0:
             code = _continuous_step(k, L, V, W, S)
             if code != 0:
                 W.fail[0] = k
                 W.fail[1] = -1
+                if code == STIFF_UNLINKED:
+                    W.method[5] = 1
                 return code
         bad = _first_nonfinite(V.X)
         if bad >= 0:

@@ -191,7 +191,8 @@ def link(plan: Plan, log_idx: np.ndarray, *, on_kernel: Callable[[int, int, str]
     fout = np.array([address[id(b.kernel.output)] for b in plan.blocks.values()], dtype=np.int64)
     fstep = np.array([address[id(b.kernel.step)] if b.nstates else 0 for b in plan.blocks.values()], dtype=np.int64)
     return Layout(plan.B, plan.usrc, plan.order, plan.rorder, plan.dblocks, plan.cblocks, plan.cidx,
-                  plan.hidx, np.ascontiguousarray(log_idx, dtype=np.int64), fout, fstep, plan.rcopy)
+                  plan.hidx, np.ascontiguousarray(log_idx, dtype=np.int64), fout, fstep, plan.rcopy,
+                  np.zeros(2, dtype=np.int64))  # the integrators: linked by engine.run
 
 
 def step_count(diagram: Diagram) -> int:
@@ -236,7 +237,7 @@ def new_work(plan: Plan, diagram: Diagram, log_shape: tuple[int, int]) -> Work:
         piv=z(nc, dtype=np.int64), RV=z((9, nc)), hsug=np.full(2, float(diagram.base_step)),
         hprev=np.full(plan.hidx.size, np.nan), fsal=z(2, dtype=np.int64),
         jac=np.array([0, 0, s.jacobian_age, 0], dtype=np.int64),
-        method=np.array([m0, s.stiff_substeps, 20, 0, 200], dtype=np.int64),
+        method=np.array([m0, s.stiff_substeps, 20, 0, 200, 0], dtype=np.int64),
         stats=z(5, dtype=np.int64), fail=z(2, dtype=np.int64), LOG=z(log_shape),
     )
 

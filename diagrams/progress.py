@@ -8,6 +8,7 @@ the time left. Nothing is shown for a phase that ends within ``delay`` seconds.
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
 
@@ -53,6 +54,18 @@ class Progress:
         self.phase = "simulating"
         self.t0 = time.perf_counter()
         return spent
+
+    @contextlib.contextmanager
+    def compiling_midway(self, what: str):
+        """A compile during the run (``what``): shown as such, and its time left
+        out of the simulating phase's elapsed time and estimate."""
+        if self.enabled:
+            self._write(f"  compiling  {what[-56:]:56s}{' ' * 18}")
+        t = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.t0 += time.perf_counter() - t
 
     def update(self, t: float) -> None:
         """Simulated time ``t`` (s) reached."""

@@ -47,9 +47,9 @@ from typing import Any, Callable, Iterator
 
 from numba import typeof
 
-from slipsim.blocks._compiled_only import compile_linkable, compiled_copy, in_cache as _cached, original
+from slipsim.blocks._compiled_only import compile_linkable, compiled_copy, in_cache, original
 
-__all__ = ["Kernels", "start", "compile_kernels", "finish", "kill", "scalar_codegen", "WAIT_S"]
+__all__ = ["Kernels", "start", "compile_kernels", "finish", "in_cache", "kill", "scalar_codegen", "WAIT_S"]
 
 WAIT_S = 600.0  # the loop compiles in ~8 s of CPU; past this the child is stuck, not slow
 
@@ -126,14 +126,17 @@ def _die_with_parent() -> None:
         pass
 
 
-def start(dispatcher: Any, args: tuple, kernels: Kernels | None = None) -> int | None:
-    """Fork a child compiling ``dispatcher`` for the types of ``args`` and then
-    its share of ``kernels`` (pid), or None (nothing worth a second process)."""
+def start(dispatcher: Any, args: tuple, kernels: Kernels | None = None,
+          also: list[tuple[Any, tuple]] = ()) -> int | None:
+    """Fork a child compiling ``dispatcher`` for the types of ``args``, then each
+    (dispatcher, signature) of ``also`` not in the cache, then its share of
+    ``kernels`` (pid), or None (nothing worth a second process)."""
     if sys.platform != "linux" or not hasattr(os, "fork"):
         return None
     sig = _signature(args)
-    loop_cached = _cached(dispatcher, sig)
-    if loop_cached and (kernels is None or len(kernels.shared) < 2):
+    loop_cached = in_cache(dispatcher, sig)
+    also = [(f, a) for f, a in also if not in_cache(f, a)]
+    if loop_cached and not also and (kernels is None or len(kernels.shared) < 2):
         return None
     sys.stdout.flush()
     sys.stderr.flush()
@@ -146,9 +149,11 @@ def start(dispatcher: Any, args: tuple, kernels: Kernels | None = None) -> int |
             if os.getppid() != parent:  # the parent died before prctl took effect
                 os._exit(1)
             os.setsid()
-            if not loop_cached:
-                with scalar_codegen():
+            with scalar_codegen():
+                if not loop_cached:
                     dispatcher.compile(sig)
+                for f, a in also:
+                    f.compile(a)
         except BaseException:
             code = 1
         if kernels is not None:
