@@ -49,7 +49,7 @@ import types as pytypes
 import weakref
 from typing import Any
 
-__all__ = ["compile_linkable", "compiled_copy", "in_cache", "linkable", "original", "route_helpers"]
+__all__ = ["compile_linkable", "compiled_copy", "in_cache", "interpreted", "linkable", "original", "route_helpers"]
 
 # one name per kind of copy (C wrapper or none; with numba's runtime or lean)
 _SUFFIX = {(False, True): "__compiled_only", (True, True): "__compiled_only_cfunc",
@@ -61,6 +61,7 @@ _SCANNED = 0  # len(sys.modules) at the last route_helpers scan
 # the kind of copy a helper called from compiled code links: the kind of the kernel being
 # compiled in this thread (with the runtime outside compile_linkable: a user's numba code)
 _KIND = threading.local()
+_INTERPRETED: "weakref.WeakKeyDictionary[Any, Any]" = weakref.WeakKeyDictionary()
 
 
 def _is_dispatcher(obj: Any) -> bool:
@@ -205,3 +206,27 @@ def route_helpers() -> None:
                     and obj.targetoptions.get("inline", "never") == "never"
                     and not obj.targetoptions.get("no_cpython_wrapper")):
                 _route(obj)
+
+
+def interpreted(disp: Any) -> Any:
+    """``disp``'s Python function, calling the Python functions of the numba
+    functions it calls (transitively): the same code run by the interpreter.
+
+    For a few calls from Python at build time (a block's parameter check),
+    where compiling the function and its callees with their CPython wrappers
+    would cost more than every call together (on a fresh cache ~1 s before a
+    first run could start compiling its kernels). Values may differ from the
+    compiled function's in the last bits (integer powers, contractions): not
+    for code whose result must be bit for bit the kernels'.
+    """
+    if not _is_dispatcher(disp):
+        return disp
+    if disp not in _INTERPRETED:
+        f = disp.py_func
+        names = f.__code__.co_names
+        scope = dict(f.__globals__)
+        _INTERPRETED[disp] = g = pytypes.FunctionType(f.__code__, scope, f.__name__, f.__defaults__, f.__closure__)
+        for name in names:  # the callees, once each (a recursive call finds g)
+            if _is_dispatcher(scope.get(name)):
+                scope[name] = interpreted(scope[name])
+    return _INTERPRETED[disp]

@@ -181,3 +181,34 @@ def test_the_paper_kernels_link_lean():
     for _, f, _ in _kernels("paper/exp1_big_resin"):
         kernel_address(f)
         assert co.compiled_copy(f, ARGS) is co.linkable(f, nrt=False), f.py_func.__qualname__
+
+
+def test_interpreted_is_the_same_function_run_by_python():
+    """The observer's build-time check calls the contact mechanics through the interpreter:
+    the same values as the compiled function (to rounding), and nothing compiled for it."""
+    from numba.core import event as ev
+
+    from slipsim.blocks.paper.contact import ContactParams, nb_g, nb_sigma1
+    from slipsim.blocks.paper.contact.tables import pack
+
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        pc = pack(ContactParams(mu=float(rng.uniform(0.2, 1.2)), delta=float(rng.uniform(1e-3, 3e-3)),
+                                gamma=float(rng.uniform(0.05, 0.3))))
+        compiled = []
+
+        class Seen(ev.Listener):
+            def on_start(self, e):
+                compiled.append(e.data["dispatcher"].py_func.__qualname__)
+
+            def on_end(self, e):
+                pass
+
+        for f in (nb_sigma1, nb_g):
+            g = co.interpreted(f)
+            assert g is co.interpreted(f) and not co._is_dispatcher(g)
+            for fn, ct in zip(rng.uniform(0.0, 30.0, 40), rng.uniform(-3.0, 3.0, 40)):
+                with ev.install_listener("numba:compile", Seen()):
+                    v = g(float(fn), float(ct), pc)
+                assert v == pytest.approx(f(float(fn), float(ct), pc), rel=1e-13, abs=0.0)
+        assert compiled == []

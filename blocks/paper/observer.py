@@ -90,6 +90,7 @@ import numpy as np
 from numba import njit
 
 from slipsim.blocks._build import build_block, check_dt, params
+from slipsim.blocks._compiled_only import interpreted
 from slipsim.blocks.paper._contact_params import CONTACT_PARAMS, MODEL_SIDE, PACK_SIZE, contact_from, contact_pack
 from slipsim.blocks.paper.contact import (
     BRISTLE_RELAX_RATE,
@@ -371,9 +372,10 @@ def _stick_envelope_check(dt, substeps, l, contact, f_n_max, c_tilde_max, r=0.0)
     pc = pack(contact)
     h = dt / substeps
     worst = (0.0, 0.0, 0.0, None)
+    sigma1 = interpreted(nb_sigma1)  # 175 calls at build time: not worth a compile (see interpreted)
     for fn in np.geomspace(0.2, max(f_n_max, 0.2), 25):
         for ct in np.linspace(0.0, c_tilde_max, 7):
-            s1 = float(nb_sigma1(fn, ct, pc))
+            s1 = float(sigma1(float(fn), float(ct), pc))
             lam = np.roots([1.0, r + l * (s1 + contact.sigma_z), l * (r * s1 + contact.sigma0)])
             amp = float(np.max(rk4_amplification(h * lam)))
             if amp > worst[0]:
