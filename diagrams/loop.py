@@ -2,7 +2,11 @@
 
 One module, compiled once per machine whatever the diagram: block kernels are
 called by address (:mod:`slipsim.diagrams._calls`), so the loop knows blocks
-only as rows of integers.
+only as rows of integers; so are its two integrators (``fint``), compiled
+apart from it (in parallel, on a fresh cache) and the stiff one only when a
+diagram's solver may switch to it or a run first needs it. It is compiled
+without numba's reference-counting runtime: it allocates nothing and the
+Python caller keeps every array alive.
 
 Layout: every block b has a row of ``B`` (int64)::
 
@@ -49,7 +53,8 @@ Layout = namedtuple("Layout", "B usrc order rorder dblocks cblocks cidx hidx log
 #: Block states, signals and every work array of the integrators (mutated).
 #: ``stats`` = [substeps, rejected, rhs evaluations, Rosenbrock substeps,
 #: Rosenbrock base steps]; ``fail`` = [step, index] of a failure; ``method``,
-#: ``fsal``, ``jac``: integrator modes and reuse flags (see :func:`run_chunk`).
+#: ``fsal``, ``jac``: integrator modes and reuse flags (see :func:`_continuous_step`;
+#: ``method[5]`` = 1: resume a step stopped by :data:`STIFF_UNLINKED`).
 Work = namedtuple("Work", "XN xc xs xn x_save K RJ RL piv RV hsug hprev fsal jac method stats fail LOG")
 #: The block signals: states X, inputs U, parameters P, outputs Y, derivatives DX
 #: (apart from Work: the right-hand side passes only these, a short argument list).
