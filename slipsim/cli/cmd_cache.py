@@ -6,7 +6,7 @@ import argparse
 
 from slipsim.cli._args import number
 
-HELP = "show (info), clean (prune) or empty (clear) the compiled-code cache"
+HELP = "show (info), clean (prune), empty (clear) or fill (warm) the compiled-code cache"
 DESCRIPTION = """\
 The compiled-code cache holds numba's machine code of slipsim's kernels and run
 loop ($SLIPSIM_CACHE_DIR, else $XDG_CACHE_HOME/slipsim, else ~/.cache/slipsim).
@@ -15,12 +15,17 @@ loop ($SLIPSIM_CACHE_DIR, else $XDG_CACHE_HOME/slipsim, else ~/.cache/slipsim).
          Python versions, orphan and abandoned files), then the least recently
          used entries beyond the size bound (--max-mb, else $SLIPSIM_CACHE_MAX_MB,
          else 1024 MiB). slipsim also does this by itself at most once a day.
-  clear  remove everything in it (it is rebuilt: the next run compiles again)."""
+  clear  remove everything in it (it is rebuilt: the next run compiles again).
+  warm   compile what the given diagrams' runs link (default: every shipped
+         diagram), so that their first run starts at once: for a container
+         image, a cluster node's set-up, a timed session. Runs one base step each."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("action", nargs="?", default="info", choices=("info", "prune", "clear"),
+    parser.add_argument("action", nargs="?", default="info", choices=("info", "prune", "clear", "warm"),
                         help="what to do (default: info)")
+    parser.add_argument("diagrams", nargs="*", metavar="DIAGRAM",
+                        help="warm: diagram files or shipped names (default: every shipped diagram)")
     parser.add_argument("--max-mb", type=number(0, low_open=True), default=None, metavar="MB",
                         help="size bound for prune and info, MiB (> 0)")
 
@@ -33,8 +38,32 @@ def _reasons(report) -> str:
     return ", ".join(f"{n} {why}" for why, n in sorted(report.reasons.items())) or "nothing"
 
 
+def _warm(names: list[str]) -> int:
+    from slipsim import diagrams
+    from slipsim.diagrams.precompile import precompile
+
+    failed = 0
+    for name in names or diagrams.list_shipped():
+        try:
+            r = precompile(diagrams.load(name))
+        except (OSError, ValueError, RuntimeError) as exc:  # a diagram that does not load or run: say so, go on
+            print(f"{name}: not warmed: {exc}")
+            failed += 1
+            continue
+        what = [f"{len(r.compiled)} of {r.kernels} kernels"] + (["the run loop"] if r.loop else []) + \
+            [f"the {i} integrator" for i in r.integrators]
+        done = "everything was cached" if not (r.compiled or r.loop or r.integrators) else "compiled " + ", ".join(what)
+        print(f"{name}: {done} ({r.seconds:.1f} s)")
+    return 1 if failed else 0
+
+
 def run(args: argparse.Namespace) -> int:
     from slipsim.blocks import _numba_cache as nc
+
+    if args.diagrams and args.action != "warm":
+        raise SystemExit(f"slipsim cache {args.action}: takes no diagram (only warm does)")
+    if args.action == "warm":
+        return _warm(args.diagrams)
 
     limit = None if args.max_mb is None else int(args.max_mb * 2**20)
     if args.action == "clear":
