@@ -47,33 +47,15 @@ from typing import Any, Callable, Iterator
 
 from numba import typeof
 
-from slipsim.blocks._compiled_only import original
+from slipsim.blocks._compiled_only import compile_linkable, compiled_copy, in_cache, original
 
-__all__ = ["Kernels", "start", "compile_kernels", "finish", "kill", "scalar_codegen", "WAIT_S"]
+__all__ = ["Kernels", "start", "compile_kernels", "finish", "in_cache", "kill", "scalar_codegen", "WAIT_S"]
 
 WAIT_S = 600.0  # the loop compiles in ~8 s of CPU; past this the child is stuck, not slow
 
 
 def _signature(args: tuple) -> tuple:
     return tuple(typeof(a) for a in args)
-
-
-def _cached(dispatcher: Any, sig: tuple) -> bool:
-    """Is ``dispatcher`` compiled, or in the cache, for ``sig``? (never compiles)
-
-    Reads the cache's index only (a small pickle), not the compiled code: a
-    warm start would otherwise load every entry twice.
-    """
-    if sig in dispatcher.overloads:
-        return True
-    cache = getattr(dispatcher, "_cache", None)
-    if cache is None or not hasattr(cache, "_cache_file"):  # not cached (NullCache)
-        return False
-    try:
-        key = cache._index_key(sig, dispatcher.targetctx.codegen())
-        return key in cache._cache_file._load_index()
-    except Exception:  # an unreadable entry: let the ordinary path compile it
-        return False
 
 
 class Kernels:
@@ -90,7 +72,7 @@ class Kernels:
     def __init__(self, kernels: list[Any], sig: tuple) -> None:
         self.kernels, self.sig = list(kernels), sig
         self.shared = [i for i, f in enumerate(self.kernels)
-                       if hasattr(getattr(f, "_cache", None), "_cache_file") and not _cached(f, sig)]
+                       if hasattr(getattr(f, "_cache", None), "_cache_file") and compiled_copy(f, sig) is None]
         self.flags = mmap.mmap(-1, max(1, len(self.kernels)))  # MAP_SHARED | MAP_ANONYMOUS, all FREE
 
     def take(self, i: int) -> bool:
@@ -144,14 +126,17 @@ def _die_with_parent() -> None:
         pass
 
 
-def start(dispatcher: Any, args: tuple, kernels: Kernels | None = None) -> int | None:
-    """Fork a child compiling ``dispatcher`` for the types of ``args`` and then
-    its share of ``kernels`` (pid), or None (nothing worth a second process)."""
+def start(dispatcher: Any, args: tuple, kernels: Kernels | None = None,
+          also: list[tuple[Any, tuple]] = ()) -> int | None:
+    """Fork a child compiling ``dispatcher`` for the types of ``args``, then each
+    (dispatcher, signature) of ``also`` not in the cache, then its share of
+    ``kernels`` (pid), or None (nothing worth a second process)."""
     if sys.platform != "linux" or not hasattr(os, "fork"):
         return None
     sig = _signature(args)
-    loop_cached = _cached(dispatcher, sig)
-    if loop_cached and (kernels is None or len(kernels.shared) < 2):
+    loop_cached = in_cache(dispatcher, sig)
+    also = [(f, a) for f, a in also if not in_cache(f, a)]
+    if loop_cached and not also and (kernels is None or len(kernels.shared) < 2):
         return None
     sys.stdout.flush()
     sys.stderr.flush()
@@ -164,9 +149,11 @@ def start(dispatcher: Any, args: tuple, kernels: Kernels | None = None) -> int |
             if os.getppid() != parent:  # the parent died before prctl took effect
                 os._exit(1)
             os.setsid()
-            if not loop_cached:
-                with scalar_codegen():
+            with scalar_codegen():
+                if not loop_cached:
                     dispatcher.compile(sig)
+                for f, a in also:
+                    f.compile(a)
         except BaseException:
             code = 1
         if kernels is not None:
@@ -180,7 +167,7 @@ def _child_kernels(kernels: Kernels) -> None:
     for i in reversed(kernels.shared):
         if kernels.take(i):
             try:
-                kernels.kernels[i].compile(kernels.sig)
+                compile_linkable(kernels.kernels[i], kernels.sig)
             except BaseException:  # the parent compiles it again and reports the error
                 pass
             kernels.flags[i] = Kernels.DONE
