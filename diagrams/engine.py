@@ -196,7 +196,31 @@ def simulate(
     sig = new_signals(plan)
     work = new_work(plan, diagram, (s.nsteps // s.log_every + 1, len(log_names)))
     log_idx = np.array([plan.y_index[n] for n in log_names], dtype=np.int64)
-    # a fresh cache: the loop compiles in a second process, and the kernels in both
+    layout, t_linked = _compile(plan, log_idx, sig, work, s, bar)
+    compile_s = bar.start_simulating()
+    t_run = time.perf_counter()
+    try:
+        code, first = run(layout, sig, work, s, bar)
+    except SimulationError as exc:
+        bar.close()
+        raise SimulationError(f"{diagram.source}: {exc}", exc.t) from None
+    bar.close()
+    t_end = time.perf_counter()
+    if code != 0:
+        raise failure(code, work.fail, plan, s.h, diagram, sig.X, sig.DX)
+    timing = {"plan_and_link_kernels": t_linked - t_build, "compile_or_load": compile_s,
+              "first_chunk": first, "run": t_end - t_run}
+    return _result(diagram, plan, s, work, log_names, continuous, timing)
+
+
+def _compile(plan: Plan, log_idx: np.ndarray, sig: Signals, work: Work, s: Settings,
+             bar: Progress) -> tuple[Layout, float]:
+    """Compile (or load from the cache) everything the run links: the layout,
+    and when the kernels were linked (``time.perf_counter``).
+
+    On a fresh cache the loop and the integrators compile in a second process
+    while the kernels compile in both (:mod:`slipsim.diagrams.warmup`).
+    """
     kernels = warmup.Kernels(kernels_of(plan), KERNEL_SIGNATURE.args)
     bare = link(plan, log_idx, resolve=False)
     isig = integrator_signature(bare, sig, work, s)
@@ -218,20 +242,7 @@ def simulate(
         link_integrator(1, layout, sig, work, s)
     with warmup.scalar_codegen():  # as in the child, if the loop compiles here
         run_chunk(0, 0, layout, sig, work, s)  # loads (or compiles) the loop, runs no step
-    compile_s = bar.start_simulating()
-    t_run = time.perf_counter()
-    try:
-        code, first = run(layout, sig, work, s, bar)
-    except SimulationError as exc:
-        bar.close()
-        raise SimulationError(f"{diagram.source}: {exc}", exc.t) from None
-    bar.close()
-    t_end = time.perf_counter()
-    if code != 0:
-        raise failure(code, work.fail, plan, s.h, diagram, sig.X, sig.DX)
-    timing = {"plan_and_link_kernels": t_linked - t_build, "compile_or_load": compile_s,
-              "first_chunk": first, "run": t_end - t_run}
-    return _result(diagram, plan, s, work, log_names, continuous, timing)
+    return layout, t_linked
 
 
 def _result(diagram: Diagram, plan: Plan, s: Settings, work: Work, log_names: list[str],
