@@ -31,14 +31,19 @@ not compile. A kernel gets borrowed views from the loop (no memory-info record,
 :mod:`slipsim.diagrams._views`) and keeps none of its arguments, so the
 increments and decrements numba would emit around every array it touches are
 no-ops there, but they are code to type, lower and optimise: without them the
-kernels of exp. 1 compile in ~9 % less CPU, to the same numbers. A kernel that
-needs the runtime (it allocates an array, returns a new one, uses a typed
-list) is refused by numba's compiler at compile time, never at run time, and
-its copy is then compiled with the runtime, as before (:func:`compile_linkable`;
-a later process finds that copy in the cache and does not try again). The
-helpers a kernel calls are compiled in the kernel's kind (:func:`_route`);
-the two kinds are cached under different names, because numba's cache key holds
-no compile flags.
+kernels of exp. 1 compile in ~9 % less CPU, to the same numbers. Only a
+kernel whose every numba callee is slipsim's own and routed to a copy of the
+kernel's kind is tried lean (:func:`lean_safe`): numba compiles a callee that
+does not state ``_nrt`` with its caller's flag and keeps one version per
+signature, so a user's helper would otherwise be compiled lean for all its
+callers, or a version with the runtime be linked into a lean kernel. A kernel
+that needs the runtime (it allocates an array, returns a new one, uses a typed
+list) is refused by numba's compiler at compile time in the lean form, and its
+copy is then compiled with the runtime, as before (:func:`compile_linkable`; a
+later process finds that copy in the cache and does not try again). The
+helpers a kernel calls are compiled in the kernel's kind (:func:`_route`); the
+kinds are cached under different names, because numba's cache key holds no
+compile flags, and each copy states its ``_nrt``.
 """
 
 from __future__ import annotations
@@ -49,7 +54,7 @@ import types as pytypes
 import weakref
 from typing import Any
 
-__all__ = ["compile_linkable", "compiled_copy", "in_cache", "interpreted", "linkable", "original", "route_helpers"]
+__all__ = ["compile_linkable", "compiled_copy", "in_cache", "interpreted", "lean_safe", "linkable", "original", "route_helpers"]
 
 # one name per kind of copy (C wrapper or none; with numba's runtime or lean)
 _SUFFIX = {(False, True): "__compiled_only", (True, True): "__compiled_only_cfunc",
@@ -61,6 +66,7 @@ _SCANNED = 0  # len(sys.modules) at the last route_helpers scan
 # the kind of copy a helper called from compiled code links: the kind of the kernel being
 # compiled in this thread (with the runtime outside compile_linkable: a user's numba code)
 _KIND = threading.local()
+_LOCK = threading.RLock()  # the copies table and the routing scan
 _INTERPRETED: "weakref.WeakKeyDictionary[Any, Any]" = weakref.WeakKeyDictionary()
 
 
@@ -79,6 +85,11 @@ def _copy(disp: Any, *, cfunc: bool, nrt: bool = True) -> Any:
     """``disp``'s compiled-only copy (created once): same function, same options,
     no CPython wrapper (and no C wrapper unless ``cfunc``; no reference-counting
     runtime unless ``nrt``)."""
+    with _LOCK:  # one copy per kind, also with threads (two would compile and store the same entry)
+        return _copy_locked(disp, cfunc, nrt)
+
+
+def _copy_locked(disp: Any, cfunc: bool, nrt: bool) -> Any:
     copies = _COPIES.setdefault(disp, {})
     if (cfunc, nrt) not in copies:
         from numba.core.registry import CPUDispatcher
@@ -90,9 +101,8 @@ def _copy(disp: Any, *, cfunc: bool, nrt: bool = True) -> Any:
         # kernel copy's name would be loaded as the kernel, and its missing wrapper called
         g.__qualname__ = f.__qualname__ + _SUFFIX[cfunc, nrt]
         g.__kwdefaults__, g.__doc__ = f.__kwdefaults__, f.__doc__
-        options = dict(disp.targetoptions, no_cpython_wrapper=True, no_cfunc_wrapper=not cfunc)
-        if not nrt:
-            options["_nrt"] = False
+        # explicit either way: a copy never takes its caller's kind (numba lets an unset _nrt inherit)
+        options = dict(disp.targetoptions, no_cpython_wrapper=True, no_cfunc_wrapper=not cfunc, _nrt=nrt)
         copy = CPUDispatcher(py_func=g, locals=dict(disp.locals), targetoptions=options)
         if hasattr(getattr(disp, "_cache", None), "_cache_file"):  # the original is cached: so is its copy
             copy.enable_caching()
@@ -110,7 +120,7 @@ def original(disp: Any) -> Any:
 def linkable(kernel: Any, *, nrt: bool = False) -> Any:
     """The dispatcher to compile ``kernel`` with for linking by address: its copy
     without a CPython wrapper, lean unless ``nrt`` (``kernel`` itself if it is
-    such a copy, or is not a slipsim-cacheable numba dispatcher of the plain CPU
+    such a copy, or is not a numba dispatcher of the plain CPU
     kind). :func:`compile_linkable` chooses the kind."""
     if getattr(kernel, "_original", None) is not None or not _is_dispatcher(kernel):
         return kernel
@@ -158,8 +168,9 @@ def compile_linkable(kernel: Any, sig: tuple) -> Any:
     if linkable(kernel) is kernel:  # not a copy: compiled as it is
         kernel.compile(sig)
         return kernel
-    found = compiled_copy(kernel, sig)
-    kinds = (False, True) if found is None else (found is linkable(kernel, nrt=True),)
+    lean = lean_safe(kernel)
+    found = compiled_copy(kernel, sig) if lean else None
+    kinds = ((False, True) if lean else (True,)) if found is None else (found is linkable(kernel, nrt=True),)
     for nrt in kinds:
         copy = linkable(kernel, nrt=nrt)
         before = getattr(_KIND, "nrt", True)
@@ -173,6 +184,53 @@ def compile_linkable(kernel: Any, sig: tuple) -> Any:
         finally:
             _KIND.nrt = before
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _referenced(f: Any) -> list[Any]:
+    """The objects ``f``'s code may call: its globals, attributes of the modules among
+    them, its closure's cells, by the names in its code (nested code objects too)."""
+    codes, names = [f.__code__], set()
+    while codes:
+        code = codes.pop()
+        names.update(code.co_names)
+        codes.extend(c for c in code.co_consts if isinstance(c, pytypes.CodeType))
+    scope = f.__globals__
+    found = [scope[n] for n in names if n in scope]
+    found += [getattr(m, n) for m in found if isinstance(m, pytypes.ModuleType) for n in names if hasattr(m, n)]
+    for cell in f.__closure__ or ():
+        try:
+            found.append(cell.cell_contents)
+        except ValueError:  # an empty cell
+            pass
+    return found
+
+
+def lean_safe(kernel: Any) -> bool:
+    """May ``kernel`` be compiled lean? Only if it and every numba function it can
+    reach are slipsim's own and each links a copy of the caller's kind (routed),
+    is inlined, or states ``_nrt`` itself.
+
+    numba compiles a callee that does not state ``_nrt`` with its caller's, and
+    keeps one compiled version per signature whatever the flags: a user's
+    ``@njit`` helper compiled inside a lean kernel would be compiled lean for
+    every caller (and cached so under its own name), or its version with the
+    runtime reused by the lean kernel (a leak per call). Such kernels are
+    compiled with the runtime, as before.
+    """
+    route_helpers()
+    todo, seen = [kernel], set()
+    while todo:
+        disp = todo.pop()
+        if id(disp) in seen:
+            continue
+        seen.add(id(disp))
+        disp = original(disp)
+        opts = disp.targetoptions
+        if not _is_slipsim(disp) or not ("get_call_template" in vars(disp) or disp is original(kernel)
+                                          or opts.get("inline", "never") == "always" or "_nrt" in opts):
+            return False
+        todo.extend(obj for obj in _referenced(disp.py_func) if _is_dispatcher(obj))
+    return True
 
 
 def _route(disp: Any) -> None:
@@ -195,9 +253,14 @@ def route_helpers() -> None:
     """:func:`_route` every ``@njit`` function of the slipsim modules imported so
     far (rescanned only when modules were imported since)."""
     global _SCANNED
-    if len(sys.modules) == _SCANNED:
-        return
-    _SCANNED = len(sys.modules)
+    with _LOCK:
+        if len(sys.modules) == _SCANNED:
+            return
+        _SCANNED = len(sys.modules)
+        _route_all()
+
+
+def _route_all() -> None:
     for name, mod in list(sys.modules.items()):
         if not (name == "slipsim" or name.startswith("slipsim.")) or mod is None:
             continue

@@ -48,7 +48,7 @@ from slipsim.blocks._numba_cache import cache_dir
 from slipsim.diagrams import warmup
 from slipsim.diagrams._calls import KERNEL_SIGNATURE, internal_address, kernel_address
 from slipsim.diagrams.integrators import TABLEAUS, integrate_explicit, integrate_ros
-from slipsim.diagrams.loop import STIFF_UNLINKED, Layout, Settings, Signals, Work, run_chunk
+from slipsim.diagrams.loop import INTEGRATOR_UNLINKED, Layout, Settings, Signals, Work, run_chunk
 from slipsim.diagrams.model import Diagram
 from slipsim.diagrams.plan import Plan, build_plan, kernels_of, link, new_signals, new_work, settings
 from slipsim.diagrams.progress import Progress
@@ -93,6 +93,8 @@ def run(layout: Layout, sig: Signals, work: Work, s: Settings,
         progress: Progress | None = None) -> tuple[int, float | None]:
     """Run the compiled loop over every base step (in chunks, for the display).
 
+    Links the integrators not linked yet when the run first needs them (the
+    stiff one: its compile, if any, is then part of the run's time).
     Returns (failure code, 0 = done; seconds of the first chunk). ``sig`` holds
     the final state and ``work.LOG`` the log afterwards; on a failure
     ``work.fail`` says where (:func:`failure` turns it into a SimulationError).
@@ -106,9 +108,11 @@ def run(layout: Layout, sig: Signals, work: Work, s: Settings,
         tc = time.perf_counter()
         try:
             code = run_chunk(k, k1, layout, sig, work, s)
-            if code == STIFF_UNLINKED:  # the first step that needs it: link it, resume that step
+            if code == INTEGRATOR_UNLINKED:  # the first step that needs it: link it, resume that step
                 with progress.compiling_midway("the stiff integrator (first use)") if progress else nullcontext():
-                    link_integrator(1, layout, sig, work, s)
+                    for i in (0, 1) if work.method[0] != 0 else (0,):  # mode 0 never takes the stiff one
+                        if layout.fint[i] == 0:
+                            link_integrator(i, layout, sig, work, s)
                 code = run_chunk(int(work.fail[0]), k1, layout, sig, work, s)
         except ZeroDivisionError:  # numba's float division checks (e.g. a duration**2 that underflows)
             raise SimulationError(

@@ -39,12 +39,14 @@ from slipsim.diagrams._calls import call_internal, inlined as _inlined
 
 from slipsim.diagrams.evaluate import TK, XO, NX, _call_step, _gather, outputs
 
-__all__ = ["Layout", "Signals", "Work", "Settings", "run_chunk", "STIFF_UNLINKED"]
+__all__ = ["Layout", "Signals", "Work", "Settings", "run_chunk", "INTEGRATOR_UNLINKED"]
 
-#: run_chunk's return when a base step needs the Rosenbrock integrator and
-#: ``L.fint[1]`` is 0: the caller links it and calls again from step W.fail[0]
-#: (W.method[5] = 1 resumes that step where it stopped, see :func:`run_chunk`).
-STIFF_UNLINKED = 5
+#: run_chunk's return when a base step needs an integrator whose address in
+#: ``L.fint`` is 0 (the Rosenbrock one, linked on first need; either, for a
+#: Layout straight from :func:`~slipsim.diagrams.plan.link`): the caller links it
+#: and calls again from step W.fail[0] (W.method[5] = 1 resumes that step where
+#: it stopped, see :func:`run_chunk`; :func:`slipsim.diagrams.engine.run` does both).
+INTEGRATOR_UNLINKED = 5
 
 #: The diagram as integer arrays (read-only in the loop).
 #: ``fint`` = [address of integrate_explicit, of integrate_ros (0: not linked yet)]
@@ -54,7 +56,7 @@ Layout = namedtuple("Layout", "B usrc order rorder dblocks cblocks cidx hidx log
 #: ``stats`` = [substeps, rejected, rhs evaluations, Rosenbrock substeps,
 #: Rosenbrock base steps]; ``fail`` = [step, index] of a failure; ``method``,
 #: ``fsal``, ``jac``: integrator modes and reuse flags (see :func:`_continuous_step`;
-#: ``method[5]`` = 1: resume a step stopped by :data:`STIFF_UNLINKED`).
+#: ``method[5]`` = 1: resume a step stopped by :data:`INTEGRATOR_UNLINKED`).
 Work = namedtuple("Work", "XN xc xs xn x_save K RJ RL piv RV hsug hprev fsal jac method stats fail LOG")
 #: The block signals: states X, inputs U, parameters P, outputs Y, derivatives DX
 #: (apart from Work: the right-hand side passes only these, a short argument list).
@@ -114,6 +116,8 @@ def _continuous_step(k, L, V, W, S):
     redone explicitly without a cap. Returns 0 or an integrator failure code.
     """
     cidx, xc, m = L.cidx, W.xc, W.method
+    if L.fint[0] == 0:  # not linked: stop before anything changed (the caller links, resumes)
+        return INTEGRATOR_UNLINKED
     for i in range(cidx.size):
         xc[i] = V.X[cidx[i]]
     t, t1 = k * S.h, (k + 1) * S.h
@@ -137,7 +141,7 @@ def _continuous_step(k, L, V, W, S):
             # (xc; the explicit attempt's right-hand sides left their trial states in X)
             for i in range(cidx.size):
                 V.X[cidx[i]] = xc[i]
-            return STIFF_UNLINKED
+            return INTEGRATOR_UNLINKED
         W.fsal[0] = 0
         if m[0] >= 2:
             for i in range(cidx.size):
@@ -172,10 +176,10 @@ def run_chunk(k0, k1, L, V, W, S):
 
     Returns 0 when done, else a failure code with W.fail = [step, index]:
     1 non-finite output Y[index], 2 non-finite state X[index], 3 step underflow,
-    4 too many substeps; or :data:`STIFF_UNLINKED` (W.fail[0] = the step, and
+    4 too many substeps; or :data:`INTEGRATOR_UNLINKED` (W.fail[0] = the step, and
     W.method[5] = 1: called again from that step, the loop skips the step's
     outputs and discrete updates, already done, and starts its continuous part
-    again, now with the Rosenbrock integrator linked).
+    again, now with the integrator linked).
 
     One function, not a wrapper around the steps: every separately compiled
     function links (and LLVM re-optimises) all it calls, so a level less
@@ -207,7 +211,7 @@ def run_chunk(k0, k1, L, V, W, S):
             if code != 0:
                 W.fail[0] = k
                 W.fail[1] = -1
-                if code == STIFF_UNLINKED:
+                if code == INTEGRATOR_UNLINKED:
                     W.method[5] = 1
                 return code
         bad = _first_nonfinite(V.X)

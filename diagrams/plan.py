@@ -192,7 +192,7 @@ def link(plan: Plan, log_idx: np.ndarray, *, on_kernel: Callable[[int, int, str]
     fstep = np.array([address[id(b.kernel.step)] if b.nstates else 0 for b in plan.blocks.values()], dtype=np.int64)
     return Layout(plan.B, plan.usrc, plan.order, plan.rorder, plan.dblocks, plan.cblocks, plan.cidx,
                   plan.hidx, np.ascontiguousarray(log_idx, dtype=np.int64), fout, fstep, plan.rcopy,
-                  np.zeros(2, dtype=np.int64))  # the integrators: linked by engine.run
+                  np.zeros(2, dtype=np.int64))  # the integrators' addresses: engine.link_integrator
 
 
 def step_count(diagram: Diagram) -> int:

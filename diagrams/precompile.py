@@ -20,7 +20,7 @@ from numba import typeof
 
 from slipsim.blocks._compiled_only import compiled_copy, in_cache
 from slipsim.diagrams._calls import KERNEL_SIGNATURE
-from slipsim.diagrams.engine import integrator_signature, simulate
+from slipsim.diagrams.engine import integrator_signature, link_integrator, simulate
 from slipsim.diagrams.integrators import integrate_explicit, integrate_ros
 from slipsim.diagrams.loop import run_chunk
 from slipsim.diagrams.model import Diagram
@@ -36,7 +36,7 @@ class Precompiled:
     source: str
     kernels: int  # distinct block kernels the diagram links
     compiled: tuple[str, ...]  # those that were not in the cache (module.function)
-    loop: bool  # the run loop was not in the cache
+    loop: bool  # the run loop was not in the cache (all of these are now)
     integrators: tuple[str, ...]  # integrators that were not ("explicit", "Rosenbrock")
     seconds: float  # wall time of the compile (and the one-step run)
 
@@ -55,6 +55,12 @@ def _missing(diagram: Diagram) -> tuple[list, bool, list[str]]:
     return kernels, loop, integrators
 
 
+def _link_stiff(diagram: Diagram) -> None:
+    plan, s = build_plan(diagram), settings(diagram)
+    sig, work = new_signals(plan), new_work(plan, diagram, (1, 1))
+    link_integrator(1, link(plan, np.zeros(1, dtype=np.int64), resolve=False), sig, work, s)
+
+
 def precompile(diagram: Diagram, *, progress: bool = False) -> Precompiled:
     """Compile (or find in the cache) every piece of code a run of ``diagram`` links.
 
@@ -63,6 +69,8 @@ def precompile(diagram: Diagram, *, progress: bool = False) -> Precompiled:
     diagram : Diagram
         A validated diagram (:func:`slipsim.diagrams.load`); its parameter values
         do not matter (the code depends on its block types and solver only).
+        What a run at the real rates links (``simulate(continuous=True)``
+        links other kernels and is not warmed).
     progress : bool
         Show the compile phase on stderr, as :func:`~slipsim.diagrams.simulate` does.
 
@@ -79,7 +87,11 @@ def precompile(diagram: Diagram, *, progress: bool = False) -> Precompiled:
     """
     kernels, loop, integrators = _missing(diagram)
     t = time.perf_counter()
-    simulate(diagram, duration=diagram.base_step, progress=progress)
+    try:
+        simulate(diagram, duration=diagram.base_step, progress=progress)
+    finally:  # (a failure at t = 0 comes after every compile)
+        if "Rosenbrock" in integrators:  # one step seldom takes it, and without a second process
+            _link_stiff(diagram)         # (not Linux, or it failed) nothing compiled it
     names = tuple(f"{f.py_func.__module__}.{f.py_func.__qualname__}" for f in kernels)
     return Precompiled(str(diagram.source), len(kernels_of(build_plan(diagram))), names, loop, tuple(integrators),
                        time.perf_counter() - t)

@@ -212,3 +212,68 @@ def test_interpreted_is_the_same_function_run_by_python():
                     v = g(float(fn), float(ct), pc)
                 assert v == pytest.approx(f(float(fn), float(ct), pc), rel=1e-13, abs=0.0)
         assert compiled == []
+
+
+_USER_HELPERS = r"""
+import json
+import numpy as np
+from numba import njit
+from numba.core.runtime import rtsys
+from slipsim.blocks import _compiled_only as co
+from slipsim.diagrams._calls import KERNEL_SIGNATURE, call_kernel, kernel_address
+
+@njit
+def ident(a):  # lean-compilable: returns its argument
+    return a
+
+@njit
+def fresh(u):  # allocates
+    b = np.empty(3)
+    b[:] = u[0]
+    return b
+
+@njit
+def out(t, x, u, p, y):
+    y[0] = ident(u)[0] + fresh(u)[1] + t
+
+@njit
+def many(addr, n, x, u, p, y):
+    for _ in range(n):
+        call_kernel(addr, 0.0, x, u, p, y)
+
+@njit
+def user(n):  # ordinary numba code, with the runtime, through the same helper
+    s = 0.0
+    for i in range(n):
+        s += ident(np.arange(3.0) + i)[0]
+    return s
+
+fresh(np.ones(1))  # compiled from Python first, with the runtime
+addr = kernel_address(out)
+x, u, p, y = np.zeros(0), np.array([3.0]), np.zeros(0), np.zeros(1)
+many(addr, 1, x, u, p, y)
+s0 = rtsys.get_allocation_stats()
+many(addr, 200, x, u, p, y)
+s1 = rtsys.get_allocation_stats()
+print(json.dumps({"lean_safe": co.lean_safe(out), "y": y[0], "alloc": s1.alloc - s0.alloc, "free": s1.free - s0.free,
+                  "runtime_copy": co.compiled_copy(out, KERNEL_SIGNATURE.args) is co.linkable(out, nrt=True),
+                  "user": user(100)}))
+"""
+
+
+def test_a_user_helper_keeps_the_kernel_on_the_runtime(tmp_path):
+    """numba compiles a callee that does not state _nrt with its caller's, and keeps one version
+    per signature: a kernel calling a user's @njit helper is never compiled lean (the helper would
+    be compiled lean for every caller, or its runtime version leak in a lean kernel). Counted by
+    numba's allocation statistics (NUMBA_NRT_STATS), in a fresh cache."""
+    env = dict(os.environ, SLIPSIM_CACHE_DIR=str(tmp_path / "c"), NUMBA_NRT_STATS="1")
+    out = subprocess.run([sys.executable, "-c", _USER_HELPERS], env=env, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert not r["lean_safe"] and r["runtime_copy"] and r["y"] == 6.0 and r["user"] == 4950.0
+    assert r["alloc"] >= 200 and r["alloc"] == r["free"]  # the helper allocates each call; nothing leaks
+
+
+def test_slipsim_kernels_calling_only_slipsim_helpers_are_lean_safe():
+    for _, f, _ in _kernels("paper/exp4_can_empty"):
+        assert co.lean_safe(f), f.py_func.__qualname__

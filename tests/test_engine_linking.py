@@ -175,14 +175,17 @@ def test_a_fresh_compile_specialises_no_function_on_constants(tmp_path):
         from numba.core.registry import CPUDispatcher
         import numpy as np
         from slipsim import diagrams
-        from slipsim.diagrams import loop, plan as P
+        from slipsim.diagrams import engine, integrators, loop, plan as P
         d = diagrams.load("slip_avoidance").replace(duration=0.01)
         plan = P.build_plan(d)  # compiled here, not in simulate()'s second process
         s, sig = P.settings(d), P.new_signals(plan)
         work = P.new_work(plan, d, (s.nsteps // s.log_every + 1, len(d.log)))
         lay = P.link(plan, np.array([plan.y_index[n] for n in d.log], dtype=np.int64))
-        loop.run_chunk(0, s.nsteps + 1, lay, sig, work, s)
+        engine.link_integrator(1, lay, sig, work, s)  # both integrators compiled here too
+        code, _ = engine.run(lay, sig, work, s)  # links the explicit one
+        assert code == 0 and lay.fint[0] != 0 and lay.fint[1] != 0
         assert len(loop.run_chunk.overloads) == 1
+        assert len(integrators.integrate_explicit.overloads) == len(integrators.integrate_ros.overloads) == 1
         many = []
         for name, m in list(sys.modules.items()):
             if name.startswith(("slipsim.diagrams", "slipsim.blocks.paper.contact")):

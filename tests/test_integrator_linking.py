@@ -1,7 +1,7 @@
 """The loop's integrators are linked by address, the stiff one when a run first needs it.
 
 A run whose Rosenbrock integrator is not linked when a base step first needs it
-stops there (loop.STIFF_UNLINKED), engine.run links it and resumes that step; the
+stops there (loop.INTEGRATOR_UNLINKED), engine.run links it and resumes that step; the
 result must be bit for bit that of a run with it linked from the start, whatever
 the step (generated loads, noise on and off, every solver mode).
 """
@@ -64,10 +64,10 @@ def test_a_run_that_never_needs_it_never_links_it():
     assert code == 0 and stats[4] == 0 and ros == 0
 
 
-def test_exp1_switches_to_it_after_the_start():
-    """The case the resume exists for: the first stiff step comes mid-run (not at step 0)."""
+def test_exp1_through_engine_run_is_bit_identical():
+    """engine.run's own stop, link and resume on exp. 1 (440 stiff base steps)."""
     d = diagrams.load("paper/exp1_big_resin")
-    assert loop.STIFF_UNLINKED not in (1, 2, 3, 4)
+    assert loop.INTEGRATOR_UNLINKED not in (1, 2, 3, 4)
     assert _check_same(d) > 0
 
 
@@ -75,3 +75,39 @@ def test_exp1_switches_to_it_after_the_start():
 def test_linking_midway_over_generated_cases():
     for d in _cases(18, 2026):
         _check_same(d)
+
+
+def test_a_layout_straight_from_link_stops_instead_of_calling_address_zero():
+    """plan.link leaves both integrator addresses 0: run_chunk called directly stops at the
+    first continuous step with INTEGRATOR_UNLINKED (no call of address 0), and resumes
+    bit for bit once linked."""
+    d = diagrams.load("paper/exp1_big_resin").replace(duration=0.5)
+    plan, s = build_plan(d), settings(d)
+    sig = new_signals(plan)
+    work = new_work(plan, d, (s.nsteps // s.log_every + 1, len(d.log)))
+    lay = link(plan, np.array([plan.y_index[n] for n in d.log], dtype=np.int64))
+    assert list(lay.fint) == [0, 0]
+    code = loop.run_chunk(0, s.nsteps + 1, lay, sig, work, s)
+    assert code == loop.INTEGRATOR_UNLINKED and work.fail[0] == 0 and work.method[5] == 1
+    engine.link_integrator(0, lay, sig, work, s)
+    engine.link_integrator(1, lay, sig, work, s)
+    assert loop.run_chunk(int(work.fail[0]), s.nsteps + 1, lay, sig, work, s) == 0
+    assert np.array_equal(work.LOG, _run(d, True)[1], equal_nan=True)
+
+
+def test_the_stiff_stop_comes_mid_run_and_resumes_there():
+    """Driven by hand: exp. 1 stops for the Rosenbrock integrator at a step after the start
+    (the explicit attempt already made), and the resumed run equals the eagerly linked one."""
+    d = diagrams.load("paper/exp1_big_resin")
+    plan, s = build_plan(d), settings(d)
+    sig = new_signals(plan)
+    work = new_work(plan, d, (s.nsteps // s.log_every + 1, len(d.log)))
+    lay = link(plan, np.array([plan.y_index[n] for n in d.log], dtype=np.int64))
+    engine.link_integrator(0, lay, sig, work, s)
+    assert loop.run_chunk(0, s.nsteps + 1, lay, sig, work, s) == loop.INTEGRATOR_UNLINKED
+    k = int(work.fail[0])
+    assert k > 0 and work.method[3] == work.method[2]  # mid-run, after the explicit attempt switched
+    engine.link_integrator(1, lay, sig, work, s)
+    assert loop.run_chunk(k, s.nsteps + 1, lay, sig, work, s) == 0
+    _, log, stats, x, _ = _run(d, True)
+    assert np.array_equal(work.LOG, log, equal_nan=True) and np.array_equal(work.stats, stats)

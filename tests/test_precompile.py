@@ -59,3 +59,30 @@ def test_a_new_process_after_warm_compiles_nothing(tmp_path):
     # a diagram sharing its block types: only its own new kernels are missing
     other = _probe("paper/exp1_big_resin", env)
     assert not other["loop"] and other["integrators"] == [] and len(other["compiled"]) < other["kernels"]
+
+
+_NO_FORK = r"""
+import json, sys
+from numba import typeof
+import numpy as np
+from slipsim import diagrams
+from slipsim.diagrams import engine, warmup, plan as P
+from slipsim.diagrams.integrators import integrate_ros
+from slipsim.diagrams.precompile import precompile
+warmup.start = lambda *a, **k: None  # no second process (not Linux, or it failed)
+d = diagrams.load("paper/exp4_can_full")
+r = precompile(d)
+plan, s = P.build_plan(d), P.settings(d)
+sig, work = P.new_signals(plan), P.new_work(plan, d, (1, 1))
+isig = engine.integrator_signature(P.link(plan, np.zeros(1, dtype=np.int64), resolve=False), sig, work, s)
+print(json.dumps({"reported": list(r.integrators), "ros_cached": warmup.in_cache(integrate_ros, isig)}))
+"""
+
+
+@pytest.mark.slow
+def test_warm_compiles_the_stiff_integrator_without_a_second_process(tmp_path):
+    env = dict(os.environ, SLIPSIM_CACHE_DIR=str(tmp_path / "cache"))
+    out = subprocess.run([sys.executable, "-c", _NO_FORK], env=env, capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr[-2000:]
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert r == {"reported": ["explicit", "Rosenbrock"], "ros_cached": True}

@@ -41,15 +41,22 @@ def _reasons(report) -> str:
 
 def _warm(names: list[str]) -> int:
     from slipsim import diagrams
+    from slipsim.diagrams.engine import SimulationError
     from slipsim.diagrams.precompile import precompile
 
     failed = 0
     for name in names or diagrams.list_shipped():
+        note = ""
         try:
             r = precompile(diagrams.load(name))
-        except (OSError, ValueError, RuntimeError) as exc:  # a diagram that does not load or run: say so, go on
-            print(f"{name}: not warmed: {exc}")
+        except SimulationError as exc:  # its first step failed: everything was compiled by then
+            r, note = None, f" (its first step failed: {exc})"
+        except Exception as exc:  # noqa: BLE001 (a diagram that does not load or compile: say so, go on)
+            print(f"{name}: not warmed: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
             failed += 1
+            continue
+        if r is None:
+            print(f"{name}: compiled{note}")
             continue
         what = [f"{len(r.compiled)} of {r.kernels} kernels"] + (["the run loop"] if r.loop else []) + \
             [f"the {i} integrator" for i in r.integrators]
@@ -63,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.diagrams and args.action != "warm":
         raise SystemExit(f"slipsim cache {args.action}: takes no diagram (only warm does)")
+    if args.action in ("warm", "clear") and args.max_mb is not None:
+        raise SystemExit(f"slipsim cache {args.action}: --max-mb is for info and prune")
     if args.action == "warm":
         return _warm(args.diagrams)
 
