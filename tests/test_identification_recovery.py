@@ -140,3 +140,103 @@ def test_recovery_from_the_data_own_guess(seed):
     err = {k: res.params[k] / truth[k] - 1.0 for k in PARAM_NAMES}
     assert all(abs(err[k]) < 0.05 for k in ("mu", "beta_a", "sigma0", "delta", "gamma")), (truth, err)
     assert math.isfinite(res.grad_norm)
+
+
+def _truth_far(rng):
+    """A contact the single-manoeuvre rule guessed badly (truth B of the recovery table and around it:
+    γ near 1/3, Table-2-like β_A): γ 0.25..0.32, β_A 1.5e7..6e7."""
+    return {"mu": float(rng.uniform(0.5, 1.0)), "beta_a": float(10 ** rng.uniform(7.2, 7.8)),
+            "sigma0": float(10 ** rng.uniform(1.0, 1.5)), "sigma_z": float(10 ** rng.uniform(-1.5, -1.0)),
+            "delta": float(rng.uniform(1.3e-3, 2.5e-3)), "gamma": float(rng.uniform(0.25, 0.32))}
+
+
+@pytest.mark.parametrize("seed, noise, n", [(51, False, 60), pytest.param(52, True, 240, marks=pytest.mark.slow),
+                                            pytest.param(53, False, 60, marks=pytest.mark.slow),
+                                            pytest.param(54, True, 240, marks=pytest.mark.slow)])
+def test_initial_guess_reads_gamma_and_mu_delta_off_the_twists(seed, noise, n):
+    """γ and μ δ from the twists' dry torque across f_n (4), (18), μ from the near-translations: on a
+    noiseless campaign γ within 0.01 and μ δ within 2 %; with noise (more manoeuvres: γ's s.e. is ~0.06
+    on 25 noisy twists, and the noise biases it by up to ~0.1: README) γ within 0.1 and μ δ within 25 %.
+    Before (γ = 1/6, δ from two slopes), noiseless truth B started the fit at δ 2.6x, β_A 10x off."""
+    from slipsim.analysis.paper.initial_guess import _dry_levels
+
+    truth = _truth_far(np.random.default_rng(seed))
+    c = synthetic_campaign(n, seed=seed, truth=truth, noise=noise, twist_fraction=0.4, f_n_range=(1.0, 8.0))
+    dry = _dry_levels(c, 1.5)
+    assert dry is not None and dry["twists"] >= 10
+    tol_g, tol_md, tol_mu = (0.1, 0.25, 0.1) if noise else (0.01, 0.02, 0.05)
+    assert abs(dry["gamma"] - truth["gamma"]) < tol_g, (truth, dry)
+    assert abs(dry["mu_delta"] / (truth["mu"] * truth["delta"]) - 1.0) < tol_md, (truth, dry)
+    assert abs(dry["mu"] / truth["mu"] - 1.0) < tol_mu, (truth, dry)
+    p = initial_guess(c)["params"]
+    assert abs(p["delta"] / truth["delta"] - 1.0) < tol_md + tol_mu
+    if not noise:  # one rotational slope: with noise it can be decades off (the multi-start's grid is there for it)
+        assert 1 / 2 < p["beta_a"] / truth["beta_a"] < 2
+
+
+def test_initial_guess_without_twists_falls_back_to_the_pair_rule():
+    """No twists (twist_fraction 0, ramps only): γ = 1/6 and δ from the two slopes, as before."""
+    c = synthetic_campaign(12, seed=3, noise=False, kinds="ramp", twist_fraction=0.0, f_n_range=(1.0, 8.0))
+    ig = initial_guess(c)
+    assert ig["twists"] is None or ig["twists"]["twists"] >= 10
+    if ig["twists"] is None:
+        assert ig["params"]["gamma"] == pytest.approx(1 / 6)
+        assert "slopes" in ig["notes"]["delta"]
+
+
+@pytest.mark.slow
+def test_noiseless_truth_b_recovers_from_the_data_own_guess():
+    """The defect of round 5: noiseless truth B (μ 0.8, β_A 2e7, σ0 30, σ_z 0.1, δ 1.5e-3, γ 0.3) fitted from
+    the data's own guess ended at μ +49 %, β_A and γ at their bounds. Now: all six within 2 % on 300 manoeuvres."""
+    truth = {"mu": 0.8, "beta_a": 2e7, "sigma0": 30.0, "sigma_z": 0.1, "delta": 1.5e-3, "gamma": 0.3}
+    c = synthetic_campaign(300, seed=0, truth=truth, noise=False)
+    cost = FrictionCost(c)
+    g = initial_guess(c, c_tilde_max=cost.c_tilde_max)["params"]
+    sub = cost.on(c.subset(np.unique(np.linspace(0, c.n_manoeuvres - 1, 60).round().astype(np.int64))))
+    g = multistart_guess(sub, refine_guess(sub, g)["params"], manoeuvres=60)["params"]
+    res = identify_in_stages(cost, g, stage_manoeuvres=150, maxiter=40)
+    err = {k: res.params[k] / truth[k] - 1.0 for k in PARAM_NAMES}
+    assert all(abs(err[k]) < 0.02 for k in PARAM_NAMES), err
+
+
+@pytest.fixture(scope="module", params=[61, pytest.param(62, marks=pytest.mark.slow), pytest.param(63, marks=pytest.mark.slow)])
+def twisty(request):
+    """Noise on, half of 100 manoeuvres pure twists (~55), a truth from _truth_far."""
+    truth = _truth_far(np.random.default_rng(request.param))
+    return truth, synthetic_campaign(100, seed=request.param, truth=truth, twist_fraction=0.5, f_n_range=(1.0, 8.0))
+
+
+def test_twist_refit_of_sigma_z_jointly_with_what_g_depends_on(twisty):
+    """σ_z on the pure twists (~55, noise on): from the truth with σ_z 100x low the grid start brings it back
+    within 8 %; with δ 3 % low (the others at the truth) σ_z alone follows g's error (a gain of 3-17 here:
+    off by > 8 %), refitted jointly with (δ, σ0), what g and the bristle rate σ0|ω|z/g depend on there, δ
+    comes back within 1 % and σ_z within 6 %, closer than alone."""
+    from slipsim.analysis.paper.identification import refit_sigma_z_on_twists
+
+    truth, c = twisty
+    cost = FrictionCost(c)
+    r = refit_sigma_z_on_twists(cost, dict(truth, sigma_z=truth["sigma_z"] / 100.0))
+    assert r is not None and r["manoeuvres"] >= 10
+    assert abs(r["sigma_z"] / truth["sigma_z"] - 1.0) < 0.08, r
+    off = dict(truth, delta=truth["delta"] * 0.97)
+    alone = refit_sigma_z_on_twists(cost, off)
+    joint = refit_sigma_z_on_twists(cost, off, jointly=("delta", "sigma0"))
+    assert set(joint["jointly"]) == {"delta", "sigma0"}
+    assert abs(joint["jointly"]["delta"] / truth["delta"] - 1.0) < 0.01, joint
+    e_alone, e_joint = (abs(x["sigma_z"] / truth["sigma_z"] - 1.0) for x in (alone, joint))
+    assert e_alone > 0.08 and e_joint < 0.06 and e_joint < 0.5 * e_alone, (alone, joint)
+    for bad in (("sigma_z",), ("zeta",)):
+        with pytest.raises(ValueError, match="jointly") as e:
+            refit_sigma_z_on_twists(cost, truth, jointly=bad)
+        assert "\n" not in str(e.value)
+
+
+def test_cli_twist_jointly_is_checked_before_work(tmp_path, capsys):
+    from slipsim.cli import main
+
+    data = tmp_path / "c.csv"
+    data.write_text("t,manoeuvre,f_n,f_t,tau,omega\n0,0,1,0,0,0\n0.002,0,1,0,0,0\n", encoding="utf-8")
+    assert main(["identify", str(data), "-o", str(tmp_path / "id"), "--twist-jointly", "delta,zeta"]) == 2
+    err = capsys.readouterr().err
+    assert "--twist-jointly" in err and "zeta" in err and err.count("\n") == 1
+    assert not (tmp_path / "id").exists()

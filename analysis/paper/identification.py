@@ -589,17 +589,29 @@ def twist_manoeuvres(cost: ObserverCost, params: dict[str, float], *, c_tilde_tw
 
 
 def refit_sigma_z_on_twists(cost: ObserverCost, params: dict[str, float], *, min_manoeuvres: int = 10,
-                            maxiter: int = 20, progress: Callable[[str], None] | None = None) -> dict[str, Any] | None:
-    """σ_z alone fitted on the pure twists (:func:`twist_manoeuvres`), the other parameters at ``params``.
+                            maxiter: int = 20, jointly: tuple[str, ...] = (),
+                            progress: Callable[[str], None] | None = None) -> dict[str, Any] | None:
+    """σ_z fitted on the pure twists (:func:`twist_manoeuvres`), the other parameters at ``params``
+    except those named in ``jointly``, which are refitted with it there (within a factor 2).
 
     Why: σ_z multiplies ż = ω − σ0|ω|z/g − r(|z| − g/σ0)⁺, which while sliding is the small
     difference of large terms, so an error ε of g (18) gives σ_z ż ≈ σ_z (σ0|ω|/g + r) ε g/σ0;
     sensor noise on the CoR c~ (through g) is such an error, and the fit shrinks σ_z to damp it
     (−9…−38 % on all manoeuvres). On a twist c~ = 0, where ∂g/∂c~ = 0: the noise of c~ does
-    not reach g, and σ_z comes out within 1–2 % (README, 'Real sliding data'). Returns None
-    when fewer than ``min_manoeuvres`` twists are found, else ``{"sigma_z", "manoeuvres",
-    "before", "fisher_se", "message"}``.
+    not reach g, and σ_z comes out within 1–2 % with the other parameters at the truth. At
+    the fitted others σ_z follows their error of g with a relative gain of 10–25; on a twist
+    g = τ_max = μ ζ δ f_n^(1+γ) (4), so ``jointly`` = ("delta",) lets the twists set the
+    product μ δ (and σ1 through ρ = δ f_n^γ) that σ_z is read against. Only σ_z is meant to
+    be taken over (the jointly refitted values are returned for inspection: the twists see
+    μ δ, not μ and δ apart). Returns None when fewer than ``min_manoeuvres`` twists are found,
+    else ``{"sigma_z", "manoeuvres", "before", "fisher_se", "message", "jointly"}``
+    (``jointly``: name -> refitted value).
     """
+    jointly = tuple(jointly)
+    bad = [k for k in jointly if k not in PARAM_NAMES or k == "sigma_z"]
+    if bad:
+        raise ValueError(f"refit_sigma_z_on_twists: parameter 'jointly' must name some of "
+                         f"{', '.join(k for k in PARAM_NAMES if k != 'sigma_z')}, got {', '.join(map(str, bad))}")
     idx = twist_manoeuvres(cost, params)
     if idx.size < min_manoeuvres:
         if progress:
@@ -607,15 +619,25 @@ def refit_sigma_z_on_twists(cost: ObserverCost, params: dict[str, float], *, min
                      f"{min_manoeuvres}); sigma_z stays from all manoeuvres")
         return None
     sub = cost.on(cost.campaign.subset(idx))
+    # σ_z of all manoeuvres can sit decades low (a flat, biased direction there; a guess at the edge of its
+    # grid): start the twists' fit from the best of a log grid over ±2 decades, bounds ±3 decades around it
     lo, hi = PHYSICAL_BOUNDS["sigma_z"]
-    r = identify(sub, params, free=("sigma_z",), maxiter=maxiter,
-                 bounds={"sigma_z": (max(lo, params["sigma_z"] / 100.0), min(hi, params["sigma_z"] * 100.0))})
-    se = gauss_newton_summary(sub, r.params, names=("sigma_z",))["relative_std_error"]["sigma_z"]
+    grid = np.unique(np.clip(params["sigma_z"] * np.logspace(-2.0, 2.0, 9), lo, hi))
+    start = dict(params, sigma_z=float(grid[int(np.argmin([sub(dict(params, sigma_z=float(v))) for v in grid]))]))
+    bounds = {"sigma_z": (max(lo, start["sigma_z"] / 1e3), min(hi, start["sigma_z"] * 1e3))}
+    for k in jointly:
+        lo, hi = PHYSICAL_BOUNDS[k]
+        bounds[k] = (max(lo, params[k] / 2.0), min(hi, params[k] * 2.0))
+    free = ("sigma_z",) + jointly
+    r = identify(sub, start, free=free, maxiter=maxiter, bounds=bounds)
+    se = gauss_newton_summary(sub, r.params, names=free)["relative_std_error"]["sigma_z"]
     if progress:
-        progress(f"sigma_z on {idx.size} pure twists: {params['sigma_z']:.4g} -> {r.params['sigma_z']:.4g} "
-                 f"(Fisher s.e. {100 * se:.1f} %); {r.message.split(';')[0]}")
+        also = "".join(f", {k} {params[k]:.4g} -> {r.params[k]:.4g}" for k in jointly)
+        progress(f"sigma_z on {idx.size} pure twists{' jointly with ' + ', '.join(jointly) if jointly else ''}: "
+                 f"{params['sigma_z']:.4g} -> {r.params['sigma_z']:.4g} (Fisher s.e. {100 * se:.1f} %){also}; "
+                 f"{r.message.split(';')[0]}")
     return {"sigma_z": r.params["sigma_z"], "manoeuvres": int(idx.size), "before": params["sigma_z"],
-            "fisher_se": se, "message": r.message}
+            "fisher_se": se, "message": r.message, "jointly": {k: r.params[k] for k in jointly}}
 
 
 #: ... or when the Newton step slope/curvature along every parameter is below this (0.1 % in ln P).

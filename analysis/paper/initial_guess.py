@@ -2,10 +2,11 @@
 
 Three steps, each cheap against the fit itself:
 
-* :func:`initial_guess` reads rough values from two single manoeuvres (the paper's
+* :func:`initial_guess` reads γ and μ δ from the dry friction torque of the pure
+  twists across f_n, and rough values from two single manoeuvres (the paper's
   initial guess, §4): a near-pure twist and a near-translation in the upper half of
-  f_n, their sliding lines (β_A, δ), a stick phase (σ0, σ_z) and μ along a
-  two-manoeuvre cost.
+  f_n, their sliding lines (β_A; δ when there are no twists), a stick phase (σ0, σ_z)
+  and μ along a two-manoeuvre cost.
 * :func:`refine_guess` moves (σ0, σ_z) to the lowest cost on a joint log grid
   (one stick phase confounds them; σ_z can come out decades off).
 * :func:`multistart_guess` starts from a log grid of (β_A, σ0, σ_z) around that
@@ -44,7 +45,8 @@ def _sliding_ramp(c: Campaign, j: int):
 
 def _pick_manoeuvres(c: Campaign) -> tuple[int, int]:
     """(rotational, translational): among the manoeuvres sliding clearly with f_n in the upper
-    half, the largest and the smallest median |τ|/|f_t| while sliding."""
+    half, the largest and the smallest median |τ|/|f_t| while sliding (the rotational one with a
+    rising |τ| line: a noisy short ramp can fall, and its slope then gives β_A at its bound)."""
     ratios = np.full(c.n_manoeuvres, np.nan)
     fns = np.zeros(c.n_manoeuvres)
     for j in range(c.n_manoeuvres):
@@ -57,7 +59,9 @@ def _pick_manoeuvres(c: Campaign) -> tuple[int, int]:
     if ok.size == 0:
         raise ValueError(f"{c.source}: no manoeuvre slides clearly (|omega| never well above 0); cannot guess")
     strong = ok[fns[ok] >= np.median(fns[ok])]
-    return int(strong[np.argmax(ratios[strong])]), int(strong[np.argmin(ratios[strong])])
+    by_ratio = strong[np.argsort(-ratios[strong])]
+    rising = [j for j in by_ratio[:20] if _sliding_line(c, int(j), c.tau)[1] > 0]
+    return int(rising[0] if rising else by_ratio[0]), int(strong[np.argmin(ratios[strong])])
 
 
 def _sliding_line(c: Campaign, j: int, signal: np.ndarray) -> tuple[float, float, float]:
@@ -106,52 +110,166 @@ def _stick_phase(c: Campaign, j: int, a_t: float, sigma1: float, notes: dict) ->
     return sz / 0.1, sz
 
 
+def _weighted_line(x: np.ndarray, y: np.ndarray, w: np.ndarray, passes: int = 5) -> tuple[np.ndarray, float, int]:
+    """(coefficients (a, b) of y = a + b x, standard error of b, points kept): weighted least squares,
+    points beyond 3 robust deviations of the weighted residual dropped and the fit repeated."""
+    keep = np.isfinite(y) & (w > 0)
+    coef, se = np.array([np.nan, np.nan]), math.inf
+    for _ in range(passes):
+        if keep.sum() < 3:
+            return coef, math.inf, int(keep.sum())
+        sw = np.sqrt(w[keep])
+        X = np.column_stack([np.ones(keep.sum()), x[keep]])
+        coef, *_ = np.linalg.lstsq(X * sw[:, None], y[keep] * sw, rcond=None)
+        r = (y - coef[0] - coef[1] * x) * np.sqrt(w)
+        mad = 1.4826 * float(np.median(np.abs(r[keep])))
+        keep = np.isfinite(y) & (w > 0) & (np.abs(r) <= 3.0 * mad)
+    X = np.column_stack([np.ones(keep.sum()), x[keep]])
+    try:
+        se = mad * math.sqrt(float(np.linalg.inv((X * w[keep][:, None]).T @ X)[1, 1]))
+    except np.linalg.LinAlgError:
+        pass
+    return coef, se, int(keep.sum())
+
+
+def _sliding_lines(c: Campaign) -> dict[str, np.ndarray]:
+    """Per clearly sliding manoeuvre: median f_n (N), the sliding lines' intercepts and slopes of
+    |τ| and |f_t| against |ω| (:func:`_sliding_ramp`), the intercept's standard error of |τ|, and
+    the medians of |f_t|/f_n and |τ|/|f_t| while sliding."""
+    rows = []
+    for j in range(c.n_manoeuvres):
+        s, w, sl, k = _sliding_ramp(c, j)
+        if w.size < 20 or w[k] <= 0 or sl.sum() < 10:
+            continue
+        fn = float(np.median(c.f_n[s][sl]))
+        A = np.column_stack([np.ones(sl.sum()), w[sl]])
+        # τ signed by ω (friction follows the slide): noise cannot bias it up as it would |τ|
+        tq, ft = c.tau[s][sl] * np.sign(c.omega[s][sl]), np.abs(c.f_t[s][sl])
+        (a_t, b_t), *_ = np.linalg.lstsq(A, tq, rcond=None)
+        (a_f, b_f), *_ = np.linalg.lstsq(A, ft, rcond=None)
+        res = tq - A @ np.array([a_t, b_t])
+        se_a = math.sqrt(float(res @ res) / max(sl.sum() - 2, 1) * float(np.linalg.inv(A.T @ A)[0, 0]))
+        rows.append((fn, a_t, b_t, se_a, a_f, b_f, float(np.median(ft)) / max(fn, 1e-12),
+                     float(np.median(np.abs(tq) / np.maximum(ft, 1e-12)))))
+    names = ("f_n", "a_tau", "b_tau", "se_a_tau", "a_f", "b_f", "f_ratio", "tau_ratio")
+    return {k: np.array(v, dtype=float) for k, v in zip(names, zip(*rows))} if rows else {}
+
+
+def _dry_levels(c: Campaign, c_tilde_max: float) -> dict[str, Any] | None:
+    """γ, μ δ from the dry friction torque of the (near-)pure twists across f_n and μ from the
+    near-translations' dry force, or None.
+
+    On a twist (c~ = 0) the sliding line's intercept is g(f_n, 0) = τ*(0) τ_max (18), with
+    τ_max = μ ζ δ f_n^(γ+1) (4): ln a = ln(τ*(0) μ ζ δ) + (1 + γ) ln f_n over the twists of
+    the campaign gives γ (which no single manoeuvre shows) and μ δ. Twists: median |f_t|/f_n
+    while sliding below 5 % of its 90th percentile over the manoeuvres (no parameter needed).
+    Each intercept is weighted by its own precision (a fast ramp has few sliding samples);
+    lines that do not rise and outliers are dropped. μ: the median over the 10 % of the
+    manoeuvres with the smallest |τ|/|f_t| (at least 5) of their |f_t| intercept
+    f*(c~m) μ f_n (3), (5), the CoR taken at the estimator's saturation c~m, as for their
+    slope in :func:`initial_guess`. The wrench is low-passed at 20 Hz first (as the friction
+    criterion's). None with fewer than 10 usable twists or f_n spanning less than a factor 1.5.
+    """
+    from slipsim.analysis.paper.identification import prefilter
+    from slipsim.blocks.paper.contact import ls_functions, max_torque
+
+    L = _sliding_lines(prefilter(c, 20.0))
+    if not L:
+        return None
+    fn, a = L["f_n"], L["a_tau"]
+    # a sliding line rises (σ1 > 0): a falling one is a ramp too short for its noise
+    twist = (L["f_ratio"] < 0.05 * np.percentile(L["f_ratio"], 90)) & (a > 0) & (L["b_tau"] > 0) & (fn > 0)
+    if twist.sum() < 10 or fn[twist].max() < 1.5 * fn[twist].min():
+        return None
+    coef, se_g, n = _weighted_line(np.log(fn[twist]), np.log(a[twist]),
+                                   (a[twist] / np.maximum(L["se_a_tau"][twist], 1e-300)) ** 2)
+    if n < 10 or not np.all(np.isfinite(coef)):
+        return None
+    zeta = contact_params().zeta
+    unit = float(ls_functions(0.0, zeta=zeta)[1]) * float(max_torque(1.0, contact_params(mu=1.0, delta=1.0, zeta=zeta)))
+    ok = np.flatnonzero((L["a_f"] > 0) & (L["b_f"] > 0) & (fn > 0))
+    tr = ok[np.argsort(L["tau_ratio"][ok])[: max(5, ok.size // 10)]]
+    mu = float(np.median(L["a_f"][tr] / fn[tr])) / float(ls_functions(c_tilde_max, zeta=zeta)[0]) if tr.size else math.nan
+    return {"gamma": float(coef[1]) - 1.0, "mu_delta": math.exp(float(coef[0])) / unit, "twists": n,
+            "gamma_se": se_g, "f_n": (float(fn[twist].min()), float(fn[twist].max())), "mu": mu,
+            "translations": int(tr.size)}
+
+
 def initial_guess(campaign: Campaign, *, c_tilde_max: float = 1.5, zeta: float | None = None,
                   cost_options: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Rough parameters from two single manoeuvres (the paper's initial guess, §4).
+    """Rough parameters from the twists' dry friction and two single manoeuvres (the paper's initial guess, §4).
 
+    * γ and μ δ: the dry friction torque of the pure twists across f_n
+      (:func:`_dry_levels`); without enough twists γ = 1/6 (the middle of (0, 1/3))
+      and δ from the ratio of two sliding slopes, below.
     * The rotational and translational manoeuvres: :func:`_pick_manoeuvres`; their sliding
       lines |signal| = a + b|ω| (:func:`_sliding_line`; bristles settled, z = g/σ0).
-    * γ: one manoeuvre has one f_n, so γ is not seen; the middle of (0, 1/3), 1/6.
-    * Contact radius from the ratio of the slopes (17): rotational d|τ|/d|ω| = (π/2) ρ_r⁴ β_A,
-      translational d|f_t|/d|ω| = σ1(c~m)/c = π ρ_t³ β_A (c~m² + 1/2)/c~m, with
-      ρ_r/ρ_t = (f_n,r/f_n,t)^γ: ρ_t, then δ = ρ_t / f_n,t^γ and β_A from the rotational slope.
+    * Without the twists' μ δ: the contact radius from the ratio of the slopes (17):
+      rotational d|τ|/d|ω| = (π/2) ρ_r⁴ β_A, translational d|f_t|/d|ω| = σ1(c~m)/c =
+      π ρ_t³ β_A (c~m² + 1/2)/c~m, with ρ_r/ρ_t = (f_n,r/f_n,t)^γ: ρ_t, then δ = ρ_t / f_n,t^γ.
+      (One slope off by 1.5x, as a ramp's inertia and σ_z ż can make it, and a wrong γ put
+      δ 2.6x and β_A 10x off on a noiseless campaign: the fit then ended in another basin.)
+    * β_A from the rotational slope at ρ_r = δ f_n,r^γ.
     * σ0, σ_z: the rotational manoeuvre's stick phase (:func:`_stick_phase`); last resort
       the geometric middle of their bounds.
-    * μ: the minimum of the cost (32) of these two manoeuvres alone along μ (log grid 0.05..3).
+    * μ: with the twists, the near-translations' dry force (:func:`_dry_levels`), and
+      δ = μδ/μ; otherwise the minimum of the cost (32) of the two manoeuvres alone along μ
+      (log grid 0.05..3; along it the cost of a noisy pair can fall to the bound).
 
     Returns ``params`` (clipped into :data:`PHYSICAL_BOUNDS`), ``rotational``/``translational``
-    (manoeuvre indices) and ``notes`` (how each value was obtained). Raises ValueError when
-    no manoeuvre slides clearly.
+    (manoeuvre indices), ``twists`` (the dry-level fit or None) and ``notes`` (how each value
+    was obtained). Raises ValueError when no manoeuvre slides clearly.
     """
     zeta = float(contact_params().zeta if zeta is None else zeta)
     c = campaign
     j_rot, j_tr = _pick_manoeuvres(c)
-    notes = {"gamma": "middle of (0, 1/3): a single manoeuvre has a single f_n"}
-    gamma = 1.0 / 6.0
+    dry = _dry_levels(c, c_tilde_max)
     a_t, b_t, fn_r = _sliding_line(c, j_rot, c.tau)
     _, b_f, fn_t = _sliding_line(c, j_tr, c.f_t)
-    cm = c_tilde_max
-    rho_t = (b_t / b_f) * 2.0 * (cm * cm + 0.5) / cm / (fn_r / fn_t) ** (4 * gamma)
-    delta = rho_t / fn_t**gamma
     sigma1 = max(b_t, 1e-12)
-    beta_a = 2.0 * sigma1 / (math.pi * (delta * fn_r**gamma) ** 4)
-    notes["delta"] = (f"manoeuvres {j_rot} (rotational, f_n = {fn_r:.3g} N) and {j_tr} (translational, "
-                      f"f_n = {fn_t:.3g} N): ratio of the sliding slopes {b_t:.4g} N*m*s/rad, {b_f:.4g} N*s/rad "
-                      f"gives rho = {rho_t:.4g} m")
+    lo_g, hi_g = PHYSICAL_BOUNDS["gamma"]
+    if dry is not None:
+        gamma = min(max(dry["gamma"], lo_g), hi_g)
+        notes = {"gamma": (f"{dry['twists']} pure twists, f_n {dry['f_n'][0]:.3g}..{dry['f_n'][1]:.3g} N: dry torque "
+                           f"g(f_n, 0) = mu zeta delta f_n^(1+gamma) (4), (18) (gamma s.e. {dry['gamma_se']:.2g})")}
+        notes["delta"] = f"mu*delta = {dry['mu_delta']:.4g} m of the twists' dry torque, divided by mu"
+    else:
+        gamma = 1.0 / 6.0
+        notes = {"gamma": "middle of (0, 1/3): too few pure twists across f_n to see it"}
+        cm = c_tilde_max
+        rho_t = (b_t / b_f) * 2.0 * (cm * cm + 0.5) / cm / (fn_r / fn_t) ** (4 * gamma)
+        notes["delta"] = (f"manoeuvres {j_rot} (rotational, f_n = {fn_r:.3g} N) and {j_tr} (translational, "
+                          f"f_n = {fn_t:.3g} N): ratio of the sliding slopes {b_t:.4g} N*m*s/rad, {b_f:.4g} N*s/rad "
+                          f"gives rho = {rho_t:.4g} m")
     notes["beta_a"] = f"manoeuvre {j_rot}: slope d|tau|/d|omega| = (pi/2) rho^4 beta_A"
+
+    def contact_at(mu: float) -> dict[str, float]:
+        delta = dry["mu_delta"] / mu if dry is not None else rho_t / fn_t**gamma
+        return {"mu": mu, "delta": delta, "beta_a": 2.0 * sigma1 / (math.pi * (delta * fn_r**gamma) ** 4)}
+
     sigma0, sigma_z = _stick_phase(c, j_rot, a_t, sigma1, notes)
-    raw = {"mu": 0.5, "beta_a": beta_a, "sigma0": sigma0, "sigma_z": sigma_z, "delta": delta, "gamma": gamma}
-    params = {}
-    for k, v in raw.items():
-        lo, hi = PHYSICAL_BOUNDS[k]
-        params[k] = float(min(max(v, lo), hi)) if math.isfinite(v) else float(math.sqrt(lo * hi))
-    pair = ObserverCost(c.subset(sorted({j_rot, j_tr})), c_tilde_max=c_tilde_max, zeta=zeta, **(cost_options or {}))
-    grid = np.geomspace(PHYSICAL_BOUNDS["mu"][0], PHYSICAL_BOUNDS["mu"][1], 25)
-    vals = [pair({**params, "mu": float(m)}) for m in grid]
-    params["mu"] = float(grid[int(np.argmin(vals))])
-    notes["mu"] = f"manoeuvres {j_rot}, {j_tr}: minimum of their cost (32) along mu (25-point log grid)"
-    return {"params": params, "rotational": j_rot, "translational": j_tr, "notes": notes}
+    raw = {"mu": 0.5, "beta_a": 0.0, "sigma0": sigma0, "sigma_z": sigma_z, "delta": 0.0, "gamma": gamma}
+
+    def clipped(values: dict[str, float]) -> dict[str, float]:
+        out = {}
+        for k, v in values.items():
+            lo, hi = PHYSICAL_BOUNDS[k]
+            out[k] = float(min(max(v, lo), hi)) if math.isfinite(v) else float(math.sqrt(lo * hi))
+        return out
+
+    if dry is not None and math.isfinite(dry["mu"]) and dry["mu"] > 0:
+        params = clipped({**raw, **contact_at(dry["mu"])})
+        notes["mu"] = (f"{dry['translations']} near-translations (smallest |tau|/|f_t|): dry force f*(c~m) mu f_n "
+                       f"of their sliding lines")
+    else:
+        pair = ObserverCost(c.subset(sorted({j_rot, j_tr})), c_tilde_max=c_tilde_max, zeta=zeta, **(cost_options or {}))
+        grid = np.geomspace(PHYSICAL_BOUNDS["mu"][0], PHYSICAL_BOUNDS["mu"][1], 25)
+        candidates = [clipped({**raw, **contact_at(float(m))}) for m in grid]
+        vals = [pair(p) for p in candidates]
+        params = candidates[int(np.argmin(vals))]
+        notes["mu"] = (f"manoeuvres {j_rot}, {j_tr}: minimum of their cost (32) along mu (25-point log grid"
+                       + (", delta = mu*delta / mu, beta_a from the slope at each)" if dry is not None else ")"))
+    return {"params": params, "rotational": j_rot, "translational": j_tr, "twists": dry, "notes": notes}
 
 
 def refine_guess(cost: ObserverCost, guess: dict[str, float], *, decades: tuple[float, float] = (1.5, 3.0),

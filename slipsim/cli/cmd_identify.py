@@ -75,8 +75,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="initial guess: fits from a log grid of beta_a, sigma0, sigma_z on N evenly spread "
                              "manoeuvres, the best kept (default 60; 0 = off)")
     parser.add_argument("--no-twist-sigma-z", action="store_true",
-                        help="keep sigma_z of the all-manoeuvre fit (default: refit sigma_z alone on the pure twists, "
+                        help="keep sigma_z of the all-manoeuvre fit (default: refit sigma_z on the pure twists, "
                              "|c~| < 0.05 while sliding, where the CoR's noise does not reach g; README)")
+    parser.add_argument("--twist-jointly", default="delta,sigma0", metavar="NAMES",
+                        help="parameters refitted with sigma_z on the pure twists, comma-separated (default "
+                             "delta,sigma0: on a twist g = mu zeta delta f_n^(1+gamma) and the bristle rate sigma_z "
+                             "multiplies depends on sigma0/g; only sigma_z is taken over); 'none' = sigma_z alone")
     parser.add_argument("--c-tilde-max", type=number(0, low_open=True), default=None, help="CoR saturation |c~|, dimensionless (default: the CoR estimator's, 1.5)")
 
 
@@ -174,11 +178,24 @@ def run(args: argparse.Namespace) -> int:
     bad = [k for k in args.fix if k not in PARAM_NAMES]
     if bad:
         raise ValueError(f"--fix: unknown parameter(s) {', '.join(bad)} (known: {', '.join(PARAM_NAMES)})")
+    args.twist_jointly = _jointly(args.twist_jointly, PARAM_NAMES)
     final = check_out_dir(args.out)
     campaign = load_campaign(input_file(args.file))  # errors stay one line: progress starts after the read
     say(f"read {args.file}")
     with staged_dir(final, stale=("profiles.png",)) as out:
         return _identify(args, campaign, Path(out), final, say, t_all)
+
+
+def _jointly(text: str, names: tuple) -> tuple:
+    """--twist-jointly: 'none' or comma-separated parameter names other than sigma_z."""
+    if text.strip().lower() in ("", "none"):
+        return ()
+    got = tuple(k.strip() for k in text.split(",") if k.strip())
+    bad = [k for k in got if k not in names or k == "sigma_z"]
+    if bad:
+        raise ValueError(f"--twist-jointly: unknown or not allowed parameter(s) {', '.join(bad)} "
+                         f"(allowed: {', '.join(k for k in names if k != 'sigma_z')}, or none)")
+    return got
 
 
 def _criterion(args: argparse.Namespace, campaign, say):
@@ -232,6 +249,16 @@ def _guess(args: argparse.Namespace, campaign, cost, truth, say) -> tuple[dict, 
         ms = multistart_guess(sub, guess, manoeuvres=sub.campaign.n_manoeuvres, progress=say)
         info["multistart"] = {"notes": ms["notes"], "starts": ms["starts"]}
         guess = ms["params"]
+    if "sigma_z" not in args.fix and not args.no_twist_sigma_z:
+        from slipsim.analysis.paper.identification import refit_sigma_z_on_twists
+
+        # sigma_z is flat and biased low on all manoeuvres (the grids above can leave it decades low): start the
+        # fit from the twists' value, as it will end
+        jointly = tuple(k for k in args.twist_jointly if k not in args.fix)
+        tw = refit_sigma_z_on_twists(cost, guess, jointly=jointly, maxiter=8, progress=say)
+        if tw is not None:
+            info["twists"] = {"sigma_z": f"{guess['sigma_z']:.4g} -> {tw['sigma_z']:.4g} on {tw['manoeuvres']} pure twists"}
+            guess = dict(guess, sigma_z=tw["sigma_z"])
     return guess, info
 
 
@@ -258,7 +285,8 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
         # the profiles above are those of the all-manoeuvre optimum; sigma_z then comes from the pure twists
         if scan is not None:
             scan["centre"] = dict(res.params)  # the profiles' point (sigma_z of all manoeuvres)
-        twists = refit_sigma_z_on_twists(cost, res.params, progress=say)
+        jointly = tuple(k for k in args.twist_jointly if k in free)
+        twists = refit_sigma_z_on_twists(cost, res.params, jointly=jointly, progress=say)
         if twists is not None:
             res.params = dict(res.params, sigma_z=twists["sigma_z"])
             res.cost = cost(res.params)  # the criterion on all manoeuvres at the final parameters
