@@ -240,3 +240,20 @@ def test_cli_twist_jointly_is_checked_before_work(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "--twist-jointly" in err and "zeta" in err and err.count("\n") == 1
     assert not (tmp_path / "id").exists()
+
+
+def test_weigh_manoeuvres_scales_by_the_inverse_residual_spread(hidden):
+    """A manoeuvre whose residual RMS is k times the median gets 1/k (clipped to 1/10..10); weighted residual
+    RMS per manoeuvre then equal (the unclipped ones); sample_scale None restores the plain residual."""
+    truth, noisy = hidden
+    cost = FrictionCost(noisy)
+    p = dict(truth, delta=truth["delta"] * 1.05)
+    plain = cost.residual(p)
+    fac = cost.weigh_manoeuvres(p, clip=10.0)
+    assert fac.shape == (noisy.n_manoeuvres,) and np.all((fac >= 0.1) & (fac <= 10.0))
+    rw = cost.residual(p)
+    rms = np.sqrt(np.add.reduceat(rw * rw, noisy.starts[:-1]) / np.diff(noisy.starts))
+    free = (fac > 0.1) & (fac < 10.0)
+    assert np.allclose(rms[free], np.median(np.sqrt(np.add.reduceat(plain * plain, noisy.starts[:-1]) / np.diff(noisy.starts))))
+    cost.sample_scale = None
+    assert np.array_equal(cost.residual(p), plain)

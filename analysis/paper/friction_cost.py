@@ -335,10 +335,32 @@ class FrictionCost(ObserverCost):
         self._set(TABLE1)
         return TABLE1
 
+    #: Per-sample factor on the residual (None: every sample alike); set by :meth:`weigh_manoeuvres`.
+    sample_scale: np.ndarray | None = None
+
+    def weigh_manoeuvres(self, params: dict[str, float], *, clip: float = 10.0) -> np.ndarray:
+        """Weight each manoeuvre by the inverse of its residual's spread at ``params``; returns the factors.
+
+        A feasible weighted least squares: where the model's inputs are noisy (a near-translation's
+        CoR, c~ saturated, reaches g through (18)) the residual at the truth is larger and
+        correlated with the parameters (errors in the inputs of a nonlinear map), and such
+        manoeuvres carried half the loss at truth B. Each manoeuvre's residual is multiplied by
+        s_ref / s_j (s_j its RMS at ``params``, s_ref the median over manoeuvres; the ratio clipped
+        to [1/clip, clip]), so every manoeuvre counts by its information, not its noise.
+        """
+        self.sample_scale = None
+        r = self.residual(params)
+        lengths = np.diff(self._starts)
+        rms = np.sqrt(np.add.reduceat(r * r, self._starts[:-1]) / np.maximum(lengths, 1))
+        ref = float(np.median(rms))
+        fac = np.clip(ref / np.maximum(rms, 1e-300), 1.0 / clip, clip)
+        self.sample_scale = np.repeat(fac, lengths)
+        return fac
+
     def residual(self, params: dict[str, float]) -> np.ndarray:
-        """ŷ − y (N·m) at every sample for ``params``."""
+        """ŷ − y (N·m) at every sample for ``params`` (times :attr:`sample_scale` when set)."""
         t0 = time.perf_counter()
         yhat, yy = self.torque(params)
         self.eval_seconds += time.perf_counter() - t0
         self.n_evals += 1
-        return yhat - yy
+        return yhat - yy if self.sample_scale is None else (yhat - yy) * self.sample_scale
