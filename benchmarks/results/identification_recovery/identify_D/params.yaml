@@ -1,10 +1,10 @@
 # slipsim identify: contact parameters fitted to campaign_D.csv (paper eqs. 32-33)
-# RMSE of omega_hat 0.02913 rad/s over 917216 samples, 1342 manoeuvres
+# RMSE of omega_hat 0.02912 rad/s over 917216 samples, 1342 manoeuvres
 # Use as a diagram's contact set, e.g.  shared: {contact: &contact {mu: ..., ...}}
 # (block parameter names and SI units; zeta stays at its default 0.6354)
-mu: 1.0003345    # 1
-beta_a: 80874293    # N*s/m^3
-sigma0: 20.040154    # N*m/rad
-sigma_z: 0.017401316    # N*m*s/rad
-delta: 0.0024909819    # m/N^gamma
-gamma: 0.28083503    # 1
+mu: 1.0003738    # 1
+beta_a: 80880823    # N*s/m^3
+sigma0: 20.039441    # N*m/rad
+sigma_z: 0.019548896    # N*m*s/rad
+delta: 0.0024909272    # m/N^gamma
+gamma: 0.28083011    # 1
