@@ -5,8 +5,8 @@ Three steps, each cheap against the fit itself:
 * :func:`initial_guess` reads γ and μ δ from the dry friction torque of the pure
   twists across f_n, and rough values from two single manoeuvres (the paper's
   initial guess, §4): a near-pure twist and a near-translation in the upper half of
-  f_n, their sliding lines (β_A; δ when there are no twists), a stick phase (σ0, σ_z)
-  and μ along a two-manoeuvre cost.
+  f_n, their sliding lines (β_A; δ when there are no twists), a stick phase (σ0, σ_z);
+  μ from the near-translations' dry force (without twists: along a two-manoeuvre cost).
 * :func:`refine_guess` moves (σ0, σ_z) to the lowest cost on a joint log grid
   (one stick phase confounds them; σ_z can come out decades off).
 * :func:`multistart_guess` starts from a log grid of (β_A, σ0, σ_z) around that
@@ -134,8 +134,8 @@ def _weighted_line(x: np.ndarray, y: np.ndarray, w: np.ndarray, passes: int = 5)
 
 def _sliding_lines(c: Campaign) -> dict[str, np.ndarray]:
     """Per clearly sliding manoeuvre: median f_n (N), the sliding lines' intercepts and slopes of
-    |τ| and |f_t| against |ω| (:func:`_sliding_ramp`), the intercept's standard error of |τ|, and
-    the medians of |f_t|/f_n and |τ|/|f_t| while sliding."""
+    τ·sign(ω) and |f_t| against |ω| (:func:`_sliding_ramp`), the standard error of the torque's
+    intercept, and the medians of |f_t|/f_n and |τ|/|f_t| while sliding."""
     rows = []
     for j in range(c.n_manoeuvres):
         s, w, sl, k = _sliding_ramp(c, j)
@@ -155,7 +155,7 @@ def _sliding_lines(c: Campaign) -> dict[str, np.ndarray]:
     return {k: np.array(v, dtype=float) for k, v in zip(names, zip(*rows))} if rows else {}
 
 
-def _dry_levels(c: Campaign, c_tilde_max: float) -> dict[str, Any] | None:
+def _dry_levels(c: Campaign, c_tilde_max: float, zeta: float | None = None) -> dict[str, Any] | None:
     """γ, μ δ from the dry friction torque of the (near-)pure twists across f_n and μ from the
     near-translations' dry force, or None.
 
@@ -168,7 +168,8 @@ def _dry_levels(c: Campaign, c_tilde_max: float) -> dict[str, Any] | None:
     manoeuvres with the smallest |τ|/|f_t| (at least 5) of their |f_t| intercept
     f*(c~m) μ f_n (3), (5), the CoR taken at the estimator's saturation c~m, as for their
     slope in :func:`initial_guess`. The wrench is low-passed at 20 Hz first (as the friction
-    criterion's). None with fewer than 10 usable twists or f_n spanning less than a factor 1.5.
+    criterion's). ``zeta``: the pressure factor ζ (default Table 1's). None with fewer than 10
+    usable twists or f_n spanning less than a factor 1.5.
     """
     from slipsim.analysis.paper.identification import prefilter
     from slipsim.blocks.paper.contact import ls_functions, max_torque
@@ -185,7 +186,7 @@ def _dry_levels(c: Campaign, c_tilde_max: float) -> dict[str, Any] | None:
                                    (a[twist] / np.maximum(L["se_a_tau"][twist], 1e-300)) ** 2)
     if n < 10 or not np.all(np.isfinite(coef)):
         return None
-    zeta = contact_params().zeta
+    zeta = float(contact_params().zeta if zeta is None else zeta)
     unit = float(ls_functions(0.0, zeta=zeta)[1]) * float(max_torque(1.0, contact_params(mu=1.0, delta=1.0, zeta=zeta)))
     ok = np.flatnonzero((L["a_f"] > 0) & (L["b_f"] > 0) & (fn > 0))
     tr = ok[np.argsort(L["tau_ratio"][ok])[: max(5, ok.size // 10)]]
@@ -223,7 +224,7 @@ def initial_guess(campaign: Campaign, *, c_tilde_max: float = 1.5, zeta: float |
     zeta = float(contact_params().zeta if zeta is None else zeta)
     c = campaign
     j_rot, j_tr = _pick_manoeuvres(c)
-    dry = _dry_levels(c, c_tilde_max)
+    dry = _dry_levels(c, c_tilde_max, zeta)
     a_t, b_t, fn_r = _sliding_line(c, j_rot, c.tau)
     _, b_f, fn_t = _sliding_line(c, j_tr, c.f_t)
     sigma1 = max(b_t, 1e-12)
