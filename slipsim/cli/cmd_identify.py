@@ -77,6 +77,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-twist-sigma-z", action="store_true",
                         help="keep sigma_z of the all-manoeuvre fit (default: refit sigma_z on the pure twists, "
                              "|c~| < 0.05 while sliding, where the CoR's noise does not reach g; README)")
+    parser.add_argument("--no-twist-delta-gamma", action="store_true",
+                        help="keep delta and gamma of the all-manoeuvre fit (default: read them on the pure twists, "
+                             "jointly with sigma0 and sigma_z, where the CoR's noise does not reach g, then refit mu, "
+                             "beta_a, sigma0 on all manoeuvres with them held; README)")
     parser.add_argument("--twist-jointly", default="delta,sigma0", metavar="NAMES",
                         help="parameters refitted with sigma_z on the pure twists, comma-separated (default "
                              "delta,sigma0: on a twist g = mu zeta delta f_n^(1+gamma) and the bristle rate sigma_z "
@@ -278,13 +282,15 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
         say(f"WARNING: {w}")
     free = tuple(k for k in PARAM_NAMES if k not in args.fix)
     res, scan, restarts = _fit(cost, guess, free, args, say)
-    twists = None
+    twists = geometry = None
+    if scan is not None:
+        scan["centre"] = dict(res.params)  # the profiles' point: the all-manoeuvre optimum
+    if "sigma_z" in free and not args.no_twist_sigma_z and not args.no_twist_delta_gamma and {"delta", "gamma"} & set(free):
+        res, geometry = _delta_gamma_from_twists(cost, res, free, args, say)
     if "sigma_z" in free and not args.no_twist_sigma_z:
         from slipsim.analysis.paper.identification import refit_sigma_z_on_twists
 
         # the profiles above are those of the all-manoeuvre optimum; sigma_z then comes from the pure twists
-        if scan is not None:
-            scan["centre"] = dict(res.params)  # the profiles' point (sigma_z of all manoeuvres)
         jointly = tuple(k for k in args.twist_jointly if k in free)
         twists = refit_sigma_z_on_twists(cost, res.params, jointly=jointly, progress=say)
         if twists is not None:
@@ -296,6 +302,7 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
     omega_hat = cost.omega_hat(res.params)
     report = _report(args, campaign, cost, res, guess_info, warn, restarts, gn, omega_hat, truth)
     report["sigma_z_twists"] = twists
+    report["twist_delta_gamma"] = geometry
     _write_outputs(args, campaign, cost, res, scan, report, omega_hat, truth, out, say)
     report["total_seconds"] = time.perf_counter() - t_all
     from slipsim import jsonio
@@ -303,6 +310,42 @@ def _identify(args, campaign, out, final, say, t_all) -> int:
     jsonio.write(out / "identification.json", report, indent=1)
     _print_summary(args, cost, res, report, truth, warn, final)
     return 0
+
+
+def _delta_gamma_from_twists(cost, res, free: tuple, args: argparse.Namespace, say):
+    """(result, summary): δ, γ read on the pure twists (jointly with σ0, σ_z), then μ, β_A, σ0 refitted
+    on all manoeuvres with δ, γ held (at most ``--polish-iterations`` steps).
+
+    On a twist c~ = 0 and g = μ ζ δ f_n^(1+γ) (4), (18): the CoR's noise, which pulls the
+    all-manoeuvre minimum off in δ, γ (the near-translations: c~ saturated), does not reach it.
+    The twists see μ δ, not μ and δ apart, so δ is read at the fitted μ, and μ (with β_A, σ0,
+    which were fitted against the old δ, γ: σ1 ∝ β_A δ⁴ f_n^(4γ)) is refitted on all manoeuvres.
+    """
+    from slipsim.analysis.paper.identification import identify, refit_sigma_z_on_twists
+
+    geo = tuple(k for k in ("delta", "gamma") if k in free)
+    tw = refit_sigma_z_on_twists(cost, res.params, jointly=geo + tuple(k for k in ("sigma0",) if k in free), progress=say)
+    if tw is None:
+        return res, None
+    start = dict(res.params, **{k: tw["jointly"][k] for k in geo})
+    rest = tuple(k for k in free if k not in ("delta", "gamma", "sigma_z"))
+    summary = {"twists": tw["manoeuvres"], "from": {k: res.params[k] for k in geo}, "to": {k: start[k] for k in geo}}
+    if not rest:
+        res.params = start
+        return res, summary
+    say(f"delta, gamma from the twists; {', '.join(rest)} refitted on all manoeuvres with them held ...")
+    bounds = {k: (min(lo, start[k]), max(hi, start[k])) for k, (lo, hi) in res.bounds.items()}
+    n = int(args.polish_iterations)
+    r2 = identify(cost, start, free=rest, method=args.method, maxiter=n, ftol=1e-9, max_nfev=n, bounds=bounds,
+                  progress=say)
+    summary.update(refit=list(rest), message=r2.message)
+    r2.free, r2.guess, r2.cost_guess, r2.stages = res.free, res.guess, res.cost_guess, res.stages
+    r2.n_evals += res.n_evals
+    r2.n_iterations += res.n_iterations
+    r2.seconds += res.seconds
+    r2.eval_seconds += res.eval_seconds
+    r2.history = res.history + r2.history
+    return r2, summary
 
 
 def _report(args, campaign, cost, res, guess_info, warn, restarts, gn, omega_hat, truth) -> dict:
