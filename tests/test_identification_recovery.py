@@ -262,3 +262,15 @@ def test_weigh_manoeuvres_scales_by_the_inverse_residual_spread(hidden):
     assert np.allclose(rms[free], np.median(np.sqrt(np.add.reduceat(plain * plain, noisy.starts[:-1]) / np.diff(noisy.starts))))
     cost.sample_scale = None
     assert np.array_equal(cost.residual(p), plain)
+
+
+def test_twists_read_delta_and_gamma_where_the_cor_noise_does_not_reach_g(twisty):
+    """δ 5 % low and γ 0.03 low (the others at the truth): refitted on the twists jointly with σ0 and σ_z
+    (what slipsim identify does before its last polish) δ comes back within 1.5 % and γ within 0.015."""
+    from slipsim.analysis.paper.identification import refit_sigma_z_on_twists
+
+    truth, c = twisty
+    off = dict(truth, delta=truth["delta"] * 0.95, gamma=truth["gamma"] - 0.03)
+    r = refit_sigma_z_on_twists(FrictionCost(c), off, jointly=("delta", "gamma", "sigma0"))
+    assert abs(r["jointly"]["delta"] / truth["delta"] - 1.0) < 0.015, r["jointly"]
+    assert abs(r["jointly"]["gamma"] - truth["gamma"]) < 0.015, r["jointly"]
