@@ -26,7 +26,10 @@ profiles (+-30 % along each parameter) go through the optimum; a profile point
 below it restarts the fit from there (--restarts). The initial guess comes from
 single manoeuvres (analysis.paper.identification.initial_guess) or, with
 --guess-offset, from the file's true parameters moved by that fraction (synthetic
-campaigns only). Warnings (omega's sign looks reversed, a manoeuvre not starting
+campaigns only). After the fit delta, gamma and sigma_z are read on the pure twists
+(where the CoR's noise does not reach g) and mu, beta_a, sigma0 refitted on all
+manoeuvres with delta, gamma held (--no-twist-delta-gamma, --no-twist-sigma-z,
+--twist-jointly). Warnings (omega's sign looks reversed, a manoeuvre not starting
 at rest) and progress go to stderr. Writes to DIR: params.yaml (the six block
 parameters, usable in a diagram's contact set), identification.json (fit, RMSE,
 truth and errors if known, timings, history, identifiability), figure5.png and
