@@ -25,21 +25,24 @@ Run: ``python benchmarks/bench_cold_start.py [--diagram NAME] [--second NAME] [-
 
 Measured on the 2-core machine (wall s / CPU s, load average), exp. 1:
 
-=========================  ========================  ========================
-case                       d4f6a37 (load 2.7-3.9)    compiled-only copies,
-                                                     scalar loop, memo
-                                                     (load 4.7-4.9)
-=========================  ========================  ========================
-cold, simulate()           15.86 / 15.50             14.59 / 13.77
-cold, slipsim run          16.97 / 16.04             16.30 / 14.73
-warm, simulate()            1.55 /  1.28              1.16 /  1.03
-warm, slipsim run           2.36 /  1.61              1.99 /  1.36
-second diagram (exp4)       1.52 /  1.24              1.13 /  0.98
-edited pi.py                2.00 /  1.72              1.65 /  1.35
-=========================  ========================  ========================
+=========================  ========================  ========================  ========================
+case                       d4f6a37 (load 2.7-3.9)    compiled-only copies,     no reference counting,
+                                                     scalar loop, memo         integrators by address
+                                                     (load 4.7-4.9)            (f4ffe90, load 0.8-1.1)
+=========================  ========================  ========================  ========================
+cold, simulate()           15.86 / 15.50             14.59 / 13.77              6.30 / 12.05
+cold, slipsim run          16.97 / 16.04             16.30 / 14.73              6.82 / 12.15
+warm, simulate()            1.55 /  1.28              1.16 /  1.03              0.84 /  1.29
+warm, slipsim run           2.36 /  1.61              1.99 /  1.36              1.76 /  1.96
+second diagram (exp4)       1.52 /  1.24              1.13 /  0.98              0.83 /  1.28
+edited pi.py                2.00 /  1.72              1.65 /  1.35              1.00 /  1.83
+=========================  ========================  ========================  ========================
 
-Same-process A/B (fresh caches, CPU s): the 23 kernels 6.55 -> 5.53, the loop
-6.9 -> 6.3, a warm ``simulate(load(...))`` 1.03 -> 0.81.
+(the last stop's idle figures for the middle column: cold 7.46 / 13.14, warm 0.75 / 1.17.)
+Same-process A/B (fresh caches, CPU s): the 23 kernels 6.55 -> 5.53 (compiled-only copies)
+-> 5.1 (lean, without the reference-counting runtime); the loop 6.9 -> 6.3 (scalar) -> 4.65
+(lean) -> 1.7 with the integrators compiled apart (explicit 1.1, Rosenbrock 2.1); a cold
+``load()`` of exp. 1 1.23 -> 0.68 (the observer's check interpreted).
 """
 
 from __future__ import annotations
