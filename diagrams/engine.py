@@ -54,7 +54,7 @@ from slipsim.diagrams.plan import Plan, build_plan, kernels_of, link, new_signal
 from slipsim.diagrams.progress import Progress
 from slipsim.diagrams.result import Result, _plain, versions
 
-__all__ = ["simulate", "run", "failure", "Result", "SimulationError", "LogTooLarge", "cache_dir", "TABLEAUS", "MAX_LOG_BYTES"]
+__all__ = ["simulate", "run", "failure", "stiff_possible", "integrator_signature", "link_integrator", "Result", "SimulationError", "LogTooLarge", "cache_dir", "TABLEAUS", "MAX_LOG_BYTES"]
 
 
 class SimulationError(RuntimeError):
@@ -110,7 +110,7 @@ def run(layout: Layout, sig: Signals, work: Work, s: Settings,
             code = run_chunk(k, k1, layout, sig, work, s)
             if code == INTEGRATOR_UNLINKED:  # the first step that needs it: link it, resume that step
                 with progress.compiling_midway("the stiff integrator (first use)") if progress else nullcontext():
-                    for i in (0, 1) if work.method[0] != 0 else (0,):  # mode 0 never takes the stiff one
+                    for i in (0, 1) if stiff_possible(work) else (0,):
                         if layout.fint[i] == 0:
                             link_integrator(i, layout, sig, work, s)
                 code = run_chunk(int(work.fail[0]), k1, layout, sig, work, s)
@@ -127,6 +127,12 @@ def run(layout: Layout, sig: Signals, work: Work, s: Settings,
         if progress is not None:
             progress.update(min(k, s.nsteps) * s.h)
     return code, first
+
+
+def stiff_possible(work: Work) -> bool:
+    """May the run take the Rosenbrock integrator? (solver mode 1, 2 or 3; mode 0,
+    explicit without stiff switching, never does)"""
+    return bool(work.method[0] != 0)
 
 
 def integrator_signature(layout: Layout, sig: Signals, work: Work, s: Settings) -> tuple:
@@ -229,7 +235,7 @@ def _compile(plan: Plan, log_idx: np.ndarray, sig: Signals, work: Work, s: Setti
     bare = link(plan, log_idx, resolve=False)
     isig = integrator_signature(bare, sig, work, s)
     # the integrators too; the stiff one where the solver may switch to it (else linked on first need)
-    integrators = [(integrate_explicit, isig)] + ([(integrate_ros, isig)] if work.method[0] != 0 else [])
+    integrators = [(integrate_explicit, isig)] + ([(integrate_ros, isig)] if stiff_possible(work) else [])
     child = warmup.start(run_chunk, (0, 0, bare, sig, work, s), kernels, also=integrators)
     try:
         warmup.compile_kernels(kernels, child, kernel_address, on_kernel=bar.compiling)
@@ -242,7 +248,7 @@ def _compile(plan: Plan, log_idx: np.ndarray, sig: Signals, work: Work, s: Setti
         bar.waiting("the second process (the run loop, kernels)")
     warmup.finish(child)
     link_integrator(0, layout, sig, work, s)
-    if work.method[0] != 0 and warmup.in_cache(integrate_ros, isig):  # compiled by the child (or before)
+    if stiff_possible(work) and warmup.in_cache(integrate_ros, isig):  # compiled by the child (or before)
         link_integrator(1, layout, sig, work, s)
     with warmup.scalar_codegen():  # as in the child, if the loop compiles here
         run_chunk(0, 0, layout, sig, work, s)  # loads (or compiles) the loop, runs no step

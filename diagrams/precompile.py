@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Callable, NamedTuple
 
 import numpy as np
-from numba import typeof
 
 from slipsim.blocks._compiled_only import compiled_copy, in_cache
+from slipsim.diagrams import warmup
 from slipsim.diagrams._calls import KERNEL_SIGNATURE
-from slipsim.diagrams.engine import integrator_signature, link_integrator, simulate
+from slipsim.diagrams.engine import integrator_signature, link_integrator, simulate, stiff_possible
 from slipsim.diagrams.integrators import integrate_explicit, integrate_ros
 from slipsim.diagrams.loop import run_chunk
 from slipsim.diagrams.model import Diagram
@@ -41,24 +42,28 @@ class Precompiled:
     seconds: float  # wall time of the compile (and the one-step run)
 
 
-def _missing(diagram: Diagram) -> tuple[list, bool, list[str]]:
+class _Missing(NamedTuple):
+    kernels: list  # those not in the cache
+    total: int  # distinct kernels the diagram links
+    loop: bool
+    integrators: list[str]
+    link_stiff: Callable[[], None]  # compile (or load) the Rosenbrock integrator for this diagram
+
+
+def _missing(diagram: Diagram) -> _Missing:
+    """What a run of ``diagram`` links and the cache does not hold yet."""
     plan, s = build_plan(diagram), settings(diagram)
     sig = new_signals(plan)
     work = new_work(plan, diagram, (1, 1))
     bare = link(plan, np.zeros(1, dtype=np.int64), resolve=False)
-    kernels = [f for f in kernels_of(plan) if compiled_copy(f, KERNEL_SIGNATURE.args) is None]
-    loop = not in_cache(run_chunk, tuple(typeof(a) for a in (0, 0, bare, sig, work, s)))
+    every = kernels_of(plan)
+    kernels = [f for f in every if compiled_copy(f, KERNEL_SIGNATURE.args) is None]
+    loop = not in_cache(run_chunk, warmup._signature((0, 0, bare, sig, work, s)))
     isig = integrator_signature(bare, sig, work, s)
     integrators = [name for name, f, needed in (("explicit", integrate_explicit, True),
-                                                ("Rosenbrock", integrate_ros, work.method[0] != 0))
+                                                ("Rosenbrock", integrate_ros, stiff_possible(work)))
                    if needed and not in_cache(f, isig)]
-    return kernels, loop, integrators
-
-
-def _link_stiff(diagram: Diagram) -> None:
-    plan, s = build_plan(diagram), settings(diagram)
-    sig, work = new_signals(plan), new_work(plan, diagram, (1, 1))
-    link_integrator(1, link(plan, np.zeros(1, dtype=np.int64), resolve=False), sig, work, s)
+    return _Missing(kernels, len(every), loop, integrators, lambda: link_integrator(1, bare, sig, work, s))
 
 
 def precompile(diagram: Diagram, *, progress: bool = False) -> Precompiled:
@@ -85,13 +90,13 @@ def precompile(diagram: Diagram, *, progress: bool = False) -> Precompiled:
         The diagram's first base step fails (a NaN at t = 0): everything is
         compiled by then.
     """
-    kernels, loop, integrators = _missing(diagram)
+    m = _missing(diagram)
     t = time.perf_counter()
     try:
         simulate(diagram, duration=diagram.base_step, progress=progress)
     finally:  # (a failure at t = 0 comes after every compile)
-        if "Rosenbrock" in integrators:  # one step seldom takes it, and without a second process
-            _link_stiff(diagram)         # (not Linux, or it failed) nothing compiled it
-    names = tuple(f"{f.py_func.__module__}.{f.py_func.__qualname__}" for f in kernels)
-    return Precompiled(str(diagram.source), len(kernels_of(build_plan(diagram))), names, loop, tuple(integrators),
+        if "Rosenbrock" in m.integrators:  # one step seldom takes it, and without a second process
+            m.link_stiff()                   # (not Linux, or it failed) nothing compiled it
+    names = tuple(f"{f.py_func.__module__}.{f.py_func.__qualname__}" for f in m.kernels)
+    return Precompiled(str(diagram.source), m.total, names, m.loop, tuple(m.integrators),
                        time.perf_counter() - t)

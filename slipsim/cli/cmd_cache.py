@@ -46,17 +46,14 @@ def _warm(names: list[str]) -> int:
 
     failed = 0
     for name in names or diagrams.list_shipped():
-        note = ""
         try:
             r = precompile(diagrams.load(name))
         except SimulationError as exc:  # its first step failed: everything was compiled by then
-            r, note = None, f" (its first step failed: {exc})"
+            print(f"{name}: compiled (its first step failed: {exc})")
+            continue
         except Exception as exc:  # noqa: BLE001 (a diagram that does not load or compile: say so, go on)
             print(f"{name}: not warmed: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
             failed += 1
-            continue
-        if r is None:
-            print(f"{name}: compiled{note}")
             continue
         what = [f"{len(r.compiled)} of {r.kernels} kernels"] + (["the run loop"] if r.loop else []) + \
             [f"the {i} integrator" for i in r.integrators]
