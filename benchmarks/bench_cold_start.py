@@ -115,6 +115,17 @@ print(json.dumps({"wall": w, "compiled": compiled, "heavy": heavy, **r.meta["tim
 """
 
 
+# a first run as a user's: nothing before it reads the cache (a check would copy the
+# shipped entries outside the timed run); what compiled is read from the cache after
+PLAIN = r"""
+import json, time
+w0 = time.perf_counter()
+from slipsim import diagrams
+r = diagrams.simulate(diagrams.load(NAME))
+print(json.dumps({"wall": time.perf_counter() - w0, **r.meta["timing_s"]}))
+"""
+
+
 def _cpu_children() -> float:
     import resource
 
@@ -122,9 +133,10 @@ def _cpu_children() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def _timed(cmd: list[str], cache: str) -> tuple[float, float, str]:
-    """(wall s, CPU s of the process and all its children, stdout) of one fresh process."""
-    env = dict(os.environ, SLIPSIM_CACHE_DIR=cache)
+def _timed(cmd: list[str], cache: str, shipped: str = "0") -> tuple[float, float, str]:
+    """(wall s, CPU s of the process and all its children, stdout) of one fresh process
+    (``shipped``: $SLIPSIM_PRECOMPILED, the install's compiled code; "0" none)."""
+    env = dict(os.environ, SLIPSIM_CACHE_DIR=cache, SLIPSIM_PRECOMPILED=shipped)
     env.pop("PYTHONDONTWRITEBYTECODE", None)  # an installed package has its bytecode: time it that way
     c0, w0 = _cpu_children(), time.perf_counter()
     out = subprocess.run(cmd, env=env, capture_output=True, text=True)
@@ -139,10 +151,47 @@ def _python_row(name: str, cache: str) -> dict:
     return {"wall": w, "cpu": c, **json.loads(out.strip().splitlines()[-1])}
 
 
-def _cli_row(name: str, cache: str, out_dir: str, figure: bool = False) -> dict:
+def _cli_row(name: str, cache: str, out_dir: str, figure: bool = False, shipped: str = "0") -> dict:
     cmd = [sys.executable, "-m", "slipsim", "run", name, "-o", out_dir, "--quiet"] + ([] if figure else ["--no-figure"])
-    w, c, _ = _timed(cmd, cache)
+    w, c, _ = _timed(cmd, cache, shipped)
     return {"wall": w, "cpu": c}
+
+
+def _compiled_beside(cache: str, shipped: str) -> list[str]:
+    """The functions whose index in ``cache`` is not a copy of the shipped one: compiled by the run."""
+    from pathlib import Path
+
+    out = []
+    for index in sorted(Path(cache).glob("numba-*/*/*.nbi")):
+        theirs = Path(shipped) / index.relative_to(cache)
+        if not theirs.is_file() or theirs.read_bytes() != index.read_bytes():
+            out.append(f"{index.parent.name}.{index.name.split('-')[0].split('.', 1)[-1]}")
+    return out
+
+
+def _fresh_install_row(name: str, cache: str, shipped: str) -> dict:
+    w, c, out = _timed([sys.executable, "-c", PLAIN.replace("NAME", repr(name))], cache, shipped)
+    return {"wall": w, "cpu": c, "compiled": _compiled_beside(cache, shipped), **json.loads(out.strip().splitlines()[-1])}
+
+
+def _shipped(args, tmp: str) -> tuple[str, float | None]:
+    """(the install's compiled code to measure with, seconds it took to build, None if installed)."""
+    from pathlib import Path
+
+    import slipsim
+
+    installed = Path(slipsim.__file__).resolve().parent / "_precompiled"
+    if installed.is_dir() and not args.build_shipped:
+        return str(installed), None
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("slipsim_build", root / "_backend" / "slipsim_build.py")
+    backend = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(backend)
+    t = time.perf_counter()
+    folder = backend.precompile(root, target=os.path.join(tmp, "_precompiled"))
+    if folder is None:
+        raise SystemExit("the build backend shipped no compiled code (see its messages above)")
+    return str(folder), time.perf_counter() - t
 
 
 class _Edited:
@@ -178,6 +227,16 @@ def _rows(args, tmp: str) -> list[tuple[str, str, str, dict]]:
         row(what, name, "simulate()", lambda: _python_row(name, cache))
         row(what, name, "slipsim run --no-figure", lambda: _cli_row(name, cli_cache, out))
 
+    shipped, built = _shipped(args, tmp)
+    if built is not None:
+        print(f"the install's compile (every shipped diagram, as pip install runs it): {built:.1f} s wall")
+    row("fresh install", args.diagram, "simulate()",
+        lambda: _fresh_install_row(args.diagram, os.path.join(tmp, "cache-fresh"), shipped))
+    row("fresh install", args.diagram, "slipsim run --no-figure",
+        lambda: _cli_row(args.diagram, os.path.join(tmp, "cache-fresh-cli"), out, shipped=shipped))
+    row("fresh install", args.second, "simulate()",
+        lambda: _fresh_install_row(args.second, os.path.join(tmp, "cache-fresh-2"), shipped))
+    # the rest without the install's compiled code: what compiles, and when
     both("cold (empty cache)", args.diagram, cli_cache=os.path.join(tmp, "cache-cli"))  # two empty caches
     both("warm", args.diagram)
     row("warm", args.diagram, "slipsim run (with figure)", lambda: _cli_row(args.diagram, cache, out, True))
@@ -194,6 +253,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--second", default="paper/exp4_can_full", help="a second diagram of known block types")
     ap.add_argument("--edit", default="slipsim.blocks.paper.pi", help="module whose edit is measured")
     ap.add_argument("--breakdown", action="store_true", help="also the sequential breakdown of a cold start")
+    ap.add_argument("--build-shipped", action="store_true",
+                    help="build the install's compiled code afresh (as pip install does; timed) even if installed")
     ap.add_argument("--json", default=None, help="also write the numbers to this JSON file")
     args = ap.parse_args(argv)
     report: dict = {"cpus": os.cpu_count()}

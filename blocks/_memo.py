@@ -8,7 +8,9 @@ keyed by the exact arguments (``float.hex``), the function's source stamp (its
 file and every slipsim module it imports, as for compiled code) and the
 numpy/scipy versions. A hit returns the stored bits; anything else (a miss, a
 changed source, an unreadable or foreign file, an unusable cache directory)
-computes the result as if there were no memo.
+computes the result as if there were no memo. A miss first looks for the same
+entry in the results shipped with the install (:mod:`slipsim.blocks._shipped_cache`,
+read-only) and keeps a copy.
 
 Files: ``<cache>/memo/<module>.<function>/<stamp>-<key>.npz``, read with
 ``allow_pickle=False`` (numbers and float arrays only, never code). Writing an
@@ -122,6 +124,19 @@ def _unpack(path: Path) -> Any:
         return tuple(items) if bool(z["tuple"]) else items[0]
 
 
+def _shipped(folder: Path, name: str) -> Any | None:
+    """The entry ``name`` from the results shipped with the install
+    (:mod:`slipsim.blocks._shipped_cache`), None if there is none."""
+    from slipsim.blocks._numba_cache import cache_dir
+    from slipsim.blocks._shipped_cache import memo_file
+
+    try:
+        f = memo_file(folder / name, cache_dir())
+        return None if f is None else _unpack(f)
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+        return None
+
+
 def _store(folder: Path, stamp: str, name: str, value: Any) -> None:
     from slipsim.blocks._cache_clean import _is_tmp
     from slipsim.blocks._numba_cache import _make_private, write_private
@@ -168,7 +183,9 @@ def disk_memo(fn: Callable) -> Callable:
             except OSError:
                 pass
             return value
-        value = fn(*args)
+        value = _shipped(folder, name)
+        if value is None:
+            value = fn(*args)
         try:
             _store(folder, stamp, name, value)
         except (OSError, TypeError):

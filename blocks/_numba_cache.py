@@ -28,6 +28,10 @@ so it is trusted like code. Hence one policy, applied before anything is read:
   ``slipsim cache info|prune|clear`` does it on demand.
 * Files are written without following symlinks: exclusive create (``O_EXCL |
   O_NOFOLLOW``, mode 0600) of a temporary name, then an atomic rename.
+* A miss (no fresh index for a function) is looked up in the compiled code
+  shipped with the install, read-only (:mod:`slipsim.blocks._shipped_cache`):
+  a fresh shipped entry is copied here and loaded, so a first run on a fresh
+  install compiles nothing.
 * Only functions of slipsim's own modules are located here (a numba cache
   locator for ``slipsim.*``); importing slipsim sets no environment variable and
   changes nothing for other numba users in the process (their cache files are
@@ -461,5 +465,40 @@ def install() -> None:
         return out
 
     caching.IndexDataCacheFile.load = load
+
+    # a miss in the user's cache is looked up in the compiled code shipped with the
+    # install (read-only; fresh entries are copied here: _shipped_cache)
+    numba_load_index = caching.IndexDataCacheFile._load_index
+
+    def _load_index(self):
+        overloads = numba_load_index(self)
+        if overloads or _ROOT is None or not self._index_path.startswith(str(_ROOT) + os.sep):
+            return overloads
+        from slipsim.blocks import _shipped_cache
+
+        return _shipped_cache.seed_index(self, _ROOT, numba_load_index, write_private) or overloads
+
+    _load_index.__wrapped__ = numba_load_index  # (functools' convention: numba's own, for tests)
+    caching.IndexDataCacheFile._load_index = _load_index
+
+    # Loading slipsim's cached code without numba's full refresh of its target
+    # context: that refresh imports and installs every lowering registry (numba's
+    # numpy, linalg — hence scipy.linalg — typed containers...), ~0.5 s of a warm
+    # start, and loading machine code uses none of it. It needs only the runtime's
+    # symbols (NRT: kernels that allocate) and the context's C helpers, installed
+    # when the context was created. A miss compiles, and numba's compiler refreshes
+    # the context itself before compiling; other numba users' caches load as before.
+    numba_load_overload = caching.Cache.load_overload
+
+    def load_overload(self, sig, target_context):
+        if not isinstance(getattr(getattr(self, "_impl", None), "locator", None), SlipsimCacheLocator):
+            return numba_load_overload(self, sig, target_context)
+        from numba.core.runtime import rtsys
+
+        rtsys.initialize(target_context)
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
+
+    caching.Cache.load_overload = load_overload
     atexit.register(_prune_at_exit)
     _INSTALLED = True

@@ -65,3 +65,11 @@ def test_wheel_installs_next_to_a_package_owning_diagrams(tmp_path):
     r = _run([str(venv / "bin" / "slipsim"), "validate", "slip_avoidance"], env=env, cwd=tmp_path)
     assert "output order" in r.stdout
     _run([str(py), "-m", "slipsim", "blocks", "--brief"], env=env, cwd=tmp_path)
+    # the shipped diagrams' compiled code travels in the wheel (the build backend) and
+    # answers a fresh cache: a first run there compiles nothing
+    assert sum("slipsim/_precompiled/numba-" in n and n.endswith(".nbi") for n in zipfile.ZipFile(ours).namelist()) > 50
+    shipped = {**env, "SLIPSIM_CACHE_DIR": str(tmp_path / "fresh"), "NUMBA_DEBUG_CACHE": "1"}
+    shipped.pop("SLIPSIM_PRECOMPILED")
+    r = _run([str(py), "-m", "slipsim", "run", "slip_avoidance", "-o", str(tmp_path / "out"), "--no-figure", "--quiet"],
+             env=shipped, cwd=tmp_path)
+    assert "[cache] data saved" not in r.stdout + r.stderr and "[cache] data loaded" in r.stdout + r.stderr

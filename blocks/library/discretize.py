@@ -14,7 +14,6 @@ python-control on generated systems.
 from __future__ import annotations
 
 import numpy as np
-from scipy import linalg
 
 from slipsim.blocks.core import ParamError
 
@@ -44,6 +43,8 @@ def discretize(A, B, C, D, dt: float, method: str) -> tuple[np.ndarray, np.ndarr
     a, b, c, d = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C, D))
     n, m = a.shape[0] if a.size else 0, d.shape[1]
     a, b, c = a.reshape(n, n), b.reshape(n, m), c.reshape(d.shape[0], n)
+    if method in ("zoh", "foh", "tustin"):
+        from scipy import linalg  # here, not at import: the shipped diagrams' loads only match poles (0.2-0.4 s less)
     if method == "zoh":
         em = np.vstack((np.hstack((a, b)), np.zeros((m, n + m))))
         ms = linalg.expm(dt * em)[:n, :]

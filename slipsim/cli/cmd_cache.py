@@ -16,7 +16,8 @@ loop, and memoised results (memo/: the contact's k(zeta) and tables)
          other numba or Python versions, orphan and abandoned files), then the
          least recently used entries beyond the size bound (--max-mb, else
          $SLIPSIM_CACHE_MAX_MB, else 1024 MiB). slipsim also does this by itself at most once a day.
-  clear  remove everything in it (it is rebuilt: the next run compiles again).
+  clear  remove everything in it (it is rebuilt: the next run compiles again,
+         or loads what the install shipped: slipsim/_precompiled, read-only).
   warm   compile what the given diagrams' runs link (default: every shipped
          diagram), so that their first run starts at once: for a container
          image, a cluster node's set-up, a timed session. Runs one base step each."""
@@ -84,6 +85,9 @@ def run(args: argparse.Namespace) -> int:
         r = nc.prune(dry_run=True, limit=limit)
         print(f"cache directory: {nc.cache_dir()}")
         print(f"this numba and Python: {nc.numba_dir().name}")
+        from slipsim.blocks._shipped_cache import describe
+
+        print(f"shipped with the install: {describe(nc.numba_dir().name)}")
         print(f"entries in use: {r.kept_entries} ({_mib(r.kept_bytes)}), of them memoised results "
               f"(memo/): {r.memo_entries} ({_mib(r.memo_bytes)})")
         print(f"a prune would remove: {r.removed_files} files ({_mib(r.removed_bytes)}: {_reasons(r)})")

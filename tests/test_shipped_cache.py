@@ -1,0 +1,237 @@
+"""Compiled code shipped with the install (blocks/_shipped_cache.py, _backend/slipsim_build.py).
+
+What must hold: a fresh user cache next to the shipped code compiles nothing
+and gives the bits of a run without it; the shipped folder is never written;
+an edited source, another numba version or an untrusted folder is not used
+(the run compiles, as without it); a build that cannot compile still installs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import json
+import os
+import pickle
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numba
+import pytest
+from numba.core import caching
+
+from slipsim.blocks import _shipped_cache
+
+ROOT = Path(__file__).resolve().parents[1]
+
+_RUN = r"""
+import hashlib, json, sys
+from slipsim import diagrams
+r = diagrams.simulate(diagrams.load(sys.argv[1]))
+h = hashlib.sha256(r.t.tobytes())
+for name in sorted(r.signals):
+    h.update(name.encode() + r.signals[name].tobytes())
+lowering = [m for m in ("numba.np.linalg", "scipy.linalg", "scipy.optimize") if m in sys.modules]
+print(json.dumps({"logs": h.hexdigest(), "lowering": lowering}))
+"""
+
+
+def _backend():
+    spec = importlib.util.spec_from_file_location("slipsim_build_under_test", ROOT / "_backend" / "slipsim_build.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _env(cache: Path, shipped: Path | str) -> dict:
+    return {**os.environ, "SLIPSIM_CACHE_DIR": str(cache), "SLIPSIM_PRECOMPILED": str(shipped)}
+
+
+def _run(name: str, env: dict) -> tuple[dict, str]:
+    out = subprocess.run([sys.executable, "-c", _RUN, name], env={**env, "NUMBA_DEBUG_CACHE": "1"},
+                         capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return json.loads(out.stdout.strip().splitlines()[-1]), out.stdout
+
+
+def _tree(folder: Path) -> dict[str, tuple[str, int]]:
+    return {str(p.relative_to(folder)): (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns)
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _saved(debug: str) -> list[str]:
+    return [line for line in debug.splitlines() if line.startswith("[cache] data saved")]
+
+
+@pytest.fixture(scope="module")
+def shipped(tmp_path_factory):
+    """A shipped folder built as the backend builds it (a warm-up in a cache of its own), for one diagram."""
+    tmp = tmp_path_factory.mktemp("shipped")
+    build = tmp / "build-cache"
+    env = _env(build, "0")
+    out = subprocess.run([sys.executable, "-m", "slipsim", "cache", "warm", "paper/bench"], env=env,
+                         capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr[-3000:]
+    reference, _ = _run("paper/bench", env)  # its logs, from code compiled in this very cache
+    folder = tmp / "_precompiled"
+    assert _backend().ship(build, folder)
+    return folder, reference
+
+
+def test_a_fresh_cache_loads_the_shipped_code_and_compiles_nothing(shipped, tmp_path):
+    folder, reference = shipped
+    before = _tree(folder)
+    r, debug = _run("paper/bench", _env(tmp_path / "user", folder))
+    assert _saved(debug) == []  # nothing compiled (numba writes every compile it caches)
+    # loading machine code needs none of numba's lowering (its linalg imports scipy.linalg),
+    # nor the memoised contact numbers scipy.optimize
+    assert r["lowering"] == []
+    assert r["logs"] == reference["logs"]  # the bits of the run that compiled them
+    assert _tree(folder) == before  # read-only: never written, not even touched
+    user = tmp_path / "user" / f"numba-{numba.__version__}-py{sys.version_info[0]}.{sys.version_info[1]}"
+    copied = {p.name for p in user.rglob("*.nbi")}
+    assert copied and copied <= {p.name for p in folder.rglob("*.nbi")}  # the user's cache now holds them
+    assert (tmp_path / "user" / "memo").is_dir() and any((tmp_path / "user" / "memo").rglob("*.npz"))
+    # the shipped modes survive: readable by all, written by no one else
+    assert all(os.stat(p).st_mode & 0o022 == 0 for p in [folder, *folder.rglob("*")])
+
+
+def test_without_the_shipped_code_the_same_run_compiles(shipped, tmp_path):
+    _, reference = shipped
+    r, debug = _run("paper/bench", _env(tmp_path / "user", "0"))
+    assert len(_saved(debug)) > 5 and r["logs"] == reference["logs"]
+
+
+def _index(folder: Path, name: str, stamp: str, overloads: dict) -> caching.IndexDataCacheFile:
+    folder.mkdir(parents=True, exist_ok=True)
+    f = caching.IndexDataCacheFile(cache_path=str(folder), filename_base=name, source_stamp=stamp)
+    for data in set(overloads.values()):
+        (folder / data).write_bytes(b"machine code of " + data.encode())
+    f._save_index(overloads)
+    return f
+
+
+def _seed(user_folder: Path, cache_root: Path, name: str, stamp: str) -> dict:
+    user_folder.mkdir(parents=True, exist_ok=True)
+    user = caching.IndexDataCacheFile(cache_path=str(user_folder), filename_base=name, source_stamp=stamp)
+    writes = []
+
+    def write(path, data):
+        writes.append(os.path.basename(path))
+        Path(path).write_bytes(data)
+
+    got = _shipped_cache.seed_index(user, cache_root, caching.IndexDataCacheFile._load_index.__wrapped__, write)
+    return got, writes
+
+
+@pytest.fixture()
+def layout(tmp_path, monkeypatch):
+    """A user cache root and a shipped folder of the same layout, the latter made current."""
+    shipped, root = tmp_path / "shipped", tmp_path / "user"
+    shipped.mkdir(mode=0o755)
+    root.mkdir(mode=0o700)
+    monkeypatch.setenv("SLIPSIM_PRECOMPILED", str(shipped))
+    monkeypatch.setattr(_shipped_cache, "_CHECKED", {})
+    return shipped, root
+
+
+def test_a_fresh_shipped_index_is_copied_data_first(layout):
+    shipped, root = layout
+    key = (("float64",), ("cpu",), ("code",))
+    _index(shipped / "numba-x" / "slipsim.m", "m.f-3.py311", "stamp A", {key: "m.f-3.py311.1.nbc"})
+    got, writes = _seed(root / "numba-x" / "slipsim.m", root, "m.f-3.py311", "stamp A")
+    assert got == {key: "m.f-3.py311.1.nbc"}
+    assert writes == ["m.f-3.py311.1.nbc", "m.f-3.py311.nbi"]  # an index never names a missing file
+    assert (root / "numba-x" / "slipsim.m" / "m.f-3.py311.1.nbc").read_bytes() == b"machine code of m.f-3.py311.1.nbc"
+
+
+@pytest.mark.parametrize("why", ["edited source", "other numba", "no such entry", "other folder"])
+def test_a_stale_or_foreign_shipped_index_is_not_used(layout, why):
+    shipped, root = layout
+    key = (("float64",), ("cpu",), ("code",))
+    folder = shipped / "numba-x" / "slipsim.m"
+    f = _index(folder, "m.f-3.py311", "stamp A", {key: "m.f-3.py311.1.nbc"})
+    if why == "other numba":  # numba writes its version first and refuses another's
+        blob = (folder / "m.f-3.py311.nbi").read_bytes()
+        version = pickle.dumps(f._version, protocol=-1)
+        (folder / "m.f-3.py311.nbi").write_bytes(pickle.dumps("0.0.1", protocol=-1) + blob[len(version):])
+    name, stamp, user = "m.f-3.py311", "stamp A", root / "numba-x" / "slipsim.m"
+    if why == "edited source":
+        stamp = "stamp B"
+    elif why == "no such entry":
+        name = "m.g-9.py311"
+    elif why == "other folder":
+        user = root / "numba-y" / "slipsim.m"
+    got, writes = _seed(user, root, name, stamp)
+    assert got == {} and writes == []
+
+
+@pytest.mark.parametrize("how", ["group-writable", "symlink", "disabled", "missing"])
+def test_an_untrusted_or_absent_shipped_folder_is_ignored(tmp_path, monkeypatch, how):
+    real = tmp_path / "real"
+    real.mkdir(mode=0o755)
+    path = real
+    if how == "group-writable":
+        os.chmod(real, 0o775)
+    elif how == "symlink":
+        path = tmp_path / "link"
+        path.symlink_to(real)
+    elif how == "missing":
+        path = tmp_path / "nothing"
+    monkeypatch.setenv("SLIPSIM_PRECOMPILED", "0" if how == "disabled" else str(path))
+    monkeypatch.setattr(_shipped_cache, "_CHECKED", {})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert _shipped_cache.shipped_dir() is None
+    said = [str(w.message) for w in caught]
+    if how in ("group-writable", "symlink"):  # says why, once
+        assert len(said) == 1 and ("writable by others" in said[0] or "symbolic link" in said[0])
+    else:
+        assert said == []
+    # a trusted folder, for contrast (checked once per process: a new one)
+    os.chmod(real, 0o755)
+    monkeypatch.setattr(_shipped_cache, "_CHECKED", {})
+    monkeypatch.setenv("SLIPSIM_PRECOMPILED", str(real))
+    assert _shipped_cache.shipped_dir() == real
+
+
+def test_a_group_writable_subfolder_is_not_read(layout):
+    shipped, root = layout
+    key = (("float64",), ("cpu",), ("code",))
+    folder = shipped / "numba-x" / "slipsim.m"
+    _index(folder, "m.f-3.py311", "stamp A", {key: "m.f-3.py311.1.nbc"})
+    os.chmod(folder, 0o777)
+    got, writes = _seed(root / "numba-x" / "slipsim.m", root, "m.f-3.py311", "stamp A")
+    assert got == {} and writes == []
+
+
+def test_the_build_ships_nothing_when_disabled_or_failing(tmp_path, monkeypatch):
+    backend = _backend()
+    project = tmp_path / "project"
+    (project / "slipsim" / "_precompiled").mkdir(parents=True)  # a stale one from an earlier build
+    monkeypatch.setenv("SLIPSIM_BUILD_PRECOMPILE", "0")
+    assert backend.precompile(project) is None
+    assert not (project / "slipsim" / "_precompiled").exists()
+    assert backend.get_requires_for_build_editable.__module__ == backend.__name__
+    # a source tree whose compile cannot even start: a warning, no folder, no exception
+    monkeypatch.setenv("SLIPSIM_BUILD_PRECOMPILE", "1")
+    (project / "broken").mkdir()
+    (project / "broken" / "__init__.py").write_text("raise ImportError('a source tree that does not import')\n")
+    (project / "pyproject.toml").write_text('[tool.setuptools]\npackage-dir = {"slipsim" = "broken"}\n')
+    assert backend.precompile(project) is None
+    assert not (project / "slipsim" / "_precompiled").exists()
+
+
+def test_the_build_requires_what_the_compile_imports_as_the_project_pins_it(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    backend = _backend()
+    wanted = backend._requirements()
+    names = {r.split(">")[0].split("<")[0].split("=")[0].strip().lower() for r in wanted}
+    assert names == set(backend.NEEDED)
+    assert any(r.startswith("numba") and "<" in r for r in wanted)  # the project's upper bound travels
+    monkeypatch.setattr(backend._setuptools, "get_requires_for_build_wheel", lambda settings=None: ["wheel"])
+    assert backend.get_requires_for_build_wheel() == ["wheel", *wanted]
+    monkeypatch.setenv("SLIPSIM_BUILD_PRECOMPILE", "0")
+    assert backend.get_requires_for_build_wheel() == ["wheel"]
