@@ -3,6 +3,11 @@
 Every measurement is a fresh process with its own ``SLIPSIM_CACHE_DIR`` (a new
 temporary folder), in this order, each row after the previous one's cache:
 
+* ``fresh install``: an empty cache next to the compiled code the install
+  ships (``slipsim/_precompiled``; built afresh by the build backend with
+  ``--build-shipped``, or when it is not installed): the first diagram, and
+  the second in a cache of its own. Every other row runs with
+  ``SLIPSIM_PRECOMPILED=0``;
 * ``cold``: empty cache, the first diagram (``--diagram``);
 * ``warm``: the same diagram again, everything cached;
 * ``second``: another diagram (``--second``) whose block types the first one
@@ -21,7 +26,13 @@ child share them). CPU time is the honest figure on a shared machine.
 ``--breakdown`` adds a sequential profile (import, load, each kernel, the
 loop) from another empty cache.
 
-Run: ``python benchmarks/bench_cold_start.py [--diagram NAME] [--second NAME] [--edit MODULE]``.
+Run: ``python benchmarks/bench_cold_start.py [--diagram NAME] [--second NAME] [--edit MODULE] [--build-shipped]``.
+
+With the install's compiled code (this change; the machine's reference loop
+1.14 s, about half its fastest speed): fresh install 0.95 / 1.31 (exp. 4:
+1.02 / 1.37, ``slipsim run`` 1.61 / 1.72), nothing compiled; empty cache
+without it 11.47 / 20.21, warm 1.22 / 1.63, edited pi.py 1.94 / 3.11. The
+older columns below were taken on faster or slower machines.
 
 Measured on the 2-core machine (wall s / CPU s, load average), exp. 1:
 
@@ -124,6 +135,16 @@ from slipsim import diagrams
 r = diagrams.simulate(diagrams.load(NAME))
 print(json.dumps({"wall": time.perf_counter() - w0, **r.meta["timing_s"]}))
 """
+
+
+def _machine_s() -> float:
+    """A reference on this machine now: a 5M-iteration pure-Python loop (s), to compare runs taken
+    when the machine was faster or slower (a shared machine's speed varies by 2x in an hour)."""
+    t = time.perf_counter()
+    s = 0
+    for i in range(5_000_000):
+        s += i
+    return time.perf_counter() - t
 
 
 def _cpu_children() -> float:
@@ -268,7 +289,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"  {name:32s} {w:7.2f} {c:7.2f}")
             for name, w, c in sorted(b["kernels"], key=lambda k: -k[2])[:8]:
                 print(f"    kernel {name:56s} {w:6.2f} {c:6.2f}")
+        before = _machine_s()
         rows = _rows(args, tmp)
+        report["machine_s"] = [before, _machine_s()]
     report["rows"] = [{"case": c, "diagram": d, "how": h, **r} for c, d, h, r in rows]
     print(f"\n{'case':24s} {'diagram':22s} {'how':26s} {'wall s':>7s} {'CPU s':>7s} {'load':>5s}  compiled (Python rows)")
     for c, d, h, r in rows:
@@ -279,7 +302,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{c:24s} {d:22s} {h:26s} {r['wall']:7.2f} {r['cpu']:7.2f} {r['load']:5.2f}  {what}")
         if r.get("heavy"):
             print(f"{'':24s} heavy libraries imported: {', '.join(r['heavy'])}")
-    print(f"(CPU = the process and its children; load = 1-min load average before the row; {report['cpus']} CPUs)")
+    print(f"(CPU = the process and its children; load = 1-min load average before the row; {report['cpus']} CPUs;\n"
+          f" machine reference, a 5M-iteration Python loop: {report['machine_s'][0]:.2f} s before the rows, "
+          f"{report['machine_s'][1]:.2f} s after)")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(report, fh, indent=2)
