@@ -31,7 +31,9 @@ from pathlib import Path
 from setuptools import build_meta as _setuptools
 from setuptools.build_meta import *  # noqa: F401,F403 (the hooks not redefined here)
 
-FOLDER = "_precompiled"  # inside the slipsim package: blocks/_shipped_cache.py's FOLDER
+# blocks/_shipped_cache.py's names (the backend cannot import slipsim: it builds it)
+FOLDER = "_precompiled"  # inside the slipsim package
+ENVIRONMENT_FILE = "environment.json"  # the versions the code was compiled with
 NEEDED = ("numba", "numpy", "scipy", "pyyaml")  # what `slipsim cache warm` imports
 TIMEOUT_S = 1800
 
@@ -55,8 +57,13 @@ class SourceTree:
                                                       submodule_search_locations=[d])
 
 sys.meta_path.insert(0, SourceTree)
+import json
 from slipsim.cli import main
-sys.exit(main(["cache", "warm"]))
+from slipsim.blocks import _shipped_cache
+status = main(["cache", "warm", *sys.argv[2:]])
+with open(os.path.join(os.environ["SLIPSIM_CACHE_DIR"], _shipped_cache.ENVIRONMENT_FILE), "w") as fh:
+    json.dump(_shipped_cache.environment(), fh)  # what a run checks before it loads any of it
+sys.exit(status)
 """
 
 
@@ -66,16 +73,11 @@ def _enabled() -> bool:
 
 def _requirements() -> list[str]:
     """The runtime requirements the compile needs, as ``[project].dependencies`` states them."""
+    from packaging.requirements import Requirement
+
     with open("pyproject.toml", "rb") as fh:
         deps = tomllib.load(fh)["project"]["dependencies"]
-    out = []
-    for dep in deps:
-        name = dep.split(";")[0]
-        for ch in "<>=!~[ ":
-            name = name.split(ch)[0]
-        if name.lower() in NEEDED:
-            out.append(dep)
-    return out
+    return [dep for dep in deps if Requirement(dep).name.lower() in NEEDED]
 
 
 def _say(text: str) -> None:
@@ -105,40 +107,61 @@ def ship(cache: Path, target: Path) -> bool:
     for p in folders + [cache / "memo"]:
         if p.is_dir():
             shutil.copytree(p, stage / p.name, ignore=shutil.ignore_patterns("*.tmp*", ".*"))
+    if (cache / ENVIRONMENT_FILE).is_file():
+        shutil.copy2(cache / ENVIRONMENT_FILE, stage / ENVIRONMENT_FILE)
     _set_modes(stage)
     os.replace(stage, target)
     return True
 
 
-def precompile(root: Path | str = ".", target: Path | str | None = None) -> Path | None:
+def precompile(root: Path | str = ".", target: Path | str | None = None, diagrams: tuple[str, ...] = ()) -> Path | None:
     """Compile the shipped diagrams' code (``slipsim cache warm``, from the source tree
-    at ``root``) into ``target`` (default ``<root>/slipsim/_precompiled``).
+    at ``root``) into ``target`` (default ``<root>/slipsim/_precompiled``); ``diagrams``:
+    only these (names or files), not every shipped one.
 
     Returns the folder, or None (disabled, or the compile failed: then no
-    folder, and a warning on stderr).
+    folder, and a warning on stderr). Never raises: an install does not fail for it.
     """
     root = Path(root).resolve()
-    target = root / "slipsim" / FOLDER if target is None else Path(target)
-    shutil.rmtree(target, ignore_errors=True)  # a stale one would only miss; none is clearer
+    # a stale one would only miss, but none is clearer; in the tree, setuptools also
+    # packs what an earlier build left in build/lib into the wheel
+    stale = [Path(target)] if target is not None else [root / "slipsim" / FOLDER,
+                                                        *root.glob(f"build/lib*/slipsim/{FOLDER}")]
+    target = stale[0]
+    for old in stale:
+        shutil.rmtree(old, ignore_errors=True)
     if not _enabled():
         _say("SLIPSIM_BUILD_PRECOMPILE=0: not compiling the shipped diagrams")
         return None
+    try:
+        return _compile_and_ship(root, target, diagrams)
+    except Exception as exc:  # noqa: BLE001 (the package installs without it: say so)
+        shutil.rmtree(target, ignore_errors=True)
+        _say(f"warning: not shipping compiled code ({type(exc).__name__}: {exc}); first runs will compile")
+        return None
+
+
+def _compile_and_ship(root: Path, target: Path, diagrams: tuple[str, ...]) -> Path | None:
     with tempfile.TemporaryDirectory(prefix="slipsim-build-") as tmp:
         cache = Path(tmp) / "cache"
-        env = {**os.environ, "SLIPSIM_CACHE_DIR": str(cache), "SLIPSIM_PRECOMPILED": "0",
-               "SLIPSIM_CACHE_MAX_MB": "100000"}  # nothing pruned while it fills
+        # numba's settings from the environment (NUMBA_OPT, NUMBA_BOUNDSCHECK...) shape the
+        # code but are not in its cache key: the compile runs with numba's defaults
+        env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+        env.update(SLIPSIM_CACHE_DIR=str(cache), SLIPSIM_PRECOMPILED="0",
+                   SLIPSIM_CACHE_MAX_MB="100000")  # nothing pruned while it fills
         _say("compiling the shipped diagrams' code (first runs then load it; SLIPSIM_BUILD_PRECOMPILE=0 skips)")
         try:
-            r = subprocess.run([sys.executable, "-c", _WARM, str(root)], env=env, cwd=tmp, timeout=TIMEOUT_S,
-                               capture_output=True, text=True)
-        except (OSError, subprocess.TimeoutExpired) as exc:
-            _say(f"warning: not shipping compiled code ({exc}); first runs will compile")
+            r = subprocess.run([sys.executable, "-c", _WARM, str(root), *diagrams], env=env, cwd=tmp, timeout=TIMEOUT_S,
+                               capture_output=True, text=True, errors="replace")
+        except subprocess.TimeoutExpired:
+            _say(f"warning: the compile took over {TIMEOUT_S} s: not shipping compiled code; first runs will compile")
             return None
         for line in (r.stdout + r.stderr).splitlines()[-40:]:
             _say(f"  {line}")
-        if not ship(cache, target):
+        if not (cache / ENVIRONMENT_FILE).is_file() or not ship(cache, target):
             _say(f"warning: nothing compiled (status {r.returncode}): not shipping compiled code; "
                  "first runs will compile")
+            shutil.rmtree(target, ignore_errors=True)
             return None
         if r.returncode != 0:  # a diagram that did not warm: its first run compiles, the others' do not
             _say(f"warning: not every shipped diagram compiled (status {r.returncode}): shipping the rest")

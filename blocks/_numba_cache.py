@@ -409,6 +409,18 @@ def install() -> None:
         return
     from numba.core import caching
 
+    locator = _locator_class(caching)
+    impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")  # renamed in numba 0.6x
+    impl._locator_classes.insert(0, locator)
+    _route_writes(caching)
+    _route_loads(caching, locator)
+    atexit.register(_prune_at_exit)
+    _INSTALLED = True
+
+
+def _locator_class(caching):
+    """numba's cache locator for slipsim's functions (a class made once numba is imported)."""
+
     class SlipsimCacheLocator(caching._CacheLocator):
         """Private per-module folders; stamp = the module and its slipsim imports."""
 
@@ -440,26 +452,32 @@ def install() -> None:
             self.ensure_cache_path()  # a CacheError here is the user's to see, not a silent fallback
             return self
 
-    impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")  # renamed in numba 0.6x
-    impl._locator_classes.insert(0, SlipsimCacheLocator)
+    return SlipsimCacheLocator
 
-    # numba writes its cache files with a plain open(); under slipsim's root they
-    # go through private_writer instead (other numba users' files as before)
+
+def _under_root(path: str) -> bool:
+    return _ROOT is not None and os.path.abspath(path).startswith(str(_ROOT) + os.sep)
+
+
+def _route_writes(caching) -> None:
+    """numba writes its cache files with a plain open(); under slipsim's root they
+    go through private_writer instead (other numba users' files as before)."""
     numba_open = caching.IndexDataCacheFile._open_for_write
 
     def _open_for_write(self, filepath):
-        if _ROOT is not None and os.path.abspath(filepath).startswith(str(_ROOT) + os.sep):
-            return private_writer(filepath)
-        return numba_open(self, filepath)
+        return private_writer(filepath) if _under_root(filepath) else numba_open(self, filepath)
 
     caching.IndexDataCacheFile._open_for_write = _open_for_write
 
+
+def _route_loads(caching, locator) -> None:
+    """Loads under slipsim's root: LRU touch, the shipped code on a miss, no full refresh."""
     # a loaded entry's index is touched: the size bound drops the least recently *used*
     numba_load = caching.IndexDataCacheFile.load
 
     def load(self, key):
         out = numba_load(self, key)
-        if out is not None and _ROOT is not None and self._index_path.startswith(str(_ROOT) + os.sep):
+        if out is not None and _under_root(self._index_path):
             with contextlib.suppress(OSError):
                 os.utime(self._index_path, follow_symlinks=False)
         return out
@@ -472,7 +490,7 @@ def install() -> None:
 
     def _load_index(self):
         overloads = numba_load_index(self)
-        if overloads or _ROOT is None or not self._index_path.startswith(str(_ROOT) + os.sep):
+        if overloads or not _under_root(self._index_path):
             return overloads
         from slipsim.blocks import _shipped_cache
 
@@ -489,9 +507,11 @@ def install() -> None:
     # when the context was created. A miss compiles, and numba's compiler refreshes
     # the context itself before compiling; other numba users' caches load as before.
     numba_load_overload = caching.Cache.load_overload
+    if not all(hasattr(caching.Cache, n) for n in ("_load_overload", "_guard_against_spurious_io_errors")):
+        return  # numba's loader is not what this was written against (checked up to 0.68): keep it whole
 
     def load_overload(self, sig, target_context):
-        if not isinstance(getattr(getattr(self, "_impl", None), "locator", None), SlipsimCacheLocator):
+        if not isinstance(getattr(getattr(self, "_impl", None), "locator", None), locator):
             return numba_load_overload(self, sig, target_context)
         from numba.core.runtime import rtsys
 
@@ -500,5 +520,3 @@ def install() -> None:
             return self._load_overload(sig, target_context)
 
     caching.Cache.load_overload = load_overload
-    atexit.register(_prune_at_exit)
-    _INSTALLED = True

@@ -13,6 +13,7 @@ import importlib.util
 import json
 import os
 import pickle
+import stat
 import subprocess
 import sys
 import warnings
@@ -67,16 +68,12 @@ def _saved(debug: str) -> list[str]:
 
 @pytest.fixture(scope="module")
 def shipped(tmp_path_factory):
-    """A shipped folder built as the backend builds it (a warm-up in a cache of its own), for one diagram."""
+    """A shipped folder built by the build backend (from the source tree, as pip runs it), for one diagram."""
     tmp = tmp_path_factory.mktemp("shipped")
-    build = tmp / "build-cache"
-    env = _env(build, "0")
-    out = subprocess.run([sys.executable, "-m", "slipsim", "cache", "warm", "paper/bench"], env=env,
-                         capture_output=True, text=True, timeout=900)
-    assert out.returncode == 0, out.stderr[-3000:]
-    reference, _ = _run("paper/bench", env)  # its logs, from code compiled in this very cache
-    folder = tmp / "_precompiled"
-    assert _backend().ship(build, folder)
+    folder = _backend().precompile(ROOT, target=tmp / "_precompiled", diagrams=("paper/bench",))
+    assert folder is not None
+    reference, debug = _run("paper/bench", _env(tmp / "reference-cache", "0"))  # compiled here, without it
+    assert len(_saved(debug)) > 5
     return folder, reference
 
 
@@ -96,12 +93,6 @@ def test_a_fresh_cache_loads_the_shipped_code_and_compiles_nothing(shipped, tmp_
     assert (tmp_path / "user" / "memo").is_dir() and any((tmp_path / "user" / "memo").rglob("*.npz"))
     # the shipped modes survive: readable by all, written by no one else
     assert all(os.stat(p).st_mode & 0o022 == 0 for p in [folder, *folder.rglob("*")])
-
-
-def test_without_the_shipped_code_the_same_run_compiles(shipped, tmp_path):
-    _, reference = shipped
-    r, debug = _run("paper/bench", _env(tmp_path / "user", "0"))
-    assert len(_saved(debug)) > 5 and r["logs"] == reference["logs"]
 
 
 def _index(folder: Path, name: str, stamp: str, overloads: dict) -> caching.IndexDataCacheFile:
@@ -132,6 +123,7 @@ def layout(tmp_path, monkeypatch):
     shipped, root = tmp_path / "shipped", tmp_path / "user"
     shipped.mkdir(mode=0o755)
     root.mkdir(mode=0o700)
+    (shipped / _shipped_cache.ENVIRONMENT_FILE).write_text(json.dumps(_shipped_cache.environment()))
     monkeypatch.setenv("SLIPSIM_PRECOMPILED", str(shipped))
     monkeypatch.setattr(_shipped_cache, "_CHECKED", {})
     return shipped, root
@@ -143,7 +135,10 @@ def test_a_fresh_shipped_index_is_copied_data_first(layout):
     _index(shipped / "numba-x" / "slipsim.m", "m.f-3.py311", "stamp A", {key: "m.f-3.py311.1.nbc"})
     got, writes = _seed(root / "numba-x" / "slipsim.m", root, "m.f-3.py311", "stamp A")
     assert got == {key: "m.f-3.py311.1.nbc"}
-    assert writes == ["m.f-3.py311.1.nbc", "m.f-3.py311.nbi"]  # an index never names a missing file
+    assert writes == ["m.f-3.py311.1.nbc"]  # the data through the cache's writer, then numba writes the index
+    fresh = caching.IndexDataCacheFile(cache_path=str(root / "numba-x" / "slipsim.m"), filename_base="m.f-3.py311",
+                                       source_stamp="stamp A")
+    assert caching.IndexDataCacheFile._load_index.__wrapped__(fresh) == got
     assert (root / "numba-x" / "slipsim.m" / "m.f-3.py311.1.nbc").read_bytes() == b"machine code of m.f-3.py311.1.nbc"
 
 
@@ -172,6 +167,7 @@ def test_a_stale_or_foreign_shipped_index_is_not_used(layout, why):
 def test_an_untrusted_or_absent_shipped_folder_is_ignored(tmp_path, monkeypatch, how):
     real = tmp_path / "real"
     real.mkdir(mode=0o755)
+    (real / _shipped_cache.ENVIRONMENT_FILE).write_text(json.dumps(_shipped_cache.environment()))
     path = real
     if how == "group-writable":
         os.chmod(real, 0o775)
@@ -207,14 +203,85 @@ def test_a_group_writable_subfolder_is_not_read(layout):
     assert got == {} and writes == []
 
 
-def test_the_build_ships_nothing_when_disabled_or_failing(tmp_path, monkeypatch):
+@pytest.mark.parametrize("change", ["numpy", "llvmlite", "numba", "missing", "garbled"])
+def test_code_compiled_in_another_environment_is_not_used(tmp_path, monkeypatch, change):
+    folder = tmp_path / "shipped"
+    folder.mkdir(mode=0o755)
+    built = _shipped_cache.environment()
+    if change in built:
+        built[change] = "0.0.1"  # e.g. build isolation took the newest numpy, the run has a pinned one
+    env_file = folder / _shipped_cache.ENVIRONMENT_FILE
+    if change != "missing":
+        env_file.write_text("{not json" if change == "garbled" else json.dumps(built))
+    monkeypatch.setenv("SLIPSIM_PRECOMPILED", str(folder))
+    monkeypatch.setattr(_shipped_cache, "_CHECKED", {})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert _shipped_cache.shipped_dir() is None
+    said = _shipped_cache.describe("numba-x")
+    if change in built:  # an expected mismatch: no warning, cache info says why
+        assert caught == [] and f"{change} 0.0.1 (now" in said
+    elif change == "garbled":
+        assert len(caught) == 1 and "unreadable" in str(caught[0].message)
+    else:  # built by a backend that wrote none: as if there were no shipped code
+        assert caught == [] and f"has no {_shipped_cache.ENVIRONMENT_FILE}" in said
+
+
+def test_the_package_folder_is_trusted_as_the_package_is(tmp_path):
+    """Under umask 002 pip makes 0775 folders: as writable as the package's own, so trusted;
+    more writable than the package, or a group-writable file under a private rule, not."""
+    d = tmp_path / "d"
+    d.mkdir()
+    f = d / "x.nbi"
+    f.write_bytes(b"")
+    me = {0, os.getuid()}
+    like_package = _shipped_cache._Trust(me, stat.S_IWGRP)
+    strict = _shipped_cache._Trust(me, 0)
+    os.chmod(d, 0o775)
+    os.chmod(f, 0o664)
+    assert like_package.problem(d, directory=True) is None and like_package.problem(f, directory=False) is None
+    assert "writable by others" in strict.problem(d, directory=True)
+    assert "writable by others" in strict.problem(f, directory=False)
+    os.chmod(d, 0o777)
+    assert "writable by others" in like_package.problem(d, directory=True)
+    assert "not a regular file" in strict.problem(d, directory=False)
+    assert _shipped_cache._Trust({12345}, 0).problem(f, directory=False).startswith("is owned by uid")
+
+
+def test_an_untrusted_file_in_a_trusted_folder_is_not_read(layout):
+    shipped, root = layout
+    key = (("float64",), ("cpu",), ("code",))
+    folder = shipped / "numba-x" / "slipsim.m"
+    _index(folder, "m.f-3.py311", "stamp A", {key: "m.f-3.py311.1.nbc"})
+    os.chmod(folder / "m.f-3.py311.1.nbc", 0o666)
+    got, writes = _seed(root / "numba-x" / "slipsim.m", root, "m.f-3.py311", "stamp A")
+    assert got == {} and writes == []
+
+
+def test_seeding_never_reuses_a_data_name_already_in_the_user_folder(layout):
+    """A stale index's data may still be read by a process of another source until its
+    index is replaced: the shipped data go under new names, then the index naming them."""
+    shipped, root = layout
+    key = (("float64",), ("cpu",), ("code",))
+    _index(shipped / "numba-x" / "slipsim.m", "m.f-3.py311", "stamp A", {key: "m.f-3.py311.1.nbc"})
+    user = root / "numba-x" / "slipsim.m"
+    _index(user, "m.f-3.py311", "stamp OLD", {key: "m.f-3.py311.1.nbc"})  # stale, its .1 on disk
+    got, writes = _seed(user, root, "m.f-3.py311", "stamp A")
+    assert got == {key: "m.f-3.py311.2.nbc"} and writes == ["m.f-3.py311.2.nbc"]
+    assert (user / "m.f-3.py311.1.nbc").read_bytes() == b"machine code of m.f-3.py311.1.nbc"  # untouched
+    fresh = caching.IndexDataCacheFile(cache_path=str(user), filename_base="m.f-3.py311", source_stamp="stamp A")
+    assert caching.IndexDataCacheFile._load_index.__wrapped__(fresh) == got  # the index names the new file
+
+
+def test_the_build_ships_nothing_when_disabled_or_failing(tmp_path, monkeypatch, capsys):
     backend = _backend()
     project = tmp_path / "project"
     (project / "slipsim" / "_precompiled").mkdir(parents=True)  # a stale one from an earlier build
+    (project / "build" / "lib" / "slipsim" / "_precompiled").mkdir(parents=True)  # setuptools would pack it
     monkeypatch.setenv("SLIPSIM_BUILD_PRECOMPILE", "0")
     assert backend.precompile(project) is None
     assert not (project / "slipsim" / "_precompiled").exists()
-    assert backend.get_requires_for_build_editable.__module__ == backend.__name__
+    assert not (project / "build" / "lib" / "slipsim" / "_precompiled").exists()
     # a source tree whose compile cannot even start: a warning, no folder, no exception
     monkeypatch.setenv("SLIPSIM_BUILD_PRECOMPILE", "1")
     (project / "broken").mkdir()
@@ -222,6 +289,14 @@ def test_the_build_ships_nothing_when_disabled_or_failing(tmp_path, monkeypatch)
     (project / "pyproject.toml").write_text('[tool.setuptools]\npackage-dir = {"slipsim" = "broken"}\n')
     assert backend.precompile(project) is None
     assert not (project / "slipsim" / "_precompiled").exists()
+    # whatever goes wrong while shipping (a full disk...): a warning, never a failed install
+
+    def full_disk(*args):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(backend, "_compile_and_ship", full_disk)
+    assert backend.precompile(project) is None
+    assert "not shipping compiled code (OSError" in capsys.readouterr().err
 
 
 def test_the_build_requires_what_the_compile_imports_as_the_project_pins_it(monkeypatch):

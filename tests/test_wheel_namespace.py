@@ -29,7 +29,13 @@ def test_wheel_installs_next_to_a_package_owning_diagrams(tmp_path):
     wheels = tmp_path / "wheels"
     # slipsim's own build needs setuptools >= 77 (SPDX license): with build
     # isolation pip fetches it from the package index or its cache
-    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(wheels), str(ROOT)],
+    # built from a copy: an in-tree build would rewrite this checkout's slipsim/_precompiled and build/
+    import shutil
+
+    src = tmp_path / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv*", "build", "_precompiled*", "__pycache__",
+                                                              "*.egg-info", ".hypothesis", ".pytest_cache", "slipsim-out*"))
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(wheels), str(src)],
                        capture_output=True, text=True)
     if r.returncode != 0:
         pytest.skip(f"cannot build the wheel here (setuptools >= 77 unavailable?): {r.stderr[-300:]}")
@@ -49,10 +55,15 @@ def test_wheel_installs_next_to_a_package_owning_diagrams(tmp_path):
     assert {t for t in tops if not t.endswith(".dist-info")} == {"slipsim"}
     assert any(n.endswith("dist-info/licenses/LICENSE") or n.endswith("/LICENSE") for n in zipfile.ZipFile(ours).namelist())
     venv = tmp_path / "venv"
-    # the base interpreter's site-packages hold the dependencies (not this test's venv)
-    base = getattr(sys, "_base_executable", sys.executable)
-    _run([base, "-m", "venv", "--system-site-packages", str(venv)])
+    # the dependencies come from this test's own environment: its site-packages on
+    # the new venv's path (a .pth line adds a folder, but runs none of the .pth files in
+    # it, so this environment's editable slipsim stays out)
+    import site
+
+    _run([sys.executable, "-m", "venv", str(venv)])
     py = venv / "bin" / "python"
+    theirs = _run([str(py), "-c", "import site; print(site.getsitepackages()[0])"]).stdout.strip()
+    Path(theirs, "test-dependencies.pth").write_text("\n".join(site.getsitepackages()) + "\n")
     _run([str(py), "-m", "pip", "install", "--no-deps", "--no-index", str(next(wheels.glob("diagrams-*.whl")))])
     _run([str(py), "-m", "pip", "install", "--no-deps", "--no-index", str(ours)])
     env = {**os.environ, "SLIPSIM_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": ""}
