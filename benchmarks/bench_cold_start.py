@@ -28,10 +28,11 @@ loop) from another empty cache.
 
 Run: ``python benchmarks/bench_cold_start.py [--diagram NAME] [--second NAME] [--edit MODULE] [--build-shipped]``.
 
-With the install's compiled code (this change; the machine's reference loop
-1.14 s, about half its fastest speed): fresh install 0.95 / 1.31 (exp. 4:
-1.02 / 1.37, ``slipsim run`` 1.61 / 1.72), nothing compiled; empty cache
-without it 11.47 / 20.21, warm 1.22 / 1.63, edited pi.py 1.94 / 3.11. The
+With the install's compiled code (load 1.2-1.4): fresh install 0.83 / 1.11
+(exp. 4: 0.79 / 1.10, ``slipsim run`` 1.42 / 1.53), nothing compiled; empty
+cache without it 8.77 / 16.94, warm 0.73 / 1.04, edited pi.py 1.75 / 3.09; the
+install's compile 13.3 s wall. On the machine at half speed: fresh install
+0.95, empty cache 11.47. The
 older columns below were taken on faster or slower machines.
 
 Measured on the 2-core machine (wall s / CPU s, load average), exp. 1:
@@ -178,21 +179,25 @@ def _cli_row(name: str, cache: str, out_dir: str, figure: bool = False, shipped:
     return {"wall": w, "cpu": c}
 
 
-def _compiled_beside(cache: str, shipped: str) -> list[str]:
-    """The functions whose index in ``cache`` is not a copy of the shipped one: compiled by the run."""
-    from pathlib import Path
-
+def _compiled_in(debug: str) -> list[str]:
+    """The functions numba compiled and saved, from its NUMBA_DEBUG_CACHE lines (the
+    shipped entries are copied by slipsim's writer: numba logs no data save for them)."""
     out = []
-    for index in sorted(Path(cache).glob("numba-*/*/*.nbi")):
-        theirs = Path(shipped) / index.relative_to(cache)
-        if not theirs.is_file() or theirs.read_bytes() != index.read_bytes():
-            out.append(f"{index.parent.name}.{index.name.split('-')[0].split('.', 1)[-1]}")
-    return out
+    for line in debug.splitlines():
+        if line.startswith("[cache] data saved to "):
+            path = line.split(" to ", 1)[1].strip("'\"")
+            module, name = os.path.basename(os.path.dirname(path)), os.path.basename(path)
+            out.append(f"{module}.{name.split('-')[0].split('.', 1)[-1]}")
+    return sorted(set(out))
 
 
 def _fresh_install_row(name: str, cache: str, shipped: str) -> dict:
-    w, c, out = _timed([sys.executable, "-c", PLAIN.replace("NAME", repr(name))], cache, shipped)
-    return {"wall": w, "cpu": c, "compiled": _compiled_beside(cache, shipped), **json.loads(out.strip().splitlines()[-1])}
+    os.environ["NUMBA_DEBUG_CACHE"] = "1"  # for this process only (its prints cost ~nothing)
+    try:
+        w, c, out = _timed([sys.executable, "-c", PLAIN.replace("NAME", repr(name))], cache, shipped)
+    finally:
+        del os.environ["NUMBA_DEBUG_CACHE"]
+    return {"wall": w, "cpu": c, "compiled": _compiled_in(out), **json.loads(out.strip().splitlines()[-1])}
 
 
 def _shipped(args, tmp: str) -> tuple[str, float | None]:
