@@ -65,8 +65,8 @@ def _reproduce(args, E, out, final) -> int:
             print(f"  {msg}", file=sys.stderr, flush=True)
 
     if not args.quiet:
-        print("slipsim reproduce: running the paper's experiments (first run compiles the kernels)",
-              file=sys.stderr, flush=True)
+        print("slipsim reproduce: running the paper's experiments "
+              "(code neither in the cache nor shipped with the install compiles first)", file=sys.stderr, flush=True)
     params = None
     if args.sensor_noise:
         from slipsim.blocks.core import registry
