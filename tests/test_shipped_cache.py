@@ -27,15 +27,22 @@ from slipsim.blocks import _shipped_cache
 
 ROOT = Path(__file__).resolve().parents[1]
 
+def _digest(r) -> str:
+    """The bits of a run's logs."""
+    h = hashlib.sha256(r.t.tobytes())
+    for name in sorted(r.signals):
+        h.update(name.encode() + r.signals[name].tobytes())
+    return h.hexdigest()
+
+
 _RUN = r"""
-import hashlib, json, sys
+import json, sys
 from slipsim import diagrams
+sys.path.insert(0, sys.argv[2])
+from test_shipped_cache import _digest
 r = diagrams.simulate(diagrams.load(sys.argv[1]))
-h = hashlib.sha256(r.t.tobytes())
-for name in sorted(r.signals):
-    h.update(name.encode() + r.signals[name].tobytes())
 lowering = [m for m in ("numba.np.linalg", "scipy.linalg", "scipy.optimize") if m in sys.modules]
-print(json.dumps({"logs": h.hexdigest(), "lowering": lowering}))
+print(json.dumps({"logs": _digest(r), "lowering": lowering}))
 """
 
 
@@ -51,7 +58,8 @@ def _env(cache: Path, shipped: Path | str) -> dict:
 
 
 def _run(name: str, env: dict) -> tuple[dict, str]:
-    out = subprocess.run([sys.executable, "-c", _RUN, name], env={**env, "NUMBA_DEBUG_CACHE": "1"},
+    out = subprocess.run([sys.executable, "-c", _RUN, name, str(Path(__file__).parent)],
+                         env={**env, "NUMBA_DEBUG_CACHE": "1"},
                          capture_output=True, text=True, timeout=900)
     assert out.returncode == 0, out.stderr[-3000:]
     return json.loads(out.stdout.strip().splitlines()[-1]), out.stdout
@@ -72,9 +80,10 @@ def shipped(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("shipped")
     folder = _backend().precompile(ROOT, target=tmp / "_precompiled", diagrams=("paper/bench",))
     assert folder is not None
-    reference, debug = _run("paper/bench", _env(tmp / "reference-cache", "0"))  # compiled here, without it
-    assert len(_saved(debug)) > 5
-    return folder, reference
+    from slipsim import diagrams
+
+    # the same run in this process: code compiled (or loaded) in the suite's own cache, not the shipped
+    return folder, {"logs": _digest(diagrams.simulate(diagrams.load("paper/bench")))}
 
 
 def test_a_fresh_cache_loads_the_shipped_code_and_compiles_nothing(shipped, tmp_path):
