@@ -85,7 +85,8 @@ def _say(text: str) -> None:
 
 
 def _set_modes(folder: Path) -> None:
-    """Read-only to everyone but the owner (who may remove it): the run trusts it only so."""
+    """Readable by all, writable by its owner only (pip installs with the umask applied; the
+    run trusts the folder as it trusts the package's own: blocks/_shipped_cache.py)."""
     for dirpath, dirnames, filenames in os.walk(folder):
         os.chmod(dirpath, 0o755)
         for f in filenames:
