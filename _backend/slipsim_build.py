@@ -162,7 +162,6 @@ def _compile_and_ship(root: Path, target: Path, diagrams: tuple[str, ...]) -> Pa
         if not (cache / ENVIRONMENT_FILE).is_file() or not ship(cache, target):
             _say(f"warning: nothing compiled (status {r.returncode}): not shipping compiled code; "
                  "first runs will compile")
-            shutil.rmtree(target, ignore_errors=True)
             return None
         if r.returncode != 0:  # a diagram that did not warm: its first run compiles, the others' do not
             _say(f"warning: not every shipped diagram compiled (status {r.returncode}): shipping the rest")

@@ -155,10 +155,10 @@ def _cpu_children() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def _timed(cmd: list[str], cache: str, shipped: str = "0") -> tuple[float, float, str]:
+def _timed(cmd: list[str], cache: str, shipped: str = "0", **extra: str) -> tuple[float, float, str]:
     """(wall s, CPU s of the process and all its children, stdout) of one fresh process
-    (``shipped``: $SLIPSIM_PRECOMPILED, the install's compiled code; "0" none)."""
-    env = dict(os.environ, SLIPSIM_CACHE_DIR=cache, SLIPSIM_PRECOMPILED=shipped)
+    (``shipped``: $SLIPSIM_PRECOMPILED, the install's compiled code; "0" none; ``extra``: more variables)."""
+    env = dict(os.environ, SLIPSIM_CACHE_DIR=cache, SLIPSIM_PRECOMPILED=shipped, **extra)
     env.pop("PYTHONDONTWRITEBYTECODE", None)  # an installed package has its bytecode: time it that way
     c0, w0 = _cpu_children(), time.perf_counter()
     out = subprocess.run(cmd, env=env, capture_output=True, text=True)
@@ -192,11 +192,8 @@ def _compiled_in(debug: str) -> list[str]:
 
 
 def _fresh_install_row(name: str, cache: str, shipped: str) -> dict:
-    os.environ["NUMBA_DEBUG_CACHE"] = "1"  # for this process only (its prints cost ~nothing)
-    try:
-        w, c, out = _timed([sys.executable, "-c", PLAIN.replace("NAME", repr(name))], cache, shipped)
-    finally:
-        del os.environ["NUMBA_DEBUG_CACHE"]
+    w, c, out = _timed([sys.executable, "-c", PLAIN.replace("NAME", repr(name))], cache, shipped,
+                       NUMBA_DEBUG_CACHE="1")  # its prints cost ~nothing
     return {"wall": w, "cpu": c, "compiled": _compiled_in(out), **json.loads(out.strip().splitlines()[-1])}
 
 

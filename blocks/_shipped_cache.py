@@ -102,15 +102,9 @@ def _configured() -> tuple[Path | None, _Trust]:
 def _check(path: Path, trust: _Trust) -> tuple[Path | None, str]:
     """(path if it may be used, else None; why not, "" if it simply is not there)."""
     try:
-        why = trust.problem(path, directory=True)
-    except FileNotFoundError:
-        return None, ""  # not built (e.g. SLIPSIM_BUILD_PRECOMPILE=0)
-    except OSError as exc:
-        return None, exc.strerror or str(exc)
-    try:
-        why = why or trust.problem(path / ENVIRONMENT_FILE, directory=False)
-    except FileNotFoundError:
-        return None, ""  # left by a build that did not finish, or by an older backend: as if none
+        why = trust.problem(path, directory=True) or trust.problem(path / ENVIRONMENT_FILE, directory=False)
+    except FileNotFoundError:  # not built (SLIPSIM_BUILD_PRECOMPILE=0), or by a build that did not finish
+        return None, ""
     except OSError as exc:
         return None, exc.strerror or str(exc)
     if why is not None:
@@ -126,8 +120,8 @@ def _check(path: Path, trust: _Trust) -> tuple[Path | None, str]:
     return path, ""
 
 
-def shipped_dir() -> Path | None:
-    """The shipped folder if it may be used: it exists, is trusted and was compiled in this environment."""
+def _usable() -> tuple[Path, _Trust] | None:
+    """(the shipped folder, the rule its contents are read by) if it may be used, else None."""
     path, trust = _configured()
     if path is None:
         return None
@@ -136,17 +130,24 @@ def shipped_dir() -> Path | None:
         found, why = _check(path, trust)
         if found is None and why and not why.startswith("was compiled with another"):
             warnings.warn(f"slipsim's shipped compiled code {path} {why}: ignoring it (runs compile instead)",
-                          RuntimeWarning, stacklevel=3)
+                          RuntimeWarning, stacklevel=4)
         _CHECKED[key] = (found, why, trust)
-    return _CHECKED[key][0]
+    found, _, trust = _CHECKED[key]
+    return None if found is None else (found, trust)
 
 
-def _shipped_folder(user_folder: str, cache_root: Path) -> Path | None:
-    """The shipped counterpart of a folder inside the user's cache root (None if none or untrusted)."""
-    base = shipped_dir()
-    if base is None:
+def shipped_dir() -> Path | None:
+    """The shipped folder if it may be used: it exists, is trusted and was compiled in this environment."""
+    usable = _usable()
+    return None if usable is None else usable[0]
+
+
+def _shipped_folder(user_folder: str, cache_root: Path) -> tuple[Path, _Trust] | None:
+    """The shipped counterpart of a folder inside the user's cache root, with its rule (None if none or untrusted)."""
+    usable = _usable()
+    if usable is None:
         return None
-    trust = _CHECKED[str(base)][2]
+    base, trust = usable
     try:
         rel = Path(user_folder).relative_to(cache_root)
     except ValueError:
@@ -158,15 +159,15 @@ def _shipped_folder(user_folder: str, cache_root: Path) -> Path | None:
                 return None
         except OSError:
             return None
-    return folder
+    return folder, trust
 
 
-def _read(path: Path) -> bytes:
-    """A shipped file's bytes, if it may be read as code (else OSError)."""
-    why = _CHECKED[str(shipped_dir())][2].problem(path, directory=False)
+def _checked_file(path: Path, trust: _Trust) -> Path:
+    """``path`` if it may be read as code (else OSError, FileNotFoundError if it is not there)."""
+    why = trust.problem(path, directory=False)
     if why is not None:
         raise PermissionError(f"{path} {why}")
-    return path.read_bytes()
+    return path
 
 
 def seed_index(cache_file, cache_root: Path, load_index, write) -> dict:
@@ -195,18 +196,17 @@ def seed_index(cache_file, cache_root: Path, load_index, write) -> dict:
     """
     from numba.core import caching
 
-    folder = _shipped_folder(cache_file._cache_path, cache_root)
-    if folder is None:
+    found = _shipped_folder(cache_file._cache_path, cache_root)
+    if found is None:
         return {}
+    folder, trust = found
     name = os.path.basename(cache_file._index_path)
-    if not (folder / name).is_file():
-        return {}
     shipped = caching.IndexDataCacheFile(cache_path=str(folder), filename_base=name[: -len(".nbi")],
                                          source_stamp=cache_file._source_stamp)
     try:
-        _read(folder / name)  # checked before numba unpickles it
+        _checked_file(folder / name, trust)  # before numba unpickles it (absent: the usual miss)
         overloads = load_index(shipped)
-        blobs = {data: _read(folder / data) for data in set(overloads.values())}
+        blobs = {data: _checked_file(folder / data, trust).read_bytes() for data in set(overloads.values())}
     except Exception:  # noqa: BLE001 (an unreadable or untrusted shipped entry: compile as without it)
         return {}
     if not overloads:
@@ -229,12 +229,12 @@ def seed_index(cache_file, cache_root: Path, load_index, write) -> dict:
 
 def memo_file(user_file: Path, cache_root: Path) -> Path | None:
     """The shipped counterpart of a memo entry of the user's cache, if it exists."""
-    folder = _shipped_folder(str(user_file.parent), cache_root)
-    if folder is None:
+    found = _shipped_folder(str(user_file.parent), cache_root)
+    if found is None:
         return None
-    f = folder / user_file.name
+    folder, trust = found
     try:
-        return f if _CHECKED[str(shipped_dir())][2].problem(f, directory=False) is None else None
+        return _checked_file(folder / user_file.name, trust)
     except OSError:
         return None
 
